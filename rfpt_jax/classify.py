@@ -1,0 +1,59 @@
+"""Regime codes and the classification rules (part of the HDF5 file format).
+
+Rules, applied in this order to the diagnostics of one grid point (all computed over the last
+``window`` iterates of the tail, ``window = min(tail, 2 * max_period)``):
+
+4 ``divergent``  some component exceeded ``run.bound`` in magnitude, or became NaN/Inf; the point
+                 was frozen at that step (``diverged_at``).
+converged        ``period == 1``, i.e. ``max_n |r_n - r_{n-1}|_inf <= tol * (1 + max_n |r_n|_inf)``.
+0 ``monotone``   converged, ``|h|_inf <= sol_tol * (1 + |r_des|_inf)`` at the final point (the
+                 solution ``f(r*) = r_des``), and the final approach did not alternate;
+1 ``precursor``  the same, but the final approach alternated (see below);
+5 ``spurious``   converged to a fixed point that is not the solution (e.g. ``-K_c`` of (2.1), the
+                 flat points near ``+/-K_s`` of the bounded maps, the extra zeros of ``additive``);
+2 ``periodic``   bounded, not convergent, and either a period ``2 <= p <= max_period`` was found
+                 (``max_n |r_n - r_{n-p}| <= tol * (1 + max |r|)``) or the largest Lyapunov
+                 exponent is ``<= lyap_tol`` (quasi-periodic or very slow motion);
+3 ``chaotic``    bounded, no period found, and largest Lyapunov exponent ``> lyap_tol``.
+
+Alternation: for every pair of consecutive differences ``d_n = r_{n+1} - r_n`` whose sizes both
+exceed ``sqrt(machine eps) * (1 + |r|)`` (below that the differences are rounding noise), the
+score ``a <- a/2 + sign(d_n . d_{n-1})`` is updated over the whole run; the approach alternates
+when the final score is negative. In 1-D this is the sign of ``G'(r*)``; for vector ``r`` it is the
+precursor observer ``F_n`` of (4.5) applied to ``r``.
+"""
+
+from __future__ import annotations
+
+import enum
+import json
+
+import jax.numpy as jnp
+
+
+class Regime(enum.IntEnum):
+    MONOTONE = 0
+    PRECURSOR = 1
+    PERIODIC = 2
+    CHAOTIC = 3
+    DIVERGENT = 4
+    SPURIOUS = 5
+
+
+REGIME_NAMES = {int(r): r.name.lower() for r in Regime}
+CODES_JSON = json.dumps({str(k): v for k, v in REGIME_NAMES.items()})
+
+
+def classify(diverged, period, at_solution, alternating, lyapunov, lyap_tol):
+    """Regime code (int8) from per-point diagnostics; works elementwise under ``vmap``."""
+    converged = period == 1
+    conv_code = jnp.where(
+        at_solution,
+        jnp.where(alternating, Regime.PRECURSOR, Regime.MONOTONE),
+        Regime.SPURIOUS,
+    )
+    bounded_code = jnp.where(
+        (period >= 2) | (lyapunov <= lyap_tol), Regime.PERIODIC, Regime.CHAOTIC
+    )
+    code = jnp.where(diverged, Regime.DIVERGENT, jnp.where(converged, conv_code, bounded_code))
+    return code.astype(jnp.int8)

@@ -1,0 +1,105 @@
+"""``rfpt-sweep CONFIG [--out PATH] [--set KEY=VALUE ...]``: run a parameter sweep."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import List, Optional
+
+import typer
+
+app = typer.Typer(add_completion=False, pretty_exceptions_enable=False, help=__doc__)
+
+
+def fail(problems, prog: str = "rfpt-sweep") -> None:
+    for p in problems:
+        typer.echo(f"{prog}: error: {p}", err=True)
+    raise typer.Exit(2)
+
+
+def _version(value: bool):
+    if value:
+        from rfpt_jax.storage import package_version
+
+        typer.echo(f"rfpt-sweep {package_version()}")
+        raise typer.Exit()
+
+
+@app.command()
+def sweep(
+    config: Path = typer.Argument(..., help="YAML sweep config, e.g. configs/affine.yaml"),
+    out: Optional[Path] = typer.Option(None, "--out", "-o", help="result file (default: config's output, else sweeps/<name>.h5)"),
+    set_: List[str] = typer.Option([], "--set", help="override a config value, e.g. --set controller.A_c=0.3"),
+    devices: Optional[int] = typer.Option(None, help="number of CPU devices (default: config run.devices, else one per core)"),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="no progress bar"),
+    debug: bool = typer.Option(False, "--debug", help="show tracebacks"),
+    version: bool = typer.Option(False, "--version", callback=_version, is_eager=True, help="print the version"),
+):
+    """Sweep the grid of CONFIG and write regimes, Lyapunov exponents and attractors to HDF5."""
+    from rfpt_jax.config import ConfigError, load_config
+
+    try:
+        resolved = load_config(config, set_)
+    except ConfigError as e:
+        fail(e.problems)
+    from rfpt_jax.sweep import configure_cpu_devices
+
+    configure_cpu_devices(devices or resolved.cfg.run.devices)
+    from rfpt_jax.runner import default_output, sweep_to_file
+
+    path = out or default_output(resolved)
+    problem = _check_writable(path)
+    if problem:
+        fail([problem])
+    try:
+        summary = sweep_to_file(resolved, path, progress=None if quiet else _progress)
+    except KeyboardInterrupt:
+        typer.echo(f"rfpt-sweep: interrupted; partial results are in {path}", err=True)
+        raise typer.Exit(130)
+    except OSError as e:
+        if debug:
+            raise
+        fail([f"cannot write {path}: {e.strerror or e}"])
+    typer.echo(summary.text())
+
+
+def _check_writable(path: Path) -> Optional[str]:
+    parent = path.parent if str(path.parent) else Path(".")
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        return f"output directory {str(parent)!r} cannot be created: {e.strerror}"
+    if path.is_dir():
+        return f"output {str(path)!r} is a directory"
+    import os
+
+    if not os.access(parent, os.W_OK):
+        return f"output directory {str(parent)!r} is not writable"
+    return None
+
+
+def _progress(total: int, n_chunks: int):
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeRemainingColumn
+
+    console = Console(stderr=True)
+    if not console.is_terminal:
+        return None
+    bar = Progress("sweep", BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(), console=console, transient=True)
+    task = bar.add_task("sweep", total=total)
+    bar.start()
+
+    def tick(n: int):
+        bar.advance(task, n)
+        if bar.tasks[0].completed >= total:
+            bar.stop()
+
+    return tick
+
+
+def main():
+    app()
+
+
+if __name__ == "__main__":
+    main()

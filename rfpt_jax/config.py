@@ -1,0 +1,329 @@
+"""Sweep configuration: YAML -> validated, resolved :class:`SweepConfig`.
+
+Format (see README)::
+
+    plant: {name: affine, a: 1.0, b: 1.0, r_nom: 5.0, r0: -10.0}
+    controller: {variant: siso, sigmoid: rational, K_c: -6.0, B_c: 1.0, A_c: 0.2, Lam: 0.9}
+    run: {steps: 4000, tail: 1000}
+    grid:
+      A_c: {logspace: [-2, 1, 301]}     # or {linspace: [start, stop, n]} or a list of values
+      K_c: {linspace: [-20, -2, 19]}
+    output: sweeps/affine.h5
+
+Every problem is reported as a :class:`ConfigError` holding one line per problem
+(``field.path: message (line N)``); nothing else escapes :func:`load_config`.
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import json
+import math
+from pathlib import Path
+from typing import Any, Literal, Optional, Union
+
+import numpy as np
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+from rfpt_jax.iteration import CONTROLLER_PARAMS
+from rfpt_jax.maps import MAPS, NEEDS_K_S
+from rfpt_jax.plants import PLANTS
+from rfpt_jax.sigmoids import SIGMOIDS
+
+
+class ConfigError(ValueError):
+    """Invalid configuration; ``problems`` holds one human-readable line per problem."""
+
+    def __init__(self, problems: list[str]):
+        self.problems = list(problems)
+        super().__init__("; ".join(self.problems))
+
+
+def _strict(**kw):
+    return ConfigDict(extra="forbid", **kw)
+
+
+class ControllerConfig(BaseModel):
+    model_config = _strict()
+    variant: Literal[tuple(MAPS)] = "siso"  # type: ignore[valid-type]
+    sigmoid: Literal[tuple(SIGMOIDS)] = "rational"  # type: ignore[valid-type]
+    K_c: Optional[float] = None
+    B_c: Optional[float] = None
+    A_c: Optional[float] = None
+    K_s: Optional[float] = Field(None, gt=0)
+    eps: Optional[float] = Field(None, gt=0)
+    Lam: Optional[float] = None
+
+
+class RunConfig(BaseModel):
+    model_config = _strict()
+    steps: int = Field(4000, gt=0)
+    tail: int = Field(1000, gt=0)
+    store_tail: bool = False
+    chunk: int = Field(65536, gt=0, description="points per vmapped chunk")
+    bound: float = Field(1e12, gt=0, description="|r| above this counts as divergence")
+    dtype: Literal["float64", "float32"] = "float64"
+    devices: Optional[int] = Field(None, gt=0, description="CPU devices; default: one per core")
+
+    @model_validator(mode="after")
+    def _tail_le_steps(self):
+        if self.tail > self.steps:
+            raise ValueError(f"tail ({self.tail}) must be <= steps ({self.steps})")
+        return self
+
+
+class ClassifyConfig(BaseModel):
+    """Thresholds of :mod:`rfpt_jax.classify`; ``None`` picks the dtype default."""
+
+    model_config = _strict()
+    tol: Optional[float] = Field(None, gt=0)
+    sol_tol: Optional[float] = Field(None, gt=0)
+    lyap_tol: float = Field(0.01, ge=0)
+    max_period: int = Field(64, ge=1)
+
+
+DTYPE_TOLERANCES = {"float64": (1e-9, 1e-6), "float32": (1e-4, 1e-3)}
+
+
+class Range(BaseModel):
+    model_config = _strict()
+    linspace: Optional[tuple[float, float, int]] = None
+    logspace: Optional[tuple[float, float, int]] = None
+
+    @model_validator(mode="after")
+    def _one(self):
+        given = [k for k in ("linspace", "logspace") if getattr(self, k) is not None]
+        if len(given) != 1:
+            raise ValueError("a range is {linspace: [start, stop, n]} or {logspace: [log10 start, log10 stop, n]}")
+        a, b, n = getattr(self, given[0])
+        if n < 1:
+            raise ValueError(f"{given[0]}: n must be >= 1, got {n}")
+        if not (math.isfinite(a) and math.isfinite(b)):
+            raise ValueError(f"{given[0]}: start and stop must be finite")
+        return self
+
+    def values(self) -> np.ndarray:
+        if self.linspace is not None:
+            return np.linspace(*self.linspace[:2], self.linspace[2])
+        return np.logspace(*self.logspace[:2], self.logspace[2])
+
+
+GridValue = Union[Range, list[float]]
+
+
+class SweepConfig(BaseModel):
+    model_config = _strict()
+    name: str = "sweep"
+    plant: dict[str, Any]
+    controller: ControllerConfig = ControllerConfig()
+    run: RunConfig = RunConfig()
+    classify: ClassifyConfig = ClassifyConfig()
+    grid: dict[str, GridValue] = {}
+    output: Optional[str] = None
+
+    @field_validator("grid")
+    @classmethod
+    def _grid_values(cls, grid):
+        for name, v in grid.items():
+            if isinstance(v, list):
+                if len(v) == 0:
+                    raise ValueError(f"axis {name}: the list of values is empty")
+                if not all(math.isfinite(x) for x in v):
+                    raise ValueError(f"axis {name}: values must be finite")
+        return grid
+
+    def axes(self) -> dict[str, np.ndarray]:
+        """Grid axes in the order written; their cartesian product is the grid."""
+        return {k: (v.values() if isinstance(v, Range) else np.asarray(v, float)) for k, v in self.grid.items()}
+
+    def tolerances(self) -> tuple[float, float]:
+        tol, sol_tol = DTYPE_TOLERANCES[self.run.dtype]
+        return self.classify.tol or tol, self.classify.sol_tol or sol_tol
+
+    def resolved_dict(self) -> dict:
+        return json.loads(self.model_dump_json())
+
+    def to_yaml(self) -> str:
+        return yaml.safe_dump(self.resolved_dict(), sort_keys=False)
+
+    def hash(self) -> str:
+        text = json.dumps(self.resolved_dict(), sort_keys=True)
+        return hashlib.sha256(text.encode()).hexdigest()
+
+
+# ---------------------------------------------------------------------------------------------
+# YAML with line numbers
+
+
+def _line_map(text: str) -> dict[tuple, int]:
+    """Map each key path of the YAML document to its 1-based line."""
+    lines: dict[tuple, int] = {}
+
+    def walk(node, path):
+        lines.setdefault(path, node.start_mark.line + 1)
+        if isinstance(node, yaml.MappingNode):
+            for k, v in node.value:
+                key = (*path, k.value)
+                lines[key] = k.start_mark.line + 1
+                walk(v, key)
+        elif isinstance(node, yaml.SequenceNode):
+            for i, v in enumerate(node.value):
+                walk(v, (*path, i))
+
+    try:
+        root = yaml.compose(text)
+    except yaml.YAMLError:
+        return lines
+    if root is not None:
+        walk(root, ())
+    return lines
+
+
+def _line_for(lines, loc) -> str:
+    loc = tuple(loc)
+    while loc and loc not in lines:
+        loc = loc[:-1]
+    return f" (line {lines[loc]})" if loc in lines else ""
+
+
+def _fmt_loc(loc) -> str:
+    return ".".join(str(x) for x in loc) or "<config>"
+
+
+def _pydantic_problems(err: ValidationError, prefix: tuple, lines) -> list[str]:
+    out = []
+    for e in err.errors():
+        loc = prefix + tuple(x for x in e["loc"] if not (isinstance(x, str) and x in ("Range", "list[float]", "function-after[_one(), Range]")))
+        msg = e["msg"].removeprefix("Value error, ")
+        if e["type"] == "extra_forbidden":
+            msg = "unknown key"
+        if e["type"] == "literal_error" and "expected" in e.get("ctx", {}):
+            msg = f"got {e['input']!r}; allowed: {e['ctx']['expected']}"
+        elif "input" in e and e["type"] not in ("missing", "extra_forbidden") and not isinstance(e["input"], dict):
+            msg = f"{msg} (got {e['input']!r})"
+        out.append(f"{_fmt_loc(loc)}: {msg}{_line_for(lines, loc)}")
+    return out
+
+
+def set_override(raw: dict, assignment: str) -> None:
+    """Apply ``--set a.b.c=VALUE`` (VALUE parsed as YAML) to a raw config dict."""
+    if "=" not in assignment:
+        raise ConfigError([f"--set {assignment!r}: expected KEY=VALUE, e.g. controller.A_c=0.3"])
+    key, value = assignment.split("=", 1)
+    try:
+        parsed = yaml.safe_load(value)
+    except yaml.YAMLError as e:
+        raise ConfigError([f"--set {key}: value is not valid YAML ({e.problem})"]) from None
+    node = raw
+    parts = key.strip().split(".")
+    for part in parts[:-1]:
+        nxt = node.get(part) if isinstance(node, dict) else None
+        if nxt is None:
+            nxt = node[part] = {}
+        if not isinstance(nxt, dict):
+            raise ConfigError([f"--set {key}: {part} is not a section"])
+        node = nxt
+    node[parts[-1]] = parsed
+
+
+def parse_config(raw: Any, *, name: str = "sweep", text: str = "") -> "ResolvedConfig":
+    """Validate a raw config mapping and resolve defaults; raises :class:`ConfigError`."""
+    lines = _line_map(text) if text else {}
+    if not isinstance(raw, dict):
+        raise ConfigError([f"<config>: expected a mapping with plant, controller, run, grid (got {type(raw).__name__})"])
+    raw = copy.deepcopy(raw)
+    raw.setdefault("name", name)
+    problems: list[str] = []
+    try:
+        cfg = SweepConfig.model_validate(raw)
+    except ValidationError as e:
+        problems += _pydantic_problems(e, (), lines)
+        cfg = None
+
+    plant_raw = raw.get("plant")
+    plant_mod = plant_cfg = None
+    if not isinstance(plant_raw, dict):
+        if "plant" not in raw:
+            problems.append(f"plant: missing section; allowed plants: {', '.join(PLANTS)}")
+    elif plant_raw.get("name") not in PLANTS:
+        problems.append(
+            f"plant.name: got {plant_raw.get('name')!r}; allowed: {', '.join(PLANTS)}{_line_for(lines, ('plant', 'name'))}"
+        )
+    else:
+        plant_mod = PLANTS[plant_raw["name"]]
+        try:
+            plant_cfg = plant_mod.Config.model_validate(plant_raw)
+        except ValidationError as e:
+            problems += _pydantic_problems(e, ("plant",), lines)
+
+    if cfg is not None and plant_cfg is not None:
+        plant, plant_base = plant_mod.build(plant_cfg)
+        allowed = list(CONTROLLER_PARAMS) + list(plant.param_names)
+        for axis in cfg.grid:
+            if axis not in allowed:
+                problems.append(f"grid.{axis}: unknown grid axis; allowed: {', '.join(allowed)}{_line_for(lines, ('grid', axis))}")
+            elif axis in plant.param_names and isinstance(getattr(plant_cfg, axis, None), list):
+                problems.append(f"grid.{axis}: plant.{axis} is a vector; only scalar parameters can be grid axes")
+        ctrl = cfg.controller
+        needed = ["K_c", "B_c", "A_c", "Lam"]
+        if ctrl.variant in NEEDS_K_S:
+            needed.append("K_s")
+        if ctrl.sigmoid == "truncated":
+            needed.append("eps")
+        for k in needed:
+            if getattr(ctrl, k) is None and k not in cfg.grid:
+                why = {"K_s": f" for variant {ctrl.variant}", "eps": " for sigmoid truncated"}.get(k, "")
+                problems.append(f"controller.{k}: required{why} (set it here or make it a grid axis){_line_for(lines, ('controller',))}")
+    if problems:
+        raise ConfigError(problems)
+    base = {k: getattr(cfg.controller, k) for k in CONTROLLER_PARAMS}
+    base = {k: (1.0 if v is None else float(v)) for k, v in base.items()}
+    base.update(plant_base)
+    cfg = cfg.model_copy(update={"plant": plant_cfg.model_dump()})
+    return ResolvedConfig(cfg=cfg, plant=plant, base=base)
+
+
+class ResolvedConfig:
+    """A validated config together with the plant object and the base parameter values."""
+
+    def __init__(self, cfg: SweepConfig, plant, base: dict[str, float]):
+        self.cfg, self.plant, self.base = cfg, plant, base
+
+    def problem(self):
+        from rfpt_jax.iteration import MapIteration
+
+        c, r = self.cfg.controller, self.cfg.run
+        tol, sol_tol = self.cfg.tolerances()
+        return MapIteration(
+            plant=self.plant, variant=c.variant, sigmoid=c.sigmoid, steps=r.steps, tail=r.tail,
+            store_tail=r.store_tail, bound=r.bound, max_period=self.cfg.classify.max_period,
+            tol=tol, sol_tol=sol_tol, lyap_tol=self.cfg.classify.lyap_tol,
+        )
+
+
+def load_config(path: str | Path, overrides: list[str] = ()) -> ResolvedConfig:
+    """Read, override (``KEY=VALUE``), validate and resolve a YAML config file."""
+    path = Path(path)
+    if not path.exists():
+        raise ConfigError([f"config file {str(path)!r} does not exist"])
+    if path.is_dir():
+        raise ConfigError([f"config file {str(path)!r} is a directory"])
+    try:
+        text = path.read_text()
+    except (OSError, UnicodeDecodeError) as e:
+        raise ConfigError([f"config file {str(path)!r} cannot be read: {e}"]) from None
+    try:
+        raw = yaml.safe_load(text)
+    except yaml.YAMLError as e:
+        mark = getattr(e, "problem_mark", None)
+        where = f" (line {mark.line + 1})" if mark else ""
+        raise ConfigError([f"config file {str(path)!r} is not valid YAML: {getattr(e, 'problem', e)}{where}"]) from None
+    if raw is None:
+        raw = {}
+    for a in overrides:
+        if not isinstance(raw, dict):
+            break
+        set_override(raw, a)
+    return parse_config(raw, name=path.stem, text=text)

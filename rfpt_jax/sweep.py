@@ -1,0 +1,132 @@
+"""Sweep driver: flattened grid -> fixed-size chunks -> sharded ``jit(vmap(point))`` -> HDF5.
+
+The grid is the cartesian product of the axes (C order, first axis slowest). For each chunk the
+host builds the parameter arrays of ``chunk`` consecutive flat indices (the last chunk is
+padded by repeating the last point), puts them on the devices sharded along a 1-D mesh, and
+dispatches the compiled function; chunk ``i + 1`` is dispatched before chunk ``i`` is read back
+and written, so the devices do not wait for the file. Every chunk has the same shape, so one
+compilation serves the whole sweep and any later sweep of the same structure (new parameter
+*values* never recompile).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import os
+import time
+from typing import Callable, Iterable, Optional
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jax.sharding import Mesh, NamedSharding, PartitionSpec
+
+from rfpt_jax.storage import FieldSpec
+
+
+def configure_cpu_devices(n: Optional[int] = None) -> None:
+    """Ask for ``n`` JAX CPU devices (default: one per core). Must run before JAX is used."""
+    n = n or os.cpu_count() or 1
+    try:
+        jax.config.update("jax_num_cpu_devices", int(n))
+    except Exception:  # backend already initialised: keep what we have
+        pass
+
+
+@functools.lru_cache(maxsize=32)
+def compiled_point_fn(problem, n_devices: int) -> Callable:
+    """``jit(vmap(problem.point))`` with inputs and outputs sharded over the first devices."""
+    devices = np.array(jax.devices()[:n_devices])
+    mesh = Mesh(devices, ("batch",))
+    sharding = NamedSharding(mesh, PartitionSpec("batch"))
+    fn = jax.jit(jax.vmap(problem.point), in_shardings=(sharding,), out_shardings=sharding)
+    return fn, sharding
+
+
+def field_specs(problem, names: Iterable[str], dtype) -> dict[str, FieldSpec]:
+    """Shapes and dtypes of ``problem.point``'s outputs, found by abstract evaluation."""
+    params = {k: jax.ShapeDtypeStruct((), dtype) for k in names}
+    out = jax.eval_shape(problem.point, params)
+    dims = {"tail": ("tail_step", "r_dim"), "r_final": ("r_dim",)}
+    return {
+        k: FieldSpec(str(v.dtype), tuple(v.shape), dims.get(k, tuple(f"{k}_dim{i}" for i in range(v.ndim)))[: v.ndim])
+        for k, v in out.items()
+    }
+
+
+class Grid:
+    """Cartesian product of named axes over a base parameter set."""
+
+    def __init__(self, axes: dict[str, np.ndarray], base: dict[str, float]):
+        self.axes = {k: np.asarray(v, np.float64) for k, v in axes.items()}
+        self.base = dict(base)
+        self.shape = tuple(len(v) for v in self.axes.values())
+        self.size = int(np.prod(self.shape, dtype=np.int64)) if self.shape else 1
+
+    def params(self, start: int, n: int, dtype) -> dict[str, np.ndarray]:
+        """Parameter arrays of flat points ``start .. start+n-1`` (clipped to the last point)."""
+        flat = np.minimum(np.arange(start, start + n, dtype=np.int64), self.size - 1)
+        idx = np.unravel_index(flat, self.shape) if self.shape else ()
+        out = {k: np.full(n, v, dtype) for k, v in self.base.items()}
+        for (name, values), i in zip(self.axes.items(), idx):
+            out[name] = values[i].astype(dtype)
+        return out
+
+
+def chunk_layout(size: int, chunk: int, n_devices: int) -> tuple[int, int]:
+    """Chunk size (a multiple of the device count, no larger than needed) and chunk count."""
+    chunk = min(chunk, size)
+    chunk = int(math.ceil(chunk / n_devices) * n_devices)
+    return chunk, int(math.ceil(size / chunk))
+
+
+def run_chunks(problem, grid: Grid, *, chunk: int, dtype, n_devices: int,
+               on_chunk: Callable[[int, int, int, dict], None], todo: Optional[Iterable[int]] = None,
+               progress: Optional[Callable[[int], None]] = None):
+    """Compute every chunk in ``todo`` (default: all) and hand each result to ``on_chunk``.
+
+    ``on_chunk(i, start, stop, results)`` receives NumPy arrays trimmed to the real points.
+    Returns the (possibly adjusted) chunk size.
+    """
+    chunk, n_chunks = chunk_layout(grid.size, chunk, n_devices)
+    fn, sharding = compiled_point_fn(problem, n_devices)
+    todo = list(range(n_chunks)) if todo is None else list(todo)
+
+    def launch(i):
+        host = grid.params(i * chunk, chunk, dtype)
+        return fn(jax.device_put(host, sharding))
+
+    pending = None
+    for i in todo:
+        future = (i, launch(i))
+        if pending is not None:
+            _deliver(pending, chunk, grid.size, on_chunk, progress)
+        pending = future
+    if pending is not None:
+        _deliver(pending, chunk, grid.size, on_chunk, progress)
+    return chunk
+
+
+def _deliver(pending, chunk, size, on_chunk, progress):
+    i, out = pending
+    start, stop = i * chunk, min((i + 1) * chunk, size)
+    results = {k: np.asarray(v)[: stop - start] for k, v in out.items()}
+    on_chunk(i, start, stop, results)
+    if progress is not None:
+        progress(stop - start)
+
+
+def sweep_to_arrays(problem, grid: Grid, *, chunk: int = 65536, dtype=np.float64,
+                    n_devices: Optional[int] = None) -> dict[str, np.ndarray]:
+    """Run a sweep in memory and return grid-shaped arrays (for notebooks and tests)."""
+    n_devices = n_devices or len(jax.devices())
+    specs = field_specs(problem, grid.base, dtype)
+    out = {k: np.empty((grid.size, *s.trailing), s.dtype) for k, s in specs.items()}
+
+    def store(i, start, stop, res):
+        for k, v in res.items():
+            out[k][start:stop] = v
+
+    run_chunks(problem, grid, chunk=chunk, dtype=dtype, n_devices=n_devices, on_chunk=store)
+    return {k: v.reshape(grid.shape + specs[k].trailing) for k, v in out.items()}

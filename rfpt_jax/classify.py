@@ -7,14 +7,19 @@ Rules, applied in this order to the diagnostics of one grid point (all computed 
                  was frozen at that step (``diverged_at``).
 converged        ``period == 1``, i.e. ``max_n |r_n - r_{n-1}|_inf <= tol * (1 + max_n |r_n|_inf)``.
 0 ``monotone``   converged, ``|h|_inf <= sol_tol * (1 + |r_des|_inf)`` at the final point (the
-                 solution ``f(r*) = r_des``), and the final approach did not alternate;
+                 solution ``f(r*) = r_des``), stable (largest Lyapunov exponent ``<= lyap_tol``),
+                 and the final approach did not alternate;
 1 ``precursor``  the same, but the final approach alternated (see below);
 5 ``spurious``   converged to a fixed point that is not the solution (e.g. ``-K_c`` of (2.1), the
-                 flat points near ``+/-K_s`` of the bounded maps, the extra zeros of ``additive``);
+                 flat points near ``+/-K_s`` of the bounded maps, the extra zeros of ``additive``),
+                 stable or not: with the truncated sigmoid a saturated step lands *exactly* on the
+                 repulsive ``-K_c`` and stays there in floating point;
 2 ``periodic``   bounded, not convergent, and either a period ``2 <= p <= max_period`` was found
                  (``max_n |r_n - r_{n-p}| <= tol * (1 + max |r|)``) or the largest Lyapunov
                  exponent is ``<= lyap_tol`` (quasi-periodic or very slow motion);
-3 ``chaotic``    bounded, no period found, and largest Lyapunov exponent ``> lyap_tol``.
+3 ``chaotic``    bounded, no period >= 2 found, and largest Lyapunov exponent ``> lyap_tol``. This
+                 includes an orbit that landed exactly on the solution while it is repulsive (possible
+                 when a sigmoid's float value saturates to exactly +/-1): any perturbation leaves it.
 
 Alternation: for every pair of consecutive differences ``d_n = r_{n+1} - r_n`` whose sizes both
 exceed ``sqrt(machine eps) * (1 + |r|)`` (below that the differences are rounding noise), the
@@ -46,14 +51,17 @@ CODES_JSON = json.dumps({str(k): v for k, v in REGIME_NAMES.items()})
 
 def classify(diverged, period, at_solution, alternating, lyapunov, lyap_tol):
     """Regime code (int8) from per-point diagnostics; works elementwise under ``vmap``."""
-    converged = period == 1
-    conv_code = jnp.where(
-        at_solution,
-        jnp.where(alternating, Regime.PRECURSOR, Regime.MONOTONE),
-        Regime.SPURIOUS,
+    stable = lyapunov <= lyap_tol
+    converged_to_solution = (period == 1) & at_solution & stable
+    spurious = (period == 1) & ~at_solution
+    bounded_code = jnp.where((period >= 2) | (stable & (period == 0)), Regime.PERIODIC, Regime.CHAOTIC)
+    code = jnp.where(
+        diverged,
+        Regime.DIVERGENT,
+        jnp.where(
+            converged_to_solution,
+            jnp.where(alternating, Regime.PRECURSOR, Regime.MONOTONE),
+            jnp.where(spurious, Regime.SPURIOUS, bounded_code),
+        ),
     )
-    bounded_code = jnp.where(
-        (period >= 2) | (lyapunov <= lyap_tol), Regime.PERIODIC, Regime.CHAOTIC
-    )
-    code = jnp.where(diverged, Regime.DIVERGENT, jnp.where(converged, conv_code, bounded_code))
     return code.astype(jnp.int8)

@@ -21,11 +21,20 @@ import hashlib
 import json
 import math
 from pathlib import Path
-from typing import Any, Literal, Optional, Union
+from typing import Annotated, Any, Literal, Optional, Union
 
 import numpy as np
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Discriminator,
+    Field,
+    Tag,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
 
 from rfpt_jax.iteration import CONTROLLER_PARAMS
 from rfpt_jax.maps import MAPS, NEEDS_K_S
@@ -110,7 +119,10 @@ class Range(BaseModel):
         return np.logspace(*self.logspace[:2], self.logspace[2])
 
 
-GridValue = Union[Range, list[float]]
+GridValue = Annotated[
+    Union[Annotated[Range, Tag("range")], Annotated[list[float], Tag("values")]],
+    Discriminator(lambda v: "values" if isinstance(v, list) else "range"),
+]
 
 
 class SweepConfig(BaseModel):
@@ -192,18 +204,32 @@ def _fmt_loc(loc) -> str:
     return ".".join(str(x) for x in loc) or "<config>"
 
 
+_UNION_TAGS = {"range", "values", "float", "int", "list[float]", "list[list[float]]"}
+
+
 def _pydantic_problems(err: ValidationError, prefix: tuple, lines) -> list[str]:
-    out = []
+    """One line per problem location: ``path: message (got value) (line N)``."""
+    out, seen = [], set()
     for e in err.errors():
-        loc = prefix + tuple(x for x in e["loc"] if not (isinstance(x, str) and x in ("Range", "list[float]", "function-after[_one(), Range]")))
+        loc = prefix + tuple(x for x in e["loc"] if x not in _UNION_TAGS)
         msg = e["msg"].removeprefix("Value error, ")
+        got = e.get("input")
+        for kind in ("linspace", "logspace"):
+            if kind in loc:  # a malformed range: report the range, not its element
+                loc = loc[: loc.index(kind) + 1]
+                msg = f"expected [start, stop, n] with numbers and an integer n"
+                got = None
         if e["type"] == "extra_forbidden":
-            msg = "unknown key"
-        if e["type"] == "literal_error" and "expected" in e.get("ctx", {}):
-            msg = f"got {e['input']!r}; allowed: {e['ctx']['expected']}"
-        elif "input" in e and e["type"] not in ("missing", "extra_forbidden") and not isinstance(e["input"], dict):
-            msg = f"{msg} (got {e['input']!r})"
-        out.append(f"{_fmt_loc(loc)}: {msg}{_line_for(lines, loc)}")
+            msg, got = "unknown key", None
+        elif e["type"] == "literal_error":
+            msg, got = f"got {got!r}; allowed: {e['ctx']['expected']}", None
+        elif e["type"] == "missing":
+            got = None
+        if loc in seen:
+            continue
+        seen.add(loc)
+        shown = f" (got {got!r})" if got is not None and not isinstance(got, dict) else ""
+        out.append(f"{_fmt_loc(loc)}: {msg}{shown}{_line_for(lines, loc)}")
     return out
 
 

@@ -39,10 +39,10 @@ def flat_range_slices(start: int, stop: int, shape: tuple[int, ...]):
         return
     inner = int(np.prod(shape[1:], dtype=np.int64))
     first, last = start // inner, (stop - 1) // inner
-    if first == last or inner == 1:
-        if inner == 1:
-            yield (slice(start, stop),), 0, (stop - start,)
-            return
+    if inner == 1:
+        yield (slice(start, stop), *(slice(None),) * (len(shape) - 1)), 0, (stop - start, *shape[1:])
+        return
+    if first == last:
         for idx, off, blk in flat_range_slices(start - first * inner, stop - first * inner, shape[1:]):
             yield (slice(first, first + 1), *idx), off, (1, *blk)
         return

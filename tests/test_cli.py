@@ -1,0 +1,95 @@
+"""The ``rfpt-sweep`` command line: a real smoke sweep and every bad-input case."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import h5py
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+TINY = """\
+plant: {name: affine, a: 1.0, b: 1.0, r_nom: 5.0, r0: -10.0}
+controller: {variant: siso, sigmoid: rational, K_c: -6.0, B_c: 1.0, A_c: 0.2, Lam: 0.9}
+run: {steps: 400, tail: 100}
+grid:
+  A_c: {logspace: [-2, 1, 13]}
+  K_c: {linspace: [-20, -2, 4]}
+"""
+
+
+def cli(*args, cwd):
+    return subprocess.run([sys.executable, "-m", "rfpt_jax.cli", *map(str, args)], cwd=cwd,
+                          capture_output=True, text=True, timeout=300)
+
+
+def test_smoke_sweep_through_cli(tmp_path):
+    cfg = tmp_path / "tiny.yaml"
+    cfg.write_text(TINY)
+    p = cli(cfg, "--set", "controller.Lam=0.8", "--set", "run.chunk=16", cwd=tmp_path)
+    assert p.returncode == 0, p.stderr
+    out = tmp_path / "sweeps" / "tiny.h5"  # default: sweeps/<config name>.h5
+    assert "52 points" in p.stdout and "monotone" in p.stdout and "points/s" in p.stdout
+    with h5py.File(out) as f:
+        assert f["regime"].shape == (13, 4)
+        assert "Lam: 0.8" in f.attrs["config"]
+        assert bool(f.attrs["complete"])
+
+
+def test_out_option_and_config_output(tmp_path):
+    cfg = tmp_path / "tiny.yaml"
+    cfg.write_text(TINY + "output: results/x.h5\n")
+    assert cli(cfg, cwd=tmp_path).returncode == 0
+    assert (tmp_path / "results" / "x.h5").exists()
+    assert cli(cfg, "--out", "y.h5", cwd=tmp_path).returncode == 0
+    assert (tmp_path / "y.h5").exists()
+
+
+def test_shipped_configs_validate():
+    from rfpt_jax.config import load_config
+
+    for path in sorted((REPO / "configs").glob("*.yaml")):
+        load_config(path)
+
+
+BAD = [
+    ("missing", None, ["does not exist"]),
+    ("badyaml", "plant: {name: affine\ncontroller: [", ["not valid YAML"]),
+    ("plant", TINY.replace("name: affine", "name: tora2"), ["plant.name", "allowed: affine"]),
+    ("variant", TINY.replace("variant: siso", "variant: sisoo"), ["controller.variant", "'siso'", "line 2"]),
+    ("sigmoid", TINY.replace("sigmoid: rational", "sigmoid: logistic"), ["controller.sigmoid", "'tanh'"]),
+    ("axis", TINY.replace("K_c: {linspace", "K_x: {linspace"), ["grid.K_x", "unknown grid axis", "allowed: K_c"]),
+    ("steps", TINY.replace("steps: 400", "steps: 0"), ["run.steps", "greater than 0"]),
+    ("tail", TINY.replace("tail: 100", "tail: 500"), ["run", "tail (500) must be <= steps (400)"]),
+    ("range", TINY.replace("{logspace: [-2, 1, 13]}", "{logspace: [-2, 1]}"), ["grid.A_c"]),
+    ("range_n", TINY.replace("{logspace: [-2, 1, 13]}", "{linspace: [-2, 1, 0]}"), ["grid.A_c", "n must be >= 1"]),
+    ("typo", TINY.replace("steps: 400", "stepz: 400"), ["run.stepz", "unknown key"]),
+    ("required", TINY.replace("K_c: -6.0, ", "").replace("  K_c: {linspace: [-20, -2, 4]}\n", ""), ["controller.K_c", "required"]),
+]
+
+
+@pytest.mark.parametrize("case,text,expect", BAD, ids=[b[0] for b in BAD])
+def test_bad_input_one_line_exit_2_no_file(tmp_path, case, text, expect):
+    cfg = tmp_path / "bad.yaml"
+    if text is not None:
+        cfg.write_text(text)
+    p = cli(cfg, "--out", "res.h5", cwd=tmp_path)
+    assert p.returncode == 2, (p.stdout, p.stderr)
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1, p.stderr
+    assert "Traceback" not in p.stderr
+    for e in expect:
+        assert e in lines[0], lines[0]
+    assert not (tmp_path / "res.h5").exists()
+
+
+def test_bad_set_override(tmp_path):
+    cfg = tmp_path / "tiny.yaml"
+    cfg.write_text(TINY)
+    p = cli(cfg, "--set", "controller.A_c", cwd=tmp_path)
+    assert p.returncode == 2 and "KEY=VALUE" in p.stderr
+
+
+def test_version():
+    p = cli("--version", cwd=REPO)
+    assert p.returncode == 0 and p.stdout.startswith("rfpt-sweep ")

@@ -1,0 +1,81 @@
+"""Sweep engine: vmap equals a loop, NumPy reference, float32 agreement, no recompilation."""
+
+import jax
+import numpy as np
+
+from rfpt_jax.classify import Regime
+from rfpt_jax.config import parse_config
+from rfpt_jax.sweep import Grid, compiled_point_fn, sweep_to_arrays
+from tests.helpers import THESIS_41, deep_update, sweep
+
+GRID = {"A_c": {"logspace": [-2, 0.5, 23]}, "K_c": [-12.0, -8.0, -6.0]}
+
+
+def test_vmap_equals_python_loop():
+    raw = deep_update(THESIS_41, {"grid": GRID, "run": {"chunk": 16}})
+    resolved, res = sweep(raw)
+    problem = resolved.problem()
+    point = jax.jit(problem.point)
+    A = np.logspace(-2, 0.5, 23)
+    for i in range(0, 23, 3):
+        for j, K in enumerate([-12.0, -8.0, -6.0]):
+            p = dict(resolved.base, A_c=A[i], K_c=K)
+            one = point(p)
+            assert int(one["regime"]) == res["regime"][i, j]
+            if res["regime"][i, j] != Regime.CHAOTIC:  # chaotic orbits separate at the last bit
+                np.testing.assert_allclose(float(one["r_final"]), res["r_final"][i, j], rtol=1e-12)
+                np.testing.assert_allclose(float(one["lyapunov"]), res["lyapunov"][i, j], rtol=1e-9)
+
+
+def numpy_siso_reference(A, K, steps, r0=-10.0, a=1.0, b=1.0, r_nom=5.0, Lam=0.9, B=1.0):
+    r = np.full(np.shape(A), r0, float)
+    out = []
+    for _ in range(steps):
+        f = a * r + b
+        h = f - (r_nom + Lam * (r_nom - f))
+        x = A * h
+        r = (r + K) * (1 + B * x / (1 + np.abs(x))) - K
+        out.append(r.copy())
+    return np.array(out)
+
+
+def test_agrees_with_plain_numpy_iteration():
+    """The stored tail equals a plain NumPy implementation of (2.1) on converging and periodic points."""
+    A = np.array([0.05, 0.2, 0.4, 0.6])
+    raw = deep_update(THESIS_41, {"run": {"steps": 300, "tail": 300, "store_tail": True}, "grid": {"A_c": A.tolist()}})
+    _, res = sweep(raw)
+    ref = numpy_siso_reference(A, -6.0, 300)
+    np.testing.assert_allclose(res["tail"][..., 0], ref.T.astype(np.float32), rtol=1e-6, atol=1e-6)
+
+
+def test_float32_agrees_with_float64_on_convergent_points():
+    raw = deep_update(THESIS_41, {"grid": GRID})
+    _, r64 = sweep(raw)
+    _, r32 = sweep(deep_update(raw, {"run": {"dtype": "float32"}}), dtype=np.float32)
+    A, K = np.meshgrid(np.logspace(-2, 0.5, 23), [-12.0, -8.0, -6.0], indexing="ij")
+    g = 1 + (4 + K) * A * 1.9  # G'(r*): stay away from the deadbeat point g = 0
+    conv = np.isin(r64["regime"], [Regime.MONOTONE, Regime.PRECURSOR]) & (np.abs(g) > 0.05)
+    assert conv.sum() > 20
+    np.testing.assert_array_equal(r32["regime"][conv], r64["regime"][conv])
+    np.testing.assert_allclose(r32["r_final"][conv], r64["r_final"][conv], rtol=1e-5)
+    assert r32["r_final"].dtype == np.float32
+
+
+def test_new_parameter_values_do_not_recompile():
+    resolved = parse_config(deep_update(THESIS_41, {"grid": GRID, "run": {"chunk": 32}}))
+    problem = resolved.problem()
+    fn, _ = compiled_point_fn(problem, len(jax.devices()))
+    before = fn._cache_size()
+    sweep_to_arrays(problem, Grid(resolved.cfg.axes(), resolved.base), chunk=32)
+    after_first = fn._cache_size()
+    other = Grid({"A_c": np.linspace(0.1, 0.3, 40), "Lam": [0.5, 0.9]}, dict(resolved.base, K_c=-9.0))
+    sweep_to_arrays(problem, other, chunk=32)
+    assert fn._cache_size() == after_first <= before + 1
+
+
+def test_chunking_does_not_change_results():
+    raw = deep_update(THESIS_41, {"grid": GRID})
+    _, a = sweep(deep_update(raw, {"run": {"chunk": 7}}))
+    _, b = sweep(deep_update(raw, {"run": {"chunk": 4096}}))
+    for k in a:
+        np.testing.assert_array_equal(a[k], b[k])

@@ -21,11 +21,12 @@ converged        ``period == 1``, i.e. ``max_n |r_n - r_{n-1}|_inf <= tol * (1 +
                  includes an orbit that landed exactly on the solution while it is repulsive (possible
                  when a sigmoid's float value saturates to exactly +/-1): any perturbation leaves it.
 
-Alternation: for every pair of consecutive differences ``d_n = r_{n+1} - r_n`` whose sizes both
-exceed ``sqrt(machine eps) * (1 + |r|)`` (below that the differences are rounding noise), the
-score ``a <- a/2 + sign(d_n . d_{n-1})`` is updated over the whole run; the approach alternates
-when the final score is negative. In 1-D this is the sign of ``G'(r*)``; for vector ``r`` it is the
-precursor observer ``F_n`` of (4.5) applied to ``r``.
+Alternation: over the tail, the renormalised tangent vector ``v`` of the Lyapunov computation
+reverses direction (``v_{n+1} . v_n < 0``) on more than half of the steps. At a stable fixed point
+the tangent aligns with the slowest-decaying mode of the Jacobian, so this says whether the final
+approach oscillates: in 1-D it is the sign of ``G'(r*)``; for vector ``r`` it is the precursor
+observer ``F_n = (r_n - r_{n-1}) . (r_{n-1} - r_{n-2})`` of (4.5) applied to the asymptotic
+approach, free of the rounding noise that the differences themselves carry once converged.
 """
 
 from __future__ import annotations

@@ -77,7 +77,7 @@ class MapIteration:
         c = orbit.final
         h, r_des = self.response_error(c.x, params)
         at_solution = jnp.max(jnp.abs(h)) <= self.sol_tol * (1.0 + jnp.max(jnp.abs(r_des)))
-        regime = classify(c.frozen, orbit.period, at_solution, c.alt < 0, orbit.lyapunov, self.lyap_tol)
+        regime = classify(c.frozen, orbit.period, at_solution, orbit.alternating, orbit.lyapunov, self.lyap_tol)
         out = {
             "regime": regime,
             "lyapunov": orbit.lyapunov,

@@ -5,7 +5,11 @@ other map (tests use the logistic map). One call is three ``lax.scan`` phases: t
 (no outputs, no tangent), the tail without recording, and the recorded part of the tail (the
 last ``window`` iterates, or the whole tail when ``store_tail``). Over the tail a tangent vector
 is propagated with ``jax.jvp`` and renormalised every step: the largest Lyapunov exponent is the
-mean of ``log |J v|`` (natural log per iteration). A point whose ``|x|`` exceeds ``bound`` or
+mean of ``log |J v|`` (natural log per iteration), and the fraction of steps at which the
+tangent reverses direction (``v_{n+1} . v_n < 0``) tells whether the motion alternates: at a
+stable fixed point this is the sign of the dominant eigenvalue of the Jacobian (``G'(r*) < 0`` in
+1-D), i.e. whether the final approach oscillates. Nothing but the map and the divergence check
+runs during the transient. A point whose ``|x|`` exceeds ``bound`` or
 becomes non-finite is frozen from then on (masked), so nothing downstream sees NaN.
 """
 
@@ -19,13 +23,12 @@ import jax.numpy as jnp
 
 class Carry(NamedTuple):
     x: jax.Array  # current state, (d,)
-    d_prev: jax.Array  # last difference x_n - x_{n-1}, (d,)
-    alt: jax.Array  # alternation score (see rfpt_jax.classify)
     frozen: jax.Array  # bool: exceeded the bound or became non-finite
     diverged_at: jax.Array  # step of divergence, -1 if none
     n: jax.Array  # step counter
     v: jax.Array  # unit tangent vector, (d,)
     log_growth: jax.Array  # sum of log |J v| over the tail
+    flips: jax.Array  # tail steps at which the tangent reversed direction (v_{n+1} . v_n < 0)
 
 
 class Orbit(NamedTuple):
@@ -37,6 +40,26 @@ class Orbit(NamedTuple):
     lyapunov: jax.Array  # largest exponent over the tail; NaN if diverged
     period: jax.Array  # smallest p <= max_period with |x_n - x_{n-p}| <= tol*scale; 1 = fixed point; 0 none
     step_error: jax.Array  # max_n |x_n - x_{n-1}|_inf over the window
+    alternating: jax.Array  # bool: the tangent reversed direction on more than half of the tail steps
+
+
+# Reductions over a length-1 axis break XLA's loop fusion on CPU (2x slower scan bodies for
+# scalar r), so the 1-D case uses elementwise forms.
+def inf_norm(a):
+    """``max |a|`` over the last axis."""
+    return jnp.abs(a[..., 0]) if a.shape[-1] == 1 else jnp.max(jnp.abs(a), axis=-1)
+
+
+def _all_finite(a):
+    return jnp.isfinite(a[0]) if a.shape[-1] == 1 else jnp.all(jnp.isfinite(a))
+
+
+def _norm(a):
+    return jnp.abs(a[0]) if a.shape[-1] == 1 else jnp.linalg.norm(a)
+
+
+def _dot(a, b):
+    return a[0] * b[0] if a.shape[-1] == 1 else jnp.vdot(a, b)
 
 
 def _advance(step, c: Carry, tangent: bool, bound: float) -> Carry:
@@ -44,29 +67,24 @@ def _advance(step, c: Carry, tangent: bool, bound: float) -> Carry:
         x_new, v_new = jax.jvp(step, (c.x,), (c.v,))
     else:
         x_new, v_new = step(c.x), c.v
-    bad = ~jnp.all(jnp.isfinite(x_new)) | (jnp.max(jnp.abs(x_new)) > bound)
+    bad = ~_all_finite(x_new) | (inf_norm(x_new) > bound)
     frozen = c.frozen | bad
-    diverged_at = jnp.where(bad & ~c.frozen, c.n + 1, c.diverged_at)
-    d = x_new - c.x
-    floor = jnp.sqrt(jnp.finfo(c.x.dtype).eps) * (1.0 + jnp.max(jnp.abs(c.x)))
-    significant = (jnp.max(jnp.abs(d)) > floor) & (jnp.max(jnp.abs(c.d_prev)) > floor) & ~frozen
-    alt = jnp.where(significant, 0.5 * c.alt + jnp.sign(jnp.vdot(d, c.d_prev)), c.alt)
-    log_growth, v = c.log_growth, c.v
+    log_growth, v, flips = c.log_growth, c.v, c.flips
     if tangent:
-        norm = jnp.linalg.norm(v_new)
+        norm = _norm(v_new)
         ok = (norm > 0) & jnp.isfinite(norm) & ~frozen
         tiny = jnp.finfo(c.x.dtype).tiny
         log_growth = jnp.where(ok, log_growth + jnp.log(jnp.maximum(norm, tiny)), log_growth)
+        flips = flips + (ok & (_dot(v_new, c.v) < 0)).astype(flips.dtype)
         v = jnp.where(ok, v_new / jnp.where(ok, norm, 1.0), v)
     return Carry(
         x=jnp.where(frozen, c.x, x_new),
-        d_prev=jnp.where(frozen, c.d_prev, d),
-        alt=alt,
         frozen=frozen,
-        diverged_at=diverged_at,
+        diverged_at=jnp.where(bad & ~c.frozen, c.n + 1, c.diverged_at),
         n=c.n + 1,
         v=v,
         log_growth=log_growth,
+        flips=flips,
     )
 
 
@@ -86,36 +104,51 @@ def initial_carry(x0) -> Carry:
     finite = jnp.all(jnp.isfinite(x0))
     return Carry(
         x=x0,
-        d_prev=jnp.zeros_like(x0),
-        alt=jnp.zeros((), x0.dtype),
         frozen=~finite,
         diverged_at=jnp.where(finite, -1, 0).astype(jnp.int32),
         n=jnp.zeros((), jnp.int32),
         v=jnp.full((dim,), 1.0 / jnp.sqrt(dim), x0.dtype),
         log_growth=jnp.zeros((), x0.dtype),
+        flips=jnp.zeros((), jnp.int32),
     )
 
 
-def period_errors(window, max_period: int):
-    """``err[p-1] = max_n |x_n - x_{n-p}|_inf`` over the last ``len(window) - max_p`` iterates."""
+def detect_period(window, max_period: int, tol: float, samples: int = 8):
+    """Smallest period ``p <= max_period`` of the recorded window (0 if none) and the step error.
+
+    ``p`` is a period when ``|x_{N-q} - x_{N-q-p}|_inf <= tol * (1 + max |x|)`` for the last
+    ``samples`` iterates ``q = 0 .. samples-1`` (so a period-1 hit means the last ``samples``
+    steps did not move). Eight consecutive matches at ``tol = 1e-9`` do not happen by chance on a
+    chaotic orbit. Static slices only (no per-point gathers), ``O(samples * max_period)`` per
+    point. The step error is ``max_n |x_n - x_{n-1}|_inf`` over the window.
+    """
     w = window.shape[0]
-    max_p = max(1, min(max_period, w // 2))
-    ref = window[max_p:]
-    return jnp.stack([jnp.max(jnp.abs(ref - window[max_p - p : w - p])) for p in range(1, max_p + 1)])
+    max_p = max(1, min(max_period, w - samples))
+    samples = min(samples, w - max_p)
+    limit = tol * (1.0 + jnp.max(jnp.abs(window)))
+    err = jnp.zeros((max_p,), window.dtype)
+    for q in range(samples):
+        last = w - 1 - q
+        lagged = window[last - max_p : last][::-1]  # x_{N-q-1}, ..., x_{N-q-max_p}
+        err = jnp.maximum(err, inf_norm(lagged - window[last]))
+    hits = err <= limit
+    period = jnp.where(jnp.any(hits), jnp.argmax(hits) + 1, 0).astype(jnp.int32)
+    step_error = jnp.max(inf_norm(jnp.diff(window, axis=0)))
+    return period, step_error
 
 
 def rollout(step: Callable, x0, *, steps: int, tail: int, max_period: int = 64, tol: float = 1e-9,
             bound: float = 1e12, store_tail: bool = False) -> Orbit:
     """Iterate ``step`` ``steps`` times from ``x0`` (shape ``(d,)``) and diagnose the tail."""
-    window = min(tail, 2 * max_period)
+    window = min(tail, max_period + 8)
     recorded = tail if store_tail else window
     c = initial_carry(x0)
     c, _ = _roll(step, c, steps - tail, False, False, bound)
     c, _ = _roll(step, c, tail - recorded, True, False, bound)
     c, xs = _roll(step, c, recorded, True, True, bound)
     win = xs[-window:]
-    errs = period_errors(win, max_period)
-    hits = errs <= tol * (1.0 + jnp.max(jnp.abs(win)))
-    period = jnp.where(jnp.any(hits) & ~c.frozen, jnp.argmax(hits) + 1, 0).astype(jnp.int32)
+    period, step_error = detect_period(win, max_period, tol)
+    period = jnp.where(c.frozen, 0, period)
     lyapunov = jnp.where(c.frozen, jnp.nan, c.log_growth / tail)
-    return Orbit(c, win, xs if store_tail else None, lyapunov, period, errs[0])
+    alternating = 2 * c.flips > tail
+    return Orbit(c, win, xs if store_tail else None, lyapunov, period, step_error, alternating)

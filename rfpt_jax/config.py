@@ -75,6 +75,7 @@ class RunConfig(BaseModel):
     bound: float = Field(1e12, gt=0, description="|r| above this counts as divergence")
     dtype: Literal["float64", "float32"] = "float64"
     devices: Optional[int] = Field(None, gt=0, description="CPU devices; default: one per core")
+    early_exit: bool = Field(True, description="stop a chunk's transient once every point is settled")
 
     @model_validator(mode="after")
     def _tail_le_steps(self):
@@ -326,6 +327,7 @@ class ResolvedConfig:
             plant=self.plant, variant=c.variant, sigmoid=c.sigmoid, steps=r.steps, tail=r.tail,
             store_tail=r.store_tail, bound=r.bound, max_period=self.cfg.classify.max_period,
             tol=tol, sol_tol=sol_tol, lyap_tol=self.cfg.classify.lyap_tol,
+            early_exit=64 if r.early_exit else 0,
         )
 
 

@@ -46,6 +46,7 @@ class MapIteration:
     tol: float = 1e-9
     sol_tol: float = 1e-6
     lyap_tol: float = 0.01
+    early_exit: int = 64
 
     def response_error(self, r, params):
         """``h = f(r) - r_des`` and ``r_des`` at input ``r``."""
@@ -72,7 +73,7 @@ class MapIteration:
         r0 = self.plant.initial(params, jnp.zeros((), dtype))
         orbit = rollout(
             self.map_fn(params), r0, steps=self.steps, tail=self.tail, max_period=self.max_period,
-            tol=self.tol, bound=self.bound, store_tail=self.store_tail,
+            tol=self.tol, bound=self.bound, store_tail=self.store_tail, early_exit=self.early_exit,
         )
         c = orbit.final
         h, r_des = self.response_error(c.x, params)

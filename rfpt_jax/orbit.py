@@ -99,6 +99,36 @@ def _roll(step, c: Carry, length: int, tangent: bool, record: bool, bound: float
     return jax.lax.scan(body, c, None, length=length)
 
 
+def _transient(step, c: Carry, length: int, bound: float, block: int):
+    """Roll ``length`` steps without tangent; stop early once the orbit can no longer change.
+
+    After every ``block`` steps (``block`` even) the point is *settled* when it is frozen or sits
+    exactly (bitwise) on a floating-point fixed point or 2-cycle of ``step``. Skipping an even
+    number of steps then leaves the state bit-identical, so early exit never changes a result.
+    Under ``vmap`` the loop runs until every point of the batch is settled, so chunks of
+    converged or divergent points stop early while chunks with chaotic points run to the end.
+    """
+    if block <= 0 or length < block:
+        return _roll(step, c, length, False, False, bound)[0]
+    c, _ = _roll(step, c, length % block, False, False, bound)
+
+    def settled(c):
+        x2 = step(step(c.x))
+        return c.frozen | jnp.all(x2 == c.x)
+
+    def body(state):
+        i, c, _ = state
+        c, _ = _roll(step, c, block, False, False, bound)
+        return i + 1, c, settled(c)
+
+    def cond(state):
+        i, _, done = state
+        return (i < length // block) & ~done
+
+    _, c, _ = jax.lax.while_loop(cond, body, (jnp.zeros((), jnp.int32), c, settled(c)))
+    return c
+
+
 def initial_carry(x0) -> Carry:
     dim = x0.shape[0]
     finite = jnp.all(jnp.isfinite(x0))
@@ -138,12 +168,18 @@ def detect_period(window, max_period: int, tol: float, samples: int = 8):
 
 
 def rollout(step: Callable, x0, *, steps: int, tail: int, max_period: int = 64, tol: float = 1e-9,
-            bound: float = 1e12, store_tail: bool = False) -> Orbit:
-    """Iterate ``step`` ``steps`` times from ``x0`` (shape ``(d,)``) and diagnose the tail."""
+            bound: float = 1e12, store_tail: bool = False, early_exit: int = 64) -> Orbit:
+    """Iterate ``step`` ``steps`` times from ``x0`` (shape ``(d,)``) and diagnose the tail.
+
+    ``early_exit``: block length (even) of the settled-orbit check in the transient, 0 = off;
+    results are identical either way (see :func:`_transient`).
+    """
+    if early_exit % 2:
+        raise ValueError(f"early_exit must be even (a block length) or 0, got {early_exit}")
     window = min(tail, max_period + 8)
     recorded = tail if store_tail else window
     c = initial_carry(x0)
-    c, _ = _roll(step, c, steps - tail, False, False, bound)
+    c = _transient(step, c, steps - tail, bound, early_exit)
     c, _ = _roll(step, c, tail - recorded, True, False, bound)
     c, xs = _roll(step, c, recorded, True, True, bound)
     win = xs[-window:]

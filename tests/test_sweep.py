@@ -79,3 +79,24 @@ def test_chunking_does_not_change_results():
     _, b = sweep(deep_update(raw, {"run": {"chunk": 4096}}))
     for k in a:
         np.testing.assert_array_equal(a[k], b[k])
+
+
+def test_early_exit_is_bit_identical_and_exits():
+    """Early exit (issue 5) skips settled transients without changing any result."""
+    raw = deep_update(THESIS_41, {"grid": {"A_c": {"logspace": [-2, 1, 40]}, "K_c": [-12.0, -6.0], "r0": [-10.0, 7.0]},
+                                  "run": {"chunk": 16}})
+    _, on = sweep(raw)
+    _, off = sweep(deep_update(raw, {"run": {"early_exit": False}}))
+    for k in on:
+        np.testing.assert_array_equal(on[k], off[k], err_msg=k)
+
+
+def test_early_exit_stops_settled_orbits():
+    import jax.numpy as jnp
+
+    from rfpt_jax.orbit import rollout
+
+    converging = rollout(lambda x: 0.5 * x + 1.0, jnp.array([0.0]), steps=4000, tail=100)
+    assert int(converging.final.n) < 500  # settled after a few blocks, not 4000 steps
+    chaotic = rollout(lambda x: 4.0 * x * (1 - x), jnp.array([0.3]), steps=4000, tail=100)
+    assert int(chaotic.final.n) == 4000

@@ -50,6 +50,32 @@ def numpy_sweep(A, K, steps, dtype, r0=-10.0, a=1.0, b=1.0, r_nom=5.0, Lam=0.9, 
     return r
 
 
+def numba_sweep_fn():
+    """A Numba ``prange`` loop over points of the same iteration (None when numba is missing)."""
+    try:
+        import numba
+    except ImportError:
+        return None
+
+    @numba.njit(parallel=True, cache=False)
+    def run(A, K, steps, r0, a, b, r_nom, Lam, B):
+        out = np.empty_like(A)
+        for i in numba.prange(A.shape[0]):
+            r = r0
+            Ai, Ki = A[i], K[i]
+            for _ in range(steps):
+                f = a * r + b
+                h = f - (r_nom + Lam * (r_nom - f))
+                x = Ai * h
+                r = (r + Ki) * (1.0 + B * x / (1.0 + abs(x))) - Ki
+            out[i] = r
+        return out
+
+    import numpy as np
+
+    return run
+
+
 def main():
     args = parse()
     import jax
@@ -87,9 +113,10 @@ def main():
     t_chunk = time.perf_counter() - t0
     compile_s = t_first - t_chunk
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     run_chunks(problem, grid, chunk=chunk, dtype=dtype, n_devices=n_dev, on_chunk=sink)
     t_jax = time.perf_counter() - t0
+    cores_busy = (time.process_time() - c0) / t_jax
     jax_rate = grid.size * args.steps / t_jax
 
     A, K = np.meshgrid(axes["A_c"], axes["K_c"], indexing="ij")
@@ -98,11 +125,25 @@ def main():
     t_np = time.perf_counter() - t0
     np_rate = grid.size * args.numpy_steps / t_np
 
+    nb = numba_sweep_fn()
+    nb_rate = None
+    if nb is not None:
+        a1, k1 = A.ravel().astype(dtype), K.ravel().astype(dtype)
+        nb(a1[:64], k1[:64], 10, -10.0, 1.0, 1.0, 5.0, 0.9, 1.0)  # compile
+        t0 = time.perf_counter()
+        nb(a1, k1, args.steps, -10.0, 1.0, 1.0, 5.0, 0.9, 1.0)
+        t_nb = time.perf_counter() - t0
+        nb_rate = grid.size * args.steps / t_nb
+
     print(f"grid {grid.size} points x {args.steps} steps, tail {args.tail}, {args.dtype}, "
           f"{n_dev} {jax.devices()[0].platform} device(s), chunk {chunk} x {n_chunks}")
-    print(f"rfpt-jax : {t_jax:8.2f} s  {jax_rate:10.3g} steps/s  (compile {compile_s:.2f} s, excluded)")
+    print(f"rfpt-jax : {t_jax:8.2f} s  {jax_rate:10.3g} steps/s  (compile {compile_s:.2f} s, excluded; cpu/wall {cores_busy:.2f})")
     print(f"numpy    : {t_np:8.2f} s  {np_rate:10.3g} steps/s  ({args.numpy_steps} steps timed)")
-    print(f"ratio    : {jax_rate / np_rate:.2f}x NumPy")
+    if nb_rate is not None:
+        import numba
+
+        print(f"numba    : {t_nb:8.2f} s  {nb_rate:10.3g} steps/s  (prange, {numba.get_num_threads()} threads)")
+    print(f"ratio    : {jax_rate / np_rate:.2f}x NumPy" + (f", {jax_rate / nb_rate:.2f}x Numba" if nb_rate else ""))
     print("regimes  :", dict(zip(["monotone", "precursor", "periodic", "chaotic", "divergent", "spurious"], counts.tolist())))
 
 

@@ -1,8 +1,16 @@
-"""``rfpt-sweep CONFIG [--out PATH] [--set KEY=VALUE ...]``: run a parameter sweep."""
+"""``rfpt-sweep CONFIG [--out PATH] [--set KEY=VALUE ...] [--resume] [--force]``: run a parameter sweep.
+
+Exit codes: 0 done (or already complete), 2 bad input or refused output file (one line per
+problem on stderr, no traceback unless ``--debug``), 130/143 interrupted by SIGINT/SIGTERM (the
+finished chunks are kept; the message says how to ``--resume``), 1 internal error.
+"""
 
 from __future__ import annotations
 
-import sys
+import errno
+import shlex
+import signal
+import warnings
 from pathlib import Path
 from typing import List, Optional
 
@@ -31,17 +39,45 @@ def sweep(
     out: Optional[Path] = typer.Option(None, "--out", "-o", help="result file (default: config's output, else sweeps/<name>.h5)"),
     set_: List[str] = typer.Option([], "--set", help="override a config value, e.g. --set controller.A_c=0.3"),
     devices: Optional[int] = typer.Option(None, help="number of CPU devices (default: config run.devices, else one per core)"),
+    resume: bool = typer.Option(False, "--resume", help="continue an interrupted sweep in the same output file (same config)"),
+    force: bool = typer.Option(False, "--force", help="overwrite an existing output file"),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="no progress bar"),
     debug: bool = typer.Option(False, "--debug", help="show tracebacks"),
     version: bool = typer.Option(False, "--version", callback=_version, is_eager=True, help="print the version"),
 ):
     """Sweep the grid of CONFIG and write regimes, Lyapunov exponents and attractors to HDF5."""
-    from rfpt_jax.config import ConfigError, load_config
+    from rfpt_jax.config import ConfigError
+    from rfpt_jax.runner import Interrupted, SweepRefused
 
+    warnings.showwarning = _show_warning
     try:
-        resolved = load_config(config, set_)
-    except ConfigError as e:
-        fail(e.problems)
+        _sweep(config, out, set_, devices, resume, force, quiet)
+    except Interrupted as e:
+        again = shlex.join(["rfpt-sweep", str(config), *[f"--set={a}" for a in set_], "--out", str(e.path), "--resume"])
+        name = signal.Signals(e.signum).name
+        typer.echo(f"rfpt-sweep: interrupted by {name}: {e.done} of {e.total} chunks are saved in {e.path}; "
+                   f"continue with: {again}", err=True)
+        raise typer.Exit(128 + e.signum)
+    except (ConfigError, SweepRefused, OSError, Exception) as e:
+        if debug:
+            raise
+        if isinstance(e, ConfigError):
+            fail(e.problems)
+        if isinstance(e, SweepRefused):
+            fail([str(e)])
+        if isinstance(e, OSError):
+            where = f"{e.filename}: " if e.filename else ""
+            fail([f"{where}{e.strerror or e}" + (" (the partial result can be continued with --resume)"
+                                                  if e.errno == errno.ENOSPC else "")])
+        typer.echo(f"rfpt-sweep: internal error: {type(e).__name__}: {e} (rerun with --debug for the traceback)", err=True)
+        raise typer.Exit(1)
+
+
+def _sweep(config, out, set_, devices, resume, force, quiet):
+    from rfpt_jax.config import load_config
+    from rfpt_jax.runner import SweepRefused
+
+    resolved = load_config(config, set_)
     from rfpt_jax.sweep import configure_cpu_devices
 
     configure_cpu_devices(devices or resolved.cfg.run.devices)
@@ -50,17 +86,13 @@ def sweep(
     path = out or default_output(resolved)
     problem = _check_writable(path)
     if problem:
-        fail([problem])
-    try:
-        summary = sweep_to_file(resolved, path, progress=None if quiet else _progress)
-    except KeyboardInterrupt:
-        typer.echo(f"rfpt-sweep: interrupted; partial results are in {path}", err=True)
-        raise typer.Exit(130)
-    except OSError as e:
-        if debug:
-            raise
-        fail([f"cannot write {path}: {e.strerror or e}"])
+        raise SweepRefused(problem)
+    summary = sweep_to_file(resolved, path, progress=None if quiet else _progress, resume=resume, force=force)
     typer.echo(summary.text())
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None):
+    typer.echo(f"rfpt-sweep: warning: {message}", err=True)
 
 
 def _check_writable(path: Path) -> Optional[str]:
@@ -73,7 +105,7 @@ def _check_writable(path: Path) -> Optional[str]:
         return f"output {str(path)!r} is a directory"
     import os
 
-    if not os.access(parent, os.W_OK):
+    if not os.access(parent, os.W_OK) or (path.exists() and not os.access(path, os.W_OK)):
         return f"output directory {str(parent)!r} is not writable"
     return None
 

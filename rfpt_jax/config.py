@@ -27,7 +27,6 @@ import numpy as np
 import yaml
 from pydantic import (
     BaseModel,
-    ConfigDict,
     Discriminator,
     Field,
     Tag,
@@ -36,6 +35,7 @@ from pydantic import (
     model_validator,
 )
 
+from rfpt_jax.constraints import NonZero, strict
 from rfpt_jax.iteration import CONTROLLER_PARAMS
 from rfpt_jax.maps import MAPS, NEEDS_K_S
 from rfpt_jax.plants import PLANTS
@@ -50,17 +50,22 @@ class ConfigError(ValueError):
         super().__init__("; ".join(self.problems))
 
 
-def _strict(**kw):
-    return ConfigDict(extra="forbid", **kw)
+_strict = strict
+MAX_INT32 = 2**31 - 1
+MAX_AXIS = 10**7  #: values per grid axis
+MAX_POINTS = 2**31 - 1  #: points per grid (flat indices are folded into random keys as uint32)
 
 
 class ControllerConfig(BaseModel):
+    """``controller:`` section. Constraints: all finite; ``A_c >= 0``, ``B_c != 0``, ``K_s > 0``
+    (bounded variants, (3.5)), ``eps > 0`` (truncated sigmoid (5.1))."""
+
     model_config = _strict()
     variant: Literal[tuple(MAPS)] = "siso"  # type: ignore[valid-type]
     sigmoid: Literal[tuple(SIGMOIDS)] = "rational"  # type: ignore[valid-type]
     K_c: Optional[float] = None
-    B_c: Optional[float] = None
-    A_c: Optional[float] = None
+    B_c: Optional[NonZero] = None
+    A_c: Optional[float] = Field(None, ge=0)
     K_s: Optional[float] = Field(None, gt=0)
     eps: Optional[float] = Field(None, gt=0)
     Lam: Optional[float] = None
@@ -68,13 +73,14 @@ class ControllerConfig(BaseModel):
 
 class RunConfig(BaseModel):
     model_config = _strict()
-    steps: int = Field(4000, gt=0)
+    steps: int = Field(4000, gt=0, le=MAX_INT32)
     tail: int = Field(1000, gt=0)
     store_tail: bool = False
-    chunk: int = Field(65536, gt=0, description="points per vmapped chunk")
+    chunk: int = Field(65536, gt=0, le=MAX_INT32, description="points per vmapped chunk")
     bound: float = Field(1e12, gt=0, description="|r| above this counts as divergence")
     dtype: Literal["float64", "float32"] = "float64"
-    devices: Optional[int] = Field(None, gt=0, description="CPU devices; default: one per core")
+    devices: Optional[int] = Field(None, gt=0, le=4096, description="CPU devices; default: one per core")
+    seed: int = Field(0, ge=0, lt=2**32, description="seed of the observation noise")
 
     @model_validator(mode="after")
     def _tail_le_steps(self):
@@ -90,9 +96,10 @@ class ClassifyConfig(BaseModel):
     tol: Optional[float] = Field(None, gt=0)
     sol_tol: Optional[float] = Field(None, gt=0)
     lyap_tol: float = Field(0.01, ge=0)
-    max_period: int = Field(64, ge=1)
+    max_period: int = Field(64, ge=1, le=1024)
 
 
+LAYOUT_KEYS = ("chunk", "devices")  #: run keys that do not enter the config hash
 DTYPE_TOLERANCES = {"float64": (1e-9, 1e-6), "float32": (1e-4, 1e-3)}
 
 
@@ -109,8 +116,13 @@ class Range(BaseModel):
         a, b, n = getattr(self, given[0])
         if n < 1:
             raise ValueError(f"{given[0]}: n must be >= 1, got {n}")
+        if n > MAX_AXIS:
+            raise ValueError(f"{given[0]}: n must be <= {MAX_AXIS}, got {n}")
         if not (math.isfinite(a) and math.isfinite(b)):
             raise ValueError(f"{given[0]}: start and stop must be finite")
+        with np.errstate(over="ignore"):
+            if not np.all(np.isfinite(self.values())):
+                raise ValueError(f"{given[0]}: the values overflow to infinity (got {[a, b, n]})")
         return self
 
     def values(self) -> np.ndarray:
@@ -144,6 +156,9 @@ class SweepConfig(BaseModel):
                     raise ValueError(f"axis {name}: the list of values is empty")
                 if not all(math.isfinite(x) for x in v):
                     raise ValueError(f"axis {name}: values must be finite")
+        size = math.prod(len(v) if isinstance(v, list) else len(v.values()) for v in grid.values())
+        if size > MAX_POINTS:
+            raise ValueError(f"the grid has {size} points; at most {MAX_POINTS} are supported")
         return grid
 
     def axes(self) -> dict[str, np.ndarray]:
@@ -161,7 +176,16 @@ class SweepConfig(BaseModel):
         return yaml.safe_dump(self.resolved_dict(), sort_keys=False)
 
     def hash(self) -> str:
-        text = json.dumps(self.resolved_dict(), sort_keys=True)
+        """SHA-256 of the resolved config without ``run.chunk`` and ``run.devices``.
+
+        Those two only change how the work is split, never a result (see :mod:`rfpt_jax.sweep`),
+        so a sweep can be resumed with another chunk size or device count; every other key,
+        including ``--set`` overrides, changes the hash.
+        """
+        d = self.resolved_dict()
+        for k in LAYOUT_KEYS:
+            d["run"].pop(k, None)
+        text = json.dumps(d, sort_keys=True)
         return hashlib.sha256(text.encode()).hexdigest()
 
 
@@ -186,10 +210,10 @@ def _line_map(text: str) -> dict[tuple, int]:
 
     try:
         root = yaml.compose(text)
-    except yaml.YAMLError:
-        return lines
-    if root is not None:
-        walk(root, ())
+        if root is not None:
+            walk(root, ())
+    except Exception:  # line numbers are a courtesy: never fail on them (e.g. unhashable keys)
+        pass
     return lines
 
 
@@ -205,6 +229,11 @@ def _fmt_loc(loc) -> str:
 
 
 _UNION_TAGS = {"range", "values", "float", "int", "list[float]", "list[list[float]]"}
+
+
+def _short(value, limit: int = 60) -> str:
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 def _pydantic_problems(err: ValidationError, prefix: tuple, lines) -> list[str]:
@@ -228,9 +257,28 @@ def _pydantic_problems(err: ValidationError, prefix: tuple, lines) -> list[str]:
         if loc in seen:
             continue
         seen.add(loc)
-        shown = f" (got {got!r})" if got is not None and not isinstance(got, dict) else ""
+        shown = f" (got {_short(got)})" if got is not None and not isinstance(got, dict) else ""
         out.append(f"{_fmt_loc(loc)}: {msg}{shown}{_line_for(lines, loc)}")
     return out
+
+
+def _grid_value_problems(model: BaseModel, axis: str, values, lines) -> list[str]:
+    """Check every value of grid axis ``axis`` against the constraints of ``model``'s field.
+
+    The model (the validated controller or plant section) is validated again with each value in
+    place of the base value, so field constraints, annotated validators and model validators of
+    any plant apply to grid values exactly as to the base value. Reports the first bad value.
+    """
+    base = model.model_dump()
+    section = "controller" if isinstance(model, ControllerConfig) else "plant"
+    for v in np.unique(values):
+        try:
+            type(model).model_validate({**base, axis: float(v)})
+        except ValidationError as e:
+            msg = e.errors()[0]["msg"].removeprefix("Value error, ")
+            return [f"grid.{axis}: value {float(v)!r} is not allowed for {section}.{axis}: {msg}"
+                    f"{_line_for(lines, ('grid', axis))}"]
+    return []
 
 
 def set_override(raw: dict, assignment: str) -> None:
@@ -273,7 +321,7 @@ def parse_config(raw: Any, *, name: str = "sweep", text: str = "") -> "ResolvedC
     if not isinstance(plant_raw, dict):
         if "plant" not in raw:
             problems.append(f"plant: missing section; allowed plants: {', '.join(PLANTS)}")
-    elif plant_raw.get("name") not in PLANTS:
+    elif not isinstance(plant_raw.get("name"), str) or plant_raw["name"] not in PLANTS:
         problems.append(
             f"plant.name: got {plant_raw.get('name')!r}; allowed: {', '.join(PLANTS)}{_line_for(lines, ('plant', 'name'))}"
         )
@@ -292,6 +340,9 @@ def parse_config(raw: Any, *, name: str = "sweep", text: str = "") -> "ResolvedC
                 problems.append(f"grid.{axis}: unknown grid axis; allowed: {', '.join(allowed)}{_line_for(lines, ('grid', axis))}")
             elif axis in plant.param_names and isinstance(getattr(plant_cfg, axis, None), list):
                 problems.append(f"grid.{axis}: plant.{axis} is a vector; only scalar parameters can be grid axes")
+            else:
+                model = cfg.controller if axis in CONTROLLER_PARAMS else plant_cfg
+                problems += _grid_value_problems(model, axis, cfg.axes()[axis], lines)
         ctrl = cfg.controller
         needed = ["K_c", "B_c", "A_c", "Lam"]
         if ctrl.variant in NEEDS_K_S:
@@ -322,10 +373,11 @@ class ResolvedConfig:
 
         c, r = self.cfg.controller, self.cfg.run
         tol, sol_tol = self.cfg.tolerances()
+        noisy = "noise" in self.plant.param_names and (self.base.get("noise", 0.0) > 0 or "noise" in self.cfg.grid)
         return MapIteration(
             plant=self.plant, variant=c.variant, sigmoid=c.sigmoid, steps=r.steps, tail=r.tail,
             store_tail=r.store_tail, bound=r.bound, max_period=self.cfg.classify.max_period,
-            tol=tol, sol_tol=sol_tol, lyap_tol=self.cfg.classify.lyap_tol,
+            tol=tol, sol_tol=sol_tol, lyap_tol=self.cfg.classify.lyap_tol, noisy=noisy, seed=r.seed,
         )
 
 

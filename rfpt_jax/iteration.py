@@ -27,12 +27,25 @@ def p_type_desired(f, r_nom, Lam):
     return r_nom + Lam * (r_nom - f)
 
 
+def noise_key(seed: int, index) -> jax.Array:
+    """Random key of grid point ``index`` (flat C-order index) for run seed ``seed``."""
+    return jax.random.fold_in(jax.random.key(seed), jnp.asarray(index).astype(jnp.uint32))
+
+
 @dataclass(frozen=True)
 class MapIteration:
     """Static description of a sweep of the open-loop iteration; values come as ``params``.
 
     ``params`` (a dict of scalars) holds the controller parameters ``K_c, B_c, A_c, K_s, eps,
-    Lam`` and the plant's ``param_names``. Thresholds are those of :mod:`rfpt_jax.classify`.
+    Lam``, the plant's ``param_names`` and optionally ``_index``, the point's flat grid index
+    (see :meth:`rfpt_jax.sweep.Grid.params`; default 0). Thresholds are those of
+    :mod:`rfpt_jax.classify`.
+
+    ``noisy``: the controller observes the plant's response through the plant's observation
+    noise (affine: ``f + noise * N(0, 1)``); the noise of step ``n`` at grid point ``index`` is
+    drawn with the key ``fold_in(fold_in(key(seed), index), n)`` (:func:`noise_key`), so it
+    depends on ``run.seed`` and the point alone, never on chunking or resuming. The final
+    diagnostics (``at_solution``) use the noise-free response.
     """
 
     plant: Any
@@ -46,6 +59,8 @@ class MapIteration:
     tol: float = 1e-9
     sol_tol: float = 1e-6
     lyap_tol: float = 0.01
+    noisy: bool = False
+    seed: int = 0
 
     def response_error(self, r, params):
         """``h = f(r) - r_des`` and ``r_des`` at input ``r``."""
@@ -53,26 +68,35 @@ class MapIteration:
         r_des = p_type_desired(f, self.plant.nominal(params, r), params["Lam"])
         return f - r_des, r_des
 
-    def map_fn(self, params):
-        """The one-step map ``r -> G(r, f(r), r_des)`` for fixed parameter values."""
+    def map_fn(self, params, key=None):
+        """The one-step map ``r, n -> G(r, f(r), r_des)`` for fixed parameter values.
+
+        ``key``: the point's noise key (:func:`noise_key`); ``None`` observes ``f`` exactly.
+        """
         G = get_map(self.variant)
         sig = get_sigmoid(self.sigmoid)
         p = RFPTParams(*(params[k] for k in ("K_c", "B_c", "A_c", "K_s", "eps")))
 
-        def step(r):
-            h, r_des = self.response_error(r, params)
-            return G(r, h + r_des, r_des, p, sig)
+        def step(r, n=0):
+            if key is None:
+                f = self.plant.response(r, params)
+            else:
+                f = self.plant.response(r, params, key=jax.random.fold_in(key, n))
+            r_des = p_type_desired(f, self.plant.nominal(params, r), params["Lam"])
+            return G(r, f, r_des, p, sig)
 
         return step
 
     def point(self, params) -> dict[str, jax.Array]:
         """Simulate one grid point and return its diagnostics (see :mod:`rfpt_jax.classify`)."""
         dtype = jnp.asarray(params["A_c"]).dtype
-        params = {k: jnp.asarray(v, dtype) for k, v in params.items()}
+        index = params.get("_index", 0)
+        params = {k: jnp.asarray(v, dtype) for k, v in params.items() if k != "_index"}
         r0 = self.plant.initial(params, jnp.zeros((), dtype))
+        key = noise_key(self.seed, index) if self.noisy else None
         orbit = rollout(
-            self.map_fn(params), r0, steps=self.steps, tail=self.tail, max_period=self.max_period,
-            tol=self.tol, bound=self.bound, store_tail=self.store_tail,
+            self.map_fn(params, key), r0, steps=self.steps, tail=self.tail, max_period=self.max_period,
+            tol=self.tol, bound=self.bound, store_tail=self.store_tail, indexed=True,
         )
         c = orbit.final
         h, r_des = self.response_error(c.x, params)

@@ -6,7 +6,9 @@ other map (tests use the logistic map). One call is three ``lax.scan`` phases: t
 last ``window`` iterates, or the whole tail when ``store_tail``). Over the tail a tangent vector
 is propagated with ``jax.jvp`` and renormalised every step: the largest Lyapunov exponent is the
 mean of ``log |J v|`` (natural log per iteration). A point whose ``|x|`` exceeds ``bound`` or
-becomes non-finite is frozen from then on (masked), so nothing downstream sees NaN.
+becomes non-finite is frozen from then on (masked), so nothing downstream sees NaN: a NaN or
+Inf produced by the map is data (``frozen``, ``diverged_at``), it never raises and, under
+``vmap``, never touches other points.
 """
 
 from __future__ import annotations
@@ -41,9 +43,9 @@ class Orbit(NamedTuple):
 
 def _advance(step, c: Carry, tangent: bool, bound: float) -> Carry:
     if tangent:
-        x_new, v_new = jax.jvp(step, (c.x,), (c.v,))
+        x_new, v_new = jax.jvp(lambda x: step(x, c.n), (c.x,), (c.v,))
     else:
-        x_new, v_new = step(c.x), c.v
+        x_new, v_new = step(c.x, c.n), c.v
     bad = ~jnp.all(jnp.isfinite(x_new)) | (jnp.max(jnp.abs(x_new)) > bound)
     frozen = c.frozen | bad
     diverged_at = jnp.where(bad & ~c.frozen, c.n + 1, c.diverged_at)
@@ -105,8 +107,14 @@ def period_errors(window, max_period: int):
 
 
 def rollout(step: Callable, x0, *, steps: int, tail: int, max_period: int = 64, tol: float = 1e-9,
-            bound: float = 1e12, store_tail: bool = False) -> Orbit:
-    """Iterate ``step`` ``steps`` times from ``x0`` (shape ``(d,)``) and diagnose the tail."""
+            bound: float = 1e12, store_tail: bool = False, indexed: bool = False) -> Orbit:
+    """Iterate ``step`` ``steps`` times from ``x0`` (shape ``(d,)``) and diagnose the tail.
+
+    ``indexed``: call ``step(x, n)`` with the step number ``n`` (int32, 0 for the first step),
+    e.g. to draw per-step noise; otherwise ``step(x)``.
+    """
+    if not indexed:
+        step = (lambda f: lambda x, n: f(x))(step)
     window = min(tail, 2 * max_period)
     recorded = tail if store_tail else window
     c = initial_carry(x0)

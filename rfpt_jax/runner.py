@@ -1,8 +1,23 @@
-"""Run a resolved config into an HDF5 result file (used by the CLI and by notebooks)."""
+"""Run a resolved config into an HDF5 result file (used by the CLI and by notebooks).
+
+Reliability (see README "Reliability"): results are written and flushed chunk by chunk, each
+chunk is marked in ``chunks_done`` after its data, and ``complete`` is set last. An existing
+output file is never overwritten without ``force``; an incomplete one is continued with
+``resume`` (only its missing chunks are computed, with the chunk size stored in the file, so the
+result is identical to an uninterrupted run), provided it was written with the same config
+(``config_hash``). SIGINT and SIGTERM stop the sweep between chunk writes with
+:class:`Interrupted`.
+"""
 
 from __future__ import annotations
 
+import contextlib
+import os
+import signal
+import sys
+import threading
 import time
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Optional
@@ -12,8 +27,28 @@ import numpy as np
 
 from rfpt_jax.classify import REGIME_NAMES
 from rfpt_jax.config import ResolvedConfig
-from rfpt_jax.storage import ResultFile, package_version
+from rfpt_jax.precision import float32_warnings
+from rfpt_jax.storage import FileStatus, ResultFile, file_status, package_version
 from rfpt_jax.sweep import Grid, chunk_layout, field_specs, run_chunks
+
+#: set to 1 to print ``rfpt-sweep: chunk I of N written`` on stderr after each chunk (tests)
+TRACE_ENV = "RFPT_SWEEP_TRACE_CHUNKS"
+
+
+class SweepRefused(Exception):
+    """The output file cannot be used as asked (exists, incomplete, other config); one line."""
+
+
+class Float32RangeWarning(UserWarning):
+    """A float32 sweep has parameters outside the range where float32 agrees with float64."""
+
+
+class Interrupted(KeyboardInterrupt):
+    """SIGINT/SIGTERM stopped a sweep; the chunks written so far are kept in ``path``."""
+
+    def __init__(self, signum: int, path: Optional[Path] = None, done: int = 0, total: int = 0):
+        super().__init__(signum)
+        self.signum, self.path, self.done, self.total = signum, path, done, total
 
 
 @dataclass
@@ -26,9 +61,13 @@ class SweepSummary:
     steps: int
     devices: int
     counts: dict = field(default_factory=dict)
+    chunks_computed: int = 0
+    already_complete: bool = False
 
     def text(self) -> str:
         grid = " x ".join(f"{a}[{n}]" for a, n in zip(self.axes, self.shape)) or "a single point"
+        if self.already_complete:
+            return f"{self.path} is already complete ({self.points} points, {grid}); nothing to do."
         rate = self.points / self.seconds if self.seconds > 0 else float("inf")
         counts = ", ".join(f"{k} {v}" for k, v in self.counts.items())
         return (
@@ -43,43 +82,141 @@ def default_output(resolved: ResolvedConfig) -> Path:
     return Path(cfg.output) if cfg.output else Path("sweeps") / f"{cfg.name}.h5"
 
 
+def check_existing(out: Path, config_hash: str, *, resume: bool, force: bool) -> Optional[FileStatus]:
+    """Decide what to do with an existing output file.
+
+    Returns ``None`` to write a new file, or the status of the file to continue (``resume``; a
+    complete status means nothing is left to do). Raises :class:`SweepRefused` otherwise.
+    """
+    out = Path(out)
+    if out.is_dir():
+        raise SweepRefused(f"output {str(out)!r} is a directory")
+    if force or not out.exists():
+        return None
+    try:
+        status = file_status(out)
+    except (OSError, ValueError) as e:
+        raise SweepRefused(f"{out} exists and is not a readable result file ({e}); use --force to overwrite it")
+    if resume and status.config_hash != config_hash:
+        raise SweepRefused(
+            f"cannot resume {out}: it was written with a different config (config_hash "
+            f"{status.config_hash[:12]} != {config_hash[:12]}); use the same config and --set "
+            "options, another --out, or --force to start over")
+    if resume:
+        return status
+    if status.complete:
+        raise SweepRefused(f"{out} already holds a complete sweep; use --force to overwrite it or --out for another file")
+    raise SweepRefused(
+        f"{out} holds an incomplete sweep ({status.n_done} of {len(status.chunks_done)} chunks); "
+        "continue it with --resume or start over with --force")
+
+
 def sweep_to_file(resolved: ResolvedConfig, out: Path, *, n_devices: Optional[int] = None,
-                  progress: Optional[Callable[[int, int], Callable[[int], None]]] = None) -> SweepSummary:
-    """Sweep the config's grid and write the result file chunk by chunk."""
+                  progress: Optional[Callable[[int, int], Callable[[int], None]]] = None,
+                  resume: bool = False, force: bool = False) -> SweepSummary:
+    """Sweep the config's grid and write the result file chunk by chunk.
+
+    ``resume``: continue an incomplete file written with the same config (only its missing
+    chunks are computed); ``force``: overwrite an existing file. Without either, an existing
+    file raises :class:`SweepRefused`. Warns with :class:`Float32RangeWarning` for float32 runs
+    outside the safe range (:mod:`rfpt_jax.precision`). SIGINT/SIGTERM raise
+    :class:`Interrupted` after closing the file cleanly (when called from the main thread).
+    """
+    out = Path(out)
     cfg = resolved.cfg
     dtype = np.dtype(cfg.run.dtype)
     problem = resolved.problem()
     grid = Grid(cfg.axes(), resolved.base)
     n_devices = n_devices or len(jax.devices())
-    chunk, n_chunks = chunk_layout(grid.size, cfg.run.chunk, n_devices)
+    status = check_existing(out, cfg.hash(), resume=resume, force=force)
+    summary = SweepSummary(path=out, points=grid.size, shape=grid.shape, axes=tuple(grid.axes), seconds=0.0,
+                           steps=cfg.run.steps, devices=n_devices)
+    if status is not None and status.complete:
+        summary.already_complete = True
+        return summary
+    for msg in float32_warnings(resolved):
+        warnings.warn(msg, Float32RangeWarning, stacklevel=2)
     specs = field_specs(problem, grid.base, dtype)
-    attrs = {
-        "config": cfg.to_yaml(),
-        "config_hash": cfg.hash(),
-        "rfpt_jax_version": package_version(),
-        "jax_version": jax.__version__,
-        "dtype": cfg.run.dtype,
-        "device_kind": jax.devices()[0].device_kind,
-        "device_count": n_devices,
-    }
-    out.parent.mkdir(parents=True, exist_ok=True)
-    counts = np.zeros(len(REGIME_NAMES), np.int64)
+    if status is None:
+        chunk, n_chunks = chunk_layout(grid.size, cfg.run.chunk)
+        todo = range(n_chunks)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        rf = ResultFile(out, grid.axes, specs, n_chunks=n_chunks, chunk_size=chunk, attrs={
+            "config": cfg.to_yaml(),
+            "config_hash": cfg.hash(),
+            "rfpt_jax_version": package_version(),
+            "jax_version": jax.__version__,
+            "dtype": cfg.run.dtype,
+            "device_kind": jax.devices()[0].device_kind,
+            "device_count": n_devices,
+        })
+    else:  # the file's own layout: the same chunk boundaries whatever the device count now
+        chunk, n_chunks = status.chunk_size, len(status.chunks_done)
+        if chunk_layout(grid.size, chunk) != (chunk, n_chunks):
+            raise SweepRefused(f"cannot resume {out}: its chunk layout does not match the grid")
+        todo = np.flatnonzero(status.chunks_done == 0).tolist()
+        rf = ResultFile.reopen(out, specs)
+    trace = os.environ.get(TRACE_ENV) == "1"
+    stop = _Signals()
     t0 = time.perf_counter()
-    rf = ResultFile(out, grid.axes, specs, n_chunks=n_chunks, chunk_size=chunk, attrs=attrs)
     try:
-        tick = progress(grid.size, n_chunks) if progress else None
+        with stop.installed():
+            tick = progress(grid.size, n_chunks) if progress else None
 
-        def on_chunk(i, start, stop, res):
-            rf.write(start, stop, res, i)
-            counts[:] += np.bincount(res["regime"].astype(np.int64), minlength=len(counts))[: len(counts)]
+            def on_chunk(i, start, stop_, res):
+                with stop.deferred():  # a chunk is written and marked completely, or not at all
+                    rf.write(start, stop_, res, i)
+                if trace:
+                    print(f"rfpt-sweep: chunk {i} of {n_chunks} written", file=sys.stderr, flush=True)
 
-        run_chunks(problem, grid, chunk=chunk, dtype=dtype, n_devices=n_devices, on_chunk=on_chunk, progress=tick)
-        seconds = time.perf_counter() - t0
-        rf.finish(wall_time_s=seconds)
-    finally:
+            run_chunks(problem, grid, chunk=chunk, dtype=dtype, n_devices=n_devices, on_chunk=on_chunk,
+                       todo=todo, progress=tick)
+            summary.seconds = time.perf_counter() - t0
+            with stop.deferred():
+                rf.finish(wall_time_s=summary.seconds)
+    except Interrupted as e:
+        done = int(np.count_nonzero(rf.f["chunks_done"][()])) if rf.f.id.valid else 0
         rf.close()
-    return SweepSummary(
-        path=out, points=grid.size, shape=grid.shape, axes=tuple(grid.axes), seconds=seconds,
-        steps=cfg.run.steps, devices=n_devices,
-        counts={REGIME_NAMES[i]: int(c) for i, c in enumerate(counts)},
-    )
+        raise Interrupted(e.signum, out, done, n_chunks) from None
+    finally:
+        regime = rf.f["regime"][()] if rf.f.id.valid else np.zeros(0, np.int8)
+        rf.close()
+    counts = np.bincount(regime[regime >= 0].astype(np.int64).ravel(), minlength=len(REGIME_NAMES))
+    summary.counts = {REGIME_NAMES[i]: int(c) for i, c in enumerate(counts[: len(REGIME_NAMES)])}
+    summary.chunks_computed = len(todo)
+    return summary
+
+
+class _Signals:
+    """SIGINT/SIGTERM -> :class:`Interrupted`; postponed while inside :meth:`deferred`."""
+
+    def __init__(self):
+        self.deferring, self.pending = False, None
+
+    def _handler(self, signum, frame):
+        if self.deferring:
+            self.pending = signum
+        else:
+            raise Interrupted(signum)
+
+    @contextlib.contextmanager
+    def installed(self):
+        if threading.current_thread() is not threading.main_thread():
+            yield
+            return
+        old = {s: signal.signal(s, self._handler) for s in (signal.SIGINT, signal.SIGTERM)}
+        try:
+            yield
+        finally:
+            for s, h in old.items():
+                signal.signal(s, h)
+
+    @contextlib.contextmanager
+    def deferred(self):
+        self.deferring = True
+        try:
+            yield
+        finally:
+            self.deferring = False
+        if self.pending is not None:
+            raise Interrupted(self.pending)

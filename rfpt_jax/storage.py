@@ -4,7 +4,16 @@ Root: one 1-D dataset per grid axis, named as the axis and made a dimension scal
 datasets with the grid shape (plus trailing dimensions such as ``tail_step`` and ``r_dim``, which
 have index scales of their own); ``chunks_done`` (uint8 per chunk of the flattened grid, written
 after that chunk's data is flushed); root attributes ``config`` (resolved YAML), ``config_hash``,
-``rfpt_jax_version``, ``jax_version``, ``dtype``, ``created``, ``complete``.
+``rfpt_jax_version``, ``jax_version``, ``dtype``, ``created``, ``wall_time_s``, ``complete``.
+
+Crash safety: every dataset is allocated (and filled) when the file is created, so writing a
+chunk only overwrites raw data and never changes the file's metadata; ``chunks_done[i]`` is set
+after chunk ``i``'s data is flushed, and ``complete`` is set last. The superblock is the oldest
+format (``libver=("earliest", "v114")``), which has no "open for write" flag: a file whose writer
+was killed (even with SIGKILL) opens again, read-only or for ``--resume``.
+
+Reading: :func:`load_result` (the reader API for scripts and ``rfpt-plot``) returns plain NumPy
+arrays and warns with :class:`IncompleteResultWarning` when the file is not complete.
 
 Results arrive as flat ranges ``[start, stop)`` of the C-ordered flattened grid and are written
 as at most ``2 * ndim`` rectangular hyperslabs (:func:`flat_range_slices`).
@@ -14,7 +23,8 @@ from __future__ import annotations
 
 import datetime as _dt
 import json
-from dataclasses import dataclass
+import warnings
+from dataclasses import dataclass, field
 from importlib import metadata
 from pathlib import Path
 
@@ -24,6 +34,11 @@ import numpy as np
 from rfpt_jax.classify import CODES_JSON
 
 FILL = {"i": -1, "u": 0, "f": np.nan}
+LIBVER = ("earliest", "v114")  # no superblock status flags: files survive a killed writer
+
+
+class IncompleteResultWarning(UserWarning):
+    """A result file was read whose sweep has not finished (``complete`` is false)."""
 
 
 def flat_range_slices(start: int, stop: int, shape: tuple[int, ...]):
@@ -87,7 +102,7 @@ class ResultFile:
         self.path = Path(path)
         self.shape = tuple(len(v) for v in axes.values())
         self.fields = fields
-        self.f = h5py.File(self.path, "w", libver=("v110", "v114"))
+        self.f = h5py.File(self.path, "w", libver=LIBVER)
         f = self.f
         for name, values in axes.items():
             ds = f.create_dataset(name, data=np.asarray(values, np.float64))
@@ -99,13 +114,14 @@ class ResultFile:
         for d, n in extra_dims.items():
             f.create_dataset(d, data=np.arange(n, dtype=np.int32)).make_scale(d)
         f.create_dataset("chunk", data=np.arange(n_chunks, dtype=np.int32)).make_scale("chunk")
-        done = f.create_dataset("chunks_done", shape=(n_chunks,), dtype="u1", fillvalue=0)
+        done = f.create_dataset("chunks_done", shape=(n_chunks,), dtype="u1", fillvalue=0, dcpl=_early())
         done.dims[0].attach_scale(f["chunk"])
         done.attrs["chunk_size"] = chunk_size
         dims = list(axes)
         for name, spec in fields.items():
             dt = np.dtype(spec.dtype)
-            ds = f.create_dataset(name, shape=self.shape + spec.trailing, dtype=dt, fillvalue=FILL[dt.kind])
+            ds = f.create_dataset(name, shape=self.shape + spec.trailing, dtype=dt, fillvalue=FILL[dt.kind],
+                                  dcpl=_early())
             for i, d in enumerate(dims + list(spec.trailing_dims)):
                 ds.dims[i].attach_scale(f[d])
         f["regime"].attrs["codes"] = CODES_JSON
@@ -113,7 +129,17 @@ class ResultFile:
             f.attrs[k] = v
         f.attrs["complete"] = False
         f.attrs["created"] = _dt.datetime.now(_dt.timezone.utc).isoformat()
+        f.attrs["wall_time_s"] = np.nan  # created now so that finishing only rewrites values
         f.flush()
+
+    @classmethod
+    def reopen(cls, path, fields: dict[str, FieldSpec]) -> "ResultFile":
+        """Open an existing (incomplete) result file for writing the missing chunks."""
+        self = cls.__new__(cls)
+        self.path, self.fields = Path(path), fields
+        self.f = h5py.File(self.path, "r+")
+        self.shape = self.f["regime"].shape
+        return self
 
     def write(self, start: int, stop: int, results: dict[str, np.ndarray], chunk_index: int):
         """Write the flat range ``[start, stop)`` of every field, flush, then mark the chunk done."""
@@ -138,10 +164,97 @@ class ResultFile:
             self.f.close()
 
 
+def _early():
+    """Dataset creation property list with early allocation (see the module docstring)."""
+    dcpl = h5py.h5p.create(h5py.h5p.DATASET_CREATE)
+    dcpl.set_alloc_time(h5py.h5d.ALLOC_TIME_EARLY)
+    return dcpl
+
+
+@dataclass(frozen=True)
+class FileStatus:
+    """What :func:`file_status` finds in an existing result file (no data is read)."""
+
+    complete: bool
+    config_hash: str
+    chunk_size: int
+    chunks_done: np.ndarray  # uint8 per chunk
+
+    @property
+    def n_done(self) -> int:
+        return int(np.count_nonzero(self.chunks_done))
+
+
+def file_status(path) -> FileStatus:
+    """Completion, config hash and chunk layout of a result file.
+
+    Raises ``OSError`` if the file cannot be opened and ``ValueError`` if it is not a result file.
+    """
+    with h5py.File(path, "r") as f:
+        try:
+            done = f["chunks_done"]
+            return FileStatus(bool(f.attrs["complete"]), str(f.attrs["config_hash"]),
+                              int(done.attrs["chunk_size"]), done[()])
+        except KeyError as e:
+            raise ValueError(f"{str(path)!r} is not an rfpt-sweep result file (no {e.args[0]})") from None
+
+
+@dataclass(frozen=True)
+class Result:
+    """A result file in memory (see README "HDF5 layout").
+
+    ``axes``: grid axis name -> values, in grid order; ``data``: result name (``regime``,
+    ``lyapunov``, ``period``, ``r_final``, ``converge_error``, ``diverged_at``, ``tail``) -> array
+    of the grid shape (plus trailing dimensions); ``attrs``: root attributes; ``config``: the
+    resolved config as a dict; ``complete``: whether every chunk was computed (points of missing
+    chunks hold the fill values: regime -1, NaN, -1); ``chunks_done``: the per-chunk mask.
+    """
+
+    axes: dict[str, np.ndarray]
+    data: dict[str, np.ndarray]
+    attrs: dict
+    config: dict
+    complete: bool
+    chunks_done: np.ndarray
+    codes: dict[int, str] = field(default_factory=dict)
+
+
+def load_result(path, fields=None) -> Result:
+    """Read a result file written by ``rfpt-sweep`` into NumPy arrays.
+
+    ``fields``: names of the result datasets to read (default: all). Warns with
+    :class:`IncompleteResultWarning` when the sweep did not finish (interrupted or still
+    running); resume it with ``rfpt-sweep CONFIG --resume``.
+
+    Example::
+
+        from rfpt_jax.storage import load_result
+        res = load_result("sweeps/affine.h5")
+        res.data["regime"].shape       # (301, 19), axes res.axes["A_c"], res.axes["K_c"]
+    """
+    import yaml
+
+    with h5py.File(path, "r") as f:
+        status = file_status(path)
+        dims = [d.label or list(d.keys())[0] for d in f["regime"].dims]
+        axes = {name: f[name][()] for name in dims}
+        if fields is None:
+            fields = [k for k in f if k != "chunks_done" and not f[k].is_scale]
+        data = {k: f[k][()] for k in fields}
+        attrs = dict(f.attrs)
+        codes = {int(k): v for k, v in json.loads(f["regime"].attrs["codes"]).items()}
+    if not status.complete:
+        warnings.warn(
+            f"{path}: incomplete result ({status.n_done} of {len(status.chunks_done)} chunks); "
+            "missing points hold fill values (regime -1); resume with rfpt-sweep CONFIG --resume",
+            IncompleteResultWarning, stacklevel=2,
+        )
+    return Result(axes, data, attrs, yaml.safe_load(attrs["config"]), status.complete, status.chunks_done, codes)
+
+
 def read_summary(path) -> dict:
     """Counts per regime and the root attributes of a result file (for scripts and tests)."""
-    with h5py.File(path, "r") as f:
-        codes = json.loads(f["regime"].attrs["codes"])
-        reg = f["regime"][()]
-        counts = {name: int(np.sum(reg == int(k))) for k, name in codes.items()}
-        return {"counts": counts, "attrs": dict(f.attrs)}
+    res = load_result(path, fields=["regime"])
+    reg = res.data["regime"]
+    counts = {name: int(np.sum(reg == k)) for k, name in res.codes.items()}
+    return {"counts": counts, "attrs": res.attrs}

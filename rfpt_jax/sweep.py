@@ -1,12 +1,18 @@
 """Sweep driver: flattened grid -> fixed-size chunks -> sharded ``jit(vmap(point))`` -> HDF5.
 
 The grid is the cartesian product of the axes (C order, first axis slowest). For each chunk the
-host builds the parameter arrays of ``chunk`` consecutive flat indices (the last chunk is
-padded by repeating the last point), puts them on the devices sharded along a 1-D mesh, and
+host builds the parameter arrays of ``chunk`` consecutive flat indices (the batch is padded to a
+multiple of the device count, and the last chunk by repeating the last point; padded results are
+discarded), puts them on the devices sharded along a 1-D mesh, and
 dispatches the compiled function; chunk ``i + 1`` is dispatched before chunk ``i`` is read back
 and written, so the devices do not wait for the file. Every chunk has the same shape, so one
 compilation serves the whole sweep and any later sweep of the same structure (new parameter
 *values* never recompile).
+
+The chunk layout (``chunk_layout``) depends only on the grid size and ``run.chunk``, never on the
+device count, so a sweep can be resumed on a machine with another device count; results never
+depend on the layout (each point is computed independently, and per-point random streams are
+keyed by the point's flat grid index ``_index``, see :meth:`Grid.params`).
 """
 
 from __future__ import annotations
@@ -46,13 +52,17 @@ def compiled_point_fn(problem, n_devices: int) -> Callable:
 
 def field_specs(problem, names: Iterable[str], dtype) -> dict[str, FieldSpec]:
     """Shapes and dtypes of ``problem.point``'s outputs, found by abstract evaluation."""
-    params = {k: jax.ShapeDtypeStruct((), dtype) for k in names}
+    params = {k: jax.ShapeDtypeStruct((), dtype) for k in names if k != INDEX}
+    params[INDEX] = jax.ShapeDtypeStruct((), np.int64)
     out = jax.eval_shape(problem.point, params)
     dims = {"tail": ("tail_step", "r_dim"), "r_final": ("r_dim",)}
     return {
         k: FieldSpec(str(v.dtype), tuple(v.shape), dims.get(k, tuple(f"{k}_dim{i}" for i in range(v.ndim)))[: v.ndim])
         for k, v in out.items()
     }
+
+
+INDEX = "_index"  #: name of the flat-grid-index entry of the parameter dict
 
 
 class Grid:
@@ -65,19 +75,27 @@ class Grid:
         self.size = int(np.prod(self.shape, dtype=np.int64)) if self.shape else 1
 
     def params(self, start: int, n: int, dtype) -> dict[str, np.ndarray]:
-        """Parameter arrays of flat points ``start .. start+n-1`` (clipped to the last point)."""
+        """Parameter arrays of flat points ``start .. start+n-1`` (clipped to the last point).
+
+        Besides one ``dtype`` array per parameter, the dict holds ``"_index"`` (:data:`INDEX`):
+        the int64 flat C-order grid index of each point. A problem's ``point`` function uses it
+        for anything that must be a function of the grid point alone, such as random keys
+        (``jax.random.fold_in(jax.random.key(seed), index)``): results are then identical for
+        every chunk size, device count and resume. ``point`` functions must also accept a dict
+        without it (a single point called directly), defaulting to index 0.
+        """
         flat = np.minimum(np.arange(start, start + n, dtype=np.int64), self.size - 1)
         idx = np.unravel_index(flat, self.shape) if self.shape else ()
         out = {k: np.full(n, v, dtype) for k, v in self.base.items()}
         for (name, values), i in zip(self.axes.items(), idx):
             out[name] = values[i].astype(dtype)
+        out[INDEX] = flat
         return out
 
 
-def chunk_layout(size: int, chunk: int, n_devices: int) -> tuple[int, int]:
-    """Chunk size (a multiple of the device count, no larger than needed) and chunk count."""
-    chunk = min(chunk, size)
-    chunk = int(math.ceil(chunk / n_devices) * n_devices)
+def chunk_layout(size: int, chunk: int) -> tuple[int, int]:
+    """Chunk size (no larger than the grid) and chunk count; independent of the device count."""
+    chunk = max(1, min(int(chunk), size))
     return chunk, int(math.ceil(size / chunk))
 
 
@@ -89,12 +107,13 @@ def run_chunks(problem, grid: Grid, *, chunk: int, dtype, n_devices: int,
     ``on_chunk(i, start, stop, results)`` receives NumPy arrays trimmed to the real points.
     Returns the (possibly adjusted) chunk size.
     """
-    chunk, n_chunks = chunk_layout(grid.size, chunk, n_devices)
+    chunk, n_chunks = chunk_layout(grid.size, chunk)
+    batch = int(math.ceil(chunk / n_devices) * n_devices)  # padded so the batch shards evenly
     fn, sharding = compiled_point_fn(problem, n_devices)
     todo = list(range(n_chunks)) if todo is None else list(todo)
 
     def launch(i):
-        host = grid.params(i * chunk, chunk, dtype)
+        host = grid.params(i * chunk, batch, dtype)
         return fn(jax.device_put(host, sharding))
 
     pending = None

@@ -4,8 +4,13 @@ Scalar form ``f(r) = a r + b`` (thesis: ``a = b = 1``) and vector form ``f(r) = 
 user-given matrix ``M`` (to explore symmetric, skew and indefinite Jacobians, section 3.3). The
 nominal ``r_nom`` is constant; the P-type desired response is applied by the iteration driver.
 
-Sweepable scalars: ``a`` (gain on ``M``), ``b``, ``r_nom``, ``r0`` (initial input); in the vector
+Sweepable scalars: ``a`` (gain on ``M``), ``b``, ``r_nom``, ``r0`` (initial input), ``noise``
+(standard deviation of a zero-mean Gaussian observation noise on the response, default 0: the
+controller sees ``f(r) + noise * N(0, 1)``, independently per component and step); in the vector
 form ``b``, ``r_nom`` and ``r0`` are broadcast over the components unless given as lists.
+
+Constraints (checked for base values and for every grid value): all values finite, ``a != 0``
+(a response independent of the input cannot be controlled), ``noise >= 0``.
 """
 
 from __future__ import annotations
@@ -13,9 +18,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Optional, Union
 
+import jax
 import jax.numpy as jnp
 import numpy as np
-from pydantic import BaseModel, ConfigDict, field_validator, model_validator
+from pydantic import BaseModel, Field, field_validator, model_validator
+
+from rfpt_jax.constraints import NonZero, strict
 
 Scalar = float
 VectorOrScalar = Union[float, list[float]]
@@ -24,13 +32,14 @@ VectorOrScalar = Union[float, list[float]]
 class Config(BaseModel):
     """``plant:`` section for ``name: affine``. Defaults are the thesis values (4.1)."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = strict()
     name: str = "affine"
-    a: float = 1.0
+    a: NonZero = 1.0
     b: VectorOrScalar = 1.0
     r_nom: VectorOrScalar = 5.0
     r0: VectorOrScalar = -10.0
     M: Optional[list[list[float]]] = None
+    noise: float = Field(0.0, ge=0, description="std of the Gaussian observation noise on f")
 
     @field_validator("M")
     @classmethod
@@ -63,7 +72,7 @@ class Affine:
     r0_vec: Optional[tuple[float, ...]] = None
 
     #: scalar parameters that can be grid axes
-    param_names = ("a", "b", "r_nom", "r0")
+    param_names = ("a", "b", "r_nom", "r0", "noise")
 
     @property
     def dim(self) -> int:
@@ -72,9 +81,12 @@ class Affine:
     def _vec(self, fixed, scalar, like):
         return jnp.asarray(fixed, like.dtype) if fixed is not None else jnp.full(self.dim, scalar, like.dtype)
 
-    def response(self, r, p):
-        """``f(r) = a M r + b``."""
-        return p["a"] * (jnp.asarray(self.M, r.dtype) @ r) + self._vec(self.b_vec, p["b"], r)
+    def response(self, r, p, key=None):
+        """``f(r) = a M r + b``; observed as ``f + noise * N(0, 1)`` when a random ``key`` is given."""
+        f = p["a"] * (jnp.asarray(self.M, r.dtype) @ r) + self._vec(self.b_vec, p["b"], r)
+        if key is not None:
+            f = f + p["noise"] * jax.random.normal(key, f.shape, f.dtype)
+        return f
 
     def nominal(self, p, like):
         return self._vec(self.r_nom_vec, p["r_nom"], like)
@@ -98,4 +110,4 @@ def build(cfg: Config) -> tuple[Affine, dict[str, float]]:
     r0_vec, r0 = split(cfg.r0)
     M = tuple(tuple(float(x) for x in row) for row in cfg.M) if cfg.M is not None else ((1.0,),)
     plant = Affine(M=M, b_vec=b_vec, r_nom_vec=r_nom_vec, r0_vec=r0_vec)
-    return plant, {"a": cfg.a, "b": b, "r_nom": r_nom, "r0": r0}
+    return plant, {"a": cfg.a, "b": b, "r_nom": r_nom, "r0": r0, "noise": cfg.noise}

@@ -1,0 +1,51 @@
+"""When float32 sweeps can be trusted (``run.dtype: float32``).
+
+Measured rule (affine plant, every variant, converging points with ``|G'(r*)| <= 0.9``; the
+experiment is ``tests/test_precision.py``): only the ``siso`` map (2.1),
+``G = (r + K_c)(1 + B_c s(A_c h)) - K_c``, loses accuracy in float32, because ``r + K_c`` and
+``- K_c`` cancel: each step leaves a rounding error of about ``eps |K_c|`` (float32
+``eps = 1.19e-7``), and a contraction with slope ``G'`` accumulates it to a stationary jitter of
+``eps |K_c| / (1 - |G'|)``, which must stay below the convergence tolerance
+``tol (1 + |r|)`` (float32 default ``tol = 1e-4``) for float32 to classify like float64. We
+observed the first disagreements (float32 ``periodic`` or ``spurious`` where float64 is
+``monotone``/``precursor``) at ``|K_c| ~ 9e2`` for ``G' = -0.9``, ``1.7e4`` for ``G' = 0.9``,
+``9.5e4`` for ``G' = -0.5`` and ``1e8`` for ``G' = 0.5`` (``r* = 4``, ``r_nom = 5``). The
+``mimo``, ``bounded``, ``bounded_signed``, ``additive`` and ``additive_simple`` maps have no such
+cancellation and agreed for ``|K_c|`` up to ``1e7`` and ``K_s`` up to ``1e7``.
+
+Hence the warning threshold, with a margin of 10 for slopes up to ``|G'| = 0.9``::
+
+    siso:  max |K_c| > 0.1 * tol * (1 + min |r_nom|) / eps      (about 500 for the thesis r_nom = 5)
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+F32_EPS = float(np.finfo(np.float32).eps)
+
+
+def float32_limit(tol: float, r_nom_scale: float) -> float:
+    """Largest ``|K_c|`` for which a float32 ``siso`` sweep agrees with float64 (see module doc)."""
+    return 0.1 * tol * (1.0 + r_nom_scale) / F32_EPS
+
+
+def _extent(resolved, name: str, reduce) -> float:
+    values = [resolved.base.get(name, 0.0)] if name not in resolved.cfg.grid else resolved.cfg.axes()[name]
+    return float(reduce(np.abs(np.asarray(values, float))))
+
+
+def float32_warnings(resolved) -> list[str]:
+    """One line per reason why a float32 run of ``resolved`` may disagree with float64 (else [])."""
+    cfg = resolved.cfg
+    if cfg.run.dtype != "float32" or cfg.controller.variant != "siso":
+        return []
+    tol, _ = cfg.tolerances()
+    k_max = _extent(resolved, "K_c", np.max)
+    limit = float32_limit(tol, _extent(resolved, "r_nom", np.min))
+    if k_max <= limit:
+        return []
+    return [
+        f"float32 may disagree with float64 here: max |K_c| = {k_max:.3g} exceeds {limit:.3g}, where the "
+        "rounding of (r + K_c) - K_c in the siso map exceeds the convergence tolerance; use run.dtype: float64"
+    ]

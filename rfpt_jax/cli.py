@@ -49,9 +49,10 @@ def sweep(
     from rfpt_jax.config import ConfigError
     from rfpt_jax.runner import Interrupted, SweepRefused
 
-    warnings.showwarning = _show_warning
     try:
-        _sweep(config, out, set_, devices, resume, force, quiet)
+        with warnings.catch_warnings():
+            warnings.showwarning = _show_warning
+            _sweep(config, out, set_, devices, resume, force, quiet)
     except Interrupted as e:
         again = shlex.join(["rfpt-sweep", str(config), *[f"--set={a}" for a in set_], "--out", str(e.path), "--resume"])
         name = signal.Signals(e.signum).name

@@ -62,6 +62,7 @@ class SweepSummary:
     devices: int
     counts: dict = field(default_factory=dict)
     chunks_computed: int = 0
+    chunks_total: int = 0
     already_complete: bool = False
 
     def text(self) -> str:
@@ -70,10 +71,12 @@ class SweepSummary:
             return f"{self.path} is already complete ({self.points} points, {grid}); nothing to do."
         rate = self.points / self.seconds if self.seconds > 0 else float("inf")
         counts = ", ".join(f"{k} {v}" for k, v in self.counts.items())
+        resumed = (f" Resumed: computed the {self.chunks_computed} missing of {self.chunks_total} chunks."
+                   if self.chunks_computed < self.chunks_total else "")
         return (
             f"Swept {self.points} points ({grid}) x {self.steps} steps in {self.seconds:.2f} s "
             f"({rate:,.0f} points/s, {rate * self.steps:.3g} steps/s) on {self.devices} "
-            f"{jax.devices()[0].platform} device(s). Regimes: {counts}. Results: {self.path}"
+            f"{jax.devices()[0].platform} device(s). Regimes: {counts}. Results: {self.path}{resumed}"
         )
 
 
@@ -183,7 +186,7 @@ def sweep_to_file(resolved: ResolvedConfig, out: Path, *, n_devices: Optional[in
         rf.close()
     counts = np.bincount(regime[regime >= 0].astype(np.int64).ravel(), minlength=len(REGIME_NAMES))
     summary.counts = {REGIME_NAMES[i]: int(c) for i, c in enumerate(counts[: len(REGIME_NAMES)])}
-    summary.chunks_computed = len(todo)
+    summary.chunks_computed, summary.chunks_total = len(todo), n_chunks
     return summary
 
 

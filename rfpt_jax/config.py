@@ -132,7 +132,7 @@ class Range(BaseModel):
 
 
 GridValue = Annotated[
-    Union[Annotated[Range, Tag("range")], Annotated[list[float], Tag("values")]],
+    Union[Annotated[Range, Tag("range")], Annotated[list[float], Field(min_length=1), Tag("values")]],
     Discriminator(lambda v: "values" if isinstance(v, list) else "range"),
 ]
 
@@ -150,12 +150,6 @@ class SweepConfig(BaseModel):
     @field_validator("grid")
     @classmethod
     def _grid_values(cls, grid):
-        for name, v in grid.items():
-            if isinstance(v, list):
-                if len(v) == 0:
-                    raise ValueError(f"axis {name}: the list of values is empty")
-                if not all(math.isfinite(x) for x in v):
-                    raise ValueError(f"axis {name}: values must be finite")
         size = math.prod(len(v) if isinstance(v, list) else len(v.values()) for v in grid.values())
         if size > MAX_POINTS:
             raise ValueError(f"the grid has {size} points; at most {MAX_POINTS} are supported")

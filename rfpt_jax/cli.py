@@ -59,6 +59,9 @@ def sweep(
         typer.echo(f"rfpt-sweep: interrupted by {name}: {e.done} of {e.total} chunks are saved in {e.path}; "
                    f"continue with: {again}", err=True)
         raise typer.Exit(128 + e.signum)
+    except KeyboardInterrupt:  # before the sweep started: nothing was written
+        typer.echo("rfpt-sweep: interrupted before the sweep started; nothing was written", err=True)
+        raise typer.Exit(130)
     except (ConfigError, SweepRefused, OSError, Exception) as e:
         if debug:
             raise

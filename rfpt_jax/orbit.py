@@ -9,8 +9,10 @@ mean of ``log |J v|`` (natural log per iteration), and the fraction of steps at 
 tangent reverses direction (``v_{n+1} . v_n < 0``) tells whether the motion alternates: at a
 stable fixed point this is the sign of the dominant eigenvalue of the Jacobian (``G'(r*) < 0`` in
 1-D), i.e. whether the final approach oscillates. Nothing but the map and the divergence check
-runs during the transient. A point whose ``|x|`` exceeds ``bound`` or
-becomes non-finite is frozen from then on (masked), so nothing downstream sees NaN.
+runs during the transient. A point whose ``|x|`` exceeds ``bound`` or becomes non-finite is
+frozen from then on (masked), so nothing downstream sees NaN: a NaN or Inf produced by the map
+is data (``frozen``, ``diverged_at``), it never raises and, under ``vmap``, never touches other
+points.
 """
 
 from __future__ import annotations
@@ -64,9 +66,9 @@ def _dot(a, b):
 
 def _advance(step, c: Carry, tangent: bool, bound: float) -> Carry:
     if tangent:
-        x_new, v_new = jax.jvp(step, (c.x,), (c.v,))
+        x_new, v_new = jax.jvp(lambda x: step(x, c.n), (c.x,), (c.v,))
     else:
-        x_new, v_new = step(c.x), c.v
+        x_new, v_new = step(c.x, c.n), c.v
     bad = ~_all_finite(x_new) | (inf_norm(x_new) > bound)
     frozen = c.frozen | bad
     log_growth, v, flips = c.log_growth, c.v, c.flips
@@ -113,7 +115,7 @@ def _transient(step, c: Carry, length: int, bound: float, block: int):
     c, _ = _roll(step, c, length % block, False, False, bound)
 
     def settled(c):
-        x2 = step(step(c.x))
+        x2 = step(step(c.x, c.n), c.n + 1)
         return c.frozen | jnp.all(x2 == c.x)
 
     def body(state):
@@ -168,14 +170,19 @@ def detect_period(window, max_period: int, tol: float, samples: int = 8):
 
 
 def rollout(step: Callable, x0, *, steps: int, tail: int, max_period: int = 64, tol: float = 1e-9,
-            bound: float = 1e12, store_tail: bool = False, early_exit: int = 64) -> Orbit:
+            bound: float = 1e12, store_tail: bool = False, early_exit: int = 64,
+            indexed: bool = False) -> Orbit:
     """Iterate ``step`` ``steps`` times from ``x0`` (shape ``(d,)``) and diagnose the tail.
 
     ``early_exit``: block length (even) of the settled-orbit check in the transient, 0 = off;
-    results are identical either way (see :func:`_transient`).
+    results are identical either way (see :func:`_transient`). ``indexed``: call
+    ``step(x, n)`` with the step number ``n`` (int32, 0 for the first step), e.g. to draw
+    per-step noise; otherwise ``step(x)``.
     """
     if early_exit % 2:
         raise ValueError(f"early_exit must be even (a block length) or 0, got {early_exit}")
+    if not indexed:
+        step = (lambda f: lambda x, n: f(x))(step)
     window = min(tail, max_period + 8)
     recorded = tail if store_tail else window
     c = initial_carry(x0)

@@ -36,9 +36,11 @@ from pydantic import (
     model_validator,
 )
 
+from rfpt_jax import closedloop_config as clc
 from rfpt_jax.iteration import CONTROLLER_PARAMS
 from rfpt_jax.maps import MAPS, NEEDS_K_S
-from rfpt_jax.plants import PLANTS
+from rfpt_jax.plants import PLANTS, is_closed_loop
+from rfpt_jax.plants.user import load_plant_module
 from rfpt_jax.sigmoids import SIGMOIDS
 
 
@@ -134,6 +136,11 @@ class SweepConfig(BaseModel):
     classify: ClassifyConfig = ClassifyConfig()
     grid: dict[str, GridValue] = {}
     output: Optional[str] = None
+    # closed-loop plants only (rfpt_jax.closedloop_config)
+    simulation: Optional[clc.SimulationConfig] = None
+    kinematics: Optional[clc.KinematicsConfig] = None
+    tuning: Optional[clc.TuningConfig] = None
+    traces: list[dict[str, float]] = []
 
     @field_validator("grid")
     @classmethod
@@ -155,7 +162,11 @@ class SweepConfig(BaseModel):
         return self.classify.tol or tol, self.classify.sol_tol or sol_tol
 
     def resolved_dict(self) -> dict:
-        return json.loads(self.model_dump_json())
+        d = json.loads(self.model_dump_json())
+        for k in clc.SECTIONS:  # absent closed-loop sections leave open-loop configs (and hashes) as before
+            if d.get(k) in (None, []):
+                d.pop(k, None)
+        return d
 
     def to_yaml(self) -> str:
         return yaml.safe_dump(self.resolved_dict(), sort_keys=False)
@@ -254,7 +265,7 @@ def set_override(raw: dict, assignment: str) -> None:
     node[parts[-1]] = parsed
 
 
-def parse_config(raw: Any, *, name: str = "sweep", text: str = "") -> "ResolvedConfig":
+def parse_config(raw: Any, *, name: str = "sweep", text: str = "", base_dir: Optional[Path] = None) -> "ResolvedConfig":
     """Validate a raw config mapping and resolve defaults; raises :class:`ConfigError`."""
     lines = _line_map(text) if text else {}
     if not isinstance(raw, dict):
@@ -273,6 +284,16 @@ def parse_config(raw: Any, *, name: str = "sweep", text: str = "") -> "ResolvedC
     if not isinstance(plant_raw, dict):
         if "plant" not in raw:
             problems.append(f"plant: missing section; allowed plants: {', '.join(PLANTS)}")
+    elif plant_raw.get("module") is not None:  # bring-your-own plant (rfpt_jax.plants.user)
+        try:
+            plant_mod = load_plant_module(str(plant_raw["module"]), base_dir)
+            plant_cfg = plant_mod.Config.model_validate(plant_raw)
+        except ValueError as e:
+            if isinstance(e, ValidationError):
+                problems += _pydantic_problems(e, ("plant",), lines)
+            else:
+                problems.append(f"plant.module: {e}{_line_for(lines, ('plant', 'module'))}")
+            plant_cfg = None
     elif plant_raw.get("name") not in PLANTS:
         problems.append(
             f"plant.name: got {plant_raw.get('name')!r}; allowed: {', '.join(PLANTS)}{_line_for(lines, ('plant', 'name'))}"
@@ -284,9 +305,19 @@ def parse_config(raw: Any, *, name: str = "sweep", text: str = "") -> "ResolvedC
         except ValidationError as e:
             problems += _pydantic_problems(e, ("plant",), lines)
 
+    closed = False
     if cfg is not None and plant_cfg is not None:
         plant, plant_base = plant_mod.build(plant_cfg)
         allowed = list(CONTROLLER_PARAMS) + list(plant.param_names)
+        closed = is_closed_loop(plant)
+        if closed:
+            allowed += list(clc.loop_param_names())
+            problems += clc.check(cfg, plant, lambda loc: _line_for(lines, loc))
+        else:
+            for k in clc.SECTIONS:
+                if getattr(cfg, k):
+                    problems.append(f"{k}: only for closed-loop plants (plant {plant_raw.get('name')!r} is an "
+                                    f"open-loop response map){_line_for(lines, (k,))}")
         for axis in cfg.grid:
             if axis not in allowed:
                 problems.append(f"grid.{axis}: unknown grid axis; allowed: {', '.join(allowed)}{_line_for(lines, ('grid', axis))}")
@@ -307,7 +338,9 @@ def parse_config(raw: Any, *, name: str = "sweep", text: str = "") -> "ResolvedC
     base = {k: getattr(cfg.controller, k) for k in CONTROLLER_PARAMS}
     base = {k: (1.0 if v is None else float(v)) for k, v in base.items()}
     base.update(plant_base)
-    cfg = cfg.model_copy(update={"plant": plant_cfg.model_dump()})
+    if closed:
+        base.update(clc.base_params(cfg))
+    cfg = cfg.model_copy(update={"plant": plant_cfg.model_dump(exclude_none=closed)})
     return ResolvedConfig(cfg=cfg, plant=plant, base=base)
 
 
@@ -318,6 +351,8 @@ class ResolvedConfig:
         self.cfg, self.plant, self.base = cfg, plant, base
 
     def problem(self):
+        if is_closed_loop(self.plant):
+            return clc.build_problem(self.cfg, self.plant)
         from rfpt_jax.iteration import MapIteration
 
         c, r = self.cfg.controller, self.cfg.run
@@ -352,4 +387,4 @@ def load_config(path: str | Path, overrides: list[str] = ()) -> ResolvedConfig:
         if not isinstance(raw, dict):
             break
         set_override(raw, a)
-    return parse_config(raw, name=path.stem, text=text)
+    return parse_config(raw, name=path.stem, text=text, base_dir=path.parent)

@@ -74,12 +74,16 @@ def sweep_to_file(resolved: ResolvedConfig, out: Path, *, n_devices: Optional[in
             counts[:] += np.bincount(res["regime"].astype(np.int64), minlength=len(counts))[: len(counts)]
 
         run_chunks(problem, grid, chunk=chunk, dtype=dtype, n_devices=n_devices, on_chunk=on_chunk, progress=tick)
+        if cfg.traces:  # closed loop: full time series of a few grid points (rfpt_jax.traces)
+            from rfpt_jax.traces import write_traces
+
+            write_traces(rf.f, problem, grid, cfg.traces, dtype)
         seconds = time.perf_counter() - t0
         rf.finish(wall_time_s=seconds)
     finally:
         rf.close()
     return SweepSummary(
         path=out, points=grid.size, shape=grid.shape, axes=tuple(grid.axes), seconds=seconds,
-        steps=cfg.run.steps, devices=n_devices,
+        steps=getattr(problem, "steps", cfg.run.steps), devices=n_devices,
         counts={REGIME_NAMES[i]: int(c) for i, c in enumerate(counts)},
     )

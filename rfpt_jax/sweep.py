@@ -49,6 +49,7 @@ def field_specs(problem, names: Iterable[str], dtype) -> dict[str, FieldSpec]:
     params = {k: jax.ShapeDtypeStruct((), dtype) for k in names}
     out = jax.eval_shape(problem.point, params)
     dims = {"tail": ("tail_step", "r_dim"), "r_final": ("r_dim",)}
+    dims.update(getattr(problem, "field_dims", {}))
     return {
         k: FieldSpec(str(v.dtype), tuple(v.shape), dims.get(k, tuple(f"{k}_dim{i}" for i in range(v.ndim)))[: v.ndim])
         for k, v in out.items()

@@ -1,12 +1,18 @@
-"""Plant registry: name -> module exposing ``Config`` (pydantic model) and ``build(config)``."""
+"""Plant registry: name -> module exposing ``Config`` (pydantic model) and ``build(config)``.
+
+``affine`` is an open-loop response map (swept by :class:`rfpt_jax.iteration.MapIteration`); the
+others are closed-loop plants (interface in :mod:`rfpt_jax.plants.base`, swept by
+:class:`rfpt_jax.closedloop.ClosedLoop`). A config can also name a plant outside the package:
+``plant: {module: ./my_plant.py, ...}`` (see :mod:`rfpt_jax.plants.user`).
+"""
 
 from __future__ import annotations
 
 from types import ModuleType
 
-from rfpt_jax.plants import affine
+from rfpt_jax.plants import affine, tora, vanderpol
 
-PLANTS: dict[str, ModuleType] = {"affine": affine}
+PLANTS: dict[str, ModuleType] = {"affine": affine, "tora": tora, "vanderpol": vanderpol}
 
 
 def get_plant_module(name: str) -> ModuleType:
@@ -14,3 +20,8 @@ def get_plant_module(name: str) -> ModuleType:
         return PLANTS[name]
     except KeyError:
         raise ValueError(f"unknown plant {name!r}; allowed: {', '.join(PLANTS)}") from None
+
+
+def is_closed_loop(plant) -> bool:
+    """A plant object with exact ``dynamics`` (closed loop) rather than a ``response`` map."""
+    return hasattr(plant, "dynamics") and hasattr(plant, "control")

@@ -1,0 +1,407 @@
+"""Closed-loop RFPT control of a plant, swept like the open-loop maps.
+
+:class:`ClosedLoop` is a *problem* for the sweep driver (:mod:`rfpt_jax.sweep`): a frozen,
+hashable description of the structure, with ``point(params) -> dict`` (one grid point's
+diagnostics, vmapped over the grid) and ``trace(params) -> dict`` (full time series of one
+parameter set, for the ``traces/`` group of the result file and for notebooks).
+
+**One control cycle** (catalog section 0; thesis 1 ms) is the pure function :meth:`ClosedLoop.cycle`:
+
+1. at ``t_n = n dt`` read the state ``x_n`` and the error integral; the kinematic block
+   (:mod:`rfpt_jax.kinematics`) gives the desired response ``r_Des_n``;
+2. if adaptivity is on (``t_n >= adapt_on`` and not the baseline run) deform it with the RFPT map
+   ``r_n = G(r_{n-1}, f_{n-1}, r_Des_n)`` (index convention (3.25): previous input and response,
+   new desired value; ``A_c`` from the tuning state); otherwise ``r_n = r_Des_n``. At the switch
+   ``r_{n-1}`` is the last applied ``r`` (= ``r_Des``) and ``f_{n-1}`` the last observed response;
+3. ``u_n = control(x_n, r_n)``: the plant's approximate inverse model (MRAC: reference model);
+4. hold ``u_n`` over the cycle while the *exact* plant is integrated with ``substeps`` explicit
+   Euler steps (``x_{k+1} = x_k + h x'_k``, all from the old values, [EXT] ordering) or RK4;
+5. observe the realized response ``f_n``: ``observe: start`` (default, [EXT]) takes the exact
+   ``y^(rho)`` at ``(x_n, u_n)``, i.e. the Euler-step acceleration; ``observe: mean`` takes
+   ``(y^(rho-1)(t_{n+1}) - y^(rho-1)(t_n)) / dt`` (what a sampled sensor sees);
+6. update the tuning rule (:mod:`rfpt_jax.tuning`) and the error integral
+   ``Int e += dt (y_N - y)`` (old values).
+
+**Deformation space** (``space``; the thesis does not say, catalog 1.7/U15): ``response`` deforms
+the desired response (``r`` is an acceleration, ``f`` the realized one); ``force`` deforms the
+control itself: ``r_Des -> Q_Des = control(x, r_Des)``, ``f -> Q_Rec = control(x, f)`` (the
+"recalculated" force) and the exerted force is the deformed value.
+
+**Forces** (Figs 4.7, 5.29, the "MRAC illusion"): desired ``Q_Des = control(x, r_Des)``, exerted
+``Q = control(x, r)``, recalculated ``Q_Rec = control(x, f)``. Non-adaptive: exerted = desired.
+
+**Per-point results** (over the evaluation window ``t >= transient`` unless said otherwise):
+``regime``, ``lyapunov`` (largest exponent of the whole closed-loop map, plant state, error
+integral, controller memory and tuning state, via ``jax.jvp`` with renormalisation, per second),
+``deformation_slope`` (signed dominant multiplier of the deformation map ``r -> G(r, f(x, r),
+r_Des)`` at the frozen current state, by power iteration: the closed-loop counterpart of
+``G'(r*)``), ``tracking_rms`` / ``tracking_max`` per controlled output (``|y_N - y|``),
+``tracking_rms_baseline`` and ``response_error_rms_baseline`` (the non-adaptive run of the same
+point), ``response_error_rms`` (``|f_n - r_Des_n|``), ``control_rms`` (``|u|``),
+``fluctuation_rms`` (``|u_n - 2 u_{n-1} + u_{n-2}|``, the size of the cycle-to-cycle fluctuation),
+``chatter_index`` (fraction of cycles with ``F_n < 0`` for the exerted control, ``F_n`` the
+observer of (4.5), differences below the rounding floor ignored), ``A_c_final``, ``A_c_min``,
+``A_c_max`` (whole run), ``diverged_at`` (cycle, -1 if none).
+
+**Regimes** (codes of :mod:`rfpt_jax.classify`), in this order:
+
+* 4 ``divergent``: a state or control became non-finite, exceeded ``bound``, or left the plant's
+  valid region; the point is frozen at that cycle (``diverged_at``);
+* 3 ``chaotic``: bounded with largest exponent ``> lyap_tol / dt`` (``lyap_tol`` per cycle, as
+  for maps): persistent chattering;
+* 2 ``periodic``: stable, but the control alternates persistently (``chatter_index > chatter_hi``)
+  or the deformation map is expanding (``|deformation_slope| >= 1``): bounded, non-chaotic chattering;
+* 5 ``spurious``: stable, not alternating, but the response error is ``spurious_ratio`` times
+  *worse* than without adaptation: the deformation locked on a wrong fixed point;
+* 1 ``precursor``: the deformation converges alternating (``deformation_slope < 0``) or the control
+  alternates intermittently (``chatter_index > chatter_lo``): precursor oscillations;
+* 0 ``monotone``: the deformation converges smoothly every cycle.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, NamedTuple
+
+import jax
+import jax.numpy as jnp
+from jax.flatten_util import ravel_pytree
+
+from rfpt_jax import tuning
+from rfpt_jax.classify import Regime
+from rfpt_jax.kinematics import Nominal, desired_response
+from rfpt_jax.maps import RFPTParams, get_map
+from rfpt_jax.sigmoids import get_sigmoid
+
+#: closed-loop parameters besides controller, plant and tuning parameters
+LOOP_PARAMS = ("adapt_on",)
+
+
+class LoopState(NamedTuple):
+    """Everything that carries over from one cycle to the next (all floats: the tangent space)."""
+
+    x: jax.Array  # plant state (n_x,)
+    e_int: jax.Array  # error integral (n_out,)
+    r_prev: jax.Array  # last applied input of the deformation space (n_d,)
+    f_prev: jax.Array  # last observed response of the deformation space (n_d,)
+    u_prev: jax.Array  # last exerted control (n_u,) (chatter observer)
+    du_prev: jax.Array  # its last difference (n_u,)
+    tune: tuning.TuneState
+
+
+class Acc(NamedTuple):
+    """Diagnostic accumulators (not part of the dynamics)."""
+
+    frozen: jax.Array
+    diverged_at: jax.Array
+    n_eval: jax.Array
+    sq_track: jax.Array  # (n_out,)
+    max_track: jax.Array  # (n_out,)
+    sq_resp: jax.Array
+    sq_u: jax.Array
+    sq_fluct: jax.Array
+    n_chatter: jax.Array
+    A_min: jax.Array
+    A_max: jax.Array
+
+
+def euler(f, x, h, n):
+    """``n`` explicit Euler steps of size ``h``; returns the end state and ``f(x)`` at the start."""
+    k0 = f(x)
+    x = x + h * k0
+    for _ in range(n - 1):
+        x = x + h * f(x)
+    return x, k0
+
+
+def rk4(f, x, h, n):
+    """``n`` classical Runge-Kutta steps of size ``h``; returns the end state and ``f(x)`` at the start."""
+    k0 = None
+    for i in range(n):
+        k1 = f(x)
+        k0 = k1 if i == 0 else k0
+        k2 = f(x + 0.5 * h * k1)
+        k3 = f(x + 0.5 * h * k2)
+        k4 = f(x + h * k3)
+        x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    return x, k0
+
+
+INTEGRATORS = {"euler": euler, "rk4": rk4}
+
+
+@dataclass(frozen=True)
+class ClosedLoop:
+    """Static structure of a closed-loop sweep; parameter values come as ``params``.
+
+    ``params`` holds the controller parameters ``K_c, B_c, A_c, K_s, eps, Lam``, the plant's
+    ``param_names``, the tuning parameters (:data:`rfpt_jax.tuning.TUNING_PARAMS`) and
+    ``adapt_on`` [s].
+    """
+
+    plant: Any
+    nominal: Nominal
+    variant: str = "mimo"
+    sigmoid: str = "rational"
+    order: int = 3  # n of the kinematic prescription (Lam + d/dt)^n e^(rho-n) = 0
+    tuning: str = "fixed"
+    dt: float = 1e-3
+    cycles: int = 1000
+    transient: int = 0  # cycles before the evaluation window
+    substeps: int = 1
+    integrator: str = "euler"
+    space: str = "response"
+    observe: str = "start"
+    bound: float = 1e8
+    lyap_tol: float = 0.01
+    chatter_lo: float = 0.01
+    chatter_hi: float = 0.25
+    spurious_ratio: float = 2.0
+
+    @property
+    def steps(self) -> int:
+        """Cycles per point (the runner's summary reports it as steps)."""
+        return self.cycles
+
+    field_dims = {k: ("output",) for k in ("tracking_rms", "tracking_max", "tracking_rms_baseline")}
+
+    # -----------------------------------------------------------------------------------------
+    # one cycle
+
+    def _n_d(self):
+        return self.plant.n_u if self.space == "force" else self.plant.n_out
+
+    def initial(self, p, dtype) -> LoopState:
+        pl = self.plant
+        z = lambda n: jnp.zeros(n, dtype)  # noqa: E731
+        obs_dim = pl.n_u if tuning.OBSERVED[self.tuning] == "control" else self._n_d()
+        return LoopState(pl.initial_state(p, dtype), z(pl.n_out), z(self._n_d()), z(self._n_d()), z(pl.n_u),
+                         z(pl.n_u), tuning.init(p, obs_dim, dtype))
+
+    def _rfpt(self, p, A_c) -> RFPTParams:
+        return RFPTParams(p["K_c"], p["B_c"], A_c, p["K_s"], p["eps"])
+
+    def desired(self, x, e_int, t, p):
+        """Nominal derivatives ``(n_out, rho + 1)`` and the desired response ``r_Des`` at ``(x, t)``."""
+        pl = self.plant
+        Y = pl.outputs(x, p)
+        YN = self.nominal.derivatives(t, pl.order)
+        errors = jnp.concatenate([e_int[:, None], YN[:, : pl.order] - Y], axis=1)
+        return Y, YN, desired_response(errors, YN[:, pl.order], p["Lam"], self.order)
+
+    def cycle(self, s: LoopState, n, p, adaptive: bool):
+        """One control cycle ``n``; returns the next state and this cycle's observables (a dict)."""
+        pl = self.plant
+        t = n.astype(s.x.dtype) * self.dt
+        Y, YN, r_des = self.desired(s.x, s.e_int, t, p)
+        target = pl.control(s.x, r_des, p) if self.space == "force" else r_des
+        on = jnp.asarray(adaptive) & (t >= p["adapt_on"])
+        if adaptive:
+            G = get_map(self.variant)
+            r = jnp.where(on, G(s.r_prev, s.f_prev, target, self._rfpt(p, s.tune.A_c), get_sigmoid(self.sigmoid)),
+                          target)
+        else:
+            r = target
+        u = r if self.space == "force" else pl.control(s.x, r, p)
+        x_new, f = self.advance(s.x, u, p)
+        f_d = pl.control(s.x, f, p) if self.space == "force" else f
+        z = u if tuning.OBSERVED[self.tuning] == "control" else r
+        if adaptive:
+            tune, F_tune = tuning.update(self.tuning, s.tune, z, p, self.dt, on)
+        else:
+            tune, F_tune = s.tune, jnp.zeros((), r.dtype)
+        F_u, du = tuning.observe(u, s.u_prev, s.du_prev)
+        if self.order == pl.order + 1:  # the integral is used (PID-type); else keep it 0 (no neutral mode)
+            e_int = s.e_int + self.dt * (YN[:, 0] - Y[:, 0])
+        else:
+            e_int = jnp.zeros_like(s.e_int)
+        new = LoopState(x_new, e_int, r, f_d, u, du, tune)
+        obs = dict(t=t, y=Y[:, 0], y_nominal=YN[:, 0], r_des=r_des, r=r, f=f, u=u, target=target, F_u=F_u,
+                   du=du, du_prev=s.du_prev, F=F_tune, A_c=s.tune.A_c, F_hat=tune.F_hat, on=on)
+        return new, obs
+
+    def advance(self, x, u, p):
+        """Integrate the exact plant over one cycle with ``u`` held; returns ``(x_next, f)``."""
+        pl = self.plant
+        h = self.dt / self.substeps
+        x_new, xdot0 = INTEGRATORS[self.integrator](lambda x_: pl.dynamics(x_, u, p), x, h, self.substeps)
+        if self.observe == "start":
+            f = pl.response(x, xdot0, p)
+        else:
+            f = (pl.outputs(x_new, p)[:, -1] - pl.outputs(x, p)[:, -1]) / self.dt
+        return x_new, f
+
+    def deformation_map(self, x, r_des, p, A_c):
+        """``r -> G(r, f(x, control(x, r)), r_Des)`` with the plant state frozen (response space)
+        or ``Q -> G(Q, Q_Rec(x, Q), Q_Des)`` (force space)."""
+        pl = self.plant
+        G, sig = get_map(self.variant), get_sigmoid(self.sigmoid)
+        target = pl.control(x, r_des, p) if self.space == "force" else r_des
+
+        def g(r):
+            u = r if self.space == "force" else pl.control(x, r, p)
+            f = pl.response(x, pl.dynamics(x, u, p), p)
+            f_d = pl.control(x, f, p) if self.space == "force" else f
+            return G(r, f_d, target, self._rfpt(p, A_c), sig)
+
+        return g
+
+    # -----------------------------------------------------------------------------------------
+    # rollouts
+
+    def _bad(self, s: LoopState, p):
+        x_ok = jnp.all(jnp.isfinite(s.x)) & (jnp.max(jnp.abs(s.x)) <= self.bound)
+        u_ok = jnp.all(jnp.isfinite(s.u_prev)) & (jnp.max(jnp.abs(s.u_prev)) <= self.bound)
+        r_ok = jnp.all(jnp.isfinite(s.r_prev)) & jnp.isfinite(s.tune.A_c)
+        return ~(x_ok & u_ok & r_ok & self.plant.is_valid(s.x, p))
+
+    def _accumulate(self, acc: Acc, obs, n, bad, dtype) -> Acc:
+        frozen = acc.frozen | bad
+        diverged_at = jnp.where(bad & ~acc.frozen, n, acc.diverged_at)
+        ev = (n >= self.transient) & ~frozen
+        w = ev.astype(dtype)
+        err = jnp.abs(obs["y_nominal"] - obs["y"])
+        resp = obs["f"] - obs["r_des"]
+        u = obs["u"]
+        floor = (jnp.sqrt(jnp.finfo(dtype).eps) * (1.0 + jnp.max(jnp.abs(u)))) ** 2
+        chat = (obs["F_u"] < -floor) & ev
+        A = obs["A_c"]
+        return Acc(
+            frozen=frozen, diverged_at=diverged_at, n_eval=acc.n_eval + ev.astype(jnp.int32),
+            sq_track=acc.sq_track + w * err * err, max_track=jnp.where(ev, jnp.maximum(acc.max_track, err), acc.max_track),
+            sq_resp=acc.sq_resp + w * jnp.dot(resp, resp), sq_u=acc.sq_u + w * jnp.dot(u, u),
+            sq_fluct=acc.sq_fluct + w * jnp.sum((obs["du"] - obs["du_prev"]) ** 2),
+            n_chatter=acc.n_chatter + chat.astype(jnp.int32),
+            A_min=jnp.where(frozen, acc.A_min, jnp.minimum(acc.A_min, A)),
+            A_max=jnp.where(frozen, acc.A_max, jnp.maximum(acc.A_max, A)),
+        )
+
+    def _init_acc(self, dtype, A0) -> Acc:
+        z = jnp.zeros((), dtype)
+        n_out = self.plant.n_out
+        return Acc(jnp.asarray(False), jnp.asarray(-1, jnp.int32), jnp.asarray(0, jnp.int32), jnp.zeros(n_out, dtype),
+                   jnp.zeros(n_out, dtype), z, z, z, jnp.asarray(0, jnp.int32), A0, A0)
+
+    def _rollout(self, p, dtype, adaptive: bool, tangent: bool):
+        s0 = self.initial(p, dtype)
+        flat0, unravel = ravel_pytree(s0)
+        nflat = flat0.shape[0]
+
+        def step(flat, n):
+            s_new, obs = self.cycle(unravel(flat), n, p, adaptive)
+            return ravel_pytree(s_new)[0], obs
+
+        def body(carry, n, with_tangent):
+            flat, acc, v, lg, w, wlg, walt = carry
+            if with_tangent:
+                flat_new, v_new, obs = jax.jvp(lambda f_: step(f_, n), (flat,), (v,), has_aux=True)
+            else:
+                flat_new, obs = step(flat, n)
+                v_new = v
+            s_new = unravel(flat_new)
+            bad = self._bad(s_new, p)
+            acc = self._accumulate(acc, obs, n, bad, dtype)
+            frozen = acc.frozen
+            flat_new = jnp.where(frozen, flat, flat_new)
+            if with_tangent:
+                ok = ~frozen
+                norm = jnp.linalg.norm(v_new)
+                good = ok & (norm > 0) & jnp.isfinite(norm)
+                lg = jnp.where(good, lg + jnp.log(jnp.maximum(norm, jnp.finfo(dtype).tiny)), lg)
+                v = jnp.where(good, v_new / jnp.where(good, norm, 1.0), v)
+                # power iteration on the frozen-state deformation map (signed dominant multiplier)
+                g = self.deformation_map(unravel(flat).x, obs["r_des"], p, obs["A_c"])
+                _, jw = jax.jvp(g, (obs["r"],), (w,))
+                wn = jnp.linalg.norm(jw)
+                wgood = ok & (wn > 0) & jnp.isfinite(wn)
+                wlg = jnp.where(wgood, wlg + jnp.log(jnp.maximum(wn, jnp.finfo(dtype).tiny)), wlg)
+                walt = jnp.where(wgood, 0.9 * walt + 0.1 * jnp.sign(jnp.dot(jw, w)), walt)
+                w = jnp.where(wgood, jw / jnp.where(wgood, wn, 1.0), w)
+            return (flat_new, acc, v, lg, w, wlg, walt), None
+
+        nd = self._n_d()
+        carry = (flat0, self._init_acc(dtype, s0.tune.A_c), jnp.full(nflat, 1.0 / jnp.sqrt(nflat), dtype),
+                 jnp.zeros((), dtype), jnp.full(nd, 1.0 / jnp.sqrt(nd), dtype), jnp.zeros((), dtype),
+                 jnp.zeros((), dtype))
+        split = self.transient if tangent else self.cycles
+        ns = jnp.arange(self.cycles, dtype=jnp.int32)
+        carry, _ = jax.lax.scan(lambda c, n: body(c, n, False), carry, ns[:split])
+        if tangent and split < self.cycles:
+            carry, _ = jax.lax.scan(lambda c, n: body(c, n, True), carry, ns[split:])
+        flat, acc, v, lg, w, wlg, walt = carry
+        return unravel(flat), acc, lg, wlg, walt
+
+    def point(self, params) -> dict[str, jax.Array]:
+        """Simulate one grid point (adaptive and non-adaptive) and return its diagnostics."""
+        dtype = jnp.asarray(params["A_c"]).dtype
+        p = {k: jnp.asarray(v, dtype) for k, v in params.items()}
+        s, acc, lg, wlg, walt = self._rollout(p, dtype, adaptive=True, tangent=True)
+        _, base, _, _, _ = self._rollout(p, dtype, adaptive=False, tangent=False)
+        n_ev = jnp.maximum(acc.n_eval, 1).astype(dtype)
+        n_ev_b = jnp.maximum(base.n_eval, 1).astype(dtype)
+        n_tan = max(self.cycles - self.transient, 1)
+        frozen = acc.frozen
+        nan = jnp.asarray(jnp.nan, dtype)
+        lyap_cycle = jnp.where(frozen, nan, lg / n_tan)
+        slope = jnp.where(frozen, nan, jnp.sign(walt) * jnp.exp(wlg / n_tan))
+        chatter = acc.n_chatter / n_ev
+        resp = jnp.sqrt(acc.sq_resp / n_ev)
+        resp_b = jnp.where(base.frozen, nan, jnp.sqrt(base.sq_resp / n_ev_b))
+        stable = lyap_cycle <= self.lyap_tol
+        worse = resp > self.spurious_ratio * jnp.where(base.frozen, jnp.inf, resp_b)
+        spurious = worse & (chatter <= self.chatter_lo)
+        code = jnp.where(
+            frozen, Regime.DIVERGENT,
+            jnp.where(~stable, Regime.CHAOTIC,
+                      jnp.where((chatter > self.chatter_hi) | (jnp.abs(slope) >= 1.0), Regime.PERIODIC,
+                                jnp.where(spurious, Regime.SPURIOUS,
+                                          jnp.where((slope < 0) | (chatter > self.chatter_lo), Regime.PRECURSOR,
+                                                    Regime.MONOTONE)))))
+        return {
+            "regime": code.astype(jnp.int8),
+            "lyapunov": lyap_cycle / self.dt,
+            "deformation_slope": slope,
+            "tracking_rms": jnp.sqrt(acc.sq_track / n_ev),
+            "tracking_max": acc.max_track,
+            "tracking_rms_baseline": jnp.where(base.frozen, nan, jnp.sqrt(base.sq_track / n_ev_b)),
+            "response_error_rms": resp,
+            "response_error_rms_baseline": resp_b,
+            "control_rms": jnp.sqrt(acc.sq_u / n_ev),
+            "fluctuation_rms": jnp.sqrt(acc.sq_fluct / n_ev),
+            "chatter_index": chatter,
+            "A_c_final": s.tune.A_c,
+            "A_c_min": acc.A_min,
+            "A_c_max": acc.A_max,
+            "diverged_at": acc.diverged_at,
+        }
+
+    # -----------------------------------------------------------------------------------------
+    # traces
+
+    def trace(self, params, adaptive: bool = True) -> dict[str, jax.Array]:
+        """Full time series of one parameter set (every cycle): ``t``, ``y_nominal``, ``y``
+        (controlled outputs), ``state`` (whole plant state), ``r_des`` / ``r`` / ``f`` (desired,
+        required = deformed, realized response), ``u_desired`` / ``u_exerted`` /
+        ``u_recalculated`` (forces of Figs 4.7/5.29), ``A_c``, ``F_hat`` (forgetting integral or
+        ``B_n``), ``F`` (the tuning observer), ``frozen``. With ``adaptive=False`` the baseline."""
+        dtype = jnp.asarray(params["A_c"]).dtype
+        p = {k: jnp.asarray(v, dtype) for k, v in params.items()}
+        pl = self.plant
+
+        def body(carry, n):
+            s, frozen = carry
+            s_new, obs = self.cycle(s, n, p, adaptive)
+            frozen = frozen | self._bad(s_new, p)
+            s_new = jax.tree_util.tree_map(lambda a, b: jnp.where(frozen, a, b), s, s_new)
+            x = s.x
+            out = dict(
+                t=obs["t"], y_nominal=obs["y_nominal"], y=obs["y"], state=x, r_des=obs["r_des"], r=obs["r"],
+                f=obs["f"], u_exerted=obs["u"], u_desired=pl.control(x, obs["r_des"], p),
+                u_recalculated=pl.control(x, obs["f"], p), A_c=obs["A_c"], F_hat=obs["F_hat"], F=obs["F"],
+                frozen=frozen,
+            )
+            return (s_new, frozen), out
+
+        ns = jnp.arange(self.cycles, dtype=jnp.int32)
+        _, out = jax.lax.scan(body, (self.initial(p, dtype), jnp.asarray(False)), ns)
+        return out

@@ -1,0 +1,185 @@
+"""Config sections of closed-loop sweeps (``simulation``, ``kinematics``, ``tuning``, ``traces``)
+and the construction of :class:`rfpt_jax.closedloop.ClosedLoop` from a validated config.
+
+Used by :mod:`rfpt_jax.config` only when the plant is a closed-loop plant; with the open-loop
+``affine`` plant these sections are rejected.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Literal, Optional
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from rfpt_jax.closedloop import INTEGRATORS, LOOP_PARAMS, ClosedLoop
+from rfpt_jax.kinematics import FORMS, Nominal, NominalSpec, prescription_order
+from rfpt_jax.tuning import RULES, TUNING_DEFAULTS, TUNING_PARAMS
+
+SECTIONS = ("simulation", "kinematics", "tuning", "traces")
+
+
+def _strict():
+    return ConfigDict(extra="forbid")
+
+
+class SimulationConfig(BaseModel):
+    """``simulation:`` cycle time, duration, integrator and the closed-loop classification knobs."""
+
+    model_config = _strict()
+    dt: float = Field(1e-3, gt=0, description="control cycle [s] (thesis: 1 ms)")
+    duration: float = Field(..., gt=0, description="simulated time [s]")
+    substeps: int = Field(1, ge=1, description="integrator steps per cycle")
+    integrator: Literal[tuple(INTEGRATORS)] = "euler"  # type: ignore[valid-type]
+    adapt_on: float = Field(0.0, ge=0, description="adaptivity switched on at this time [s] (grid axis)")
+    transient: float = Field(0.0, ge=0, description="results are evaluated for t >= transient [s]")
+    space: Literal["response", "force"] = "response"
+    observe: Literal["start", "mean"] = "start"
+    bound: float = Field(1e8, gt=0, description="|state| or |control| above this = divergence")
+    chatter_lo: float = Field(0.01, ge=0, le=1)
+    chatter_hi: float = Field(0.25, ge=0, le=1)
+    spurious_ratio: float = Field(2.0, gt=0)
+
+    @model_validator(mode="after")
+    def _times(self):
+        if self.transient >= self.duration:
+            raise ValueError(f"transient ({self.transient}) must be < duration ({self.duration})")
+        if self.chatter_lo > self.chatter_hi:
+            raise ValueError("chatter_lo must be <= chatter_hi")
+        return self
+
+    def cycles(self) -> int:
+        return max(1, int(round(self.duration / self.dt)))
+
+
+class Sine(BaseModel):
+    model_config = _strict()
+    amplitude: float
+    omega: float
+    phase: float = 0.0
+
+
+class Spline(BaseModel):
+    model_config = _strict()
+    t: list[float]
+    y: list[float]
+
+    @model_validator(mode="after")
+    def _knots(self):
+        if len(self.t) < 2 or len(self.t) != len(self.y):
+            raise ValueError("spline needs t and y of equal length >= 2")
+        if not all(b > a for a, b in zip(self.t, self.t[1:])):
+            raise ValueError("spline knots t must be strictly increasing")
+        return self
+
+
+class NominalConfig(BaseModel):
+    """Nominal of one output: ``constant + sum of sines + spline``, times the smooth start if ``tau``."""
+
+    model_config = _strict()
+    constant: float = 0.0
+    sines: list[Sine] = []
+    spline: Optional[Spline] = None
+    tau: Optional[float] = Field(None, gt=0, description="smooth start time constant [s]")
+
+    def spec(self) -> NominalSpec:
+        sp = self.spline
+        return NominalSpec.make(self.constant, [(s.amplitude, s.omega, s.phase) for s in self.sines],
+                                sp.t if sp else (), sp.y if sp else (), self.tau)
+
+
+class KinematicsConfig(BaseModel):
+    """``kinematics:`` the prescription form (``Lam`` is ``controller.Lam``) and the nominal motion."""
+
+    model_config = _strict()
+    form: Literal[FORMS] = "pid"  # type: ignore[valid-type]
+    order: Optional[int] = Field(None, ge=1)
+    nominal: list[NominalConfig]
+
+
+class TuningConfig(BaseModel):
+    """``tuning:`` the A_c rule and its constants (defaults: thesis values, :mod:`rfpt_jax.tuning`)."""
+
+    model_config = _strict()
+    rule: Literal[RULES] = "fixed"  # type: ignore[valid-type]
+    v_plus: float = Field(TUNING_DEFAULTS["v_plus"], ge=0)
+    c_v: float = Field(TUNING_DEFAULTS["c_v"], gt=0)
+    F_thr: float = TUNING_DEFAULTS["F_thr"]
+    beta: float = Field(TUNING_DEFAULTS["beta"], ge=0, lt=1)
+    dA_c: float = Field(TUNING_DEFAULTS["dA_c"], ge=0)
+    B_thr: float = TUNING_DEFAULTS["B_thr"]
+    beta_B: float = Field(TUNING_DEFAULTS["beta_B"], ge=0, lt=1)
+    A_c_max_ratio: float = Field(TUNING_DEFAULTS["A_c_max_ratio"], gt=0)
+    A_c_min_ratio: float = Field(TUNING_DEFAULTS["A_c_min_ratio"], ge=0)
+
+    def params(self) -> dict[str, float]:
+        return {k: float(getattr(self, k)) for k in TUNING_PARAMS}
+
+
+def loop_param_names() -> tuple[str, ...]:
+    return TUNING_PARAMS + LOOP_PARAMS
+
+
+def check(cfg, plant, lines_for) -> list[str]:
+    """Problems of the closed-loop sections of a validated ``SweepConfig`` for ``plant``."""
+    problems = []
+    if cfg.simulation is None:
+        problems.append(f"simulation: required for closed-loop plant (at least duration){lines_for(())}")
+    if cfg.kinematics is None:
+        problems.append(f"kinematics: required for closed-loop plant (form and one nominal per output){lines_for(())}")
+    else:
+        n = len(cfg.kinematics.nominal)
+        if n != plant.n_out:
+            problems.append(f"kinematics.nominal: {n} entries but the plant controls {plant.n_out} outputs "
+                            f"({', '.join(plant.output_names)}){lines_for(('kinematics', 'nominal'))}")
+        try:
+            prescription_order(cfg.kinematics.form, plant.order, cfg.kinematics.order)
+        except ValueError as e:
+            problems.append(f"kinematics.order: {e}{lines_for(('kinematics', 'order'))}")
+    if cfg.simulation is not None and cfg.simulation.space == "force" and plant.n_u != plant.n_out:
+        problems.append("simulation.space: force-space deformation needs as many inputs as controlled outputs")
+    clash = set(plant.param_names) & (set(loop_param_names()) | {"K_c", "B_c", "A_c", "K_s", "eps", "Lam"})
+    if clash:
+        problems.append(f"plant: parameter names {sorted(clash)} clash with controller/tuning parameters")
+    for i, tr in enumerate(cfg.traces):
+        for k in tr:
+            if k not in cfg.grid:
+                problems.append(f"traces.{i}.{k}: not a grid axis; allowed: {', '.join(cfg.grid) or '(no axes)'}"
+                                f"{lines_for(('traces', i, k))}")
+    return problems
+
+
+def base_params(cfg) -> dict[str, float]:
+    tun = cfg.tuning or TuningConfig()
+    return {**tun.params(), "adapt_on": float(cfg.simulation.adapt_on)}
+
+
+def build_problem(cfg, plant) -> ClosedLoop:
+    sim, kin = cfg.simulation, cfg.kinematics
+    tun = cfg.tuning or TuningConfig()
+    c = cfg.controller
+    return ClosedLoop(
+        plant=plant, nominal=Nominal(tuple(n.spec() for n in kin.nominal)), variant=c.variant, sigmoid=c.sigmoid,
+        order=prescription_order(kin.form, plant.order, kin.order), tuning=tun.rule, dt=sim.dt,
+        cycles=sim.cycles(), transient=min(int(round(sim.transient / sim.dt)), sim.cycles() - 1),
+        substeps=sim.substeps, integrator=sim.integrator, space=sim.space, observe=sim.observe, bound=sim.bound,
+        lyap_tol=cfg.classify.lyap_tol, chatter_lo=sim.chatter_lo, chatter_hi=sim.chatter_hi,
+        spurious_ratio=sim.spurious_ratio,
+    )
+
+
+def trace_points(traces, axes: dict[str, np.ndarray]) -> list[tuple[int, dict[str, float]]]:
+    """Flat grid index and axis values of each ``traces:`` entry (nearest grid value per named
+    axis, the first value of unnamed axes)."""
+    shape = tuple(len(v) for v in axes.values())
+    out = []
+    for tr in traces:
+        idx = [int(np.argmin(np.abs(np.asarray(v) - tr[k]))) if k in tr else 0 for k, v in axes.items()]
+        flat = int(np.ravel_multi_index(idx, shape)) if shape else 0
+        out.append((flat, {k: float(v[i]) for (k, v), i in zip(axes.items(), idx)}))
+    return out
+
+
+def finite(x) -> bool:
+    return math.isfinite(x)

@@ -1,0 +1,57 @@
+"""Time series of selected grid points (``traces:`` in a closed-loop config) in the result file.
+
+Layout: group ``traces``, one subgroup per entry (``traces/0``, ``traces/1``, ...) with attributes
+``params`` (JSON of every parameter value of that point), ``grid_index`` (flat index) and the
+axis values (nearest grid values), and one dataset per series of
+:meth:`rfpt_jax.closedloop.ClosedLoop.trace` (first axis ``cycle``); the baseline (non-adaptive)
+run of the same point adds ``y_baseline``, ``r_des_baseline``, ``f_baseline``, ``u_exerted_baseline``.
+"""
+
+from __future__ import annotations
+
+import json
+
+import jax
+import numpy as np
+
+from rfpt_jax.closedloop_config import trace_points
+
+BASELINE_KEYS = ("y", "r_des", "f", "u_exerted")
+
+
+def compute_trace(problem, params: dict[str, float], dtype=np.float64) -> dict[str, np.ndarray]:
+    """Adaptive trace plus the baseline series of one parameter set, as NumPy arrays."""
+    p = {k: np.asarray(v, dtype) for k, v in params.items()}
+    out = {k: np.asarray(v) for k, v in _jit_trace(problem, True)(p).items()}
+    base = _jit_trace(problem, False)(p)
+    out.update({f"{k}_baseline": np.asarray(base[k]) for k in BASELINE_KEYS})
+    return out
+
+
+_CACHE: dict = {}
+
+
+def _jit_trace(problem, adaptive):
+    key = (problem, adaptive)
+    if key not in _CACHE:
+        _CACHE[key] = jax.jit(lambda p: problem.trace(p, adaptive))
+    return _CACHE[key]
+
+
+def write_traces(h5file, problem, grid, traces, dtype=np.float64) -> None:
+    """Compute and write every ``traces:`` entry into the open result file ``h5file``."""
+    group = h5file.require_group("traces")
+    pl = problem.plant
+    group.attrs["outputs"] = json.dumps(list(pl.output_names))
+    group.attrs["inputs"] = json.dumps(list(pl.input_names))
+    for i, (flat, values) in enumerate(trace_points(traces, grid.axes)):
+        params = {k: float(v[0]) for k, v in grid.params(flat, 1, np.float64).items()}
+        series = compute_trace(problem, params, dtype)
+        g = group.create_group(str(i))
+        g.attrs["params"] = json.dumps(params)
+        g.attrs["grid_index"] = flat
+        for k, v in values.items():
+            g.attrs[k] = v
+        for k, v in series.items():
+            g.create_dataset(k, data=v, compression="lzf" if v.size > 4096 else None)
+    h5file.flush()

@@ -1,0 +1,48 @@
+"""A plant outside the package: a hardening Duffing oscillator controlled through a deliberately
+wrong (linear, too light, too stiff) model.
+
+Exact:        m q'' + c q' + k q + k3 q^3 = F
+Approximate:  m_hat q'' + c_hat q' + k_hat q = F   (no cubic term)
+
+Run it with ``rfpt-sweep examples/duffing.yaml``: the config names this file with
+``plant: {module: ./duffing.py, ...}`` (resolved against the config's directory).
+"""
+
+from dataclasses import dataclass
+
+from pydantic import Field
+
+from rfpt_jax.plants.base import MechanicalConfig, MechanicalPlant, build_mechanical
+
+
+class Config(MechanicalConfig):
+    N_Q = 1
+    m: float = Field(2.0, gt=0)
+    c: float = Field(0.5, ge=0)
+    k: float = 1.0
+    k3: float = 5.0
+    m_hat: float = Field(0.6, gt=0)
+    c_hat: float = 0.0
+    k_hat: float = 4.0
+
+
+@dataclass(frozen=True)
+class Duffing(MechanicalPlant):
+    q0: tuple = (0.0,)
+    qd0: tuple = (0.0,)
+
+    n_q = 1
+    controlled = (0,)
+    coordinate_names = ("q",)
+    input_names = ("F",)
+    param_names = ("m", "c", "k", "k3", "m_hat", "c_hat", "k_hat")
+
+    def accelerations(self, q, qd, u, p):
+        return (u - p["c"] * qd - p["k"] * q - p["k3"] * q**3) / p["m"]
+
+    def inverse_model(self, q, qd, r, p):
+        return p["m_hat"] * r + p["c_hat"] * qd + p["k_hat"] * q
+
+
+def build(cfg: Config):
+    return build_mechanical(Duffing, cfg)

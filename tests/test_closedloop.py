@@ -1,0 +1,149 @@
+"""Closed-loop engine: TORA physics, perfect-model closed forms, thesis claims (C8, C9, C12),
+Lyapunov signs, tuning against chattering."""
+
+from dataclasses import dataclass
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from rfpt_jax.closedloop import ClosedLoop, euler, rk4
+from rfpt_jax.kinematics import Nominal, NominalSpec
+from rfpt_jax.plants import tora, vanderpol
+from rfpt_jax.tuning import TUNING_DEFAULTS
+from tests.cl_helpers import point, resolved, trace
+
+TORA_P = dict(tora.Config().scalars())
+
+
+def test_tora_mass_matrix_spd_and_solve_matches_4_1():
+    plant, p = tora.build(tora.Config())
+    for q1 in np.linspace(-1.55, 1.55, 13):
+        q = jnp.array([q1, 0.3, -0.2])
+        M = np.asarray(plant.mass_matrix(q, p))
+        np.testing.assert_allclose(M, M.T)
+        assert np.linalg.eigvalsh(M).min() > 0
+        qd, u = jnp.array([0.7, -0.4, 0.2]), jnp.array([12.0, -3.0])
+        bias = np.array([-p["m"] * p["L"] * p["g"] * np.sin(q1), 0.0, -p["m"] * p["L"] * np.sin(q1) * 0.7**2])
+        ref = np.linalg.solve(M, np.array([12.0, -3.0, 0.0]) - bias)  # (4.1) with Q3 = 0
+        np.testing.assert_allclose(plant.accelerations(q, qd, u, p), ref, rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize("method,order,hs", [("euler", 1, (2e-3, 1e-3)), ("rk4", 4, (2e-2, 1e-2))])
+def test_tora_energy_drift_has_integrator_order(method, order, hs):
+    """Free TORA (Q = 0, g = 0) conserves q'^T M q' / 2: drift ~ h for Euler, ~ h^4 for RK4."""
+    plant, p = tora.build(tora.Config(g=0.0))
+    x0 = jnp.array([0.2, 0.0, 0.0, 1.0, -0.5, 0.3])
+    u = jnp.zeros(2)
+    E0 = plant.energy(x0, p)
+    integ = {"euler": euler, "rk4": rk4}[method]
+    drift = []
+    for h in hs:
+        n = int(round(2.0 / h))
+        one = lambda i, x: integ(lambda y: plant.dynamics(y, u, p), x, h, 1)[0]  # noqa: E731
+        x = jax.jit(lambda x: jax.lax.fori_loop(0, n, one, x))(x0)
+        drift.append(abs(float(plant.energy(x, p) - E0)))
+    ratio = drift[0] / drift[1]
+    assert 2**order * 0.75 < ratio < 2**order * 1.35, (drift, ratio)
+
+
+@dataclass(frozen=True)
+class PerfectVdP(vanderpol.VanDerPol):
+    """Van der Pol whose controller model is exact (approximate = exact)."""
+
+    def inverse_model(self, q, qd, r, p):
+        return p["m"] * r + p["k"] * jnp.tanh(q / p["w"]) + p["b"] * (q * q - p["d"]) * qd
+
+
+def closed_form_error(form, Lam, e0, e1, t):
+    """Tracking error of (Lam + d/dt)^2 e = 0 (PD) or (Lam + d/dt)^3 Int e = 0 (PID), Int e(0) = 0."""
+    if form == "pd":
+        return (e0 + (e1 + Lam * e0) * t) * np.exp(-Lam * t)
+    c1, c2 = e0, (e1 + 2 * Lam * e0) / 2  # Int e = (c1 t + c2 t^2) exp(-Lam t)
+    return (c1 + 2 * c2 * t - Lam * (c1 * t + c2 * t * t)) * np.exp(-Lam * t)
+
+
+@pytest.mark.parametrize("form,order", [("pd", 2), ("pid", 3)])
+def test_perfect_model_keeps_desired_response_and_linear_error_dynamics(form, order):
+    plant = PerfectVdP(q0=(0.3,), qd0=(-0.2,))
+    p = dict(vanderpol.Config().scalars(), K_c=-2000.0, B_c=1.0, A_c=5e-4, K_s=1.0, eps=1.0, Lam=6.0, adapt_on=0.0,
+             **TUNING_DEFAULTS)  # A_c |K_c| df/dr = 1: the deadbeat setting
+    cl = ClosedLoop(plant, Nominal((NominalSpec.make(constant=0.0),)), variant="siso", order=order, cycles=2000)
+    t = np.arange(2000) * 1e-3
+    ref = closed_form_error(form, 6.0, -0.3, 0.2, t)
+    for adaptive in (False, True):
+        tr = {k: np.asarray(v) for k, v in jax.jit(lambda q: cl.trace(q, adaptive))(p).items()}
+        e = tr["y_nominal"][:, 0] - tr["y"][:, 0]
+        np.testing.assert_allclose(tr["f"][1:], tr["r"][1:], rtol=1e-9, atol=1e-9)  # f(r) = r
+        # Euler at 1 ms: agreement to O(dt)
+        assert np.max(np.abs(e - ref)) < 0.02 * np.max(np.abs(ref)), np.max(np.abs(e - ref))
+        dev = np.max(np.abs(tr["r"][1:] - tr["r_des"][1:])) / np.max(np.abs(tr["r_des"]))
+        assert dev < (1e-12 if not adaptive else 1e-2), dev  # the RFPT leaves r_Des (nearly) untouched
+
+
+@pytest.fixture(scope="module")
+def tora_thesis():
+    """tora.yaml on the thesis settings (A_c_ini = 1e-7 tuned by (4.5)), 4 s."""
+    res = resolved("configs/tora.yaml", "simulation.duration=4.0", "grid={}", "traces=[]")
+    return res
+
+
+@pytest.mark.parametrize("K_c,B_c", [(-1e4, 1.0), (1e4, -1.0)])
+def test_tora_adaptive_beats_non_adaptive_on_thesis_settings(tora_thesis, K_c, B_c):
+    out = point(tora_thesis, K_c=K_c, B_c=B_c)
+    ad, base = np.linalg.norm(out["tracking_rms"]), np.linalg.norm(out["tracking_rms_baseline"])
+    assert int(out["regime"]) in (0, 1) and out["diverged_at"] == -1
+    assert ad < base / 5, (ad, base)  # measured: about 9x on the 15 s run of tora.yaml
+    assert out["A_c_final"] > 1e-5  # (4.5) raised A_c from 1e-7 to the precursor edge
+
+
+def test_tora_mrac_illusion_c8(tora_thesis):
+    tr = trace(tora_thesis)
+    on = tr["t"] >= 1.0
+    rec = np.abs(tr["u_recalculated"] - tr["u_desired"])[on].mean(axis=0)
+    exe = np.abs(tr["u_exerted"] - tr["u_desired"])[on].mean(axis=0)
+    assert np.all(rec < exe), (rec, exe)  # recalculated closer to desired than exerted (Fig 4.7)
+    assert rec[0] < 0.2 * exe[0]  # Q1: measured 3.8 vs 67 N m
+    # non-adaptive: desired = exerted exactly (5.1.3, Fig 5.24)
+    base = ClosedLoop.trace(tora_thesis.problem(), tora_thesis.base, adaptive=False)
+    np.testing.assert_array_equal(np.asarray(base["u_exerted"]), np.asarray(base["u_desired"]))
+
+
+def test_tora_precursor_rule_stops_chattering_of_too_large_A_c(tora_thesis):
+    big = 1.78e-4  # fixed: persistent bounded chattering
+    fixed = point(tora_thesis, A_c=big, v_plus=0.0)
+    tuned = point(tora_thesis, A_c=big)
+    assert fixed["chatter_index"] > 0.9
+    assert tuned["A_c_final"] < big and tuned["chatter_index"] < 0.5 * fixed["chatter_index"]
+    tr = trace(tora_thesis, A_c=big)
+    dA = np.diff(tr["A_c"])
+    neg = (tr["F_hat"][:-1] < 0) & (tr["t"][:-1] >= 0.2)
+    assert neg.sum() > 10 and np.all(dA[neg][dA[neg] != 0] < 0)  # A_c is driven down while F-hat < 0
+    assert np.mean(tr["F_hat"][tr["t"] > 0.2] < 0) > 0.05  # and F-hat did go negative
+
+
+@pytest.fixture(scope="module")
+def vdp():
+    return resolved("configs/vanderpol.yaml", "simulation.duration=10.0", "grid={}", "traces=[]")
+
+
+def test_vanderpol_fig_4_24_ordering_c12(vdp):
+    no_ks = point(vdp, K_s=1e9, dA_c=0.0)
+    ks = point(vdp, K_s=100.0, dA_c=0.0)
+    ks_tuned = point(vdp, K_s=100.0, dA_c=1e-6)
+    f = [float(c["fluctuation_rms"]) for c in (no_ks, ks, ks_tuned)]
+    assert f[0] > 3 * f[1] > 3 * f[2], f  # largest without K_s, reduced by K_s, much reduced by tuning
+    assert no_ks["chatter_index"] > ks_tuned["chatter_index"]
+    base = float(np.linalg.norm(ks["tracking_rms_baseline"]))
+    assert all(float(np.linalg.norm(c["tracking_rms"])) < 0.01 * base for c in (no_ks, ks, ks_tuned))
+    assert ks_tuned["A_c_final"] < 5e-3
+
+
+def test_closed_loop_lyapunov_sign(vdp):
+    smooth = point(vdp, A_c=1e-3, dA_c=0.0)
+    assert int(smooth["regime"]) == 0 and float(smooth["lyapunov"]) < -1.0
+    res = resolved("configs/vanderpol.yaml", "simulation.duration=3.0", "simulation.transient=1.0", "grid={}",
+                   "traces=[]", "controller.variant=siso")
+    chat = point(res, A_c=0.05, dA_c=0.0, K_s=1e9)
+    assert float(chat["lyapunov"]) > 10.0 and int(chat["regime"]) == 3 and chat["chatter_index"] > 0.1

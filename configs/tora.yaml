@@ -15,17 +15,17 @@
 # Lam, and both sign settings; the K_c B_c > 0 corners are the wrong-sign controllers (they diverge).
 plant: {name: tora, m: 20.0, M: 30.0, L: 2.0, Theta: 20.0, g: 9.81, m_ref: 15.0, M_ref: 25.0, Theta_ref: 16.0}
 controller: {variant: mimo, sigmoid: rational, K_c: -1.0e4, B_c: 1.0, A_c: 1.0e-7, Lam: 10.0}
-simulation: {dt: 0.001, duration: 10.0, substeps: 1, integrator: euler, adapt_on: 0.2, transient: 1.0}
+simulation: {dt: 0.001, duration: 15.0, substeps: 1, integrator: euler, adapt_on: 0.2, transient: 1.0}
 kinematics:
   form: pid
   nominal:
-    - {spline: {t: [0, 2, 4, 6, 8, 10], y: [0.0, 1.0, -0.5, 0.8, 0.2, 0.5]}, tau: 0.5}   # q2 [rad]
-    - {spline: {t: [0, 2, 4, 6, 8, 10], y: [0.0, 0.3, -0.2, 0.25, -0.1, 0.1]}, tau: 0.5}  # q3 [m]
+    - {spline: {t: [0, 2, 4, 6, 8, 10, 12, 14], y: [0.0, 1.0, -0.5, 0.8, 0.2, 0.5, -0.3, 0.0]}, tau: 0.5}   # q2 [rad]
+    - {spline: {t: [0, 2, 4, 6, 8, 10, 12, 14], y: [0.0, 0.3, -0.2, 0.25, -0.1, 0.1, -0.2, 0.0]}, tau: 0.5}  # q3 [m]
 tuning: {rule: precursor, v_plus: 1.0e-4, c_v: 3.0, F_thr: 1.0e-4, beta: 0.1, A_c_max_ratio: 1.0e4, A_c_min_ratio: 0.1}
 grid:
-  A_c: {logspace: [-7, -3, 17]}
+  A_c: {logspace: [-7, -3, 33]}
   v_plus: [0.0, 1.0e-4]
-  Lam: [5.0, 10.0, 20.0]
+  Lam: [5.0, 10.0, 15.0, 20.0]
   K_c: [-1.0e4, 1.0e4]
   B_c: [1.0, -1.0]
 traces:

@@ -65,7 +65,7 @@ from typing import Any, NamedTuple
 
 import jax
 import jax.numpy as jnp
-from jax.flatten_util import ravel_pytree
+import numpy as np
 
 from rfpt_jax import tuning
 from rfpt_jax.classify import Regime
@@ -203,7 +203,9 @@ class ClosedLoop:
         else:
             r = target
         u = r if self.space == "force" else pl.control(s.x, r, p)
-        x_new, f = self.advance(s.x, u, p)
+        # barriers: compute these once per cycle instead of inside every fused consumer (XLA CPU)
+        r, u = jax.lax.optimization_barrier((r, u))
+        x_new, f = jax.lax.optimization_barrier(self.advance(s.x, u, p))
         f_d = pl.control(s.x, f, p) if self.space == "force" else f
         z = u if tuning.OBSERVED[self.tuning] == "control" else r
         if adaptive:
@@ -283,53 +285,56 @@ class ClosedLoop:
                    jnp.zeros(n_out, dtype), z, z, z, jnp.asarray(0, jnp.int32), A0, A0)
 
     def _rollout(self, p, dtype, adaptive: bool, tangent: bool):
+        """Roll all cycles; over the evaluation window (if ``tangent``) also propagate a tangent of
+        the whole closed-loop state (a :class:`LoopState` pytree, never flattened: flattening
+        the carry into one vector costs strided copies under ``vmap``) and a tangent of the
+        frozen-state deformation map."""
+        tm = jax.tree_util.tree_map
         s0 = self.initial(p, dtype)
-        flat0, unravel = ravel_pytree(s0)
-        nflat = flat0.shape[0]
+        tiny = jnp.finfo(dtype).tiny
 
-        def step(flat, n):
-            s_new, obs = self.cycle(unravel(flat), n, p, adaptive)
-            return ravel_pytree(s_new)[0], obs
+        def tree_norm(t):
+            return jnp.sqrt(sum(jnp.sum(leaf * leaf) for leaf in jax.tree_util.tree_leaves(t)))
 
         def body(carry, n, with_tangent):
-            flat, acc, v, lg, w, wlg, walt = carry
+            s, acc, v, lg, w, wlg, walt = carry
             if with_tangent:
-                flat_new, v_new, obs = jax.jvp(lambda f_: step(f_, n), (flat,), (v,), has_aux=True)
+                s_new, v_new, obs = jax.jvp(lambda s_: self.cycle(s_, n, p, adaptive), (s,), (v,), has_aux=True)
             else:
-                flat_new, obs = step(flat, n)
-                v_new = v
-            s_new = unravel(flat_new)
+                s_new, obs = self.cycle(s, n, p, adaptive)
             bad = self._bad(s_new, p)
             acc = self._accumulate(acc, obs, n, bad, dtype)
             frozen = acc.frozen
-            flat_new = jnp.where(frozen, flat, flat_new)
+            s_next = tm(lambda a, b: jnp.where(frozen, a, b), s, s_new)
             if with_tangent:
                 ok = ~frozen
-                norm = jnp.linalg.norm(v_new)
+                norm = tree_norm(v_new)
                 good = ok & (norm > 0) & jnp.isfinite(norm)
-                lg = jnp.where(good, lg + jnp.log(jnp.maximum(norm, jnp.finfo(dtype).tiny)), lg)
-                v = jnp.where(good, v_new / jnp.where(good, norm, 1.0), v)
+                lg = jnp.where(good, lg + jnp.log(jnp.maximum(norm, tiny)), lg)
+                inv = 1.0 / jnp.where(good, norm, 1.0)
+                v = tm(lambda a, b: jnp.where(good, b * inv, a), v, v_new)
                 # power iteration on the frozen-state deformation map (signed dominant multiplier)
-                g = self.deformation_map(unravel(flat).x, obs["r_des"], p, obs["A_c"])
+                g = self.deformation_map(s.x, obs["r_des"], p, obs["A_c"])
                 _, jw = jax.jvp(g, (obs["r"],), (w,))
                 wn = jnp.linalg.norm(jw)
                 wgood = ok & (wn > 0) & jnp.isfinite(wn)
-                wlg = jnp.where(wgood, wlg + jnp.log(jnp.maximum(wn, jnp.finfo(dtype).tiny)), wlg)
+                wlg = jnp.where(wgood, wlg + jnp.log(jnp.maximum(wn, tiny)), wlg)
                 walt = jnp.where(wgood, 0.9 * walt + 0.1 * jnp.sign(jnp.dot(jw, w)), walt)
                 w = jnp.where(wgood, jw / jnp.where(wgood, wn, 1.0), w)
-            return (flat_new, acc, v, lg, w, wlg, walt), None
+            return (s_next, acc, v, lg, w, wlg, walt), None
 
         nd = self._n_d()
-        carry = (flat0, self._init_acc(dtype, s0.tune.A_c), jnp.full(nflat, 1.0 / jnp.sqrt(nflat), dtype),
-                 jnp.zeros((), dtype), jnp.full(nd, 1.0 / jnp.sqrt(nd), dtype), jnp.zeros((), dtype),
-                 jnp.zeros((), dtype))
+        n_leaves = sum(leaf.size for leaf in jax.tree_util.tree_leaves(s0))
+        v0 = tm(lambda a: jnp.full(a.shape, 1.0 / np.sqrt(n_leaves), dtype), s0)
+        z = jnp.zeros((), dtype)
+        carry = (s0, self._init_acc(dtype, s0.tune.A_c), v0, z, jnp.full(nd, 1.0 / np.sqrt(nd), dtype), z, z)
         split = self.transient if tangent else self.cycles
         ns = jnp.arange(self.cycles, dtype=jnp.int32)
         carry, _ = jax.lax.scan(lambda c, n: body(c, n, False), carry, ns[:split])
         if tangent and split < self.cycles:
             carry, _ = jax.lax.scan(lambda c, n: body(c, n, True), carry, ns[split:])
-        flat, acc, v, lg, w, wlg, walt = carry
-        return unravel(flat), acc, lg, wlg, walt
+        s, acc, v, lg, w, wlg, walt = carry
+        return s, acc, lg, wlg, walt
 
     def point(self, params) -> dict[str, jax.Array]:
         """Simulate one grid point (adaptive and non-adaptive) and return its diagnostics."""

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import jax
 import jax.numpy as jnp
 from pydantic import Field
 
@@ -76,7 +77,8 @@ class Tora(MechanicalPlant):
     def accelerations(self, q, qd, u, p):
         """(4.1) solved for ``q''`` with ``Q = (u[0], u[1], 0)``."""
         m, M, L, Th, g = p["m"], p["M"], p["L"], p["Theta"], p["g"]
-        s, c = jnp.sin(q[0]), jnp.cos(q[0])  # once per evaluation (XLA duplication trap)
+        # once per evaluation: the barrier stops XLA from re-computing them inside every fused output
+        s, c = jax.lax.optimization_barrier((jnp.sin(q[0]), jnp.cos(q[0])))
         mL = m * L
         b1 = u[0] + mL * g * s
         b2 = u[1]

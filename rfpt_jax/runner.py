@@ -133,7 +133,7 @@ def sweep_to_file(resolved: ResolvedConfig, out: Path, *, n_devices: Optional[in
     n_devices = n_devices or len(jax.devices())
     status = check_existing(out, cfg.hash(), resume=resume, force=force)
     summary = SweepSummary(path=out, points=grid.size, shape=grid.shape, axes=tuple(grid.axes), seconds=0.0,
-                           steps=cfg.run.steps, devices=n_devices)
+                           steps=getattr(problem, "steps", cfg.run.steps), devices=n_devices)
     if status is not None and status.complete:
         summary.already_complete = True
         return summary
@@ -174,6 +174,11 @@ def sweep_to_file(resolved: ResolvedConfig, out: Path, *, n_devices: Optional[in
 
             run_chunks(problem, grid, chunk=chunk, dtype=dtype, n_devices=n_devices, on_chunk=on_chunk,
                        todo=todo, progress=tick)
+            if cfg.traces:  # closed loop: full time series of a few grid points (rfpt_jax.traces)
+                from rfpt_jax.traces import write_traces
+
+                with stop.deferred():
+                    write_traces(rf.f, problem, grid, cfg.traces, dtype)
             summary.seconds = time.perf_counter() - t0
             with stop.deferred():
                 rf.finish(wall_time_s=summary.seconds)

@@ -75,6 +75,8 @@ class RunConfig(BaseModel):
     bound: float = Field(1e12, gt=0, description="|r| above this counts as divergence")
     dtype: Literal["float64", "float32"] = "float64"
     devices: Optional[int] = Field(None, gt=0, description="CPU devices; default: one per core")
+    continuation: Optional[str] = Field(None, description="grid axis to follow an attractor along (rfpt_jax.bifurcation)")
+    continuation_reverse: bool = False
 
     @model_validator(mode="after")
     def _tail_le_steps(self):
@@ -292,6 +294,10 @@ def parse_config(raw: Any, *, name: str = "sweep", text: str = "") -> "ResolvedC
                 problems.append(f"grid.{axis}: unknown grid axis; allowed: {', '.join(allowed)}{_line_for(lines, ('grid', axis))}")
             elif axis in plant.param_names and isinstance(getattr(plant_cfg, axis, None), list):
                 problems.append(f"grid.{axis}: plant.{axis} is a vector; only scalar parameters can be grid axes")
+        cont = cfg.run.continuation
+        if cont is not None and (cont not in cfg.grid or cont == "r0"):
+            problems.append(f"run.continuation: got {cont!r}; must be a grid axis other than r0 "
+                            f"(grid axes: {', '.join(cfg.grid) or 'none'}){_line_for(lines, ('run', 'continuation'))}")
         ctrl = cfg.controller
         needed = ["K_c", "B_c", "A_c", "Lam"]
         if ctrl.variant in NEEDS_K_S:

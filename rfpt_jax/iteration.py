@@ -66,13 +66,22 @@ class MapIteration:
         return step
 
     def point(self, params) -> dict[str, jax.Array]:
-        """Simulate one grid point and return its diagnostics (see :mod:`rfpt_jax.classify`)."""
+        """Simulate one grid point from the plant's initial input and return its diagnostics."""
+        return self.point_from(params, None)[0]
+
+    def point_from(self, params, r0=None) -> tuple[dict[str, jax.Array], jax.Array]:
+        """Diagnostics of one grid point started from ``r0`` (default: the plant's initial input,
+        e.g. ``plant.r0``), and the final input (used by :mod:`rfpt_jax.bifurcation` to continue
+        an attractor). Fields: see :mod:`rfpt_jax.classify` and :mod:`rfpt_jax.diagnostics`;
+        ``convergence_rate`` is NaN unless the orbit converged (``period == 1``)."""
         dtype = jnp.asarray(params["A_c"]).dtype
         params = {k: jnp.asarray(v, dtype) for k, v in params.items()}
-        r0 = self.plant.initial(params, jnp.zeros((), dtype))
+        if r0 is None:
+            r0 = self.plant.initial(params, jnp.zeros((), dtype))
+        dim = r0.shape[0]
         orbit = rollout(
             self.map_fn(params), r0, steps=self.steps, tail=self.tail, max_period=self.max_period,
-            tol=self.tol, bound=self.bound, store_tail=self.store_tail,
+            tol=self.tol, bound=self.bound, store_tail=self.store_tail, spectrum=dim > 1,
         )
         c = orbit.final
         h, r_des = self.response_error(c.x, params)
@@ -81,11 +90,14 @@ class MapIteration:
         out = {
             "regime": regime,
             "lyapunov": orbit.lyapunov,
+            "lyapunov_spectrum": orbit.spectrum if dim > 1 else orbit.lyapunov[None],
+            "zero_one": orbit.zero_one,
+            "convergence_rate": jnp.where(orbit.period == 1, orbit.rate, jnp.nan),
             "period": orbit.period,
-            "r_final": c.x if c.x.shape[0] > 1 else c.x[0],
+            "r_final": c.x if dim > 1 else c.x[0],
             "converge_error": orbit.step_error,
             "diverged_at": c.diverged_at,
         }
         if self.store_tail:
             out["tail"] = orbit.recorded.astype(jnp.float32)
-        return out
+        return out, c.x

@@ -6,7 +6,9 @@ other map (tests use the logistic map). One call is three ``lax.scan`` phases: t
 last ``window`` iterates, or the whole tail when ``store_tail``). Over the tail a tangent vector
 is propagated with ``jax.jvp`` and renormalised every step: the largest Lyapunov exponent is the
 mean of ``log |J v|`` (natural log per iteration). A point whose ``|x|`` exceeds ``bound`` or
-becomes non-finite is frozen from then on (masked), so nothing downstream sees NaN.
+becomes non-finite is frozen from then on (masked), so nothing downstream sees NaN. The same pass
+accumulates the diagnostics of :mod:`rfpt_jax.diagnostics` (0-1 test statistic, optional
+Lyapunov spectrum, convergence rate) with bounded memory.
 """
 
 from __future__ import annotations
@@ -15,6 +17,9 @@ from typing import Callable, NamedTuple, Optional
 
 import jax
 import jax.numpy as jnp
+
+from rfpt_jax import diagnostics as dg
+from rfpt_jax.diagnostics import DiagState, ZeroOneTest
 
 
 class Carry(NamedTuple):
@@ -26,6 +31,7 @@ class Carry(NamedTuple):
     n: jax.Array  # step counter
     v: jax.Array  # unit tangent vector, (d,)
     log_growth: jax.Array  # sum of log |J v| over the tail
+    diag: DiagState  # accumulators of rfpt_jax.diagnostics
 
 
 class Orbit(NamedTuple):
@@ -37,10 +43,24 @@ class Orbit(NamedTuple):
     lyapunov: jax.Array  # largest exponent over the tail; NaN if diverged
     period: jax.Array  # smallest p <= max_period with |x_n - x_{n-p}| <= tol*scale; 1 = fixed point; 0 none
     step_error: jax.Array  # max_n |x_n - x_{n-1}|_inf over the window
+    zero_one: jax.Array  # 0-1 test statistic K over the tail (NaN if diverged or disabled)
+    spectrum: jax.Array  # Lyapunov spectrum, descending, (k,) with k = d if requested else 0
+    rate: jax.Array  # fitted contraction factor of |x_{n+1} - x_n| (see rfpt_jax.diagnostics)
 
 
-def _advance(step, c: Carry, tangent: bool, bound: float) -> Carry:
-    if tangent:
+class _Opts(NamedTuple):
+    bound: float
+    tail: int
+    tail_start: int  # step count at which the tail begins
+    zero_one: Optional[ZeroOneTest]
+
+
+def _advance(step, c: Carry, tangent: bool, o: _Opts) -> Carry:
+    bound, lin = o.bound, None
+    if tangent and c.diag.Q.shape[1] > 0:
+        x_new, lin = jax.linearize(step, c.x)
+        v_new = lin(c.v)
+    elif tangent:
         x_new, v_new = jax.jvp(step, (c.x,), (c.v,))
     else:
         x_new, v_new = step(c.x), c.v
@@ -58,6 +78,10 @@ def _advance(step, c: Carry, tangent: bool, bound: float) -> Carry:
         tiny = jnp.finfo(c.x.dtype).tiny
         log_growth = jnp.where(ok, log_growth + jnp.log(jnp.maximum(norm, tiny)), log_growth)
         v = jnp.where(ok, v_new / jnp.where(ok, norm, 1.0), v)
+    diag = dg.update_rate(c.diag, d, c.d_prev, significant)
+    if tangent:
+        diag = dg.update_spectrum(diag, lin, ~frozen)
+        diag = dg.update_zero_one(diag, o.zero_one, x_new[0], c.n + 1 - o.tail_start, o.tail, ~frozen)
     return Carry(
         x=jnp.where(frozen, c.x, x_new),
         d_prev=jnp.where(frozen, c.d_prev, d),
@@ -67,21 +91,22 @@ def _advance(step, c: Carry, tangent: bool, bound: float) -> Carry:
         n=c.n + 1,
         v=v,
         log_growth=log_growth,
+        diag=diag,
     )
 
 
-def _roll(step, c: Carry, length: int, tangent: bool, record: bool, bound: float):
+def _roll(step, c: Carry, length: int, tangent: bool, record: bool, opts: _Opts):
     if length <= 0:
         return c, None
 
     def body(c, _):
-        c = _advance(step, c, tangent, bound)
+        c = _advance(step, c, tangent, opts)
         return c, (c.x if record else None)
 
     return jax.lax.scan(body, c, None, length=length)
 
 
-def initial_carry(x0) -> Carry:
+def initial_carry(x0, spectrum: bool = False, zero_one: Optional[ZeroOneTest] = None) -> Carry:
     dim = x0.shape[0]
     finite = jnp.all(jnp.isfinite(x0))
     return Carry(
@@ -93,6 +118,7 @@ def initial_carry(x0) -> Carry:
         n=jnp.zeros((), jnp.int32),
         v=jnp.full((dim,), 1.0 / jnp.sqrt(dim), x0.dtype),
         log_growth=jnp.zeros((), x0.dtype),
+        diag=dg.init_state(x0, spectrum, zero_one),
     )
 
 
@@ -105,17 +131,26 @@ def period_errors(window, max_period: int):
 
 
 def rollout(step: Callable, x0, *, steps: int, tail: int, max_period: int = 64, tol: float = 1e-9,
-            bound: float = 1e12, store_tail: bool = False) -> Orbit:
-    """Iterate ``step`` ``steps`` times from ``x0`` (shape ``(d,)``) and diagnose the tail."""
+            bound: float = 1e12, store_tail: bool = False, spectrum: bool = False,
+            zero_one: Optional[ZeroOneTest] = ZeroOneTest()) -> Orbit:
+    """Iterate ``step`` ``steps`` times from ``x0`` (shape ``(d,)``) and diagnose the tail.
+
+    ``spectrum`` (static) adds the full Lyapunov spectrum (a ``d x d`` tangent frame);
+    ``zero_one`` (static, ``None`` to switch off) sets up the 0-1 test.
+    """
     window = min(tail, 2 * max_period)
     recorded = tail if store_tail else window
-    c = initial_carry(x0)
-    c, _ = _roll(step, c, steps - tail, False, False, bound)
-    c, _ = _roll(step, c, tail - recorded, True, False, bound)
-    c, xs = _roll(step, c, recorded, True, True, bound)
+    opts = _Opts(bound, tail, steps - tail, zero_one)
+    c = initial_carry(x0, spectrum, zero_one)
+    c, _ = _roll(step, c, steps - tail, False, False, opts)
+    c, _ = _roll(step, c, tail - recorded, True, False, opts)
+    c, xs = _roll(step, c, recorded, True, True, opts)
     win = xs[-window:]
     errs = period_errors(win, max_period)
     hits = errs <= tol * (1.0 + jnp.max(jnp.abs(win)))
     period = jnp.where(jnp.any(hits) & ~c.frozen, jnp.argmax(hits) + 1, 0).astype(jnp.int32)
     lyapunov = jnp.where(c.frozen, jnp.nan, c.log_growth / tail)
-    return Orbit(c, win, xs if store_tail else None, lyapunov, period, errs[0])
+    zero_one_k = jnp.where(c.frozen, jnp.nan, dg.zero_one_statistic(c.diag, zero_one, tail))
+    spec = jnp.where(c.frozen, jnp.nan, dg.spectrum(c.diag, tail))
+    return Orbit(c, win, xs if store_tail else None, lyapunov, period, errs[0], zero_one_k, spec,
+                 dg.convergence_rate(c.diag))

@@ -13,7 +13,7 @@ import numpy as np
 from rfpt_jax.classify import REGIME_NAMES
 from rfpt_jax.config import ResolvedConfig
 from rfpt_jax.storage import ResultFile, package_version
-from rfpt_jax.sweep import Grid, chunk_layout, field_specs, run_chunks
+from rfpt_jax.sweep import chunk_layout, field_specs, run_chunks
 
 
 @dataclass
@@ -48,11 +48,13 @@ def sweep_to_file(resolved: ResolvedConfig, out: Path, *, n_devices: Optional[in
     """Sweep the config's grid and write the result file chunk by chunk."""
     cfg = resolved.cfg
     dtype = np.dtype(cfg.run.dtype)
-    problem = resolved.problem()
-    grid = Grid(cfg.axes(), resolved.base)
+    from rfpt_jax.bifurcation import plan
+
+    sp = plan(resolved)  # independent points, or continuation along run.continuation
+    problem, grid, per = sp.problem, sp.grid, sp.per_point
     n_devices = n_devices or len(jax.devices())
-    chunk, n_chunks = chunk_layout(grid.size, cfg.run.chunk, n_devices)
-    specs = field_specs(problem, grid.base, dtype)
+    chunk, n_chunks = chunk_layout(grid.size, max(1, cfg.run.chunk // per), n_devices)
+    specs = field_specs(resolved.problem(), grid.base, dtype)
     attrs = {
         "config": cfg.to_yaml(),
         "config_hash": cfg.hash(),
@@ -65,12 +67,13 @@ def sweep_to_file(resolved: ResolvedConfig, out: Path, *, n_devices: Optional[in
     out.parent.mkdir(parents=True, exist_ok=True)
     counts = np.zeros(len(REGIME_NAMES), np.int64)
     t0 = time.perf_counter()
-    rf = ResultFile(out, grid.axes, specs, n_chunks=n_chunks, chunk_size=chunk, attrs=attrs)
+    rf = ResultFile(out, sp.file_axes, specs, n_chunks=n_chunks, chunk_size=chunk * per, attrs=attrs)
     try:
         tick = progress(grid.size, n_chunks) if progress else None
 
         def on_chunk(i, start, stop, res):
-            rf.write(start, stop, res, i)
+            res = {k: v.reshape(-1, *v.shape[2:]) for k, v in res.items()} if per > 1 else res
+            rf.write(start * per, stop * per, res, i)
             counts[:] += np.bincount(res["regime"].astype(np.int64), minlength=len(counts))[: len(counts)]
 
         run_chunks(problem, grid, chunk=chunk, dtype=dtype, n_devices=n_devices, on_chunk=on_chunk, progress=tick)
@@ -79,7 +82,8 @@ def sweep_to_file(resolved: ResolvedConfig, out: Path, *, n_devices: Optional[in
     finally:
         rf.close()
     return SweepSummary(
-        path=out, points=grid.size, shape=grid.shape, axes=tuple(grid.axes), seconds=seconds,
+        path=out, points=grid.size * per, shape=tuple(len(v) for v in sp.file_axes.values()),
+        axes=tuple(sp.file_axes), seconds=seconds,
         steps=cfg.run.steps, devices=n_devices,
         counts={REGIME_NAMES[i]: int(c) for i, c in enumerate(counts)},
     )

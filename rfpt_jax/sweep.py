@@ -48,7 +48,7 @@ def field_specs(problem, names: Iterable[str], dtype) -> dict[str, FieldSpec]:
     """Shapes and dtypes of ``problem.point``'s outputs, found by abstract evaluation."""
     params = {k: jax.ShapeDtypeStruct((), dtype) for k in names}
     out = jax.eval_shape(problem.point, params)
-    dims = {"tail": ("tail_step", "r_dim"), "r_final": ("r_dim",)}
+    dims = {"tail": ("tail_step", "r_dim"), "r_final": ("r_dim",), "lyapunov_spectrum": ("r_dim",)}
     return {
         k: FieldSpec(str(v.dtype), tuple(v.shape), dims.get(k, tuple(f"{k}_dim{i}" for i in range(v.ndim)))[: v.ndim])
         for k, v in out.items()

@@ -1,0 +1,103 @@
+"""Orbit diagrams with continuation: follow an attractor along one parameter axis.
+
+The ordinary sweep starts every grid point from the plant's initial input (``plant.r0``), so each
+point shows the attractor whose basin contains that start. In *continuation* mode one axis (say
+``A_c``) is scanned with ``lax.scan`` in order, and each value starts from the final input of the
+previous value, as ChaosTools' ``orbitdiagram`` does when no initial state is given. This follows
+one attractor until it disappears, and running the axis up and down (``reverse``) reveals
+hysteresis (coexisting attractors). The scan is vmapped over all the other grid points, which go
+through the usual chunked, sharded sweep driver. A value whose orbit diverges hands the *initial*
+input (``plant.r0``) to the next value rather than its frozen state, so one blow-up does not end
+the branch.
+
+Config: ``run.continuation: A_c`` (a grid axis; not ``r0``) and ``run.continuation_reverse``.
+In the result file the continuation axis is stored as the *last* grid axis (each outer point then
+fills one contiguous run of the flattened grid).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Optional
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from rfpt_jax.classify import Regime
+from rfpt_jax.sweep import Grid, sweep_to_arrays
+
+
+@dataclass(frozen=True)
+class Continuation:
+    """A sweep problem whose ``point(params)`` runs ``problem`` over ``axis = values`` in order,
+    carrying the final input; outputs gain a leading ``len(values)`` dimension (in the order of
+    ``values`` also when ``reverse``)."""
+
+    problem: Any  # an rfpt_jax.iteration.MapIteration
+    axis: str
+    values: tuple[float, ...]
+    reverse: bool = False
+
+    def point(self, params) -> dict[str, jax.Array]:
+        dtype = jnp.asarray(params["A_c"]).dtype
+        vals = jnp.asarray(self.values, dtype)
+        if self.reverse:
+            vals = vals[::-1]
+        plant = self.problem.plant
+
+        def start(v):
+            p = {**params, self.axis: v}
+            return plant.initial({k: jnp.asarray(x, dtype) for k, x in p.items()}, jnp.zeros((), dtype))
+
+        def body(r, v):
+            p = {**params, self.axis: v}
+            out, r_end = self.problem.point_from(p, r)
+            restart = out["regime"] == Regime.DIVERGENT
+            return jnp.where(restart, start(v), r_end), out
+
+        _, outs = jax.lax.scan(body, start(vals[0]), vals)
+        if self.reverse:
+            outs = jax.tree_util.tree_map(lambda a: a[::-1], outs)
+        return outs
+
+
+def continuation(problem, base: dict, axis: str, values, others: Optional[dict] = None, *,
+                 reverse: bool = False, **sweep_kw) -> dict[str, np.ndarray]:
+    """Continuation along ``axis`` over ``values`` (ascending, or descending with ``reverse``),
+    vmapped over the grid of ``others`` (axes dict, may be empty).
+
+    Returns arrays of shape ``others shape + (len(values),) + trailing``, the same layout as
+    ``sweep_to_arrays(problem, Grid({**others, axis: values}, base))`` of the independent mode.
+    Example (thesis 4.1, follow the attractor up and down in ``A_c``)::
+
+        up = continuation(problem, base, "A_c", np.linspace(0.5, 3, 500))
+        down = continuation(problem, base, "A_c", np.linspace(0.5, 3, 500), reverse=True)
+    """
+    values = tuple(float(v) for v in np.asarray(values, np.float64))
+    wrapped = Continuation(problem, axis, values, reverse)
+    return sweep_to_arrays(wrapped, Grid(dict(others or {}), base), **sweep_kw)
+
+
+@dataclass(frozen=True)
+class SweepPlan:
+    """What the runner sweeps: ``problem`` over ``grid``; each point of ``grid`` fills
+    ``per_point`` consecutive flat entries of the file grid given by ``file_axes``."""
+
+    problem: Any
+    grid: Grid
+    file_axes: dict
+    per_point: int
+
+
+def plan(resolved) -> SweepPlan:
+    """The independent sweep, or the continuation sweep when ``run.continuation`` is set."""
+    cfg = resolved.cfg
+    axes, problem = cfg.axes(), resolved.problem()
+    axis = cfg.run.continuation
+    if axis is None:
+        return SweepPlan(problem, Grid(axes, resolved.base), axes, 1)
+    others = {k: v for k, v in axes.items() if k != axis}
+    values = tuple(float(v) for v in axes[axis])
+    wrapped = Continuation(problem, axis, values, cfg.run.continuation_reverse)
+    return SweepPlan(wrapped, Grid(others, resolved.base), {**others, axis: axes[axis]}, len(values))

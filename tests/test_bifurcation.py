@@ -1,0 +1,83 @@
+"""Continuation mode (rfpt_jax.bifurcation) and the basins of thesis 4.1 (r_ini << -K_c)."""
+
+import h5py
+import numpy as np
+import pytest
+
+from rfpt_jax.bifurcation import continuation
+from rfpt_jax.classify import Regime
+from rfpt_jax.config import load_config, parse_config
+from rfpt_jax.runner import sweep_to_file
+from rfpt_jax.sweep import Grid, sweep_to_arrays
+from tests.helpers import THESIS_41, deep_update
+
+REPO_CONFIGS = __import__("pathlib").Path(__file__).resolve().parents[1] / "configs"
+
+
+def test_continuation_agrees_with_independent_where_attractor_is_unique():
+    """Thesis 4.1, 0.01 <= A_c <= 0.5: the only attractor is r* (monotone, then precursor), so
+    carrying the final state along A_c (both directions) gives the same regimes, r_final,
+    exponents and rates as independent starts from r0 = -10, at every K_c."""
+    resolved = parse_config(deep_update(THESIS_41, {"run": {"steps": 1500, "tail": 300}}))
+    problem, base = resolved.problem(), resolved.base
+    A = np.linspace(0.01, 0.5, 25)
+    others = {"K_c": np.array([-8.0, -6.0])}
+    ind = sweep_to_arrays(problem, Grid({**others, "A_c": A}, base))
+    for reverse in (False, True):
+        cont = continuation(problem, base, "A_c", A, others, reverse=reverse)
+        assert cont["regime"].shape == (2, 25)
+        np.testing.assert_array_equal(cont["regime"], ind["regime"])
+        np.testing.assert_allclose(cont["r_final"], ind["r_final"], atol=1e-9)
+        np.testing.assert_allclose(cont["lyapunov"], ind["lyapunov"], atol=1e-6)
+    assert set(np.unique(ind["regime"])) == {Regime.MONOTONE, Regime.PRECURSOR}
+
+
+def test_continuation_carries_the_state():
+    """Where the start matters, continuation differs from independent starts: with the truncated
+    sigmoid an independent start at r0 = -10 saturates onto the wrong fixed point -K_c = 6,
+    while the branch continued from a small A_c (unsaturated) stays on the solution r* = 4."""
+    raw = deep_update(THESIS_41, {"controller": {"sigmoid": "truncated", "eps": 1.0}, "run": {"steps": 1500, "tail": 300}})
+    resolved = parse_config(raw)
+    A = np.array([0.001, 0.05, 0.1, 0.2])
+    ind = sweep_to_arrays(resolved.problem(), Grid({"A_c": A}, resolved.base))
+    cont = continuation(resolved.problem(), resolved.base, "A_c", A)
+    assert np.all(ind["regime"][2:] == Regime.SPURIOUS)
+    assert np.all(cont["regime"] == Regime.MONOTONE)
+    np.testing.assert_allclose(cont["r_final"], 4.0, atol=1e-9)
+
+
+def test_continuation_config_writes_file_with_axis_last(tmp_path):
+    raw = deep_update(THESIS_41, {
+        "run": {"steps": 600, "tail": 100, "continuation": "A_c", "chunk": 3},
+        "grid": {"A_c": {"linspace": [0.05, 0.45, 5]}, "K_c": [-8.0, -6.0, -4.0]},
+    })
+    summary = sweep_to_file(parse_config(raw), tmp_path / "c.h5")
+    assert summary.points == 15
+    with h5py.File(tmp_path / "c.h5") as f:
+        assert f["regime"].shape == (3, 5)  # K_c, then the continuation axis A_c
+        assert [d.keys()[0] for d in f["regime"].dims] == ["K_c", "A_c"]
+        np.testing.assert_allclose(f["A_c"][()], np.linspace(0.05, 0.45, 5))
+        assert np.all(np.isin(f["regime"][()], [Regime.MONOTONE, Regime.PRECURSOR]))
+        assert bool(f.attrs["complete"]) and np.all(f["chunks_done"][()] == 1)
+
+
+def test_continuation_axis_must_be_grid_axis():
+    raw = deep_update(THESIS_41, {"run": {"continuation": "B_c"}, "grid": {"A_c": [0.1]}})
+    with pytest.raises(Exception, match="run.continuation"):
+        parse_config(raw)
+
+
+@pytest.mark.parametrize("sigmoid", ["rational", "truncated"])
+def test_basins_r0_above_minus_K_c_diverges(sigmoid):
+    """Thesis 4.1 "r_ini << -K_c" at K_c = -6, for several A_c (monotone, precursor, chaotic
+    range): every start r0 > 6 diverges, every start r0 < 6 stays bounded."""
+    resolved = load_config(REPO_CONFIGS / "affine_basins.yaml", [
+        f"controller.sigmoid={sigmoid}", "grid.r0=[-30, -10, 0, 5.9, 6.1, 7, 15]",
+        "grid.A_c=[0.05, 0.2, 0.4, 1.0, 2.0]", "run.steps=800", "run.tail=200",
+    ])
+    res = sweep_to_arrays(resolved.problem(), Grid(resolved.cfg.axes(), resolved.base))
+    r0 = resolved.cfg.axes()["r0"]
+    divergent = res["regime"] == Regime.DIVERGENT
+    assert np.all(divergent[r0 > 6]) and not np.any(divergent[r0 < 6])
+    if sigmoid == "truncated":  # saturated starts lock onto the wrong fixed point -K_c
+        assert np.any(res["regime"][r0 < 6] == Regime.SPURIOUS)

@@ -1,0 +1,77 @@
+"""The extra fused diagnostics: 0-1 test, Lyapunov spectrum, convergence rate (rfpt_jax.diagnostics)."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from rfpt_jax.orbit import rollout
+from tests.helpers import THESIS_41, deep_update, sweep
+
+
+def logistic(mu):
+    return lambda x: mu * x * (1.0 - x)
+
+
+def run(step, x0, **kw):
+    return jax.jit(lambda x: rollout(step, x, **kw))(jnp.asarray(x0, jnp.float64))
+
+
+@pytest.mark.parametrize("mu", [4.0, 3.7])
+def test_zero_one_chaotic_logistic(mu):
+    """Gottwald & Melbourne (2004): K close to 1 for the chaotic logistic map (mu = 4, 3.7)."""
+    orbit = run(logistic(mu), [0.3], steps=6000, tail=5000)
+    assert float(orbit.zero_one) > 0.8
+
+
+@pytest.mark.parametrize("mu,period", [(3.2, 2), (3.5, 4), (3.83, 3), (2.8, 1)])
+def test_zero_one_regular_logistic(mu, period):
+    """K close to 0 on stable cycles (period 2 at mu = 3.2, 4 at 3.5, 3 in the window at 3.83)
+    and exactly 0 on a fixed point."""
+    orbit = run(logistic(mu), [0.3], steps=6000, tail=5000)
+    assert int(orbit.period) == period
+    assert abs(float(orbit.zero_one)) < 0.2
+    if period == 1:
+        assert float(orbit.zero_one) == 0.0
+
+
+@pytest.mark.parametrize("M", [
+    [[0.5, 0.2], [-0.1, 0.8]],  # real eigenvalues 0.7, 0.6 (non-normal)
+    [[0.6, -0.25, 0.0], [0.25, 0.6, 0.05], [0.0, 0.0, 0.15]],  # complex pair 0.6 +- 0.25 i and 0.15
+])
+def test_spectrum_of_linear_map_is_log_eigenvalue_moduli(M):
+    """For x -> M x every Lyapunov exponent is a log-modulus of an eigenvalue of M."""
+    M = jnp.asarray(M)
+    orbit = run(lambda x: M @ x, np.ones(M.shape[0]), steps=20001, tail=20000, bound=1e300, spectrum=True)
+    expected = np.sort(np.log(np.abs(np.linalg.eigvals(np.asarray(M)))))[::-1]
+    np.testing.assert_allclose(np.asarray(orbit.spectrum), expected, atol=2e-4)
+    assert float(orbit.lyapunov) == pytest.approx(expected[0], abs=2e-4)
+
+
+def test_spectrum_off_by_default_and_one_dimensional_sweep_field():
+    orbit = run(logistic(4.0), [0.3], steps=100, tail=50)
+    assert orbit.spectrum.shape == (0,)
+
+
+@pytest.mark.parametrize("A_c", [0.05, 0.1, 0.2, 0.4, 0.45, 0.5])
+def test_convergence_rate_is_abs_slope_on_affine_map(A_c):
+    """Thesis 4.1 at K_c = -6: G'(r*) = 1 - 3.8 A_c; the fitted contraction factor of the
+    trajectory is |G'(r*)| for monotone (A_c < 0.263) and precursor (0.263 < A_c < 0.526) points."""
+    _, res = sweep(deep_update(THESIS_41, {"grid": {"A_c": [A_c]}}))
+    slope = abs(1.0 - 3.8 * A_c)
+    rtol = 1e-4 if slope > 0.3 else 1e-2  # fast convergence: few steps lie above the rounding floor
+    assert res["convergence_rate"][0] == pytest.approx(slope, rel=rtol)
+    assert res["lyapunov"][0] == pytest.approx(np.log(slope), abs=1e-3)
+
+
+def test_sweep_fields_for_vector_plant():
+    """For vector r the spectrum has r_dim entries; chaotic points have K near 1, periodic near 0,
+    and the convergence rate is NaN where the orbit does not converge."""
+    raw = deep_update(THESIS_41, {
+        "plant": {"M": [[1.0, 0.3], [0.0, 1.0]], "r0": [-10.0, -8.0]},
+        "grid": {"A_c": [0.1, 2.0]},
+    })
+    _, res = sweep(raw)
+    assert res["lyapunov_spectrum"].shape == (2, 2)
+    np.testing.assert_allclose(res["lyapunov_spectrum"][:, 0], res["lyapunov"], atol=1e-3)  # frames differ at the start
+    assert np.isfinite(res["convergence_rate"][0]) and np.isnan(res["convergence_rate"][1])

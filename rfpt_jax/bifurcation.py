@@ -8,7 +8,10 @@ one attractor until it disappears, and running the axis up and down (``reverse``
 hysteresis (coexisting attractors). The scan is vmapped over all the other grid points, which go
 through the usual chunked, sharded sweep driver. A value whose orbit diverges hands the *initial*
 input (``plant.r0``) to the next value rather than its frozen state, so one blow-up does not end
-the branch.
+the branch. The carried input is nudged by ``kick * (1 + |r|)`` (default ``1e-4``): the solution
+``r*`` of the RFPT maps does not move with ``A_c`` or ``K_c`` (``G(r*) = r*`` exactly in floating
+point), so without the nudge a branch sitting on ``r*`` would stay there after ``r*`` loses
+stability, and the final approach (monotone or precursor) would not be seen.
 
 Config: ``run.continuation: A_c`` (a grid axis; not ``r0``) and ``run.continuation_reverse``.
 In the result file the continuation axis is stored as the *last* grid axis (each outer point then
@@ -38,6 +41,7 @@ class Continuation:
     axis: str
     values: tuple[float, ...]
     reverse: bool = False
+    kick: float = 1e-4
 
     def point(self, params) -> dict[str, jax.Array]:
         dtype = jnp.asarray(params["A_c"]).dtype
@@ -54,7 +58,8 @@ class Continuation:
             p = {**params, self.axis: v}
             out, r_end = self.problem.point_from(p, r)
             restart = out["regime"] == Regime.DIVERGENT
-            return jnp.where(restart, start(v), r_end), out
+            nudged = r_end + self.kick * (1.0 + jnp.abs(r_end))
+            return jnp.where(restart, start(v), nudged), out
 
         _, outs = jax.lax.scan(body, start(vals[0]), vals)
         if self.reverse:

@@ -237,8 +237,7 @@ def regime_map(data: Data, x: Optional[str] = None, y: Optional[str] = None, sel
     data = _data(data)
     reg = data.need("regime").astype(float)
     names = [data.codes.get(i, str(i)) for i in range(len(REGIME_NAMES))]
-    cmap = ListedColormap([REGIME_COLORS.get(n, "#cccccc") for n in names])
-    cmap.set_bad("white")
+    cmap = ListedColormap([REGIME_COLORS.get(n, "#cccccc") for n in names]).with_extremes(bad="white")
     norm = BoundaryNorm(np.arange(-0.5, len(names) + 0.5), cmap.N)
 
     def draw(ax, xe, ye, z):
@@ -257,8 +256,7 @@ def lyapunov_map(data: Data, x: Optional[str] = None, y: Optional[str] = None, s
     finite = lam[np.isfinite(lam)]
     span = float(np.max(np.abs(finite))) if finite.size else 1.0
     span = span or 1.0
-    cmap = plt.get_cmap("RdBu_r").copy()
-    cmap.set_bad("#808080")
+    cmap = plt.get_cmap("RdBu_r").with_extremes(bad="#808080")
 
     def draw(ax, xe, ye, z):
         norm = TwoSlopeNorm(vcenter=0.0, vmin=-span, vmax=span)

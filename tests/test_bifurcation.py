@@ -15,9 +15,10 @@ REPO_CONFIGS = __import__("pathlib").Path(__file__).resolve().parents[1] / "conf
 
 
 def test_continuation_agrees_with_independent_where_attractor_is_unique():
-    """Thesis 4.1, 0.01 <= A_c <= 0.5: the only attractor is r* (monotone, then precursor), so
-    carrying the final state along A_c (both directions) gives the same regimes, r_final,
-    exponents and rates as independent starts from r0 = -10, at every K_c."""
+    """Thesis 4.1, 0.01 <= A_c <= 0.5 at K_c = -8, -6: one attractor per value (r*, monotone or
+    precursor, then the period-2 cycle at K_c = -8), so carrying the final state along A_c (both
+    directions) gives the same regimes, exponents and periods as independent starts from
+    r0 = -10, and the same r_final where the orbit converges."""
     resolved = parse_config(deep_update(THESIS_41, {"run": {"steps": 1500, "tail": 300}}))
     problem, base = resolved.problem(), resolved.base
     A = np.linspace(0.01, 0.5, 25)
@@ -27,9 +28,12 @@ def test_continuation_agrees_with_independent_where_attractor_is_unique():
         cont = continuation(problem, base, "A_c", A, others, reverse=reverse)
         assert cont["regime"].shape == (2, 25)
         np.testing.assert_array_equal(cont["regime"], ind["regime"])
-        np.testing.assert_allclose(cont["r_final"], ind["r_final"], atol=1e-9)
+        np.testing.assert_array_equal(cont["period"], ind["period"])
+        conv = ind["period"] == 1
+        np.testing.assert_allclose(cont["r_final"][conv], ind["r_final"][conv], atol=1e-9)
         np.testing.assert_allclose(cont["lyapunov"], ind["lyapunov"], atol=1e-6)
-    assert set(np.unique(ind["regime"])) == {Regime.MONOTONE, Regime.PRECURSOR}
+        np.testing.assert_allclose(cont["convergence_rate"], ind["convergence_rate"], atol=0.01)  # few steps above the floor when fast
+    assert set(np.unique(ind["regime"])) == {Regime.MONOTONE, Regime.PRECURSOR, Regime.PERIODIC}
 
 
 def test_continuation_carries_the_state():
@@ -38,26 +42,30 @@ def test_continuation_carries_the_state():
     while the branch continued from a small A_c (unsaturated) stays on the solution r* = 4."""
     raw = deep_update(THESIS_41, {"controller": {"sigmoid": "truncated", "eps": 1.0}, "run": {"steps": 1500, "tail": 300}})
     resolved = parse_config(raw)
-    A = np.array([0.001, 0.05, 0.1, 0.2])
+    A = np.array([0.01, 0.05, 0.1, 0.2])  # A_c |h(r0)| = 26.6 A_c: only 0.01 is unsaturated
     ind = sweep_to_arrays(resolved.problem(), Grid({"A_c": A}, resolved.base))
     cont = continuation(resolved.problem(), resolved.base, "A_c", A)
-    assert np.all(ind["regime"][2:] == Regime.SPURIOUS)
+    assert ind["regime"][0] == Regime.MONOTONE and np.all(ind["regime"][1:] == Regime.SPURIOUS)
     assert np.all(cont["regime"] == Regime.MONOTONE)
     np.testing.assert_allclose(cont["r_final"], 4.0, atol=1e-9)
 
 
 def test_continuation_config_writes_file_with_axis_last(tmp_path):
+    """``run.continuation: A_c`` through the runner: A_c is stored as the last axis, and the
+    regimes equal the independent sweep's (unique attractor r*, thesis 4.1)."""
     raw = deep_update(THESIS_41, {
-        "run": {"steps": 600, "tail": 100, "continuation": "A_c", "chunk": 3},
-        "grid": {"A_c": {"linspace": [0.05, 0.45, 5]}, "K_c": [-8.0, -6.0, -4.0]},
+        "run": {"steps": 600, "tail": 100, "chunk": 3},
+        "grid": {"A_c": {"linspace": [0.02, 0.08, 5]}, "K_c": [-10.0, -8.0, -6.0]},
     })
-    summary = sweep_to_file(parse_config(raw), tmp_path / "c.h5")
-    assert summary.points == 15
-    with h5py.File(tmp_path / "c.h5") as f:
+    sweep_to_file(parse_config(raw), tmp_path / "i.h5")
+    summary = sweep_to_file(parse_config(deep_update(raw, {"run": {"continuation": "A_c"}})), tmp_path / "c.h5")
+    assert summary.points == 15 and summary.axes == ("K_c", "A_c")
+    with h5py.File(tmp_path / "c.h5") as f, h5py.File(tmp_path / "i.h5") as g:
         assert f["regime"].shape == (3, 5)  # K_c, then the continuation axis A_c
         assert [d.keys()[0] for d in f["regime"].dims] == ["K_c", "A_c"]
-        np.testing.assert_allclose(f["A_c"][()], np.linspace(0.05, 0.45, 5))
-        assert np.all(np.isin(f["regime"][()], [Regime.MONOTONE, Regime.PRECURSOR]))
+        np.testing.assert_allclose(f["A_c"][()], np.linspace(0.02, 0.08, 5))
+        np.testing.assert_array_equal(f["regime"][()], g["regime"][()].T)
+        np.testing.assert_allclose(f["r_final"][()], g["r_final"][()].T, atol=1e-9)
         assert bool(f.attrs["complete"]) and np.all(f["chunks_done"][()] == 1)
 
 

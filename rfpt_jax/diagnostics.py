@@ -46,9 +46,11 @@ RATE_FORGET = 0.5
 @dataclass(frozen=True)
 class ZeroOneTest:
     """Static settings of the 0-1 test: frequencies ``c`` in ``(pi/5, 4 pi/5)`` (away from the
-    resonances at 0 and pi, as Gottwald & Melbourne 2009 recommend) and the sample buffer size."""
+    resonances at 0 and pi, as Gottwald & Melbourne 2009 recommend), each also at least 0.08 away
+    from the resonances ``2 pi k / p`` of cycles of period ``p <= 8`` (a resonant ``c`` makes
+    ``p_c`` of a cycle grow linearly and ``K_c`` spuriously near 1), and the sample buffer size."""
 
-    c: tuple[float, ...] = (0.73, 1.12, 1.61, 2.03, 2.41)
+    c: tuple[float, ...] = (0.97, 1.15, 1.41, 1.68, 1.94)
     samples: int = 64
 
     def stride(self, tail: int) -> int:

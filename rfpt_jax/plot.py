@@ -16,6 +16,9 @@ Selection: axes that are neither plotted nor in ``select`` are fixed at their *f
 a note saying so is returned by :func:`select_indices` (``rfpt-plot`` prints it on stderr; the
 figure title names every fixed value). ``select`` values snap to the nearest grid value. An axis
 is drawn logarithmic when its values are positive and geometrically spaced (``logspace``).
+
+Figures are plain :class:`matplotlib.figure.Figure` objects (no pyplot state, no GUI backend):
+``fig.savefig(path)`` writes them (``rfpt-plot`` uses Agg), and Jupyter displays them inline.
 """
 
 from __future__ import annotations
@@ -26,14 +29,12 @@ from pathlib import Path
 from typing import Optional, Union
 
 import matplotlib
+import numpy as np
+from matplotlib.colors import BoundaryNorm, ListedColormap, TwoSlopeNorm
+from matplotlib.figure import Figure
+from matplotlib.patches import Patch
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.colors import BoundaryNorm, ListedColormap, TwoSlopeNorm  # noqa: E402
-from matplotlib.patches import Patch  # noqa: E402
-
-from rfpt_jax.classify import REGIME_NAMES  # noqa: E402
+from rfpt_jax.classify import REGIME_NAMES
 
 REGIME_COLORS = {
     "monotone": "#2c7fb8",
@@ -219,7 +220,8 @@ def _draw_map(data, field_values, x, y, select, draw):
     x, y = _map_axes(data, x, y)
     idx, _ = select_indices(data, [x] + ([y] if y else []), select)
     xv, yv, z = _grid_image(data, field_values, x, y, idx)
-    fig, ax = plt.subplots(figsize=(7, 4.8), constrained_layout=True)
+    fig = Figure(figsize=(7, 4.8), layout="constrained")
+    ax = fig.subplots()
     xlog, ylog = is_log_spaced(xv), bool(y) and is_log_spaced(yv)
     mesh = draw(ax, _edges(xv, xlog), _edges(yv, ylog), z.T)
     ax.set_xscale("log" if xlog else "linear")
@@ -256,7 +258,7 @@ def lyapunov_map(data: Data, x: Optional[str] = None, y: Optional[str] = None, s
     finite = lam[np.isfinite(lam)]
     span = float(np.max(np.abs(finite))) if finite.size else 1.0
     span = span or 1.0
-    cmap = plt.get_cmap("RdBu_r").with_extremes(bad="#808080")
+    cmap = matplotlib.colormaps["RdBu_r"].with_extremes(bad="#808080")
 
     def draw(ax, xe, ye, z):
         norm = TwoSlopeNorm(vcenter=0.0, vmin=-span, vmax=span)
@@ -287,8 +289,9 @@ def bifurcation_diagram(data: Data, x: Optional[str] = None, select: Optional[di
     it = _slice(data, tail, [x], idx)[..., component]  # (n_x, tail_step)
     reg = _slice(data, data.need("regime"), [x], idx)
     show_lyap = lyapunov and "lyapunov" in data.fields
-    fig, axes = plt.subplots(2 if show_lyap else 1, 1, sharex=True, figsize=(7, 6 if show_lyap else 4),
-                             constrained_layout=True, squeeze=False, height_ratios=[3, 1] if show_lyap else [1])
+    fig = Figure(figsize=(7, 6 if show_lyap else 4), layout="constrained")
+    axes = fig.subplots(2 if show_lyap else 1, 1, sharex=True, squeeze=False,
+                        height_ratios=[3, 1] if show_lyap else [1])
     ax = axes[0, 0]
     keep = reg != 4
     xs = np.repeat(xv[keep], it.shape[1])
@@ -319,7 +322,8 @@ def attractor(data: Data, point: Optional[dict] = None, components: tuple[int, i
     key = tuple(idx[n] for n in data.axes)
     pts = np.asarray(tail[key], float)  # (tail_step, r_dim)
     regime = data.codes.get(int(data.need("regime")[key]), "?")
-    fig, ax = plt.subplots(figsize=(5.5, 5), constrained_layout=True)
+    fig = Figure(figsize=(5.5, 5), layout="constrained")
+    ax = fig.subplots()
     color = REGIME_COLORS.get(regime, "k")
     if pts.shape[1] >= 2:
         i, j = components
@@ -377,8 +381,8 @@ def trace(data: Union[str, Path], point: Optional[dict] = None, name: Optional[s
     panels = [(title, ds) for title, ds in panels if ds]
     if not panels:
         raise PlotError(f"trace {chosen!r} has no time series to plot")
-    fig, axes = plt.subplots(len(panels), 1, sharex=True, figsize=(8, 1.9 * len(panels) + 0.6),
-                             constrained_layout=True, squeeze=False)
+    fig = Figure(figsize=(8, 1.9 * len(panels) + 0.6), layout="constrained")
+    axes = fig.subplots(len(panels), 1, sharex=True, squeeze=False)
     for ax, (title, ds) in zip(axes[:, 0], panels):
         for d in ds:
             y = series[d].reshape(len(series[d]), -1)

@@ -26,6 +26,9 @@ DPI = typer.Option(150, help="resolution of the PNG")
 
 def _run(kind: str, file: Path, out: Optional[Path], dpi: int, draw, plotted=None, select=None):
     """Parse, note unselected axes, draw, save; every user error becomes one line, exit 2."""
+    import matplotlib
+
+    matplotlib.use("Agg")
     from rfpt_jax import plot
 
     try:

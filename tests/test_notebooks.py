@@ -1,0 +1,30 @@
+"""The notebooks (jupytext percent .py sources in notebooks/) run top to bottom on tiny grids.
+
+Each is converted to .ipynb in a temporary folder with jupytext and executed by nbmake
+(``pytest --nbmake``) in a subprocess with ``RFPT_TINY=1``, as CI runs them.
+"""
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+NOTEBOOKS = sorted((Path(__file__).resolve().parents[1] / "notebooks").glob("*.py"))
+
+
+def test_there_are_notebooks():
+    assert len(NOTEBOOKS) >= 3
+
+
+@pytest.mark.parametrize("source", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
+def test_notebook_runs_tiny(source, tmp_path):
+    nb = tmp_path / f"{source.stem}.ipynb"
+    subprocess.run([sys.executable, "-m", "jupytext", "--quiet", "--to", "ipynb", "-o", str(nb), str(source)],
+                   check=True, capture_output=True, timeout=120)
+    env = {**os.environ, "RFPT_TINY": "1", "MPLBACKEND": "Agg"}
+    p = subprocess.run([sys.executable, "-m", "pytest", "--nbmake", "-q", "-p", "no:cacheprovider",
+                        "--nbmake-timeout=600", str(nb)],
+                       cwd=tmp_path, env=env, capture_output=True, text=True, timeout=900)
+    assert p.returncode == 0, p.stdout[-4000:] + p.stderr[-2000:]

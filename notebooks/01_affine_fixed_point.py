@@ -86,10 +86,11 @@ _, bif = run({"A_c": {"linspace": [0.05, 3.0, N_A * 2]}}, store_tail=True)
 plot.bifurcation_diagram(bif, "A_c")
 
 # %%
+from dataclasses import replace  # noqa: E402
+
 from rfpt_jax.bifurcation import continuation  # noqa: E402
 
-res_up = continuation(resolved.problem().__class__(**{**resolved.problem().__dict__, "store_tail": True}),
-                      resolved.base, "A_c", bif.axes["A_c"])
+res_up = continuation(replace(resolved.problem(), store_tail=True), resolved.base, "A_c", bif.axes["A_c"])
 same = np.mean(bif.fields["regime"] == res_up["regime"])
 print(f"continuation vs independent: same regime at {100 * same:.0f}% of the A_c values")
 plot.bifurcation_diagram(plot.from_arrays({"A_c": bif.axes["A_c"]}, res_up, "continuation"), "A_c")

@@ -116,6 +116,7 @@ for variant in VARIANTS:
 #   at 2e-3); the literal reading B1 behaves differently there: the thesis does not say which
 #   1-D reading its figures used, and the two pictures of `G(r)` show why they part: B1 has a
 #   jump at `r*` (`e = sign(h)`), B2 is smooth.
-# * `K_s` moves the chattering boundary: a larger `K_s` lets the map's steps grow and the
-#   bounded chattering begins at smaller `A_c`; very small `K_s` slows convergence (the steps
-#   are clipped to about `K_s`).
+# * `K_s` is the size of the largest correction the bounded law makes (`|G - r| <~ K_s`
+#   far from `r*`): the `(A_c, K_s)` maps show how far the monotone / precursor / chattering
+#   boundaries in `A_c` move with it for each reading (compare the two panels; the thesis
+#   only uses `K_s = 10`).

@@ -84,6 +84,8 @@ class RunConfig(BaseModel):
     devices: Optional[int] = Field(None, gt=0, le=4096, description="CPU devices; default: one per core")
     seed: int = Field(0, ge=0, lt=2**32, description="seed of the observation noise")
     early_exit: bool = Field(True, description="stop a chunk's transient once every point is settled")
+    continuation: Optional[str] = Field(None, description="grid axis to follow an attractor along (rfpt_jax.bifurcation)")
+    continuation_reverse: bool = False
 
     @model_validator(mode="after")
     def _tail_le_steps(self):
@@ -384,6 +386,13 @@ def parse_config(raw: Any, *, name: str = "sweep", text: str = "", base_dir: Opt
             else:
                 section, model = _owner(cfg, plant_cfg, axis)
                 problems += _grid_value_problems(model, section, axis, cfg.axes()[axis], lines)
+        cont = cfg.run.continuation
+        if cont is not None and closed:
+            problems.append(f"run.continuation: only for open-loop response maps (plant {plant_raw.get('name') or plant_raw.get('module')!r} "
+                            f"is a closed-loop plant){_line_for(lines, ('run', 'continuation'))}")
+        elif cont is not None and (cont not in cfg.grid or cont == "r0"):
+            problems.append(f"run.continuation: got {cont!r}; must be a grid axis other than r0 "
+                            f"(grid axes: {', '.join(cfg.grid) or 'none'}){_line_for(lines, ('run', 'continuation'))}")
         ctrl = cfg.controller
         needed = ["K_c", "B_c", "A_c", "Lam"]
         if ctrl.variant in NEEDS_K_S:

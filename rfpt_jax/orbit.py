@@ -9,10 +9,12 @@ mean of ``log |J v|`` (natural log per iteration), and the fraction of steps at 
 tangent reverses direction (``v_{n+1} . v_n < 0``) tells whether the motion alternates: at a
 stable fixed point this is the sign of the dominant eigenvalue of the Jacobian (``G'(r*) < 0`` in
 1-D), i.e. whether the final approach oscillates. Nothing but the map and the divergence check
-runs during the transient. A point whose ``|x|`` exceeds ``bound`` or becomes non-finite is
-frozen from then on (masked), so nothing downstream sees NaN: a NaN or Inf produced by the map
-is data (``frozen``, ``diverged_at``), it never raises and, under ``vmap``, never touches other
-points.
+runs during the transient besides the step sizes of the convergence rate. The same pass
+accumulates the diagnostics of :mod:`rfpt_jax.diagnostics` (0-1 test statistic, optional
+Lyapunov spectrum, convergence rate) with bounded memory. A point whose ``|x|`` exceeds
+``bound`` or becomes non-finite is frozen from then on (masked), so nothing downstream sees
+NaN: a NaN or Inf produced by the map is data (``frozen``, ``diverged_at``), it never raises and,
+under ``vmap``, never touches other points.
 """
 
 from __future__ import annotations
@@ -21,6 +23,9 @@ from typing import Callable, NamedTuple, Optional
 
 import jax
 import jax.numpy as jnp
+
+from rfpt_jax import diagnostics as dg
+from rfpt_jax.diagnostics import DiagState, ZeroOneTest
 
 
 class Carry(NamedTuple):
@@ -31,6 +36,7 @@ class Carry(NamedTuple):
     v: jax.Array  # unit tangent vector, (d,)
     log_growth: jax.Array  # sum of log |J v| over the tail
     flips: jax.Array  # tail steps at which the tangent reversed direction (v_{n+1} . v_n < 0)
+    diag: DiagState  # accumulators of rfpt_jax.diagnostics
 
 
 class Orbit(NamedTuple):
@@ -43,6 +49,15 @@ class Orbit(NamedTuple):
     period: jax.Array  # smallest p <= max_period with |x_n - x_{n-p}| <= tol*scale; 1 = fixed point; 0 none
     step_error: jax.Array  # max_n |x_n - x_{n-1}|_inf over the window
     alternating: jax.Array  # bool: the tangent reversed direction on more than half of the tail steps
+    zero_one: jax.Array  # 0-1 test statistic K over the tail (NaN if diverged or disabled)
+    spectrum: jax.Array  # Lyapunov spectrum, descending, (k,) with k = d if requested else 0
+    rate: jax.Array  # fitted contraction factor of |x_{n+1} - x_n| (see rfpt_jax.diagnostics)
+
+
+class _Opts(NamedTuple):
+    bound: float
+    tail: int
+    zero_one: Optional[ZeroOneTest]
 
 
 # Reductions over a length-1 axis break XLA's loop fusion on CPU (2x slower scan bodies for
@@ -64,8 +79,13 @@ def _dot(a, b):
     return a[0] * b[0] if a.shape[-1] == 1 else jnp.vdot(a, b)
 
 
-def _advance(step, c: Carry, tangent: bool, bound: float) -> Carry:
-    if tangent:
+def _advance(step, c: Carry, tangent: bool, o: _Opts, j=None) -> Carry:
+    """One step; ``j`` is the 1-based tail step (an unbatched counter from the tail scans)."""
+    bound, lin = o.bound, None
+    if tangent and c.diag.Q.shape[1] > 0:  # Lyapunov spectrum: the whole linearisation
+        x_new, lin = jax.linearize(lambda x: step(x, c.n), c.x)
+        v_new = lin(c.v)
+    elif tangent:
         x_new, v_new = jax.jvp(lambda x: step(x, c.n), (c.x,), (c.v,))
     else:
         x_new, v_new = step(c.x, c.n), c.v
@@ -79,6 +99,11 @@ def _advance(step, c: Carry, tangent: bool, bound: float) -> Carry:
         log_growth = jnp.where(ok, log_growth + jnp.log(jnp.maximum(norm, tiny)), log_growth)
         flips = flips + (ok & (_dot(v_new, c.v) < 0)).astype(flips.dtype)
         v = jnp.where(ok, v_new / jnp.where(ok, norm, 1.0), v)
+    floor = jnp.sqrt(jnp.finfo(c.x.dtype).eps) * (1.0 + inf_norm(c.x))
+    diag = dg.update_rate(c.diag, inf_norm(x_new - c.x), floor, ~frozen)
+    if tangent:
+        diag = dg.update_spectrum(diag, lin, ~frozen)
+        diag = dg.update_zero_one(diag, o.zero_one, x_new[0], j, o.tail, ~frozen)
     return Carry(
         x=jnp.where(frozen, c.x, x_new),
         frozen=frozen,
@@ -87,21 +112,25 @@ def _advance(step, c: Carry, tangent: bool, bound: float) -> Carry:
         v=v,
         log_growth=log_growth,
         flips=flips,
+        diag=diag,
     )
 
 
-def _roll(step, c: Carry, length: int, tangent: bool, record: bool, bound: float):
+def _roll(step, c: Carry, length: int, tangent: bool, record: bool, opts: _Opts, offset: int = 0):
+    """``length`` steps; on the tail (``tangent``) step ``i`` is tail step ``offset + i + 1``."""
     if length <= 0:
         return c, None
 
-    def body(c, _):
-        c = _advance(step, c, tangent, bound)
+    def body(c, j):
+        c = _advance(step, c, tangent, opts, j)
         return c, (c.x if record else None)
 
-    return jax.lax.scan(body, c, None, length=length)
+    # The tail index comes from the scan's xs, not from c.n: it is unbatched under vmap (so the
+    # 0-1 test's sample buffer is written in place) and unaffected by an early-exited transient.
+    return jax.lax.scan(body, c, jnp.arange(offset + 1, offset + length + 1, dtype=jnp.int32))
 
 
-def _transient(step, c: Carry, length: int, bound: float, block: int):
+def _transient(step, c: Carry, length: int, opts: _Opts, block: int):
     """Roll ``length`` steps without tangent; stop early once the orbit can no longer change.
 
     After every ``block`` steps (``block`` even) the point is *settled* when it is frozen or sits
@@ -111,8 +140,8 @@ def _transient(step, c: Carry, length: int, bound: float, block: int):
     converged or divergent points stop early while chunks with chaotic points run to the end.
     """
     if block <= 0 or length < block:
-        return _roll(step, c, length, False, False, bound)[0]
-    c, _ = _roll(step, c, length % block, False, False, bound)
+        return _roll(step, c, length, False, False, opts)[0]
+    c, _ = _roll(step, c, length % block, False, False, opts)
 
     def settled(c):
         x2 = step(step(c.x, c.n), c.n + 1)
@@ -120,7 +149,7 @@ def _transient(step, c: Carry, length: int, bound: float, block: int):
 
     def body(state):
         i, c, _ = state
-        c, _ = _roll(step, c, block, False, False, bound)
+        c, _ = _roll(step, c, block, False, False, opts)
         return i + 1, c, settled(c)
 
     def cond(state):
@@ -131,7 +160,7 @@ def _transient(step, c: Carry, length: int, bound: float, block: int):
     return c
 
 
-def initial_carry(x0) -> Carry:
+def initial_carry(x0, spectrum: bool = False, zero_one: Optional[ZeroOneTest] = None) -> Carry:
     dim = x0.shape[0]
     finite = jnp.all(jnp.isfinite(x0))
     return Carry(
@@ -142,6 +171,7 @@ def initial_carry(x0) -> Carry:
         v=jnp.full((dim,), 1.0 / jnp.sqrt(dim), x0.dtype),
         log_growth=jnp.zeros((), x0.dtype),
         flips=jnp.zeros((), jnp.int32),
+        diag=dg.init_state(x0, spectrum, zero_one),
     )
 
 
@@ -171,13 +201,16 @@ def detect_period(window, max_period: int, tol: float, samples: int = 8):
 
 def rollout(step: Callable, x0, *, steps: int, tail: int, max_period: int = 64, tol: float = 1e-9,
             bound: float = 1e12, store_tail: bool = False, early_exit: int = 64,
-            indexed: bool = False) -> Orbit:
+            indexed: bool = False, spectrum: bool = False,
+            zero_one: Optional[ZeroOneTest] = ZeroOneTest()) -> Orbit:
     """Iterate ``step`` ``steps`` times from ``x0`` (shape ``(d,)``) and diagnose the tail.
 
     ``early_exit``: block length (even) of the settled-orbit check in the transient, 0 = off;
     results are identical either way (see :func:`_transient`). ``indexed``: call
     ``step(x, n)`` with the step number ``n`` (int32, 0 for the first step), e.g. to draw
-    per-step noise; otherwise ``step(x)``.
+    per-step noise; otherwise ``step(x)``. ``spectrum`` (static) adds the full Lyapunov
+    spectrum (a ``d x d`` tangent frame); ``zero_one`` (static, ``None`` to switch off) sets up
+    the 0-1 test.
     """
     if early_exit % 2:
         raise ValueError(f"early_exit must be even (a block length) or 0, got {early_exit}")
@@ -185,13 +218,17 @@ def rollout(step: Callable, x0, *, steps: int, tail: int, max_period: int = 64, 
         step = (lambda f: lambda x, n: f(x))(step)
     window = min(tail, max_period + 8)
     recorded = tail if store_tail else window
-    c = initial_carry(x0)
-    c = _transient(step, c, steps - tail, bound, early_exit)
-    c, _ = _roll(step, c, tail - recorded, True, False, bound)
-    c, xs = _roll(step, c, recorded, True, True, bound)
+    opts = _Opts(bound, tail, zero_one)
+    c = initial_carry(x0, spectrum, zero_one)
+    c = _transient(step, c, steps - tail, opts, early_exit)
+    c, _ = _roll(step, c, tail - recorded, True, False, opts)
+    c, xs = _roll(step, c, recorded, True, True, opts, offset=tail - recorded)
     win = xs[-window:]
     period, step_error = detect_period(win, max_period, tol)
     period = jnp.where(c.frozen, 0, period)
     lyapunov = jnp.where(c.frozen, jnp.nan, c.log_growth / tail)
     alternating = 2 * c.flips > tail
-    return Orbit(c, win, xs if store_tail else None, lyapunov, period, step_error, alternating)
+    zero_one_k = jnp.where(c.frozen, jnp.nan, dg.zero_one_statistic(c.diag, zero_one, tail))
+    spec = jnp.where(c.frozen, jnp.nan, dg.spectrum(c.diag, tail))
+    return Orbit(c, win, xs if store_tail else None, lyapunov, period, step_error, alternating,
+                 zero_one_k, spec, dg.convergence_rate(c.diag))

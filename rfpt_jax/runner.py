@@ -29,7 +29,7 @@ from rfpt_jax.classify import REGIME_NAMES
 from rfpt_jax.config import ResolvedConfig
 from rfpt_jax.precision import float32_warnings
 from rfpt_jax.storage import FileStatus, ResultFile, file_status, package_version
-from rfpt_jax.sweep import Grid, chunk_layout, field_specs, run_chunks
+from rfpt_jax.sweep import chunk_layout, field_specs, run_chunks
 
 #: set to 1 to print ``rfpt-sweep: chunk I of N written`` on stderr after each chunk (tests)
 TRACE_ENV = "RFPT_SWEEP_TRACE_CHUNKS"
@@ -128,23 +128,28 @@ def sweep_to_file(resolved: ResolvedConfig, out: Path, *, n_devices: Optional[in
     out = Path(out)
     cfg = resolved.cfg
     dtype = np.dtype(cfg.run.dtype)
-    problem = resolved.problem()
-    grid = Grid(cfg.axes(), resolved.base)
+    from rfpt_jax.bifurcation import plan
+
+    sp = plan(resolved)  # independent points, or continuation along run.continuation
+    problem, grid, per = sp.problem, sp.grid, sp.per_point
     n_devices = n_devices or len(jax.devices())
     status = check_existing(out, cfg.hash(), resume=resume, force=force)
-    summary = SweepSummary(path=out, points=grid.size, shape=grid.shape, axes=tuple(grid.axes), seconds=0.0,
+    summary = SweepSummary(path=out, points=grid.size * per, shape=tuple(len(v) for v in sp.file_axes.values()),
+                           axes=tuple(sp.file_axes), seconds=0.0,
                            steps=getattr(problem, "steps", cfg.run.steps), devices=n_devices)
     if status is not None and status.complete:
         summary.already_complete = True
         return summary
     for msg in float32_warnings(resolved):
         warnings.warn(msg, Float32RangeWarning, stacklevel=2)
-    specs = field_specs(problem, grid.base, dtype)
+    specs = field_specs(resolved.problem(), grid.base, dtype)
+    # with continuation (per > 1 file points per computed point) chunks count computed points;
+    # the file's chunk_size counts file points
     if status is None:
-        chunk, n_chunks = chunk_layout(grid.size, cfg.run.chunk)
+        chunk, n_chunks = chunk_layout(grid.size, max(1, cfg.run.chunk // per))
         todo = range(n_chunks)
         out.parent.mkdir(parents=True, exist_ok=True)
-        rf = ResultFile(out, grid.axes, specs, n_chunks=n_chunks, chunk_size=chunk, attrs={
+        rf = ResultFile(out, sp.file_axes, specs, n_chunks=n_chunks, chunk_size=chunk * per, attrs={
             "config": cfg.to_yaml(),
             "config_hash": cfg.hash(),
             "rfpt_jax_version": package_version(),
@@ -154,7 +159,7 @@ def sweep_to_file(resolved: ResolvedConfig, out: Path, *, n_devices: Optional[in
             "device_count": n_devices,
         })
     else:  # the file's own layout: the same chunk boundaries whatever the device count now
-        chunk, n_chunks = status.chunk_size, len(status.chunks_done)
+        chunk, n_chunks = status.chunk_size // per, len(status.chunks_done)
         if chunk_layout(grid.size, chunk) != (chunk, n_chunks):
             raise SweepRefused(f"cannot resume {out}: its chunk layout does not match the grid")
         todo = np.flatnonzero(status.chunks_done == 0).tolist()
@@ -167,8 +172,10 @@ def sweep_to_file(resolved: ResolvedConfig, out: Path, *, n_devices: Optional[in
             tick = progress(grid.size, n_chunks) if progress else None
 
             def on_chunk(i, start, stop_, res):
+                if per > 1:
+                    res = {k: v.reshape(-1, *v.shape[2:]) for k, v in res.items()}
                 with stop.deferred():  # a chunk is written and marked completely, or not at all
-                    rf.write(start, stop_, res, i)
+                    rf.write(start * per, stop_ * per, res, i)
                 if trace:
                     print(f"rfpt-sweep: chunk {i} of {n_chunks} written", file=sys.stderr, flush=True)
 

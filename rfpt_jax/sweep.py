@@ -55,7 +55,7 @@ def field_specs(problem, names: Iterable[str], dtype) -> dict[str, FieldSpec]:
     params = {k: jax.ShapeDtypeStruct((), dtype) for k in names if k != INDEX}
     params[INDEX] = jax.ShapeDtypeStruct((), np.int64)
     out = jax.eval_shape(problem.point, params)
-    dims = {"tail": ("tail_step", "r_dim"), "r_final": ("r_dim",)}
+    dims = {"tail": ("tail_step", "r_dim"), "r_final": ("r_dim",), "lyapunov_spectrum": ("r_dim",)}
     dims.update(getattr(problem, "field_dims", {}))
     return {
         k: FieldSpec(str(v.dtype), tuple(v.shape), dims.get(k, tuple(f"{k}_dim{i}" for i in range(v.ndim)))[: v.ndim])

@@ -18,7 +18,11 @@ parameter set, for the ``traces/`` group of the result file and for notebooks).
    Euler steps (``x_{k+1} = x_k + h x'_k``, all from the old values, [EXT] ordering) or RK4;
 5. observe the realized response ``f_n``: ``observe: start`` (default, [EXT]) takes the exact
    ``y^(rho)`` at ``(x_n, u_n)``, i.e. the Euler-step acceleration; ``observe: mean`` takes
-   ``(y^(rho-1)(t_{n+1}) - y^(rho-1)(t_n)) / dt`` (what a sampled sensor sees);
+   ``(y^(rho-1)(t_{n+1}) - y^(rho-1)(t_n)) / dt`` (what a sampled sensor sees); ``observe:
+   sensor`` feeds the map the plant's measurement model's estimate of ``y^(rho)`` read at the
+   start of the next cycle (see :meth:`ClosedLoop.measure`: a plant may replace the exact
+   outputs seen by the kinematic block and the state used by ``control`` by estimates, e.g.
+   the polynomial differentiator of :mod:`rfpt_jax.differentiator`);
 6. update the tuning rule (:mod:`rfpt_jax.tuning`) and the error integral
    ``Int e += dt (y_N - y)`` (old values).
 
@@ -87,6 +91,7 @@ class LoopState(NamedTuple):
     u_prev: jax.Array  # last exerted control (n_u,) (chatter observer)
     du_prev: jax.Array  # its last difference (n_u,)
     tune: tuning.TuneState
+    sensor: jax.Array  # measurement-model memory (plant ``sensor_init``/``measure``; empty without one)
 
 
 class Acc(NamedTuple):
@@ -175,16 +180,30 @@ class ClosedLoop:
         pl = self.plant
         z = lambda n: jnp.zeros(n, dtype)  # noqa: E731
         obs_dim = pl.n_u if tuning.OBSERVED[self.tuning] == "control" else self._n_d()
-        return LoopState(pl.initial_state(p, dtype), z(pl.n_out), z(self._n_d()), z(self._n_d()), z(pl.n_u),
-                         z(pl.n_u), tuning.init(p, obs_dim, dtype))
+        x0 = pl.initial_state(p, dtype)
+        sensor = pl.sensor_init(x0, p, dtype) if hasattr(pl, "measure") else z(0)
+        return LoopState(x0, z(pl.n_out), z(self._n_d()), z(self._n_d()), z(pl.n_u),
+                         z(pl.n_u), tuning.init(p, obs_dim, dtype), sensor)
 
     def _rfpt(self, p, A_c) -> RFPTParams:
         return RFPTParams(p["K_c"], p["B_c"], A_c, p["K_s"], p["eps"])
 
-    def desired(self, x, e_int, t, p):
-        """Nominal derivatives ``(n_out, rho + 1)`` and the desired response ``r_Des`` at ``(x, t)``."""
+    def measure(self, s: LoopState, p):
+        """Measurement model (generic; plant methods ``sensor_init(x0, p, dtype) -> memory`` and
+        ``measure(memory, x, p, dt) -> (memory, Y_hat, x_hat)``, ``Y_hat`` ``(n_out, rho)`` or
+        ``(n_out, rho + 1)`` with an estimated response in the last column, ``x_hat`` the state
+        estimate the controller's model uses): the kinematic block sees ``Y_hat`` instead of the
+        exact outputs and ``control`` gets ``x_hat``. Without a ``measure`` method: exact values."""
         pl = self.plant
-        Y = pl.outputs(x, p)
+        if not hasattr(pl, "measure"):
+            return s.sensor, pl.outputs(s.x, p), s.x
+        return pl.measure(s.sensor, s.x, p, self.dt)
+
+    def desired(self, x, e_int, t, p, Y=None):
+        """Nominal derivatives ``(n_out, rho + 1)`` and the desired response ``r_Des`` at ``(x, t)``
+        (from the measured outputs ``Y`` if given, else the exact ones)."""
+        pl = self.plant
+        Y = pl.outputs(x, p) if Y is None else Y[:, : pl.order]
         YN = self.nominal.derivatives(t, pl.order)
         errors = jnp.concatenate([e_int[:, None], YN[:, : pl.order] - Y], axis=1)
         return Y, YN, desired_response(errors, YN[:, pl.order], p["Lam"], self.order)
@@ -193,20 +212,27 @@ class ClosedLoop:
         """One control cycle ``n``; returns the next state and this cycle's observables (a dict)."""
         pl = self.plant
         t = n.astype(s.x.dtype) * self.dt
-        Y, YN, r_des = self.desired(s.x, s.e_int, t, p)
-        target = pl.control(s.x, r_des, p) if self.space == "force" else r_des
+        sensor, Y_meas, xc = self.measure(s, p)
+        Y_true = pl.outputs(s.x, p)
+        _, YN, r_des = self.desired(s.x, s.e_int, t, p, Y_meas)
+        Y = Y_meas[:, : pl.order]
+        target = pl.control(xc, r_des, p) if self.space == "force" else r_des
         on = jnp.asarray(adaptive) & (t >= p["adapt_on"])
+        f_prev = s.f_prev
+        if self.observe == "sensor":  # the sensor's estimate of the last realized response
+            f_hat = Y_meas[:, pl.order]
+            f_prev = pl.control(xc, f_hat, p) if self.space == "force" else f_hat
         if adaptive:
             G = get_map(self.variant)
-            r = jnp.where(on, G(s.r_prev, s.f_prev, target, self._rfpt(p, s.tune.A_c), get_sigmoid(self.sigmoid)),
+            r = jnp.where(on, G(s.r_prev, f_prev, target, self._rfpt(p, s.tune.A_c), get_sigmoid(self.sigmoid)),
                           target)
         else:
             r = target
-        u = r if self.space == "force" else pl.control(s.x, r, p)
+        u = r if self.space == "force" else pl.control(xc, r, p)
         # barriers: compute these once per cycle instead of inside every fused consumer (XLA CPU)
         r, u = jax.lax.optimization_barrier((r, u))
         x_new, f = jax.lax.optimization_barrier(self.advance(s.x, u, p))
-        f_d = pl.control(s.x, f, p) if self.space == "force" else f
+        f_d = pl.control(xc, f, p) if self.space == "force" else f
         z = u if tuning.OBSERVED[self.tuning] == "control" else r
         if adaptive:
             tune, F_tune = tuning.update(self.tuning, s.tune, z, p, self.dt, on)
@@ -217,9 +243,9 @@ class ClosedLoop:
             e_int = s.e_int + self.dt * (YN[:, 0] - Y[:, 0])
         else:
             e_int = jnp.zeros_like(s.e_int)
-        new = LoopState(x_new, e_int, r, f_d, u, du, tune)
-        obs = dict(t=t, y=Y[:, 0], y_nominal=YN[:, 0], r_des=r_des, r=r, f=f, u=u, target=target, F_u=F_u,
-                   du=du, du_prev=s.du_prev, F=F_tune, A_c=s.tune.A_c, F_hat=tune.F_hat, on=on)
+        new = LoopState(x_new, e_int, r, f_d, u, du, tune, sensor)
+        obs = dict(t=t, y=Y_true[:, 0], y_nominal=YN[:, 0], r_des=r_des, r=r, f=f, u=u, target=target, F_u=F_u,
+                   du=du, du_prev=s.du_prev, F=F_tune, A_c=s.tune.A_c, F_hat=tune.F_hat, on=on, x_ctrl=xc)
         return new, obs
 
     def advance(self, x, u, p):
@@ -227,7 +253,7 @@ class ClosedLoop:
         pl = self.plant
         h = self.dt / self.substeps
         x_new, xdot0 = INTEGRATORS[self.integrator](lambda x_: pl.dynamics(x_, u, p), x, h, self.substeps)
-        if self.observe == "start":
+        if self.observe in ("start", "sensor"):  # "sensor": f is recorded exact, G sees the estimate
             f = pl.response(x, xdot0, p)
         else:
             f = (pl.outputs(x_new, p)[:, -1] - pl.outputs(x, p)[:, -1]) / self.dt
@@ -401,8 +427,8 @@ class ClosedLoop:
             x = s.x
             out = dict(
                 t=obs["t"], y_nominal=obs["y_nominal"], y=obs["y"], state=x, r_des=obs["r_des"], r=obs["r"],
-                f=obs["f"], u_exerted=obs["u"], u_desired=pl.control(x, obs["r_des"], p),
-                u_recalculated=pl.control(x, obs["f"], p), A_c=obs["A_c"], F_hat=obs["F_hat"], F=obs["F"],
+                f=obs["f"], u_exerted=obs["u"], u_desired=pl.control(obs["x_ctrl"], obs["r_des"], p),
+                u_recalculated=pl.control(obs["x_ctrl"], obs["f"], p), A_c=obs["A_c"], F_hat=obs["F_hat"], F=obs["F"],
                 frozen=frozen,
             )
             return (s_new, frozen), out

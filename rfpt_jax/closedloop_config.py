@@ -35,7 +35,7 @@ class SimulationConfig(BaseModel):
     adapt_on: float = Field(0.0, ge=0, description="adaptivity switched on at this time [s] (grid axis)")
     transient: float = Field(0.0, ge=0, description="results are evaluated for t >= transient [s]")
     space: Literal["response", "force"] = "response"
-    observe: Literal["start", "mean"] = "start"
+    observe: Literal["start", "mean", "sensor"] = "start"
     bound: float = Field(1e8, gt=0, description="|state| or |control| above this = divergence")
     chatter_lo: float = Field(0.01, ge=0, le=1)
     chatter_hi: float = Field(0.25, ge=0, le=1)
@@ -137,6 +137,8 @@ def check(cfg, plant, lines_for) -> list[str]:
             prescription_order(cfg.kinematics.form, plant.order, cfg.kinematics.order)
         except ValueError as e:
             problems.append(f"kinematics.order: {e}{lines_for(('kinematics', 'order'))}")
+    if cfg.simulation is not None and cfg.simulation.observe == "sensor" and not hasattr(plant, "measure"):
+        problems.append("simulation.observe: sensor needs a plant with a measurement model (measure)")
     if cfg.simulation is not None and cfg.simulation.space == "force" and plant.n_u != plant.n_out:
         problems.append("simulation.space: force-space deformation needs as many inputs as controlled outputs")
     clash = set(plant.param_names) & (set(loop_param_names()) | {"K_c", "B_c", "A_c", "K_s", "eps", "Lam"})

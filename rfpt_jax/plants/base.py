@@ -16,6 +16,14 @@ static. The engine (:mod:`rfpt_jax.closedloop`) uses only:
                                                         model (or the MRAC reference model) at response ``r``
 ``is_valid(x, p) -> bool``                              False = physically meaningless state (counts as divergence)
 
+Optional measurement model (a plant without it is measured exactly):
+
+``sensor_init(x0, p, dtype) -> m``                      sensor memory (any array, part of the loop state)
+``measure(m, x, p, dt) -> (m, Y_hat, x_hat)``           estimated outputs ``(n_out, rho)`` or ``(n_out, rho + 1)``
+                                                        (last column: estimated response, ``observe: sensor``)
+                                                        and the state estimate passed to ``control``
+``float64_only``                                        optional: a reason string where float32 is meaningless
+
 :class:`MechanicalPlant` derives all of these from ``accelerations(q, q', u, p)`` (exact) and
 ``inverse_model(q, q', r, p)`` (approximate / reference), with ``x = (q, q')``. A plant module
 exposes ``Config`` (a pydantic model, subclass of :class:`PlantConfig`) and

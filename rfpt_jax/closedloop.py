@@ -149,6 +149,7 @@ class ClosedLoop:
     variant: str = "mimo"
     sigmoid: str = "rational"
     order: int = 3  # n of the kinematic prescription (Lam + d/dt)^n e^(rho-n) = 0
+    gains: Any = None  # or explicit gains (tuple, rho + 1) of [Int e, e, ..., e^(rho-1)] (replaces Lam)
     tuning: str = "fixed"
     dt: float = 1e-3
     cycles: int = 1000
@@ -206,6 +207,8 @@ class ClosedLoop:
         Y = pl.outputs(x, p) if Y is None else Y[:, : pl.order]
         YN = self.nominal.derivatives(t, pl.order)
         errors = jnp.concatenate([e_int[:, None], YN[:, : pl.order] - Y], axis=1)
+        if self.gains is not None:  # explicit gains of [Int e, e, e', ...] (kinematics.gains)
+            return Y, YN, YN[:, pl.order] + errors @ jnp.asarray(self.gains, errors.dtype)
         return Y, YN, desired_response(errors, YN[:, pl.order], p["Lam"], self.order)
 
     def cycle(self, s: LoopState, n, p, adaptive: bool):
@@ -239,7 +242,8 @@ class ClosedLoop:
         else:
             tune, F_tune = s.tune, jnp.zeros((), r.dtype)
         F_u, du = tuning.observe(u, s.u_prev, s.du_prev)
-        if self.order == pl.order + 1:  # the integral is used (PID-type); else keep it 0 (no neutral mode)
+        # the integral is used (PID-type / integral gain); else keep it 0 (no neutral mode)
+        if (self.order == pl.order + 1 and self.gains is None) or (self.gains is not None and self.gains[0] != 0):
             e_int = s.e_int + self.dt * (YN[:, 0] - Y[:, 0])
         else:
             e_int = jnp.zeros_like(s.e_int)

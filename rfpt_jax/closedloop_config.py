@@ -95,6 +95,8 @@ class KinematicsConfig(BaseModel):
     model_config = _strict()
     form: Literal[FORMS] = "pid"  # type: ignore[valid-type]
     order: Optional[int] = Field(None, ge=1)
+    gains: Optional[list[float]] = Field(None, description="explicit gains of [Int e, e, e', ..., e^(rho-1)] "
+                                         "(e.g. the wing's P = 1000, I = 200, D = 0: [200, 1000, 0]); replaces Lam")
     nominal: list[NominalConfig]
 
 
@@ -133,6 +135,10 @@ def check(cfg, plant, lines_for) -> list[str]:
         if n != plant.n_out:
             problems.append(f"kinematics.nominal: {n} entries but the plant controls {plant.n_out} outputs "
                             f"({', '.join(plant.output_names)}){lines_for(('kinematics', 'nominal'))}")
+        g = cfg.kinematics.gains
+        if g is not None and len(g) != plant.order + 1:
+            problems.append(f"kinematics.gains: {len(g)} values but the plant needs {plant.order + 1} "
+                            f"(Int e, e, ..., e^({plant.order - 1})){lines_for(('kinematics', 'gains'))}")
         try:
             prescription_order(cfg.kinematics.form, plant.order, cfg.kinematics.order)
         except ValueError as e:
@@ -164,6 +170,7 @@ def build_problem(cfg, plant) -> ClosedLoop:
     return ClosedLoop(
         plant=plant, nominal=Nominal(tuple(n.spec() for n in kin.nominal)), variant=c.variant, sigmoid=c.sigmoid,
         order=prescription_order(kin.form, plant.order, kin.order), tuning=tun.rule, dt=sim.dt,
+        gains=None if kin.gains is None else tuple(float(g) for g in kin.gains),
         cycles=sim.cycles(), transient=min(int(round(sim.transient / sim.dt)), sim.cycles() - 1),
         substeps=sim.substeps, integrator=sim.integrator, space=sim.space, observe=sim.observe, bound=sim.bound,
         lyap_tol=cfg.classify.lyap_tol, chatter_lo=sim.chatter_lo, chatter_hi=sim.chatter_hi,

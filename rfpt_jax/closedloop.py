@@ -191,14 +191,16 @@ class ClosedLoop:
 
     def measure(self, s: LoopState, p):
         """Measurement model (generic; plant methods ``sensor_init(x0, p, dtype) -> memory`` and
-        ``measure(memory, x, p, dt) -> (memory, Y_hat, x_hat)``, ``Y_hat`` ``(n_out, rho)`` or
+        ``measure(memory, x, p, dt, r_prev, u_prev) -> (memory, Y_hat, x_hat)`` (``r_prev``,
+        ``u_prev``: the last applied deformed input and exerted control, for observers and
+        controller-side signal histories), ``Y_hat`` ``(n_out, rho)`` or
         ``(n_out, rho + 1)`` with an estimated response in the last column, ``x_hat`` the state
         estimate the controller's model uses): the kinematic block sees ``Y_hat`` instead of the
         exact outputs and ``control`` gets ``x_hat``. Without a ``measure`` method: exact values."""
         pl = self.plant
         if not hasattr(pl, "measure"):
             return s.sensor, pl.outputs(s.x, p), s.x
-        return pl.measure(s.sensor, s.x, p, self.dt)
+        return pl.measure(s.sensor, s.x, p, self.dt, s.r_prev, s.u_prev)
 
     def desired(self, x, e_int, t, p, Y=None):
         """Nominal derivatives ``(n_out, rho + 1)`` and the desired response ``r_Des`` at ``(x, t)``
@@ -263,17 +265,19 @@ class ClosedLoop:
             f = (pl.outputs(x_new, p)[:, -1] - pl.outputs(x, p)[:, -1]) / self.dt
         return x_new, f
 
-    def deformation_map(self, x, r_des, p, A_c):
+    def deformation_map(self, x, r_des, p, A_c, xc=None):
         """``r -> G(r, f(x, control(x, r)), r_Des)`` with the plant state frozen (response space)
-        or ``Q -> G(Q, Q_Rec(x, Q), Q_Des)`` (force space)."""
+        or ``Q -> G(Q, Q_Rec(x, Q), Q_Des)`` (force space); ``xc``: the controller's state
+        estimate (default ``x``)."""
         pl = self.plant
+        xc = x if xc is None else xc
         G, sig = get_map(self.variant), get_sigmoid(self.sigmoid)
-        target = pl.control(x, r_des, p) if self.space == "force" else r_des
+        target = pl.control(xc, r_des, p) if self.space == "force" else r_des
 
         def g(r):
-            u = r if self.space == "force" else pl.control(x, r, p)
+            u = r if self.space == "force" else pl.control(xc, r, p)
             f = pl.response(x, pl.dynamics(x, u, p), p)
-            f_d = pl.control(x, f, p) if self.space == "force" else f
+            f_d = pl.control(xc, f, p) if self.space == "force" else f
             return G(r, f_d, target, self._rfpt(p, A_c), sig)
 
         return g
@@ -344,7 +348,7 @@ class ClosedLoop:
                 inv = 1.0 / jnp.where(good, norm, 1.0)
                 v = tm(lambda a, b: jnp.where(good, b * inv, a), v, v_new)
                 # power iteration on the frozen-state deformation map (signed dominant multiplier)
-                g = self.deformation_map(s.x, obs["r_des"], p, obs["A_c"])
+                g = self.deformation_map(s.x, obs["r_des"], p, obs["A_c"], obs["x_ctrl"])
                 _, jw = jax.jvp(g, (obs["r"],), (w,))
                 wn = jnp.linalg.norm(jw)
                 wgood = ok & (wn > 0) & jnp.isfinite(wn)

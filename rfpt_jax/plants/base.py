@@ -19,10 +19,14 @@ static. The engine (:mod:`rfpt_jax.closedloop`) uses only:
 Optional measurement model (a plant without it is measured exactly):
 
 ``sensor_init(x0, p, dtype) -> m``                      sensor memory (any array, part of the loop state)
-``measure(m, x, p, dt) -> (m, Y_hat, x_hat)``           estimated outputs ``(n_out, rho)`` or ``(n_out, rho + 1)``
+``measure(m, x, p, dt, r_prev, u_prev)``                ``-> (m, Y_hat, x_hat)``: estimated outputs ``(n_out, rho)`` or ``(n_out, rho + 1)``
                                                         (last column: estimated response, ``observe: sensor``)
-                                                        and the state estimate passed to ``control``
+                                                        and the state estimate passed to ``control`` (may carry
+                                                        extra controller signals); ``r_prev, u_prev``: last
+                                                        deformed input and exerted control
 ``float64_only``                                        optional: a reason string where float32 is meaningless
+``chaotic_startup``                                     optional: a reason string where short runs are chaotic
+                                                        (runs agree only up to exponentially amplified rounding)
 
 :class:`MechanicalPlant` derives all of these from ``accelerations(q, q', u, p)`` (exact) and
 ``inverse_model(q, q', r, p)`` (approximate / reference), with ``x = (q, q')``. A plant module

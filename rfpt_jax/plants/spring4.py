@@ -113,7 +113,7 @@ class Spring4:
             return jnp.zeros(0, dtype)
         return self.diff.init(x0[0], dtype)
 
-    def measure(self, m, x, p, dt):
+    def measure(self, m, x, p, dt, r_prev=None, u_prev=None):
         if self.sensor == "exact":
             return m, x[None, :], x
         m, est = self.diff.push(m, x[0], dt)  # (5,): q .. q''''

@@ -175,7 +175,28 @@ class ClosedLoop:
     # one cycle
 
     def _n_d(self):
-        return self.plant.n_u if self.space == "force" else self.plant.n_out
+        if self.space == "force":
+            return self.plant.n_u
+        return self.plant.n_d if hasattr(self.plant, "allocate") else self.plant.n_out
+
+    def _to_d(self, xc, r, p):
+        """A response of the output space (``n_out``) -> the deformation space: the force
+        (``space: force``), the plant's allocation (optional ``allocate(x, r, p)``, e.g. the
+        least-squares wheel accelerations of an underactuated cart) or ``r`` itself."""
+        if self.space == "force":
+            return self.plant.control(xc, r, p)
+        if hasattr(self.plant, "allocate"):
+            return self.plant.allocate(xc, r, p)
+        return r
+
+    def _exert(self, xc, r, p):
+        """The control exerted for a deformed ``r`` of the deformation space (a plant with
+        ``allocate`` maps it with ``control_d(x, r_d, p)``)."""
+        if self.space == "force":
+            return r
+        if hasattr(self.plant, "allocate"):
+            return self.plant.control_d(xc, r, p)
+        return self.plant.control(xc, r, p)
 
     def initial(self, p, dtype) -> LoopState:
         pl = self.plant
@@ -221,23 +242,23 @@ class ClosedLoop:
         Y_true = pl.outputs(s.x, p)
         _, YN, r_des = self.desired(s.x, s.e_int, t, p, Y_meas)
         Y = Y_meas[:, : pl.order]
-        target = pl.control(xc, r_des, p) if self.space == "force" else r_des
+        target = self._to_d(xc, r_des, p)
         on = jnp.asarray(adaptive) & (t >= p["adapt_on"])
         f_prev = s.f_prev
         if self.observe == "sensor":  # the sensor's estimate of the last realized response
             f_hat = Y_meas[:, pl.order]
-            f_prev = pl.control(xc, f_hat, p) if self.space == "force" else f_hat
+            f_prev = self._to_d(xc, f_hat, p)
         if adaptive:
             G = get_map(self.variant)
             r = jnp.where(on, G(s.r_prev, f_prev, target, self._rfpt(p, s.tune.A_c), get_sigmoid(self.sigmoid)),
                           target)
         else:
             r = target
-        u = r if self.space == "force" else pl.control(xc, r, p)
+        u = self._exert(xc, r, p)
         # barriers: compute these once per cycle instead of inside every fused consumer (XLA CPU)
         r, u = jax.lax.optimization_barrier((r, u))
         x_new, f = jax.lax.optimization_barrier(self.advance(s.x, u, p))
-        f_d = pl.control(xc, f, p) if self.space == "force" else f
+        f_d = self._to_d(xc, f, p)
         z = u if tuning.OBSERVED[self.tuning] == "control" else r
         if adaptive:
             tune, F_tune = tuning.update(self.tuning, s.tune, z, p, self.dt, on)
@@ -272,12 +293,12 @@ class ClosedLoop:
         pl = self.plant
         xc = x if xc is None else xc
         G, sig = get_map(self.variant), get_sigmoid(self.sigmoid)
-        target = pl.control(xc, r_des, p) if self.space == "force" else r_des
+        target = self._to_d(xc, r_des, p)
 
         def g(r):
-            u = r if self.space == "force" else pl.control(xc, r, p)
+            u = self._exert(xc, r, p)
             f = pl.response(x, pl.dynamics(x, u, p), p)
-            f_d = pl.control(xc, f, p) if self.space == "force" else f
+            f_d = self._to_d(xc, f, p)
             return G(r, f_d, target, self._rfpt(p, A_c), sig)
 
         return g

@@ -72,8 +72,9 @@ def test_vmap_equals_loop_and_jit_equals_eager(res):
 
 def test_float32_close_to_float64(res):
     prob = res.problem()
-    if getattr(res.plant, "float64_only", None):  # e.g. 4th derivatives from 1 ms samples: eps32 / dt^4
-        pytest.skip(res.plant.float64_only)
+    why = getattr(res.plant, "float64_only", None) or getattr(res.plant, "chaotic_startup", None)
+    if why:  # e.g. 4th derivatives from 1 ms samples (eps32 / dt^4), or chaotic short runs
+        pytest.skip(why)
     p64 = {k: np.float64(v) for k, v in res.base.items()}
     p32 = {k: np.float32(v) for k, v in res.base.items()}
     o64, o32 = jax.jit(prob.point)(p64), jax.jit(prob.point)(p32)

@@ -10,11 +10,11 @@ from __future__ import annotations
 
 from types import ModuleType
 
-from rfpt_jax.plants import affine, spring4, tora, twomass, vanderpol, wing
+from rfpt_jax.plants import affine, spring4, tora, twomass, vanderpol, wing, wmr_dc
 
 PLANTS: dict[str, ModuleType] = {
     "affine": affine, "tora": tora, "vanderpol": vanderpol,
-    "spring4": spring4, "wing": wing, "twomass": twomass,  # issue 7
+    "spring4": spring4, "wing": wing, "twomass": twomass, "wmr_dc": wmr_dc,  # issue 7
 }
 
 

@@ -25,6 +25,12 @@ Optional measurement model (a plant without it is measured exactly):
                                                         extra controller signals); ``r_prev, u_prev``: last
                                                         deformed input and exerted control
 ``float64_only``                                        optional: a reason string where float32 is meaningless
+Optional allocation (deformation in a space other than the outputs' responses):
+
+``n_d``, ``allocate(x, r, p) -> r_d``                    output-space response ``(n_out,)`` -> deformation space ``(n_d,)``
+``control_d(x, r_d, p) -> u``                           the control for a deformed ``r_d`` (``control(x, r)`` should
+                                                        equal ``control_d(x, allocate(x, r))``)
+
 ``chaotic_startup``                                     optional: a reason string where short runs are chaotic
                                                         (runs agree only up to exponentially amplified rounding)
 

@@ -98,7 +98,6 @@ class TwoMass:
     #: the start-up (model equilibrium != true one, y_N'' from the differentiator) has a largest
     #: Lyapunov exponent of +25 .. +170 /s over the first 0.4 s for A_c = 0.5 .. 2e-6; later ~ +1/s
     chaotic_startup = "start-up transient with lyapunov exponent ~ +50/s"
-    float64_only = "y_N'' from 1 ms samples (1/dt^2) inside a chaotic start-up"
 
     @staticmethod
     def split(x):

@@ -1,0 +1,158 @@
+"""Wheeled mobile robot driven by two DC motors, with an order-reduced RFPT controller (thesis 6.2,
+(6.4)-(6.13); catalog P13, 1.5, U21, claim C14).
+
+State ``(x, y, theta, qr', ql', Qe_r, Qe_l)``: the pose of the axle centre, the wheel speeds
+[rad/s] and the motors' electromagnetic torques [N m]; inputs the voltages ``(U_r, U_l)``;
+controlled outputs ``X = (x, y, theta)`` (three outputs, two inputs: underactuated).
+
+**Exact plant**:
+
+* kinematics (6.4)/(6.5): ``x' = r/2 (qr' + ql') cos th``, ``y' = r/2 (qr' + ql') sin th``,
+  ``th' = r/(2D) (qr' - ql')``;
+* cart (6.9): ``M r^2/2 (qr'' + ql'') = T_r + T_l``, ``I r^2/(2 D^2) (qr'' - ql'') = T_r - T_l``;
+* motors (6.10), literal gear placement, **load sign corrected** (U21: the printed ``+T/nu``
+  makes the effective inertia ``Th nu - M r^2/(2 nu)`` negative):
+  ``Th nu q'' = Qe - T/nu - b nu q'``, ``Qe' = (-R Qe - K^2 nu q' + K U) / L``.
+  With the wheel torques of (6.9) this is the 2x2 system ``(Th nu 1 + A/nu) q'' = Qe - b nu q'``,
+  ``A = [[a + c, a - c], [a - c, a + c]]``, ``a = M r^2/4``, ``c = I r^2/(4 D^2)``: positive
+  definite (tested). The coil time constant is ``L/R = 0.5 s``: the plant is of 3rd order from
+  ``U`` to the pose.
+
+**Controller** (order reduction, catalog 1.5): (6.6) PID on ``X`` gives ``X''_Des``; (6.7)
+least squares over the wheel accelerations (the solution does not depend on ``kappa``, C14):
+``s = qr'' + ql'' = (2/r)(cos th x'' + sin th y'')`` (the centripetal terms cancel),
+``d = qr'' - ql'' = (2D/r) th''`` (:meth:`allocate`); the RFPT map (6.12) deforms these wheel
+accelerations (the engine's allocation feature: deformation space = wheel accelerations, the
+realized ones are ``allocate`` of the realized ``X''``, exactly); then (6.9) with the model ``M^,
+I^`` gives the torques, the motor's mechanical equation ``Qe_Des``, and (6.11) the voltage
+``U = (R/K) Qe_Des + K nu q'`` (the steady state of the electrical equation, ``Qe' = 0``).
+The thesis states only ``M, I`` as approximate (``M^ = 25``, ``I^ = 15``); motor parameters
+are exact in the model unless set (``R_hat``, ``L`` does not enter, ``K_hat``).
+
+Because ``U`` acts on ``Qe'`` only, the realized ``q''`` of a cycle does not react to that
+cycle's ``U`` (the map works through the coil lag, which is what the order reduction means).
+
+**Not reproduced** (claim of Figs 6.28-6.34): with the printed ``B_c = -1, K_c = 1e8,
+A_c = 5e-9`` the adaptive loop diverges in this discrete-time reading (1 ms Euler, response =
+realized ``q''(t_n)``): the map is an integrator on ``h`` (per-cycle gain ``A K = 0.5``) acting
+through the coil integrator, a loop near ``sqrt(0.5 * 3e-3) / dt ~ 39 rad/s`` whose damping
+(``R/L = 2/s``: ``zeta ~ 0.03``) is less than the phase of the one-cycle delays; with small ``A_c``
+the slow map integrator destabilises the ``Lam = 1/s`` kinematic loop instead (period ~3 s).
+The non-adaptive order-reduced controller tracks (RMS errors ~0.06 m, 0.05 m, 0.05 rad).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import jax.numpy as jnp
+from pydantic import Field
+
+from rfpt_jax.plants.base import PlantConfig
+
+
+class Config(PlantConfig):
+    """``plant: {name: wmr_dc, ...}``; defaults are the thesis values (load sign: ours, U21)."""
+
+    r: float = Field(0.1, gt=0, description="wheel radius [m]")
+    D: float = Field(1.0, gt=0, description="wheel-to-centre distance [m]")
+    M: float = Field(20.0, gt=0)
+    I: float = Field(10.0, gt=0)
+    M_hat: float = Field(25.0, gt=0)
+    I_hat: float = Field(15.0, gt=0)
+    R: float = Field(1.0, gt=0, description="coil resistance [Ohm]")
+    L: float = Field(0.5, gt=0, description="coil inductance [H]")
+    Th: float = Field(0.01, gt=0, description="rotor inertia [kg m^2]")
+    b: float = Field(0.1, ge=0, description="motor viscous friction [N m s/rad]")
+    K: float = Field(0.01, gt=0, description="torque constant")
+    nu: float = Field(0.1, gt=0, description="gear ratio (6.10) placement")
+    R_hat: float = Field(1.0, gt=0)
+    K_hat: float = Field(0.01, gt=0)
+    b_hat: float = Field(0.1, ge=0)
+    pose0: list[float] = [0.0, 0.0, 0.0]
+
+
+def wheel_torque_matrix(M, I, r, D):
+    """``T = A q''`` from (6.9)."""
+    a, c = M * r * r / 4.0, I * r * r / (4.0 * D * D)
+    return jnp.stack([jnp.stack([a + c, a - c]), jnp.stack([a - c, a + c])])
+
+
+@dataclass(frozen=True)
+class WmrDC:
+    pose0: tuple = (0.0, 0.0, 0.0)
+
+    #: with the printed A_c, K_c the adaptive loop is unstable in our discrete reading (see the
+    #: module docstring and the README): short adaptive runs are chaotic
+    chaotic_startup = "adaptive loop unstable with the printed settings (map integrator vs coil lag)"
+
+    n_x = 7
+    n_out = 3
+    n_u = 2
+    n_d = 2
+    order = 2
+    output_names = ("x", "y", "theta")
+    input_names = ("U_r", "U_l")
+    param_names = ("r", "D", "M", "I", "M_hat", "I_hat", "R", "L", "Th", "b", "K", "nu", "R_hat", "K_hat", "b_hat")
+
+    def initial_state(self, p, dtype):
+        return jnp.concatenate([jnp.asarray(self.pose0, dtype), jnp.zeros(4, dtype)])
+
+    def effective_inertia(self, p):
+        """``Th nu 1 + A/nu`` (positive definite with the corrected load sign)."""
+        return p["Th"] * p["nu"] * jnp.eye(2) + wheel_torque_matrix(p["M"], p["I"], p["r"], p["D"]) / p["nu"]
+
+    def wheel_accelerations(self, s, p):
+        w, Qe = s[3:5], s[5:7]
+        return jnp.linalg.solve(self.effective_inertia(p), Qe - p["b"] * p["nu"] * w)
+
+    def dynamics(self, s, u, p):
+        th, w, Qe = s[2], s[3:5], s[5:7]
+        v = 0.5 * p["r"] * (w[0] + w[1])
+        om = 0.5 * p["r"] / p["D"] * (w[0] - w[1])
+        qdd = self.wheel_accelerations(s, p)
+        Qd = (-p["R"] * Qe - p["K"] ** 2 * p["nu"] * w + p["K"] * u) / p["L"]
+        return jnp.concatenate([jnp.stack([v * jnp.cos(th), v * jnp.sin(th), om]), qdd, Qd])
+
+    def outputs(self, s, p):
+        th, w = s[2], s[3:5]
+        v = 0.5 * p["r"] * (w[0] + w[1])
+        om = 0.5 * p["r"] / p["D"] * (w[0] - w[1])
+        vel = jnp.stack([v * jnp.cos(th), v * jnp.sin(th), om])
+        return jnp.stack([s[0:3], vel], axis=-1)
+
+    def response(self, s, sdot, p):
+        """(6.5): ``X''`` from the wheel accelerations in ``sdot``."""
+        th, w, qdd = s[2], s[3:5], sdot[3:5]
+        r, D = p["r"], p["D"]
+        vs, acc = 0.5 * r * (w[0] + w[1]), 0.5 * r * (qdd[0] + qdd[1])
+        om = 0.5 * r / D * (w[0] - w[1])
+        c, sn = jnp.cos(th), jnp.sin(th)
+        return jnp.stack([acc * c - vs * sn * om, acc * sn + vs * c * om, 0.5 * r / D * (qdd[0] - qdd[1])])
+
+    def allocate(self, s, X2, p):
+        """(6.7): least-squares wheel accelerations for ``X'' = (x'', y'', th'')`` (any kappa)."""
+        th, r, D = s[2], p["r"], p["D"]
+        ssum = (2.0 / r) * (jnp.cos(th) * X2[0] + jnp.sin(th) * X2[1])
+        diff = (2.0 * D / r) * X2[2]
+        return jnp.stack([0.5 * (ssum + diff), 0.5 * (ssum - diff)])
+
+    def control_d(self, s, qdd, p):
+        """(6.9) with ``M^, I^``, the motor's mechanical equation, and (6.11)."""
+        w = s[3:5]
+        T = wheel_torque_matrix(p["M_hat"], p["I_hat"], p["r"], p["D"]) @ qdd
+        Qe = p["Th"] * p["nu"] * qdd + T / p["nu"] + p["b_hat"] * p["nu"] * w
+        return p["R_hat"] / p["K_hat"] * Qe + p["K_hat"] * p["nu"] * w
+
+    def control(self, s, X2, p):
+        return self.control_d(s, self.allocate(s, X2, p), p)
+
+    def is_valid(self, s, p):
+        return jnp.asarray(True)
+
+
+def build(cfg: Config):
+    if len(cfg.pose0) != 3:
+        raise ValueError("pose0 needs 3 components (x, y, theta)")
+    base = cfg.scalars()
+    return WmrDC(pose0=tuple(cfg.pose0)), {k: base[k] for k in WmrDC.param_names}

@@ -19,7 +19,7 @@ kinematics:
   nominal:
     - {sines: [{amplitude: 0.1, omega: 3.0}, {amplitude: 0.05, omega: 7.0, phase: 1.0}], tau: 0.3}   # beta [rad]
 grid:
-  A_c: {logspace: [-5, -3, 9]}
+  A_c: [1.0e-5, 2.5e-5, 5.0e-5, 1.0e-4, 2.5e-4, 5.0e-4, 1.0e-3, 2.0e-3]
   U: [10.0, 14.1]
 traces:
   - {A_c: 2.5e-4, U: 14.1}

@@ -239,7 +239,8 @@ def load_result(path, fields=None) -> Result:
         dims = [d.label or list(d.keys())[0] for d in f["regime"].dims]
         axes = {name: f[name][()] for name in dims}
         if fields is None:
-            fields = [k for k in f if k != "chunks_done" and not f[k].is_scale]
+            # datasets only: a closed-loop result also holds the ``traces`` group
+            fields = [k for k in f if k != "chunks_done" and isinstance(f[k], h5py.Dataset) and not f[k].is_scale]
         data = {k: f[k][()] for k in fields}
         attrs = dict(f.attrs)
         codes = {int(k): v for k, v in json.loads(f["regime"].attrs["codes"]).items()}

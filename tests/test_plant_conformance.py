@@ -56,8 +56,9 @@ def test_vmap_equals_loop_and_jit_equals_eager(res):
     compared = 0
     for i, a in enumerate(A):
         one = jitted(dict(res.base, A_c=a))
-        if int(one["regime"]) == 3 and int(swept["regime"][i]) == 3:
-            continue  # chaotic (e.g. twomass's start-up): rounding differences grow like exp(lyapunov t)
+        chaotic = int(one["regime"]) == 3 and int(swept["regime"][i]) == 3
+        if chaotic and getattr(res.plant, "chaotic_startup", None):
+            continue  # e.g. twomass's start-up: rounding differences grow like exp(lyapunov t)
         compared += 1
         for k in ("tracking_rms", "control_rms", "A_c_final"):
             np.testing.assert_allclose(np.asarray(one[k]), swept[k][i], rtol=1e-9, atol=1e-12)

@@ -50,3 +50,16 @@ def test_perfect_model_exact_sensor_realizes_the_kinematic_block():
     assert np.abs(e[tr["t"] > 1.0]).max() < 1e-3  # only the Euler/ZOH discretisation remains
     base = trace(r)["y_baseline"][:, 0]
     assert np.abs((tr["y_nominal"][:, 0] - base)[tr["t"] > 1.0]).max() < 1e-3
+
+
+def test_result_file_with_traces_loads(tmp_path):
+    """A closed-loop result (with its ``traces`` group) reads back with ``load_result``."""
+    from rfpt_jax.runner import sweep_to_file
+    from rfpt_jax.storage import load_result
+
+    r = resolved("configs/spring4.yaml", "simulation.duration=0.2", "simulation.transient=0.1",
+                 "grid={A_c: [1.0e-10, 2.0e-10]}", "traces=[{A_c: 1.0e-10}]")
+    out = tmp_path / "s4.h5"
+    sweep_to_file(r, out, force=True)
+    res = load_result(out)
+    assert res.data["regime"].shape == (2,) and "traces" not in res.data

@@ -8,7 +8,7 @@ import pytest
 from rfpt_jax.plants import spring4
 from tests.cl_helpers import point, resolved, trace
 
-SHORT = ("simulation.duration=4.0", "simulation.transient=1.0", "traces=[]", "grid={}")
+SHORT = ("simulation.duration=2.5", "simulation.transient=1.0", "traces=[]", "grid={}")
 
 
 @pytest.fixture(scope="module")

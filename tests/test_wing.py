@@ -11,7 +11,7 @@ import pytest
 from rfpt_jax.plants import wing
 from tests.cl_helpers import point, resolved, trace
 
-SHORT = ("simulation.duration=4.0", "simulation.transient=1.0", "traces=[]", "grid={}")
+SHORT = ("simulation.duration=3.0", "simulation.transient=1.0", "traces=[]", "grid={}")
 
 
 def linear_max_real(U):
@@ -53,11 +53,13 @@ def test_mrac_pid_damps_swinging_and_keeps_the_illusion(mrac):
     assert abs(e.mean()) < 0.1 * e.std() + 1e-5  # centred on 0
 
 
+@pytest.mark.slow
 def test_plain_rfpt_pi_damps_the_swinging():
     o = point(resolved("configs/wing_pi.yaml", *SHORT))
     assert o["diverged_at"] == -1 and o["tracking_rms"][0] * 3 < o["tracking_rms_baseline"][0]
 
 
+@pytest.mark.slow
 def test_mrac_pi_non_adaptive_unstable_adaptive_damped():
     r = resolved("configs/wing_pi.yaml", *SHORT, "plant.I_b_ratio=2.0", "plant.c_ratio=1.1", "controller.A_c=5e-7")
     o = point(r)

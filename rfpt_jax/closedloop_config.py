@@ -35,7 +35,7 @@ class SimulationConfig(BaseModel):
     adapt_on: float = Field(0.0, ge=0, description="adaptivity switched on at this time [s] (grid axis)")
     transient: float = Field(0.0, ge=0, description="results are evaluated for t >= transient [s]")
     space: Literal["response", "force"] = "response"
-    observe: Literal["start", "mean"] = "start"
+    observe: Literal["start", "mean", "sensor"] = "start"
     bound: float = Field(1e8, gt=0, description="|state| or |control| above this = divergence")
     chatter_lo: float = Field(0.01, ge=0, le=1)
     chatter_hi: float = Field(0.25, ge=0, le=1)
@@ -95,6 +95,8 @@ class KinematicsConfig(BaseModel):
     model_config = _strict()
     form: Literal[FORMS] = "pid"  # type: ignore[valid-type]
     order: Optional[int] = Field(None, ge=1)
+    gains: Optional[list[float]] = Field(None, description="explicit gains of [Int e, e, e', ..., e^(rho-1)] "
+                                         "(e.g. the wing's P = 1000, I = 200, D = 0: [200, 1000, 0]); replaces Lam")
     nominal: list[NominalConfig]
 
 
@@ -133,10 +135,16 @@ def check(cfg, plant, lines_for) -> list[str]:
         if n != plant.n_out:
             problems.append(f"kinematics.nominal: {n} entries but the plant controls {plant.n_out} outputs "
                             f"({', '.join(plant.output_names)}){lines_for(('kinematics', 'nominal'))}")
+        g = cfg.kinematics.gains
+        if g is not None and len(g) != plant.order + 1:
+            problems.append(f"kinematics.gains: {len(g)} values but the plant needs {plant.order + 1} "
+                            f"(Int e, e, ..., e^({plant.order - 1})){lines_for(('kinematics', 'gains'))}")
         try:
             prescription_order(cfg.kinematics.form, plant.order, cfg.kinematics.order)
         except ValueError as e:
             problems.append(f"kinematics.order: {e}{lines_for(('kinematics', 'order'))}")
+    if cfg.simulation is not None and cfg.simulation.observe == "sensor" and not hasattr(plant, "measure"):
+        problems.append("simulation.observe: sensor needs a plant with a measurement model (measure)")
     if cfg.simulation is not None and cfg.simulation.space == "force" and plant.n_u != plant.n_out:
         problems.append("simulation.space: force-space deformation needs as many inputs as controlled outputs")
     clash = set(plant.param_names) & (set(loop_param_names()) | {"K_c", "B_c", "A_c", "K_s", "eps", "Lam"})
@@ -162,6 +170,7 @@ def build_problem(cfg, plant) -> ClosedLoop:
     return ClosedLoop(
         plant=plant, nominal=Nominal(tuple(n.spec() for n in kin.nominal)), variant=c.variant, sigmoid=c.sigmoid,
         order=prescription_order(kin.form, plant.order, kin.order), tuning=tun.rule, dt=sim.dt,
+        gains=None if kin.gains is None else tuple(float(g) for g in kin.gains),
         cycles=sim.cycles(), transient=min(int(round(sim.transient / sim.dt)), sim.cycles() - 1),
         substeps=sim.substeps, integrator=sim.integrator, space=sim.space, observe=sim.observe, bound=sim.bound,
         lyap_tol=cfg.classify.lyap_tol, chatter_lo=sim.chatter_lo, chatter_hi=sim.chatter_hi,

@@ -53,10 +53,16 @@ def test_vmap_equals_loop_and_jit_equals_eager(res):
     grid = Grid({"A_c": A}, res.base)
     swept = sweep_to_arrays(prob, grid, chunk=4)
     jitted = jax.jit(prob.point)
+    compared = 0
     for i, a in enumerate(A):
         one = jitted(dict(res.base, A_c=a))
+        chaotic = int(one["regime"]) == 3 and int(swept["regime"][i]) == 3
+        if chaotic and getattr(res.plant, "chaotic_startup", None):
+            continue  # e.g. twomass's start-up: rounding differences grow like exp(lyapunov t)
+        compared += 1
         for k in ("tracking_rms", "control_rms", "A_c_final"):
             np.testing.assert_allclose(np.asarray(one[k]), swept[k][i], rtol=1e-9, atol=1e-12)
+    assert compared >= 1 or getattr(res.plant, "chaotic_startup", None)
     with jax.disable_jit():
         short = type(prob)(**{**prob.__dict__, "cycles": 8, "transient": 4})
         eager = short.point(res.base)
@@ -67,6 +73,9 @@ def test_vmap_equals_loop_and_jit_equals_eager(res):
 
 def test_float32_close_to_float64(res):
     prob = res.problem()
+    why = getattr(res.plant, "float64_only", None) or getattr(res.plant, "chaotic_startup", None)
+    if why:  # e.g. 4th derivatives from 1 ms samples (eps32 / dt^4), or chaotic short runs
+        pytest.skip(why)
     p64 = {k: np.float64(v) for k, v in res.base.items()}
     p32 = {k: np.float32(v) for k, v in res.base.items()}
     o64, o32 = jax.jit(prob.point)(p64), jax.jit(prob.point)(p32)

@@ -16,6 +16,24 @@ static. The engine (:mod:`rfpt_jax.closedloop`) uses only:
                                                         model (or the MRAC reference model) at response ``r``
 ``is_valid(x, p) -> bool``                              False = physically meaningless state (counts as divergence)
 
+Optional measurement model (a plant without it is measured exactly):
+
+``sensor_init(x0, p, dtype) -> m``                      sensor memory (any array, part of the loop state)
+``measure(m, x, p, dt, r_prev, u_prev)``                ``-> (m, Y_hat, x_hat)``: estimated outputs ``(n_out, rho)`` or ``(n_out, rho + 1)``
+                                                        (last column: estimated response, ``observe: sensor``)
+                                                        and the state estimate passed to ``control`` (may carry
+                                                        extra controller signals); ``r_prev, u_prev``: last
+                                                        deformed input and exerted control
+``float64_only``                                        optional: a reason string where float32 is meaningless
+Optional allocation (deformation in a space other than the outputs' responses):
+
+``n_d``, ``allocate(x, r, p) -> r_d``                    output-space response ``(n_out,)`` -> deformation space ``(n_d,)``
+``control_d(x, r_d, p) -> u``                           the control for a deformed ``r_d`` (``control(x, r)`` should
+                                                        equal ``control_d(x, allocate(x, r))``)
+
+``chaotic_startup``                                     optional: a reason string where short runs are chaotic
+                                                        (runs agree only up to exponentially amplified rounding)
+
 :class:`MechanicalPlant` derives all of these from ``accelerations(q, q', u, p)`` (exact) and
 ``inverse_model(q, q', r, p)`` (approximate / reference), with ``x = (q, q')``. A plant module
 exposes ``Config`` (a pydantic model, subclass of :class:`PlantConfig`) and

@@ -1,4 +1,9 @@
-"""``rfpt-sweep CONFIG [--out PATH] [--set KEY=VALUE ...] [--resume] [--force]``: run a parameter sweep.
+"""``rfpt-sweep CONFIG [--out PATH] [--set KEY=VALUE ...] [--resume] [--force] [--shard I/N]``: run a parameter sweep.
+
+``rfpt-sweep merge PARTS... -o FILE`` stitches the part files of a sharded sweep into one result
+file (:mod:`rfpt_jax.parts`). ``main`` dispatches on the first argument being ``merge``, so
+``rfpt-sweep CONFIG ...`` keeps working as a single command (a config file named ``merge`` is
+given as ``./merge``).
 
 Exit codes: 0 done (or already complete), 2 bad input or refused output file (one line per
 problem on stderr, no traceback unless ``--debug``), 130/143 interrupted by SIGINT/SIGTERM (the
@@ -17,6 +22,7 @@ from typing import List, Optional
 import typer
 
 app = typer.Typer(add_completion=False, pretty_exceptions_enable=False, help=__doc__)
+merge_app = typer.Typer(add_completion=False, pretty_exceptions_enable=False)
 
 
 def fail(problems, prog: str = "rfpt-sweep") -> None:
@@ -41,6 +47,10 @@ def sweep(
     devices: Optional[int] = typer.Option(None, help="number of CPU devices (default: config run.devices, else one per core)"),
     resume: bool = typer.Option(False, "--resume", help="continue an interrupted sweep in the same output file (same config)"),
     force: bool = typer.Option(False, "--force", help="overwrite an existing output file"),
+    shard: Optional[str] = typer.Option(None, "--shard", help="compute only share I of N (I = 0..N-1) into OUT.part-I-of-N.h5; join with rfpt-sweep merge"),
+    coordinator: Optional[str] = typer.Option(None, "--coordinator", help="SPMD job: jax.distributed coordinator HOST:PORT ('auto': detect from the cluster environment); each process sweeps its shard, process 0 merges"),
+    num_processes: Optional[int] = typer.Option(None, "--num-processes", help="SPMD job: number of processes (with --coordinator)"),
+    process_id: Optional[int] = typer.Option(None, "--process-id", help="SPMD job: this process's id 0..N-1 (with --coordinator)"),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="no progress bar"),
     debug: bool = typer.Option(False, "--debug", help="show tracebacks"),
     version: bool = typer.Option(False, "--version", callback=_version, is_eager=True, help="print the version"),
@@ -52,9 +62,10 @@ def sweep(
     try:
         with warnings.catch_warnings():
             warnings.showwarning = _show_warning
-            _sweep(config, out, set_, devices, resume, force, quiet)
+            _sweep(config, out, set_, devices, resume, force, quiet, shard, (coordinator, num_processes, process_id))
     except Interrupted as e:
-        again = shlex.join(["rfpt-sweep", str(config), *[f"--set={a}" for a in set_], "--out", str(e.path), "--resume"])
+        where = ["--shard", shard, *(["--out", str(out)] if out else [])] if shard else ["--out", str(e.path)]
+        again = shlex.join(["rfpt-sweep", str(config), *[f"--set={a}" for a in set_], *where, "--resume"])
         name = signal.Signals(e.signum).name
         typer.echo(f"rfpt-sweep: interrupted by {name}: {e.done} of {e.total} chunks are saved in {e.path}; "
                    f"continue with: {again}", err=True)
@@ -63,36 +74,103 @@ def sweep(
         typer.echo("rfpt-sweep: interrupted before the sweep started; nothing was written", err=True)
         raise typer.Exit(130)
     except (ConfigError, SweepRefused, OSError, Exception) as e:
-        if debug:
-            raise
-        if isinstance(e, ConfigError):
-            fail(e.problems)
-        if isinstance(e, SweepRefused):
-            fail([str(e)])
-        if isinstance(e, OSError):
-            where = f"{e.filename}: " if e.filename else ""
-            fail([f"{where}{e.strerror or e}" + (" (the partial result can be continued with --resume)"
-                                                  if e.errno == errno.ENOSPC else "")])
-        typer.echo(f"rfpt-sweep: internal error: {type(e).__name__}: {e} (rerun with --debug for the traceback)", err=True)
-        raise typer.Exit(1)
+        _fail_on(e, debug)
 
 
-def _sweep(config, out, set_, devices, resume, force, quiet):
-    from rfpt_jax.config import load_config
+def _fail_on(e: Exception, debug: bool):
+    """One line and exit 2 for bad input and OS errors, exit 1 for internal errors."""
+    from rfpt_jax.config import ConfigError
+    from rfpt_jax.parts import MergeRefused
+    from rfpt_jax.runner import SweepRefused
+
+    if debug:
+        raise
+    if isinstance(e, ConfigError):
+        fail(e.problems)
+    if isinstance(e, (SweepRefused, MergeRefused)):
+        fail([str(e)])
+    if isinstance(e, OSError):
+        where = f"{e.filename}: " if e.filename else ""
+        fail([f"{where}{e.strerror or e}" + (" (the partial result can be continued with --resume)"
+                                              if e.errno == errno.ENOSPC else "")])
+    typer.echo(f"rfpt-sweep: internal error: {type(e).__name__}: {e} (rerun with --debug for the traceback)", err=True)
+    raise typer.Exit(1)
+
+
+def _sweep(config, out, set_, devices, resume, force, quiet, shard_text, spmd):
+    from rfpt_jax.config import ConfigError, load_config
+    from rfpt_jax.parts import parse_shard, part_path
     from rfpt_jax.runner import SweepRefused
 
     resolved = load_config(config, set_)
+    coordinator, n_proc, proc_id = spmd
+    if coordinator is None and (n_proc is not None or proc_id is not None):
+        raise ConfigError(["--num-processes/--process-id: only with --coordinator HOST:PORT"])
+    if coordinator is not None and shard_text is not None:
+        raise ConfigError(["--shard: not with --coordinator (each process computes shard process-id/num-processes)"])
+    try:
+        shard = parse_shard(shard_text) if shard_text is not None else None
+    except ValueError as e:
+        raise ConfigError([str(e)]) from None
     from rfpt_jax.sweep import configure_cpu_devices
 
     configure_cpu_devices(devices or resolved.cfg.run.devices)
+    if coordinator is not None:
+        shard = _initialize_distributed(coordinator, n_proc, proc_id)
     from rfpt_jax.runner import default_output, sweep_to_file
 
-    path = out or default_output(resolved)
+    final = out or default_output(resolved)
+    path = part_path(final, shard) if shard else final
     problem = _check_writable(path)
     if problem:
         raise SweepRefused(problem)
-    summary = sweep_to_file(resolved, path, progress=None if quiet else _progress, resume=resume, force=force)
+    summary = sweep_to_file(resolved, path, progress=None if quiet else _progress, resume=resume, force=force,
+                            shard=shard)
     typer.echo(summary.text())
+    if coordinator is not None:
+        from jax.experimental import multihost_utils
+
+        multihost_utils.sync_global_devices("rfpt-sweep parts written")  # every part is complete
+        if shard[0] == 0:
+            from rfpt_jax.parts import merge_parts
+
+            parts = [part_path(final, (k, shard[1])) for k in range(shard[1])]
+            merge_parts(parts, final, force=force or resume)
+            typer.echo(f"Merged {len(parts)} parts into {final}")
+
+
+def _initialize_distributed(coordinator: str, n_proc, proc_id) -> tuple[int, int]:
+    """``jax.distributed.initialize``; returns this process's shard ``(process_index, process_count)``."""
+    import jax
+
+    from rfpt_jax.config import ConfigError
+
+    if coordinator == "auto":  # SLURM, Open MPI, ...: JAX reads the cluster environment
+        jax.distributed.initialize()
+    else:
+        if n_proc is None or proc_id is None or not (0 <= proc_id < n_proc):
+            raise ConfigError(["--coordinator: needs --num-processes N and --process-id I with 0 <= I < N"])
+        loopback = coordinator.rsplit(":", 1)[0] in ("127.0.0.1", "localhost")
+        jax.distributed.initialize(coordinator_address=coordinator, num_processes=n_proc, process_id=proc_id,
+                                   coordinator_bind_address=coordinator if loopback else None)
+    return jax.process_index(), jax.process_count()
+
+
+@merge_app.command()
+def merge(
+    parts: List[Path] = typer.Argument(..., help="part files (rfpt-sweep CONFIG --shard I/N), in any order"),
+    out: Path = typer.Option(..., "--out", "-o", help="merged result file"),
+    force: bool = typer.Option(False, "--force", help="overwrite an existing output file"),
+    debug: bool = typer.Option(False, "--debug", help="show tracebacks"),
+):
+    """Stitch the part files of a sharded sweep into one result file (bit-identical to one run)."""
+    from rfpt_jax.parts import merge_parts
+
+    try:
+        merge_parts(parts, out, force=force)
+    except Exception as e:
+        _fail_on(e, debug)
+    typer.echo(f"Merged {len(parts)} parts into {out}")
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None):
@@ -133,8 +211,14 @@ def _progress(total: int, n_chunks: int):
     return tick
 
 
-def main():
-    app()
+def main(argv=None):
+    import sys
+
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv[:1] == ["merge"]:
+        merge_app(argv[1:], prog_name="rfpt-sweep merge")
+    else:
+        app(argv, prog_name="rfpt-sweep")
 
 
 if __name__ == "__main__":

@@ -28,8 +28,9 @@ import numpy as np
 from rfpt_jax.classify import REGIME_NAMES
 from rfpt_jax.config import ResolvedConfig
 from rfpt_jax.precision import float32_warnings
-from rfpt_jax.storage import FileStatus, ResultFile, file_status, package_version
-from rfpt_jax.sweep import Grid, chunk_layout, field_specs, run_chunks
+from rfpt_jax.parts import SHARD_ATTR, shard_chunks
+from rfpt_jax.storage import FileStatus, ResultFile, file_status, package_version, read_flat
+from rfpt_jax.sweep import Grid, chunk_layout, field_specs, local_devices, run_chunks
 
 #: set to 1 to print ``rfpt-sweep: chunk I of N written`` on stderr after each chunk (tests)
 TRACE_ENV = "RFPT_SWEEP_TRACE_CHUNKS"
@@ -64,19 +65,21 @@ class SweepSummary:
     chunks_computed: int = 0
     chunks_total: int = 0
     already_complete: bool = False
+    shard: Optional[tuple] = None
 
     def text(self) -> str:
         grid = " x ".join(f"{a}[{n}]" for a, n in zip(self.axes, self.shape)) or "a single point"
+        share = f"shard {self.shard[0]}/{self.shard[1]} of " if self.shard else ""
         if self.already_complete:
-            return f"{self.path} is already complete ({self.points} points, {grid}); nothing to do."
+            return f"{self.path} is already complete ({share}{self.points} points, {grid}); nothing to do."
         rate = self.points / self.seconds if self.seconds > 0 else float("inf")
         counts = ", ".join(f"{k} {v}" for k, v in self.counts.items())
         resumed = (f" Resumed: computed the {self.chunks_computed} missing of {self.chunks_total} chunks."
                    if self.chunks_computed < self.chunks_total else "")
         return (
-            f"Swept {self.points} points ({grid}) x {self.steps} steps in {self.seconds:.2f} s "
+            f"Swept {share}{self.points} points ({grid}) x {self.steps} steps in {self.seconds:.2f} s "
             f"({rate:,.0f} points/s, {rate * self.steps:.3g} steps/s) on {self.devices} "
-            f"{jax.devices()[0].platform} device(s). Regimes: {counts}. Results: {self.path}{resumed}"
+            f"{local_devices()[0].platform} device(s). Regimes: {counts}. Results: {self.path}{resumed}"
         )
 
 
@@ -116,7 +119,7 @@ def check_existing(out: Path, config_hash: str, *, resume: bool, force: bool) ->
 
 def sweep_to_file(resolved: ResolvedConfig, out: Path, *, n_devices: Optional[int] = None,
                   progress: Optional[Callable[[int, int], Callable[[int], None]]] = None,
-                  resume: bool = False, force: bool = False) -> SweepSummary:
+                  resume: bool = False, force: bool = False, shard: Optional[tuple[int, int]] = None) -> SweepSummary:
     """Sweep the config's grid and write the result file chunk by chunk.
 
     ``resume``: continue an incomplete file written with the same config (only its missing
@@ -124,15 +127,23 @@ def sweep_to_file(resolved: ResolvedConfig, out: Path, *, n_devices: Optional[in
     file raises :class:`SweepRefused`. Warns with :class:`Float32RangeWarning` for float32 runs
     outside the safe range (:mod:`rfpt_jax.precision`). SIGINT/SIGTERM raise
     :class:`Interrupted` after closing the file cleanly (when called from the main thread).
+
+    ``shard = (i, n)``: compute only the ``i``-th of ``n`` contiguous blocks of chunks
+    (:func:`rfpt_jax.parts.shard_chunks`) into ``out``, a part file (HDF5 chunks allocated when
+    written; attribute ``shard``) that :func:`rfpt_jax.parts.merge_parts` stitches with the others.
+    Memory does not depend on the grid size: one chunk in flight, regimes counted per chunk.
     """
     out = Path(out)
     cfg = resolved.cfg
     dtype = np.dtype(cfg.run.dtype)
     problem = resolved.problem()
     grid = Grid(cfg.axes(), resolved.base)
-    n_devices = n_devices or len(jax.devices())
+    n_devices = n_devices or len(local_devices())
     status = check_existing(out, cfg.hash(), resume=resume, force=force)
-    summary = SweepSummary(path=out, points=grid.size, shape=grid.shape, axes=tuple(grid.axes), seconds=0.0,
+    shard_text = f"{shard[0]}/{shard[1]}" if shard else ""
+    if status is not None and status.shard != shard_text:
+        raise SweepRefused(f"cannot resume {out}: it holds {_share(status.shard)}, not {_share(shard_text)}")
+    summary = SweepSummary(path=out, points=grid.size, shard=shard, shape=grid.shape, axes=tuple(grid.axes), seconds=0.0,
                            steps=getattr(problem, "steps", cfg.run.steps), devices=n_devices)
     if status is not None and status.complete:
         summary.already_complete = True
@@ -142,25 +153,34 @@ def sweep_to_file(resolved: ResolvedConfig, out: Path, *, n_devices: Optional[in
     specs = field_specs(problem, grid.base, dtype)
     if status is None:
         chunk, n_chunks = chunk_layout(grid.size, cfg.run.chunk)
-        todo = range(n_chunks)
+        share = shard_chunks(n_chunks, shard) if shard else range(n_chunks)
+        todo = list(share)
         out.parent.mkdir(parents=True, exist_ok=True)
-        rf = ResultFile(out, grid.axes, specs, n_chunks=n_chunks, chunk_size=chunk, attrs={
+        rf = ResultFile(out, grid.axes, specs, n_chunks=n_chunks, chunk_size=chunk, sparse=bool(shard), attrs={
             "config": cfg.to_yaml(),
             "config_hash": cfg.hash(),
             "rfpt_jax_version": package_version(),
             "jax_version": jax.__version__,
             "dtype": cfg.run.dtype,
-            "device_kind": jax.devices()[0].device_kind,
+            "device_kind": local_devices()[0].device_kind,
             "device_count": n_devices,
+            **({SHARD_ATTR: shard_text} if shard else {}),
         })
     else:  # the file's own layout: the same chunk boundaries whatever the device count now
         chunk, n_chunks = status.chunk_size, len(status.chunks_done)
         if chunk_layout(grid.size, chunk) != (chunk, n_chunks):
             raise SweepRefused(f"cannot resume {out}: its chunk layout does not match the grid")
-        todo = np.flatnonzero(status.chunks_done == 0).tolist()
+        share = shard_chunks(n_chunks, shard) if shard else range(n_chunks)
+        todo = [i for i in share if not status.chunks_done[i]]
         rf = ResultFile.reopen(out, specs)
     trace = os.environ.get(TRACE_ENV) == "1"
     stop = _Signals()
+    counts = np.zeros(len(REGIME_NAMES), np.int64)
+    summary.points = sum(min((i + 1) * chunk, grid.size) - i * chunk for i in share)
+
+    def count(regime):
+        counts[:] += np.bincount(regime[regime >= 0].astype(np.int64).ravel(), minlength=len(counts))[: len(counts)]
+
     t0 = time.perf_counter()
     try:
         with stop.installed():
@@ -169,12 +189,13 @@ def sweep_to_file(resolved: ResolvedConfig, out: Path, *, n_devices: Optional[in
             def on_chunk(i, start, stop_, res):
                 with stop.deferred():  # a chunk is written and marked completely, or not at all
                     rf.write(start, stop_, res, i)
+                count(res["regime"])
                 if trace:
                     print(f"rfpt-sweep: chunk {i} of {n_chunks} written", file=sys.stderr, flush=True)
 
             run_chunks(problem, grid, chunk=chunk, dtype=dtype, n_devices=n_devices, on_chunk=on_chunk,
                        todo=todo, progress=tick)
-            if cfg.traces:  # closed loop: full time series of a few grid points (rfpt_jax.traces)
+            if cfg.traces and (shard is None or shard[0] == 0):  # closed loop: full time series of a few grid points (rfpt_jax.traces)
                 from rfpt_jax.traces import write_traces
 
                 with stop.deferred():
@@ -187,12 +208,17 @@ def sweep_to_file(resolved: ResolvedConfig, out: Path, *, n_devices: Optional[in
         rf.close()
         raise Interrupted(e.signum, out, done, n_chunks) from None
     finally:
-        regime = rf.f["regime"][()] if rf.f.id.valid else np.zeros(0, np.int8)
+        if rf.f.id.valid:  # chunks written by an earlier run, read one chunk at a time
+            for i in sorted(set(share) - set(todo)):
+                count(read_flat(rf.f["regime"], i * chunk, min((i + 1) * chunk, grid.size), grid.shape))
         rf.close()
-    counts = np.bincount(regime[regime >= 0].astype(np.int64).ravel(), minlength=len(REGIME_NAMES))
     summary.counts = {REGIME_NAMES[i]: int(c) for i, c in enumerate(counts[: len(REGIME_NAMES)])}
     summary.chunks_computed, summary.chunks_total = len(todo), n_chunks
     return summary
+
+
+def _share(shard_text: str) -> str:
+    return f"shard {shard_text} of a sharded sweep (--shard {shard_text})" if shard_text else "a whole sweep (no --shard)"
 
 
 class _Signals:

@@ -6,11 +6,17 @@ have index scales of their own); ``chunks_done`` (uint8 per chunk of the flatten
 after that chunk's data is flushed); root attributes ``config`` (resolved YAML), ``config_hash``,
 ``rfpt_jax_version``, ``jax_version``, ``dtype``, ``created``, ``wall_time_s``, ``complete``.
 
-Crash safety: every dataset is allocated (and filled) when the file is created, so writing a
+Storage: grid datasets are chunked (HDF5 chunks of about :data:`STORAGE_CHUNK` elements covering
+consecutive rows of the flattened grid, :func:`storage_chunks`). Crash safety: in a full result
+file every dataset is allocated (and filled) when the file is created, so writing a
 chunk only overwrites raw data and never changes the file's metadata; ``chunks_done[i]`` is set
 after chunk ``i``'s data is flushed, and ``complete`` is set last. The superblock is the oldest
 format (``libver=("earliest", "v114")``), which has no "open for write" flag: a file whose writer
 was killed (even with SIGKILL) opens again, read-only or for ``--resume``.
+
+A *part file* of a sharded sweep (``sparse=True``, :mod:`rfpt_jax.parts`) allocates HDF5 chunks
+only when they are written, so the regions of other shards take no space; it stays resumable
+(a killed writer loses at most the chunk being written, which is not marked done).
 
 Reading: :func:`load_result` (the reader API for scripts and ``rfpt-plot``) returns plain NumPy
 arrays and warns with :class:`IncompleteResultWarning` when the file is not complete.
@@ -35,6 +41,7 @@ from rfpt_jax.classify import CODES_JSON
 
 FILL = {"i": -1, "u": 0, "f": np.nan}
 LIBVER = ("earliest", "v114")  # no superblock status flags: files survive a killed writer
+STORAGE_CHUNK = 8192  #: target elements per HDF5 chunk of a grid dataset (small: little waste at shard edges)
 
 
 class IncompleteResultWarning(UserWarning):
@@ -78,6 +85,32 @@ def flat_range_slices(start: int, stop: int, shape: tuple[int, ...]):
             yield (slice(row, row + 1), *idx), pos - start + off, (1, *blk)
 
 
+def storage_chunks(shape: tuple[int, ...], target: int = STORAGE_CHUNK) -> tuple[int, ...]:
+    """HDF5 chunk shape for ``shape``: whole trailing axes, then a block of the next axis.
+
+    The chunk is a C-order-contiguous block of about ``target`` elements (at least one element
+    of the leading axes), so a flat range of the grid touches few chunks and the chunks that a
+    part file never writes are never allocated.
+    """
+    chunks, size = [], 1
+    for n in reversed(shape):
+        take = max(1, min(n, target // size))
+        chunks.append(take)
+        size *= take
+        target = size if take < n else target  # once an axis is cut, the leading ones get 1
+    return tuple(reversed(chunks)) if shape else ()
+
+
+def read_flat(ds, start: int, stop: int, grid_shape: tuple[int, ...]) -> np.ndarray:
+    """Flat grid range ``[start, stop)`` of dataset ``ds`` (grid shape + trailing), flattened to points."""
+    trailing = ds.shape[len(grid_shape):]
+    out = np.empty((stop - start, *trailing), ds.dtype)
+    for idx, off, blk in flat_range_slices(start, stop, grid_shape):
+        n = int(np.prod(blk, dtype=np.int64))
+        out[off : off + n] = ds[idx].reshape((n, *trailing))
+    return out
+
+
 @dataclass(frozen=True)
 class FieldSpec:
     """A per-point result: dtype and trailing shape with its dimension names."""
@@ -98,7 +131,8 @@ class ResultFile:
     """Writer for one sweep result file."""
 
     def __init__(self, path, axes: dict[str, np.ndarray], fields: dict[str, FieldSpec], *,
-                 n_chunks: int, chunk_size: int, attrs: dict):
+                 n_chunks: int, chunk_size: int, attrs: dict, sparse: bool = False):
+        """``sparse``: allocate HDF5 chunks when written (part files), not all at creation."""
         self.path = Path(path)
         self.shape = tuple(len(v) for v in axes.values())
         self.fields = fields
@@ -120,8 +154,10 @@ class ResultFile:
         dims = list(axes)
         for name, spec in fields.items():
             dt = np.dtype(spec.dtype)
-            ds = f.create_dataset(name, shape=self.shape + spec.trailing, dtype=dt, fillvalue=FILL[dt.kind],
-                                  dcpl=_early())
+            shape = self.shape + spec.trailing
+            ds = f.create_dataset(name, shape=shape, dtype=dt, fillvalue=FILL[dt.kind],
+                                  chunks=storage_chunks(shape) if shape else None,
+                                  dcpl=None if sparse and shape else _early())
             for i, d in enumerate(dims + list(spec.trailing_dims)):
                 ds.dims[i].attach_scale(f[d])
         f["regime"].attrs["codes"] = CODES_JSON
@@ -179,6 +215,7 @@ class FileStatus:
     config_hash: str
     chunk_size: int
     chunks_done: np.ndarray  # uint8 per chunk
+    shard: str = ""  # "i/n" for the part file of a sharded sweep (rfpt_jax.parts)
 
     @property
     def n_done(self) -> int:
@@ -194,7 +231,7 @@ def file_status(path) -> FileStatus:
         try:
             done = f["chunks_done"]
             return FileStatus(bool(f.attrs["complete"]), str(f.attrs["config_hash"]),
-                              int(done.attrs["chunk_size"]), done[()])
+                              int(done.attrs["chunk_size"]), done[()], str(f.attrs.get("shard", "")))
         except KeyError as e:
             raise ValueError(f"{str(path)!r} is not an rfpt-sweep result file (no {e.args[0]})") from None
 

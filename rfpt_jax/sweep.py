@@ -40,10 +40,20 @@ def configure_cpu_devices(n: Optional[int] = None) -> None:
         pass
 
 
+def local_devices() -> list:
+    """This process's devices (all devices unless ``jax.distributed`` runs several processes).
+
+    A sweep runs on every local device by default, on any backend (CPU devices from
+    :func:`configure_cpu_devices`, or every GPU of a CUDA machine); each process of a
+    multi-process job computes its own shard on its own devices (:mod:`rfpt_jax.parts`).
+    """
+    return jax.local_devices()
+
+
 @functools.lru_cache(maxsize=32)
 def compiled_point_fn(problem, n_devices: int) -> Callable:
-    """``jit(vmap(problem.point))`` with inputs and outputs sharded over the first devices."""
-    devices = np.array(jax.devices()[:n_devices])
+    """``jit(vmap(problem.point))`` with inputs and outputs sharded over the first local devices."""
+    devices = np.array(local_devices()[:n_devices])
     mesh = Mesh(devices, ("batch",))
     sharding = NamedSharding(mesh, PartitionSpec("batch"))
     fn = jax.jit(jax.vmap(problem.point), in_shardings=(sharding,), out_shardings=sharding)
@@ -140,7 +150,7 @@ def _deliver(pending, chunk, size, on_chunk, progress):
 def sweep_to_arrays(problem, grid: Grid, *, chunk: int = 65536, dtype=np.float64,
                     n_devices: Optional[int] = None) -> dict[str, np.ndarray]:
     """Run a sweep in memory and return grid-shaped arrays (for notebooks and tests)."""
-    n_devices = n_devices or len(jax.devices())
+    n_devices = n_devices or len(local_devices())
     specs = field_specs(problem, grid.base, dtype)
     out = {k: np.empty((grid.size, *s.trailing), s.dtype) for k, s in specs.items()}
 

@@ -1,28 +1,36 @@
-"""Closed-loop cycles per second: the JAX engine vs a plain NumPy vectorised loop (TORA).
+"""Closed-loop cycles per second (TORA): the JAX engine vs plain NumPy vs a Numba ``prange`` loop.
 
-Both run the same loop of ``configs/tora.yaml`` (MRAC with the reference model (4.4), MIMO RFPT
+All run the same loop of ``configs/tora.yaml`` (MRAC with the reference model (4.4), MIMO RFPT
 (2.3) with x/(1+|x|), PID kinematic block, precursor tuning rule (4.5), one Euler step per 1 ms
 cycle, tracking-error accumulators) over a grid of points that differ in ``A_c`` and ``Lam``.
 The JAX side is the engine's own rollout (no Lyapunov tangent, no baseline run), vmapped and
-sharded over 2 CPU devices by the sweep driver; the NumPy side is written out below.
+sharded over the CPU devices by the sweep driver; the NumPy and Numba loops are written out
+below (the nominal trajectory is a precomputed table for them, not counted).
 
-    python benchmarks/bench_tora.py [--points 10000] [--cycles 5000] [--devices 2]
+    python benchmarks/bench_tora.py --engine jax|numpy|numba [--points 10000] [--cycles 5000] [--devices 2]
+    python benchmarks/bench_tora.py --check [--fixed]      # agreement of the three on a small grid
+
+One measurement per process (``RESULT {json}`` line with peak RSS); ``benchmarks/run_all.py``
+runs them all.
 """
 
 import argparse
 import os
 import sys
-import time
 from dataclasses import dataclass
 
+sys.path.insert(0, os.path.dirname(__file__))
+from _common import Clock, report, set_devices  # noqa: E402
+
 ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+ap.add_argument("--engine", choices=["jax", "numpy", "numba"], default="jax")
 ap.add_argument("--points", type=int, default=10000)
 ap.add_argument("--cycles", type=int, default=5000)
-ap.add_argument("--devices", type=int, default=2)
-ap.add_argument("--skip-numpy", action="store_true")
+ap.add_argument("--devices", type=int, default=os.cpu_count())
+ap.add_argument("--check", action="store_true", help="compare the three engines on a small grid")
 ap.add_argument("--fixed", action="store_true", help="fixed A_c (v_plus = 0): smooth runs, exact agreement check")
 args = ap.parse_args()
-os.environ.setdefault("XLA_FLAGS", f"--xla_force_host_platform_device_count={args.devices}")
+set_devices(args.devices)
 
 import jax  # noqa: E402
 import jax.numpy as jnp  # noqa: E402
@@ -34,11 +42,12 @@ from rfpt_jax.config import load_config  # noqa: E402
 from rfpt_jax.sweep import Grid, sweep_to_arrays  # noqa: E402
 
 CFG = os.path.join(os.path.dirname(__file__), "..", "configs", "tora.yaml")
+DT = 1e-3
 
 
 @dataclass(frozen=True)
 class Lean(ClosedLoop):
-    """The adaptive rollout only: what the NumPy loop below computes."""
+    """The adaptive rollout only: what the NumPy and Numba loops below compute."""
 
     def point(self, params):
         dtype = jnp.asarray(params["A_c"]).dtype
@@ -106,48 +115,145 @@ def numpy_loop(base, A, Lam, cycles, nominal, transient):
     return np.sqrt(sq / max(cycles - transient, 1)), Ac
 
 
-def main():
-    res = load_config(CFG, [f"simulation.duration={args.cycles * 1e-3}", "simulation.transient=0.5", "traces=[]",
+def numba_loop_fn():
+    """The same loop as :func:`numpy_loop`, one point per ``prange`` iteration, scalars only."""
+    import math
+
+    import numba
+
+    @numba.njit(parallel=True)
+    def run(A, Lam, table, transient, prm):
+        m, M, L, g, mref, Mref, Thref, K, B, vp, cv, Fthr, beta, lo_r, hi_r, adapt_on, Th = prm
+        n, cycles = A.shape[0], table.shape[0]
+        out = np.empty((n, 2))
+        out_A = np.empty(n)
+        mL = m * L
+        for i in numba.prange(n):
+            lam, Ac = Lam[i], A[i]
+            lo, hi = lo_r * Ac, hi_r * Ac
+            q0 = q1 = q2 = qd0 = qd1 = qd2 = 0.0
+            ei0 = ei1 = rp0 = rp1 = fp0 = fp1 = 0.0
+            Fh = zp0 = zp1 = dzp0 = dzp1 = sq0 = sq1 = 0.0
+            frozen = False
+            for k in range(cycles):
+                t = k * DT
+                e0, e1 = table[k, 0, 0] - q1, table[k, 1, 0] - q2
+                ed0, ed1 = table[k, 0, 1] - qd1, table[k, 1, 1] - qd2
+                rd0 = table[k, 0, 2] + lam**3 * ei0 + 3 * lam**2 * e0 + 3 * lam * ed0
+                rd1 = table[k, 1, 2] + lam**3 * ei1 + 3 * lam**2 * e1 + 3 * lam * ed1
+                on = t >= adapt_on
+                if on:
+                    h0, h1 = fp0 - rd0, fp1 - rd1
+                    sh = math.sqrt(h0 * h0 + h1 * h1)
+                    scale = Ac / (1.0 + Ac * sh)
+                    bt = B * scale * sh
+                    r0, r1 = (1.0 + bt) * rp0 + B * K * scale * h0, (1.0 + bt) * rp1 + B * K * scale * h1
+                else:
+                    r0, r1 = rd0, rd1
+                u1, u2 = -(Mref + mref) * r1, Thref * r0
+                sn, cs = math.sin(q0), math.cos(q0)
+                b1, b3 = u1 + mL * g * sn, mL * sn * qd0 * qd0
+                inv = 1.0 / (mL * L * (M + m * sn * sn))
+                d12 = b1 - u2
+                a1 = ((m + M) * d12 - mL * cs * b3) * inv
+                a3 = (mL * L * b3 - mL * cs * d12) * inv
+                a2 = u2 / Th - a1
+                nq0, nq1, nq2 = q0 + DT * qd0, q1 + DT * qd1, q2 + DT * qd2
+                nqd0, nqd1, nqd2 = qd0 + DT * a1, qd1 + DT * a2, qd2 + DT * a3
+                dz0, dz1 = u1 - zp0, u2 - zp1
+                F = dz0 * dzp0 + dz1 * dzp1
+                Fh = beta * Fh + (1 - beta) * F
+                if on:
+                    up = (Fh - Fthr >= 0) and (Ac < hi)
+                    Ac = min(max(Ac + DT * (vp if up else -cv * vp), lo), hi)
+                zp0, zp1, dzp0, dzp1 = u1, u2, dz0, dz1
+                ei0, ei1 = ei0 + DT * e0, ei1 + DT * e1
+                fin = (math.isfinite(nq0) and math.isfinite(nq1) and math.isfinite(nq2) and math.isfinite(nqd0)
+                       and math.isfinite(nqd1) and math.isfinite(nqd2))
+                frozen = frozen or not fin or abs(nq0) >= 1.4
+                if not frozen:
+                    q0, q1, q2, qd0, qd1, qd2 = nq0, nq1, nq2, nqd0, nqd1, nqd2
+                    rp0, rp1, fp0, fp1 = r0, r1, a2, a3
+                    if k >= transient:
+                        sq0 += e0 * e0
+                        sq1 += e1 * e1
+            out[i, 0] = math.sqrt(sq0 / max(cycles - transient, 1))
+            out[i, 1] = math.sqrt(sq1 / max(cycles - transient, 1))
+            out_A[i] = Ac
+        return out, out_A
+
+    return run
+
+
+def setup(points, cycles):
+    res = load_config(CFG, [f"simulation.duration={cycles * DT}", "simulation.transient=0.5", "traces=[]",
                             "grid={}"] + (["tuning.v_plus=0.0"] if args.fixed else []))
     full = res.problem()
     lean = Lean(**full.__dict__)
-    side = int(np.ceil(np.sqrt(args.points)))
+    side = int(np.ceil(np.sqrt(points)))
     A = np.logspace(-6, -4, side)
-    Lam = np.linspace(5.0, 20.0, int(np.ceil(args.points / side)))
+    Lam = np.linspace(5.0, 20.0, int(np.ceil(points / side)))
     grid = Grid({"A_c": A, "Lam": Lam}, res.base)
-    n_pts = grid.size
-    print(f"{n_pts} points x {args.cycles} cycles, {len(jax.devices())} CPU device(s)")
-    small = Grid({"A_c": A[:2], "Lam": Lam[:1]}, res.base)  # compile once (same chunk shape below)
-    t0 = time.perf_counter()
-    sweep_to_arrays(lean, small, chunk=n_pts)
-    t_compile = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    out = sweep_to_arrays(lean, grid, chunk=n_pts)
-    t_jax = time.perf_counter() - t0
-    rate_jax = n_pts * args.cycles / t_jax
-    print(f"JAX   : {t_jax:7.2f} s  {rate_jax:.3g} point-cycles/s  (first call incl. compile {t_compile:.2f} s)")
-    if args.skip_numpy:
-        return
-    YN = np.stack([np.stack(s.derivatives(jnp.asarray(0.0), 2)) for s in full.nominal.specs])  # warm
     nominal_fn = jax.jit(lambda t: full.nominal.derivatives(t, 2))
-    cycles = args.cycles
-    table = np.asarray(jax.vmap(nominal_fn)(jnp.arange(cycles) * 1e-3))  # precomputed: not counted
-    flatA = np.repeat(A, len(Lam))
-    flatL = np.tile(Lam, len(A))
-    t0 = time.perf_counter()
-    tr_np, A_np = numpy_loop(res.base, flatA, flatL, cycles, lambda t: table[int(round(t / 1e-3))], lean.transient)
-    t_np = time.perf_counter() - t0
-    rate_np = n_pts * cycles / t_np
-    print(f"NumPy : {t_np:7.2f} s  {rate_np:.3g} point-cycles/s")
-    print(f"speed-up JAX / NumPy: {rate_jax / rate_np:.2f}x")
+    table = np.asarray(jax.vmap(nominal_fn)(jnp.arange(cycles) * DT))  # (cycles, 2, 3), not counted
+    flat_A, flat_L = np.repeat(A, len(Lam)), np.tile(Lam, len(A))
+    return res.base, lean, grid, table, flat_A, flat_L
+
+
+def numba_params(b):
+    keys = ("m", "M", "L", "g", "m_ref", "M_ref", "Theta_ref", "K_c", "B_c", "v_plus", "c_v", "F_thr", "beta",
+            "A_c_min_ratio", "A_c_max_ratio", "adapt_on", "Theta")
+    return np.array([b[k] for k in keys])
+
+
+def run_jax(lean, grid, cycles):
+    small = Grid({k: v[:2] if i == 0 else v[:1] for i, (k, v) in enumerate(grid.axes.items())}, grid.base)
+    with Clock() as first:
+        sweep_to_arrays(lean, small, chunk=grid.size)  # compiles the program of the full-size chunk
+    with Clock() as c:
+        out = sweep_to_arrays(lean, grid, chunk=grid.size)
+    return out, c, first.wall - c.wall * 2 / grid.size
+
+
+def main():
+    base, lean, grid, table, flat_A, flat_L = setup(args.points, args.cycles)
+    n, cycles = grid.size, args.cycles
+    if args.check:
+        return check(base, lean, grid, table, flat_A, flat_L)
+    if args.engine == "jax":
+        _, c, compile_s = run_jax(lean, grid, cycles)
+        report(workload="tora", engine="jax", devices=len(jax.devices()), points=n, steps=cycles, seconds=c.wall,
+               rate=n * cycles / c.wall, compile_s=compile_s, cpu_per_wall=c.cpu_per_wall)
+    elif args.engine == "numpy":
+        with Clock() as c:
+            numpy_loop(base, flat_A, flat_L, cycles, lambda t: table[int(round(t / DT))], lean.transient)
+        report(workload="tora", engine="numpy", devices=1, points=n, steps=cycles, seconds=c.wall,
+               rate=n * cycles / c.wall, compile_s=0.0, cpu_per_wall=c.cpu_per_wall)
+    else:
+        import numba
+
+        run = numba_loop_fn()
+        prm = numba_params(base)
+        with Clock() as first:
+            run(flat_A[:4], flat_L[:4], table[:10], 5, prm)
+        with Clock() as c:
+            run(flat_A, flat_L, table, lean.transient, prm)
+        report(workload="tora", engine="numba", devices=numba.get_num_threads(), points=n, steps=cycles,
+               seconds=c.wall, rate=n * cycles / c.wall, compile_s=first.wall, cpu_per_wall=c.cpu_per_wall)
+
+
+def check(base, lean, grid, table, flat_A, flat_L):
+    out, _, _ = run_jax(lean, grid, args.cycles)
     jax_tr = out["tracking_rms"].reshape(-1, 2)
-    ok = ~out["frozen"].reshape(-1) & (flatA <= 1e-4)
-    rel = np.max(np.abs(jax_tr[ok] - tr_np.T[ok]) / (np.abs(tr_np.T[ok]) + 1e-12), axis=1)
+    ok = ~out["frozen"].reshape(-1) & (flat_A <= 1e-4)
+    tr_np, _ = numpy_loop(base, flat_A, flat_L, args.cycles, lambda t: table[int(round(t / DT))], lean.transient)
+    tr_nb, _ = numba_loop_fn()(flat_A, flat_L, table, lean.transient, numba_params(base))
     # points whose tuned A_c reaches the precursor edge chatter intermittently: their trajectories
     # separate at the last bit (FMA contraction), so compare the bulk, not the worst point
-    print(f"agreement on {ok.sum()} points: tracking RMS relative difference median {np.median(rel):.1e}, "
-          f"99th percentile {np.percentile(rel, 99):.1e}, max {rel.max():.1e}")
-    del YN
+    for name, other in (("NumPy", tr_np.T), ("Numba", tr_nb)):
+        rel = np.max(np.abs(jax_tr[ok] - other[ok]) / (np.abs(other[ok]) + 1e-12), axis=1)
+        print(f"JAX vs {name} on {ok.sum()} points: tracking RMS relative difference median {np.median(rel):.1e}, "
+              f"99th percentile {np.percentile(rel, 99):.1e}, max {rel.max():.1e}")
 
 
 if __name__ == "__main__":

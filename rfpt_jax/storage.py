@@ -94,7 +94,8 @@ def storage_chunks(shape: tuple[int, ...], target: int = STORAGE_CHUNK) -> tuple
     """
     chunks, size = [], 1
     for n in reversed(shape):
-        take = max(1, min(n, target // size))
+        limit = max(1, target // size)
+        take = -(-n // -(-n // limit))  # n split into equal blocks of at most ``limit``
         chunks.append(take)
         size *= take
         target = size if take < n else target  # once an axis is cut, the leading ones get 1

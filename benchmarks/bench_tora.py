@@ -207,12 +207,12 @@ def numba_params(b):
 
 
 def run_jax(lean, grid, cycles):
-    small = Grid({k: v[:2] if i == 0 else v[:1] for i, (k, v) in enumerate(grid.axes.items())}, grid.base)
+    warm = Grid({"A_c": np.full(grid.size, 1e-5)}, grid.base)  # same chunk shape: the same compiled program
     with Clock() as first:
-        sweep_to_arrays(lean, small, chunk=grid.size)  # compiles the program of the full-size chunk
+        sweep_to_arrays(lean, warm, chunk=grid.size)
     with Clock() as c:
         out = sweep_to_arrays(lean, grid, chunk=grid.size)
-    return out, c, first.wall - c.wall * 2 / grid.size
+    return out, c, first.wall - c.wall
 
 
 def main():

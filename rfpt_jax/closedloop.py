@@ -61,7 +61,7 @@ observer of (4.5), differences below the rounding floor ignored), ``A_c_final``,
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, NamedTuple
+from typing import Any, NamedTuple, Optional
 
 import jax
 import jax.numpy as jnp
@@ -157,6 +157,7 @@ class ClosedLoop:
     chatter_lo: float = 0.01
     chatter_hi: float = 0.25
     spurious_ratio: float = 2.0
+    micro_batch: Optional[int] = 256  # CPU: points per pass through the cycle loop (rfpt_jax.sweep.micro_batch)
 
     @property
     def steps(self) -> int:

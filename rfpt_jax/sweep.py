@@ -50,13 +50,44 @@ def local_devices() -> list:
     return jax.local_devices()
 
 
+def micro_batch(problem, platform: str) -> Optional[int]:
+    """Points per device per pass through the step loop (``None``: the whole local batch).
+
+    On CPU every fused operation of a loop body streams its arrays over the whole batch once per
+    step; a closed-loop body has dozens of them, so a batch larger than the caches makes every
+    step memory-bound. Rolling micro-batches of a few hundred points one after another
+    (``lax.map``) keeps them in cache (about 2x faster for TORA). Results do not change (points are
+    independent). Accelerators want the whole batch at once.
+    """
+    return getattr(problem, "micro_batch", None) if platform == "cpu" else None
+
+
+def batch_multiple(problem, n_devices: int) -> int:
+    """The batch is padded to a multiple of this (devices x micro-batch)."""
+    return n_devices * (micro_batch(problem, local_devices()[0].platform) or 1)
+
+
 @functools.lru_cache(maxsize=32)
 def compiled_point_fn(problem, n_devices: int) -> Callable:
     """``jit(vmap(problem.point))`` with inputs and outputs sharded over the first local devices."""
     devices = np.array(local_devices()[:n_devices])
     mesh = Mesh(devices, ("batch",))
     sharding = NamedSharding(mesh, PartitionSpec("batch"))
-    fn = jax.jit(jax.vmap(problem.point), in_shardings=(sharding,), out_shardings=sharding)
+    micro = micro_batch(problem, devices[0].platform)
+    point = jax.vmap(problem.point)
+    if micro:
+        def split(x):  # (batch, ...) -> (devices, micro-batches, micro, ...); the device axis is sharded
+            return x.reshape(n_devices, -1, micro, *x.shape[1:])
+
+        def merge(x):
+            return x.reshape(-1, *x.shape[3:])
+
+        def batched(params):
+            out = jax.vmap(lambda p: jax.lax.map(point, p))(jax.tree_util.tree_map(split, params))
+            return jax.tree_util.tree_map(merge, out)
+    else:
+        batched = point
+    fn = jax.jit(batched, in_shardings=(sharding,), out_shardings=sharding)
     return fn, sharding
 
 
@@ -119,7 +150,8 @@ def run_chunks(problem, grid: Grid, *, chunk: int, dtype, n_devices: int,
     Returns the (possibly adjusted) chunk size.
     """
     chunk, n_chunks = chunk_layout(grid.size, chunk)
-    batch = int(math.ceil(chunk / n_devices) * n_devices)  # padded so the batch shards evenly
+    mult = batch_multiple(problem, n_devices)
+    batch = int(math.ceil(chunk / mult) * mult)  # padded so the batch shards (and micro-batches) evenly
     fn, sharding = compiled_point_fn(problem, n_devices)
     todo = list(range(n_chunks)) if todo is None else list(todo)
 

@@ -102,6 +102,15 @@ class ClassifyConfig(BaseModel):
     max_period: int = Field(64, ge=1, le=1024)
 
 
+class RefineConfig(BaseModel):
+    """``refine:``: re-sweep the cells of regime-boundary points at ``factor`` times the resolution
+    (:mod:`rfpt_jax.refine`); one level."""
+
+    model_config = _strict()
+    factor: int = Field(gt=1, le=1024)
+    levels: int = Field(1, ge=1, le=1, description="refinement levels (only 1 so far)")
+
+
 LAYOUT_KEYS = ("chunk", "devices", "early_exit")  #: run keys that never change a result: not hashed
 DTYPE_TOLERANCES = {"float64": (1e-9, 1e-6), "float32": (1e-4, 1e-3)}
 
@@ -154,6 +163,7 @@ class SweepConfig(BaseModel):
     kinematics: Optional[clc.KinematicsConfig] = None
     tuning: Optional[clc.TuningConfig] = None
     traces: list[dict[str, float]] = []
+    refine: Optional[RefineConfig] = None
 
     @field_validator("grid")
     @classmethod
@@ -167,13 +177,17 @@ class SweepConfig(BaseModel):
         """Grid axes in the order written; their cartesian product is the grid."""
         return {k: (v.values() if isinstance(v, Range) else np.asarray(v, float)) for k, v in self.grid.items()}
 
+    def log_axes(self) -> dict[str, bool]:
+        """Which grid axes are ``logspace`` ranges (refinement interpolates them geometrically)."""
+        return {k: isinstance(v, Range) and v.logspace is not None for k, v in self.grid.items()}
+
     def tolerances(self) -> tuple[float, float]:
         tol, sol_tol = DTYPE_TOLERANCES[self.run.dtype]
         return self.classify.tol or tol, self.classify.sol_tol or sol_tol
 
     def resolved_dict(self) -> dict:
         d = json.loads(self.model_dump_json())
-        for k in clc.SECTIONS:  # absent closed-loop sections leave open-loop configs (and hashes) as before
+        for k in (*clc.SECTIONS, "refine"):  # absent optional sections leave configs (and hashes) as before
             if d.get(k) in (None, []):
                 d.pop(k, None)
         return d

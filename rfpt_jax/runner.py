@@ -66,6 +66,7 @@ class SweepSummary:
     chunks_total: int = 0
     already_complete: bool = False
     shard: Optional[tuple] = None
+    refined_points: int = 0
 
     def text(self) -> str:
         grid = " x ".join(f"{a}[{n}]" for a, n in zip(self.axes, self.shape)) or "a single point"
@@ -74,12 +75,13 @@ class SweepSummary:
             return f"{self.path} is already complete ({share}{self.points} points, {grid}); nothing to do."
         rate = self.points / self.seconds if self.seconds > 0 else float("inf")
         counts = ", ".join(f"{k} {v}" for k, v in self.counts.items())
+        refined = (f" Refined {self.refined_points} points at the regime boundaries." if self.refined_points else "")
         resumed = (f" Resumed: computed the {self.chunks_computed} missing of {self.chunks_total} chunks."
                    if self.chunks_computed < self.chunks_total else "")
         return (
             f"Swept {share}{self.points} points ({grid}) x {self.steps} steps in {self.seconds:.2f} s "
             f"({rate:,.0f} points/s, {rate * self.steps:.3g} steps/s) on {self.devices} "
-            f"{local_devices()[0].platform} device(s). Regimes: {counts}. Results: {self.path}{resumed}"
+            f"{local_devices()[0].platform} device(s). Regimes: {counts}. Results: {self.path}{refined}{resumed}"
         )
 
 
@@ -143,6 +145,8 @@ def sweep_to_file(resolved: ResolvedConfig, out: Path, *, n_devices: Optional[in
     shard_text = f"{shard[0]}/{shard[1]}" if shard else ""
     if status is not None and status.shard != shard_text:
         raise SweepRefused(f"cannot resume {out}: it holds {_share(status.shard)}, not {_share(shard_text)}")
+    if shard and cfg.refine is not None:
+        raise SweepRefused("refine: not with --shard (refinement needs the whole coarse map); sweep without it")
     summary = SweepSummary(path=out, points=grid.size, shard=shard, shape=grid.shape, axes=tuple(grid.axes), seconds=0.0,
                            steps=getattr(problem, "steps", cfg.run.steps), devices=n_devices)
     if status is not None and status.complete:
@@ -195,6 +199,8 @@ def sweep_to_file(resolved: ResolvedConfig, out: Path, *, n_devices: Optional[in
 
             run_chunks(problem, grid, chunk=chunk, dtype=dtype, n_devices=n_devices, on_chunk=on_chunk,
                        todo=todo, progress=tick)
+            if cfg.refine is not None:  # regime boundaries at factor x the resolution (rfpt_jax.refine)
+                summary.refined_points = _refine(rf.f, problem, grid, cfg, dtype, n_devices, stop)
             if cfg.traces and (shard is None or shard[0] == 0):  # closed loop: full time series of a few grid points (rfpt_jax.traces)
                 from rfpt_jax.traces import write_traces
 
@@ -215,6 +221,26 @@ def sweep_to_file(resolved: ResolvedConfig, out: Path, *, n_devices: Optional[in
     summary.counts = {REGIME_NAMES[i]: int(c) for i, c in enumerate(counts[: len(REGIME_NAMES)])}
     summary.chunks_computed, summary.chunks_total = len(todo), n_chunks
     return summary
+
+
+def _refine(h5, problem, grid, cfg, dtype, n_devices, stop) -> int:
+    """Sweep the refined cells of the boundary points and write the ``refined`` group."""
+    from rfpt_jax.refine import refine_points, write_refined
+
+    log = cfg.log_axes()
+    points, F = refine_points(grid.axes, log, grid.base, h5["regime"][()], cfg.refine.factor)
+    specs = field_specs(problem, grid.base, dtype)
+    out = {k: np.empty((points.size, *s.trailing), s.dtype) for k, s in specs.items()}
+
+    def store(i, start, stop_, res):
+        for k, v in res.items():
+            out[k][start:stop_] = v
+
+    if points.size:
+        run_chunks(problem, points, chunk=cfg.run.chunk, dtype=dtype, n_devices=n_devices, on_chunk=store)
+    with stop.deferred():
+        write_refined(h5, points, F, out, cfg.refine.factor, grid.shape, log)
+    return points.size
 
 
 def _share(shard_text: str) -> str:

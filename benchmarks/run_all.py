@@ -54,6 +54,8 @@ def run(args) -> list[dict]:
     rows = []
     nb_env = {"NUMBA_NUM_THREADS": str(CORES)}
     for name, script, common, np_extra in workloads(args.quick):
+        if args.only and name not in args.only:
+            continue
         print(f"[{name}]", file=sys.stderr, flush=True)
         group = [
             measure(script, "--engine", "jax", "--devices", "1", *common, repeat=args.repeat),
@@ -104,6 +106,7 @@ def main():
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--quick", action="store_true", help="small sizes (a smoke run)")
     ap.add_argument("--scaling-max", type=float, default=1e7, help="largest grid of the scaling curve (0: none)")
+    ap.add_argument("--only", nargs="*", help="workloads to run (default: all), e.g. --only affine")
     ap.add_argument("--skip-workloads", action="store_true", help="only the scaling curve")
     ap.add_argument("--json", type=Path, help="also write the raw results here")
     args = ap.parse_args()

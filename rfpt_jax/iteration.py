@@ -9,7 +9,7 @@ plant's response function and the P-type desired response (thesis 4.1, L738)
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Optional
 
 import jax
 import jax.numpy as jnp
@@ -62,6 +62,7 @@ class MapIteration:
     early_exit: int = 64
     noisy: bool = False
     seed: int = 0
+    micro_batch: Optional[int] = 4096  # CPU: points per pass through the step loop (rfpt_jax.sweep.micro_batch)
 
     def response_error(self, r, params):
         """``h = f(r) - r_des`` and ``r_des`` at input ``r``."""

@@ -56,24 +56,34 @@ def micro_batch(problem, platform: str) -> Optional[int]:
     On CPU every fused operation of a loop body streams its arrays over the whole batch once per
     step; a closed-loop body has dozens of them, so a batch larger than the caches makes every
     step memory-bound. Rolling micro-batches of a few hundred points one after another
-    (``lax.map``) keeps them in cache (about 2x faster for TORA). Results do not change (points are
-    independent). Accelerators want the whole batch at once.
+    (``lax.map``) keeps them in cache (TORA 256 points: about 1.5x; the affine map 4096 points:
+    1.6-2x). Results do not change (points are independent). Accelerators want the whole batch.
     """
     return getattr(problem, "micro_batch", None) if platform == "cpu" else None
 
 
-def batch_multiple(problem, n_devices: int) -> int:
-    """The batch is padded to a multiple of this (devices x micro-batch)."""
-    return n_devices * (micro_batch(problem, local_devices()[0].platform) or 1)
+def batch_layout(problem, chunk: int, n_devices: int) -> tuple[int, Optional[int]]:
+    """Padded batch size and micro-batch size for a chunk of ``chunk`` points.
+
+    The batch is a multiple of ``n_devices`` (and of the micro-batch): each device gets
+    ``k`` micro-batches of equal size at most :func:`micro_batch`, so less than ``k`` points per
+    device are padding.
+    """
+    per_device = -(-chunk // n_devices)
+    micro = micro_batch(problem, local_devices()[0].platform)
+    if not micro or per_device <= micro:
+        return per_device * n_devices, None
+    k = -(-per_device // micro)
+    micro = -(-per_device // k)
+    return n_devices * k * micro, micro
 
 
 @functools.lru_cache(maxsize=32)
-def compiled_point_fn(problem, n_devices: int) -> Callable:
+def compiled_point_fn(problem, n_devices: int, micro: Optional[int] = None) -> Callable:
     """``jit(vmap(problem.point))`` with inputs and outputs sharded over the first local devices."""
     devices = np.array(local_devices()[:n_devices])
     mesh = Mesh(devices, ("batch",))
     sharding = NamedSharding(mesh, PartitionSpec("batch"))
-    micro = micro_batch(problem, devices[0].platform)
     point = jax.vmap(problem.point)
     if micro:
         def split(x):  # (batch, ...) -> (devices, micro-batches, micro, ...); the device axis is sharded
@@ -150,9 +160,8 @@ def run_chunks(problem, grid: Grid, *, chunk: int, dtype, n_devices: int,
     Returns the (possibly adjusted) chunk size.
     """
     chunk, n_chunks = chunk_layout(grid.size, chunk)
-    mult = batch_multiple(problem, n_devices)
-    batch = int(math.ceil(chunk / mult) * mult)  # padded so the batch shards (and micro-batches) evenly
-    fn, sharding = compiled_point_fn(problem, n_devices)
+    batch, micro = batch_layout(problem, chunk, n_devices)  # padded so it shards (and micro-batches) evenly
+    fn, sharding = compiled_point_fn(problem, n_devices, micro)
     todo = list(range(n_chunks)) if todo is None else list(todo)
 
     def launch(i):

@@ -28,8 +28,9 @@ import numpy as np
 from rfpt_jax.classify import REGIME_NAMES
 from rfpt_jax.config import ResolvedConfig
 from rfpt_jax.precision import float32_warnings
-from rfpt_jax.storage import FileStatus, ResultFile, file_status, package_version
-from rfpt_jax.sweep import chunk_layout, field_specs, run_chunks
+from rfpt_jax.parts import SHARD_ATTR, shard_chunks
+from rfpt_jax.storage import FileStatus, ResultFile, file_status, package_version, read_flat
+from rfpt_jax.sweep import chunk_layout, field_specs, local_devices, run_chunks
 
 #: set to 1 to print ``rfpt-sweep: chunk I of N written`` on stderr after each chunk (tests)
 TRACE_ENV = "RFPT_SWEEP_TRACE_CHUNKS"
@@ -64,19 +65,23 @@ class SweepSummary:
     chunks_computed: int = 0
     chunks_total: int = 0
     already_complete: bool = False
+    shard: Optional[tuple] = None
+    refined_points: int = 0
 
     def text(self) -> str:
         grid = " x ".join(f"{a}[{n}]" for a, n in zip(self.axes, self.shape)) or "a single point"
+        share = f"shard {self.shard[0]}/{self.shard[1]} of " if self.shard else ""
         if self.already_complete:
-            return f"{self.path} is already complete ({self.points} points, {grid}); nothing to do."
+            return f"{self.path} is already complete ({share}{self.points} points, {grid}); nothing to do."
         rate = self.points / self.seconds if self.seconds > 0 else float("inf")
         counts = ", ".join(f"{k} {v}" for k, v in self.counts.items())
+        refined = (f" Refined {self.refined_points} points at the regime boundaries." if self.refined_points else "")
         resumed = (f" Resumed: computed the {self.chunks_computed} missing of {self.chunks_total} chunks."
                    if self.chunks_computed < self.chunks_total else "")
         return (
-            f"Swept {self.points} points ({grid}) x {self.steps} steps in {self.seconds:.2f} s "
+            f"Swept {share}{self.points} points ({grid}) x {self.steps} steps in {self.seconds:.2f} s "
             f"({rate:,.0f} points/s, {rate * self.steps:.3g} steps/s) on {self.devices} "
-            f"{jax.devices()[0].platform} device(s). Regimes: {counts}. Results: {self.path}{resumed}"
+            f"{local_devices()[0].platform} device(s). Regimes: {counts}. Results: {self.path}{refined}{resumed}"
         )
 
 
@@ -116,7 +121,7 @@ def check_existing(out: Path, config_hash: str, *, resume: bool, force: bool) ->
 
 def sweep_to_file(resolved: ResolvedConfig, out: Path, *, n_devices: Optional[int] = None,
                   progress: Optional[Callable[[int, int], Callable[[int], None]]] = None,
-                  resume: bool = False, force: bool = False) -> SweepSummary:
+                  resume: bool = False, force: bool = False, shard: Optional[tuple[int, int]] = None) -> SweepSummary:
     """Sweep the config's grid and write the result file chunk by chunk.
 
     ``resume``: continue an incomplete file written with the same config (only its missing
@@ -124,17 +129,32 @@ def sweep_to_file(resolved: ResolvedConfig, out: Path, *, n_devices: Optional[in
     file raises :class:`SweepRefused`. Warns with :class:`Float32RangeWarning` for float32 runs
     outside the safe range (:mod:`rfpt_jax.precision`). SIGINT/SIGTERM raise
     :class:`Interrupted` after closing the file cleanly (when called from the main thread).
+
+    ``shard = (i, n)``: compute only the ``i``-th of ``n`` contiguous blocks of chunks
+    (:func:`rfpt_jax.parts.shard_chunks`) into ``out``, a part file (HDF5 chunks allocated when
+    written; attribute ``shard``) that :func:`rfpt_jax.parts.merge_parts` stitches with the others.
+    Memory does not depend on the grid size: one chunk in flight, regimes counted per chunk.
     """
     out = Path(out)
     cfg = resolved.cfg
     dtype = np.dtype(cfg.run.dtype)
     from rfpt_jax.bifurcation import plan
 
-    sp = plan(resolved)  # independent points, or continuation along run.continuation
+    # independent points, or continuation along run.continuation: then every computed point is a
+    # whole line of ``per`` file points along that axis (stored last)
+    sp = plan(resolved)
     problem, grid, per = sp.problem, sp.grid, sp.per_point
-    n_devices = n_devices or len(jax.devices())
+    n_devices = n_devices or len(local_devices())
     status = check_existing(out, cfg.hash(), resume=resume, force=force)
-    summary = SweepSummary(path=out, points=grid.size * per, shape=tuple(len(v) for v in sp.file_axes.values()),
+    shard_text = f"{shard[0]}/{shard[1]}" if shard else ""
+    if status is not None and status.shard != shard_text:
+        raise SweepRefused(f"cannot resume {out}: it holds {_share(status.shard)}, not {_share(shard_text)}")
+    if shard and cfg.refine is not None:
+        raise SweepRefused("refine: not with --shard (refinement needs the whole coarse map); sweep without it")
+    if per > 1 and cfg.refine is not None:
+        raise SweepRefused("refine: not with run.continuation; sweep without one of them")
+    file_shape = tuple(len(v) for v in sp.file_axes.values())
+    summary = SweepSummary(path=out, points=grid.size * per, shard=shard, shape=file_shape,
                            axes=tuple(sp.file_axes), seconds=0.0,
                            steps=getattr(problem, "steps", cfg.run.steps), devices=n_devices)
     if status is not None and status.complete:
@@ -143,29 +163,37 @@ def sweep_to_file(resolved: ResolvedConfig, out: Path, *, n_devices: Optional[in
     for msg in float32_warnings(resolved):
         warnings.warn(msg, Float32RangeWarning, stacklevel=2)
     specs = field_specs(resolved.problem(), grid.base, dtype)
-    # with continuation (per > 1 file points per computed point) chunks count computed points;
-    # the file's chunk_size counts file points
+    # chunks count computed points; the file's chunk_size counts file points (chunk * per)
     if status is None:
         chunk, n_chunks = chunk_layout(grid.size, max(1, cfg.run.chunk // per))
-        todo = range(n_chunks)
+        share = shard_chunks(n_chunks, shard) if shard else range(n_chunks)
+        todo = list(share)
         out.parent.mkdir(parents=True, exist_ok=True)
-        rf = ResultFile(out, sp.file_axes, specs, n_chunks=n_chunks, chunk_size=chunk * per, attrs={
+        rf = ResultFile(out, sp.file_axes, specs, n_chunks=n_chunks, chunk_size=chunk * per, sparse=bool(shard), attrs={
             "config": cfg.to_yaml(),
             "config_hash": cfg.hash(),
             "rfpt_jax_version": package_version(),
             "jax_version": jax.__version__,
             "dtype": cfg.run.dtype,
-            "device_kind": jax.devices()[0].device_kind,
+            "device_kind": local_devices()[0].device_kind,
             "device_count": n_devices,
+            **({SHARD_ATTR: shard_text} if shard else {}),
         })
     else:  # the file's own layout: the same chunk boundaries whatever the device count now
         chunk, n_chunks = status.chunk_size // per, len(status.chunks_done)
         if chunk_layout(grid.size, chunk) != (chunk, n_chunks):
             raise SweepRefused(f"cannot resume {out}: its chunk layout does not match the grid")
-        todo = np.flatnonzero(status.chunks_done == 0).tolist()
+        share = shard_chunks(n_chunks, shard) if shard else range(n_chunks)
+        todo = [i for i in share if not status.chunks_done[i]]
         rf = ResultFile.reopen(out, specs)
     trace = os.environ.get(TRACE_ENV) == "1"
     stop = _Signals()
+    counts = np.zeros(len(REGIME_NAMES), np.int64)
+    summary.points = per * sum(min((i + 1) * chunk, grid.size) - i * chunk for i in share)
+
+    def count(regime):
+        counts[:] += np.bincount(regime[regime >= 0].astype(np.int64).ravel(), minlength=len(counts))[: len(counts)]
+
     t0 = time.perf_counter()
     try:
         with stop.installed():
@@ -176,12 +204,15 @@ def sweep_to_file(resolved: ResolvedConfig, out: Path, *, n_devices: Optional[in
                     res = {k: v.reshape(-1, *v.shape[2:]) for k, v in res.items()}
                 with stop.deferred():  # a chunk is written and marked completely, or not at all
                     rf.write(start * per, stop_ * per, res, i)
+                count(res["regime"])
                 if trace:
                     print(f"rfpt-sweep: chunk {i} of {n_chunks} written", file=sys.stderr, flush=True)
 
             run_chunks(problem, grid, chunk=chunk, dtype=dtype, n_devices=n_devices, on_chunk=on_chunk,
                        todo=todo, progress=tick)
-            if cfg.traces:  # closed loop: full time series of a few grid points (rfpt_jax.traces)
+            if cfg.refine is not None:  # regime boundaries at factor x the resolution (rfpt_jax.refine)
+                summary.refined_points = _refine(rf.f, problem, grid, cfg, dtype, n_devices, stop)
+            if cfg.traces and (shard is None or shard[0] == 0):  # closed loop: full time series of a few grid points (rfpt_jax.traces)
                 from rfpt_jax.traces import write_traces
 
                 with stop.deferred():
@@ -194,12 +225,37 @@ def sweep_to_file(resolved: ResolvedConfig, out: Path, *, n_devices: Optional[in
         rf.close()
         raise Interrupted(e.signum, out, done, n_chunks) from None
     finally:
-        regime = rf.f["regime"][()] if rf.f.id.valid else np.zeros(0, np.int8)
+        if rf.f.id.valid:  # chunks written by an earlier run, read one chunk at a time
+            for i in sorted(set(share) - set(todo)):
+                count(read_flat(rf.f["regime"], i * chunk * per, min((i + 1) * chunk, grid.size) * per, file_shape))
         rf.close()
-    counts = np.bincount(regime[regime >= 0].astype(np.int64).ravel(), minlength=len(REGIME_NAMES))
     summary.counts = {REGIME_NAMES[i]: int(c) for i, c in enumerate(counts[: len(REGIME_NAMES)])}
     summary.chunks_computed, summary.chunks_total = len(todo), n_chunks
     return summary
+
+
+def _refine(h5, problem, grid, cfg, dtype, n_devices, stop) -> int:
+    """Sweep the refined cells of the boundary points and write the ``refined`` group."""
+    from rfpt_jax.refine import refine_points, write_refined
+
+    log = cfg.log_axes()
+    points, F = refine_points(grid.axes, log, grid.base, h5["regime"][()], cfg.refine.factor)
+    specs = field_specs(problem, grid.base, dtype)
+    out = {k: np.empty((points.size, *s.trailing), s.dtype) for k, s in specs.items()}
+
+    def store(i, start, stop_, res):
+        for k, v in res.items():
+            out[k][start:stop_] = v
+
+    if points.size:
+        run_chunks(problem, points, chunk=cfg.run.chunk, dtype=dtype, n_devices=n_devices, on_chunk=store)
+    with stop.deferred():
+        write_refined(h5, points, F, out, cfg.refine.factor, grid.shape, log)
+    return points.size
+
+
+def _share(shard_text: str) -> str:
+    return f"shard {shard_text} of a sharded sweep (--shard {shard_text})" if shard_text else "a whole sweep (no --shard)"
 
 
 class _Signals:

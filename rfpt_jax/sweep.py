@@ -40,13 +40,64 @@ def configure_cpu_devices(n: Optional[int] = None) -> None:
         pass
 
 
+def local_devices() -> list:
+    """This process's devices (all devices unless ``jax.distributed`` runs several processes).
+
+    A sweep runs on every local device by default, on any backend (CPU devices from
+    :func:`configure_cpu_devices`, or every GPU of a CUDA machine); each process of a
+    multi-process job computes its own shard on its own devices (:mod:`rfpt_jax.parts`).
+    """
+    return jax.local_devices()
+
+
+def micro_batch(problem, platform: str) -> Optional[int]:
+    """Points per device per pass through the step loop (``None``: the whole local batch).
+
+    On CPU every fused operation of a loop body streams its arrays over the whole batch once per
+    step; a closed-loop body has dozens of them, so a batch larger than the caches makes every
+    step memory-bound. Rolling micro-batches of a few hundred points one after another
+    (``lax.map``) keeps them in cache (TORA 256 points: about 1.5x; the affine map 4096 points:
+    1.6-2x). Results do not change (points are independent). Accelerators want the whole batch.
+    """
+    return getattr(problem, "micro_batch", None) if platform == "cpu" else None
+
+
+def batch_layout(problem, chunk: int, n_devices: int) -> tuple[int, Optional[int]]:
+    """Padded batch size and micro-batch size for a chunk of ``chunk`` points.
+
+    The batch is a multiple of ``n_devices`` (and of the micro-batch): each device gets
+    ``k`` micro-batches of equal size at most :func:`micro_batch`, so less than ``k`` points per
+    device are padding.
+    """
+    per_device = -(-chunk // n_devices)
+    micro = micro_batch(problem, local_devices()[0].platform)
+    if not micro or per_device <= micro:
+        return per_device * n_devices, None
+    k = -(-per_device // micro)
+    micro = -(-per_device // k)
+    return n_devices * k * micro, micro
+
+
 @functools.lru_cache(maxsize=32)
-def compiled_point_fn(problem, n_devices: int) -> Callable:
-    """``jit(vmap(problem.point))`` with inputs and outputs sharded over the first devices."""
-    devices = np.array(jax.devices()[:n_devices])
+def compiled_point_fn(problem, n_devices: int, micro: Optional[int] = None) -> Callable:
+    """``jit(vmap(problem.point))`` with inputs and outputs sharded over the first local devices."""
+    devices = np.array(local_devices()[:n_devices])
     mesh = Mesh(devices, ("batch",))
     sharding = NamedSharding(mesh, PartitionSpec("batch"))
-    fn = jax.jit(jax.vmap(problem.point), in_shardings=(sharding,), out_shardings=sharding)
+    point = jax.vmap(problem.point)
+    if micro:
+        def split(x):  # (batch, ...) -> (devices, micro-batches, micro, ...); the device axis is sharded
+            return x.reshape(n_devices, -1, micro, *x.shape[1:])
+
+        def merge(x):
+            return x.reshape(-1, *x.shape[3:])
+
+        def batched(params):
+            out = jax.vmap(lambda p: jax.lax.map(point, p))(jax.tree_util.tree_map(split, params))
+            return jax.tree_util.tree_map(merge, out)
+    else:
+        batched = point
+    fn = jax.jit(batched, in_shardings=(sharding,), out_shardings=sharding)
     return fn, sharding
 
 
@@ -109,8 +160,8 @@ def run_chunks(problem, grid: Grid, *, chunk: int, dtype, n_devices: int,
     Returns the (possibly adjusted) chunk size.
     """
     chunk, n_chunks = chunk_layout(grid.size, chunk)
-    batch = int(math.ceil(chunk / n_devices) * n_devices)  # padded so the batch shards evenly
-    fn, sharding = compiled_point_fn(problem, n_devices)
+    batch, micro = batch_layout(problem, chunk, n_devices)  # padded so it shards (and micro-batches) evenly
+    fn, sharding = compiled_point_fn(problem, n_devices, micro)
     todo = list(range(n_chunks)) if todo is None else list(todo)
 
     def launch(i):
@@ -140,7 +191,7 @@ def _deliver(pending, chunk, size, on_chunk, progress):
 def sweep_to_arrays(problem, grid: Grid, *, chunk: int = 65536, dtype=np.float64,
                     n_devices: Optional[int] = None) -> dict[str, np.ndarray]:
     """Run a sweep in memory and return grid-shaped arrays (for notebooks and tests)."""
-    n_devices = n_devices or len(jax.devices())
+    n_devices = n_devices or len(local_devices())
     specs = field_specs(problem, grid.base, dtype)
     out = {k: np.empty((grid.size, *s.trailing), s.dtype) for k, s in specs.items()}
 

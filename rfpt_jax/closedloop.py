@@ -105,17 +105,23 @@ class Acc(NamedTuple):
     A_max: jax.Array
 
 
-def euler(f, x, h, n):
-    """``n`` explicit Euler steps of size ``h``; returns the end state and ``f(x)`` at the start."""
+def _identity(x):
+    return x
+
+
+def euler(f, x, h, n, project=_identity):
+    """``n`` explicit Euler steps of size ``h`` (each followed by ``project``, e.g. a plant's
+    non-negativity); returns the end state and ``f(x)`` at the start."""
     k0 = f(x)
-    x = x + h * k0
+    x = project(x + h * k0)
     for _ in range(n - 1):
-        x = x + h * f(x)
+        x = project(x + h * f(x))
     return x, k0
 
 
-def rk4(f, x, h, n):
-    """``n`` classical Runge-Kutta steps of size ``h``; returns the end state and ``f(x)`` at the start."""
+def rk4(f, x, h, n, project=_identity):
+    """``n`` classical Runge-Kutta steps of size ``h`` (each followed by ``project``); returns the
+    end state and ``f(x)`` at the start."""
     k0 = None
     for i in range(n):
         k1 = f(x)
@@ -123,7 +129,7 @@ def rk4(f, x, h, n):
         k2 = f(x + 0.5 * h * k1)
         k3 = f(x + 0.5 * h * k2)
         k4 = f(x + h * k3)
-        x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        x = project(x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4))
     return x, k0
 
 
@@ -157,6 +163,8 @@ class ClosedLoop:
     chatter_lo: float = 0.01
     chatter_hi: float = 0.25
     spurious_ratio: float = 2.0
+    vote_grid: tuple = ()  # relative A_c grid of the voting rule (tuning.A_grid / its geometric centre)
+    seed: int = 0  # run.seed: observation-noise stream of plants with observe_noise
 
     @property
     def steps(self) -> int:
@@ -176,17 +184,20 @@ class ClosedLoop:
         z = lambda n: jnp.zeros(n, dtype)  # noqa: E731
         obs_dim = pl.n_u if tuning.OBSERVED[self.tuning] == "control" else self._n_d()
         return LoopState(pl.initial_state(p, dtype), z(pl.n_out), z(self._n_d()), z(self._n_d()), z(pl.n_u),
-                         z(pl.n_u), tuning.init(p, obs_dim, dtype))
+                         z(pl.n_u), tuning.init(p, obs_dim, dtype, len(self.vote_grid), self._n_d()))
 
     def _rfpt(self, p, A_c) -> RFPTParams:
         return RFPTParams(p["K_c"], p["B_c"], A_c, p["K_s"], p["eps"])
 
     def desired(self, x, e_int, t, p):
-        """Nominal derivatives ``(n_out, rho + 1)`` and the desired response ``r_Des`` at ``(x, t)``."""
+        """True outputs, nominal derivatives ``(n_out, rho + 1)`` and the desired response ``r_Des``
+        at ``(x, t)``. The errors use the *measured* outputs: ``plant.measured(x, p)`` where a plant
+        defines it (e.g. an observer's estimate), else the true ``outputs``."""
         pl = self.plant
         Y = pl.outputs(x, p)
+        Ym = pl.measured(x, p) if hasattr(pl, "measured") else Y
         YN = self.nominal.derivatives(t, pl.order)
-        errors = jnp.concatenate([e_int[:, None], YN[:, : pl.order] - Y], axis=1)
+        errors = jnp.concatenate([e_int[:, None], YN[:, : pl.order] - Ym], axis=1)
         return Y, YN, desired_response(errors, YN[:, pl.order], p["Lam"], self.order)
 
     def cycle(self, s: LoopState, n, p, adaptive: bool):
@@ -196,20 +207,31 @@ class ClosedLoop:
         Y, YN, r_des = self.desired(s.x, s.e_int, t, p)
         target = pl.control(s.x, r_des, p) if self.space == "force" else r_des
         on = jnp.asarray(adaptive) & (t >= p["adapt_on"])
+        tune0 = s.tune
         if adaptive:
-            G = get_map(self.variant)
-            r = jnp.where(on, G(s.r_prev, s.f_prev, target, self._rfpt(p, s.tune.A_c), get_sigmoid(self.sigmoid)),
-                          target)
+            G, sig = get_map(self.variant), get_sigmoid(self.sigmoid)
+            if self.vote_grid:  # voting rule: weighted proposals of the A_c grid (tuning.vote)
+                A_i = p["A_c"] * jnp.asarray(self.vote_grid, s.x.dtype)
+                props = G(s.r_prev, s.f_prev, target, self._rfpt(p, A_i[:, None]), sig)
+                r_ad, vote, gamma = tuning.vote(s.tune.vote, props, s.r_prev, s.f_prev, target, p)
+                tune0 = s.tune._replace(A_c=jnp.dot(vote.w, A_i), F_hat=gamma, vote=vote)
+            else:
+                r_ad = G(s.r_prev, s.f_prev, target, self._rfpt(p, s.tune.A_c), sig)
+            r = jnp.where(on, r_ad, target)
         else:
             r = target
         u = r if self.space == "force" else pl.control(s.x, r, p)
         # barriers: compute these once per cycle instead of inside every fused consumer (XLA CPU)
         r, u = jax.lax.optimization_barrier((r, u))
         x_new, f = jax.lax.optimization_barrier(self.advance(s.x, u, p))
+        if hasattr(pl, "observe_noise"):  # noisy observation of the response, keyed (seed, point, cycle)
+            idx = jnp.asarray(p.get("_index", 0)).astype(jnp.uint32)
+            key = jax.random.fold_in(jax.random.fold_in(jax.random.key(self.seed), idx), n)
+            f = pl.observe_noise(f, s.x, key, p)
         f_d = pl.control(s.x, f, p) if self.space == "force" else f
         z = u if tuning.OBSERVED[self.tuning] == "control" else r
         if adaptive:
-            tune, F_tune = tuning.update(self.tuning, s.tune, z, p, self.dt, on)
+            tune, F_tune = tuning.update(self.tuning, tune0, z, p, self.dt, on)
         else:
             tune, F_tune = s.tune, jnp.zeros((), r.dtype)
         F_u, du = tuning.observe(u, s.u_prev, s.du_prev)
@@ -220,13 +242,16 @@ class ClosedLoop:
         new = LoopState(x_new, e_int, r, f_d, u, du, tune)
         obs = dict(t=t, y=Y[:, 0], y_nominal=YN[:, 0], r_des=r_des, r=r, f=f, u=u, target=target, F_u=F_u,
                    du=du, du_prev=s.du_prev, F=F_tune, A_c=s.tune.A_c, F_hat=tune.F_hat, on=on)
+        if self.vote_grid:
+            obs["weights"] = tune.vote.w
         return new, obs
 
     def advance(self, x, u, p):
         """Integrate the exact plant over one cycle with ``u`` held; returns ``(x_next, f)``."""
         pl = self.plant
         h = self.dt / self.substeps
-        x_new, xdot0 = INTEGRATORS[self.integrator](lambda x_: pl.dynamics(x_, u, p), x, h, self.substeps)
+        project = (lambda x_: pl.project(x_, p)) if hasattr(pl, "project") else _identity
+        x_new, xdot0 = INTEGRATORS[self.integrator](lambda x_: pl.dynamics(x_, u, p), x, h, self.substeps, project)
         if self.observe == "start":
             f = pl.response(x, xdot0, p)
         else:
@@ -405,6 +430,8 @@ class ClosedLoop:
                 u_recalculated=pl.control(x, obs["f"], p), A_c=obs["A_c"], F_hat=obs["F_hat"], F=obs["F"],
                 frozen=frozen,
             )
+            if "weights" in obs:
+                out["weights"] = obs["weights"]
             return (s_new, frozen), out
 
         ns = jnp.arange(self.cycles, dtype=jnp.int32)

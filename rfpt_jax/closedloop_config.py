@@ -112,6 +112,23 @@ class TuningConfig(BaseModel):
     beta_B: float = Field(TUNING_DEFAULTS["beta_B"], ge=0, lt=1)
     A_c_max_ratio: float = Field(TUNING_DEFAULTS["A_c_max_ratio"], gt=0)
     A_c_min_ratio: float = Field(TUNING_DEFAULTS["A_c_min_ratio"], ge=0)
+    beta_v: float = Field(TUNING_DEFAULTS["beta_v"], ge=0, lt=1, description="voting: score forgetting factor")
+    A_grid: Optional[list[float]] = Field(None, min_length=1, description="voting: the A_c grid (absolute values)")
+
+    @model_validator(mode="after")
+    def _voting(self):
+        if self.rule == "voting" and not self.A_grid:
+            raise ValueError("tuning.rule voting needs tuning.A_grid (a list of positive A_c values)")
+        if self.A_grid is not None and not all(a > 0 and math.isfinite(a) for a in self.A_grid):
+            raise ValueError("tuning.A_grid values must be positive and finite")
+        return self
+
+    def vote_grid(self) -> tuple[float, ...]:
+        """``A_grid`` relative to its geometric centre (the controller's ``A_c`` multiplies it)."""
+        if self.rule != "voting":
+            return ()
+        a = np.asarray(self.A_grid, float)
+        return tuple(float(v) for v in a / np.exp(np.mean(np.log(a))))
 
     def params(self) -> dict[str, float]:
         return {k: float(getattr(self, k)) for k in TUNING_PARAMS}
@@ -165,7 +182,7 @@ def build_problem(cfg, plant) -> ClosedLoop:
         cycles=sim.cycles(), transient=min(int(round(sim.transient / sim.dt)), sim.cycles() - 1),
         substeps=sim.substeps, integrator=sim.integrator, space=sim.space, observe=sim.observe, bound=sim.bound,
         lyap_tol=cfg.classify.lyap_tol, chatter_lo=sim.chatter_lo, chatter_hi=sim.chatter_hi,
-        spurious_ratio=sim.spurious_ratio,
+        spurious_ratio=sim.spurious_ratio, vote_grid=tun.vote_grid(), seed=cfg.run.seed,
     )
 
 

@@ -10,9 +10,12 @@ from __future__ import annotations
 
 from types import ModuleType
 
-from rfpt_jax.plants import affine, tora, vanderpol
+from rfpt_jax.plants import affine, springs2dof, tora, vanderpol
 
-PLANTS: dict[str, ModuleType] = {"affine": affine, "tora": tora, "vanderpol": vanderpol}
+PLANTS: dict[str, ModuleType] = {
+    "affine": affine, "tora": tora, "vanderpol": vanderpol,
+    "springs2dof": springs2dof,
+}
 
 
 def get_plant_module(name: str) -> ModuleType:

@@ -131,7 +131,8 @@ def update(rule: str, s: TuneState, z, p, dt: float, on) -> tuple[TuneState, jnp
     A_ini = p["A_c"]
     lo, hi = p["A_c_min_ratio"] * A_ini, p["A_c_max_ratio"] * A_ini
     if rule == "fixed":
-        return TuneState(A_ini + 0.0 * s.A_c, s.F_hat, z, dz, s.vote), F
+        # 0 * F_hat: carried unchanged it would be a neutral direction of the Lyapunov spectrum
+        return TuneState(A_ini + 0.0 * s.A_c, 0.0 * s.F_hat, z, dz, s.vote), F
     if rule == "voting":  # A_c and F_hat were set by the vote (closedloop.cycle)
         return TuneState(s.A_c, s.F_hat, z, dz, s.vote), F
     if rule == "precursor":

@@ -10,11 +10,11 @@ from __future__ import annotations
 
 from types import ModuleType
 
-from rfpt_jax.plants import affine, springs2dof, tora, vanderpol
+from rfpt_jax.plants import affine, cartbeam3dof, springs2dof, tora, vanderpol
 
 PLANTS: dict[str, ModuleType] = {
     "affine": affine, "tora": tora, "vanderpol": vanderpol,
-    "springs2dof": springs2dof,
+    "springs2dof": springs2dof, "cartbeam3dof": cartbeam3dof,
 }
 
 

@@ -1,0 +1,75 @@
+"""Shared checks of the issue-6 plant tests: a perfect inverse model gives the prescribed error
+dynamics, and small trace statistics."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from math import comb
+
+import jax
+import numpy as np
+from scipy.linalg import expm
+
+
+def prescribed_error(n: int, Lam: float, e0: np.ndarray, de0: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Solution ``e(t)`` of ``(Lam + d/dt)^n e^(rho - n) = 0`` for ``rho = 2`` with ``e(0) = e0``,
+    ``e'(0) = de0`` and (PID, ``n = 3``) ``Int e (0) = 0``: the companion system of the error."""
+    coef = [comb(n, j) * Lam ** (n - j) for j in range(n)]  # z^(n) = -sum coef_j z^(j)
+    A = np.zeros((n, n))
+    A[:-1, 1:] = np.eye(n - 1)
+    A[-1, :] = -np.asarray(coef)
+    out = []
+    for a, b in zip(np.atleast_1d(e0), np.atleast_1d(de0)):
+        z0 = np.array([0.0, a, b]) if n == 3 else np.array([a, b])
+        col = 1 if n == 3 else 0
+        out.append([(expm(A * tt) @ z0)[col] for tt in t])
+    return np.asarray(out).T
+
+
+def check_perfect_model(problem, params, e0, de0, t_end=1.5, rel=0.03):
+    """Simulate ``problem`` (whose plant's inverse model is exact) non-adaptively and adaptively;
+    the realized response equals the required one and the tracking error follows the prescribed
+    linear dynamics to O(dt) (explicit Euler). Returns the largest relative deviation."""
+    cycles = int(round(t_end / problem.dt))
+    cl = replace(problem, cycles=cycles, transient=0)
+    t = np.arange(cycles) * cl.dt
+    worst = 0.0
+    for adaptive in (False, True):
+        tr = {k: np.asarray(v) for k, v in jax.jit(lambda q: cl.trace(q, adaptive))(params).items()}
+        e = tr["y_nominal"] - tr["y"]
+        np.testing.assert_allclose(tr["f"][1:], tr["r"][1:], rtol=1e-7, atol=1e-7 * np.max(np.abs(tr["r"])))
+        ref = prescribed_error(cl.order, float(params["Lam"]), e0, de0, t)
+        dev = np.max(np.abs(e - ref)) / np.max(np.abs(ref))
+        worst = max(worst, dev)
+        assert dev < rel, (adaptive, dev)
+    return worst
+
+
+def jump_rms(series: np.ndarray) -> np.ndarray:
+    """RMS of the second difference ``s_n - 2 s_{n-1} + s_{n-2}`` of each column: the size of the
+    cycle-to-cycle chattering, without the smooth part of the signal."""
+    return np.sqrt(np.mean(np.diff(series, 2, axis=0) ** 2, axis=0))
+
+
+class Perfect:
+    """Wrap a plant whose response is affine in the input: the controller's model becomes exact,
+    ``control(x, r) = J^-1 (r - f(x, 0))`` with ``f(x, u) = response(x, dynamics(x, u))``."""
+
+    def __init__(self, plant):
+        object.__setattr__(self, "base", plant)
+
+    def __getattr__(self, name):
+        return getattr(object.__getattribute__(self, "base"), name)
+
+    def __hash__(self):
+        return hash(("perfect", self.base))
+
+    def __eq__(self, other):
+        return isinstance(other, Perfect) and other.base == self.base
+
+    def control(self, x, r, p):
+        pl = self.base
+        f = lambda u: pl.response(x, pl.dynamics(x, u, p), p)  # noqa: E731
+        u0 = jax.numpy.zeros(pl.n_u, x.dtype)
+        J = jax.jacfwd(f)(u0)
+        return jax.numpy.linalg.solve(J, r - f(u0))

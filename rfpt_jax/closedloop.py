@@ -22,6 +22,20 @@ parameter set, for the ``traces/`` group of the result file and for notebooks).
 6. update the tuning rule (:mod:`rfpt_jax.tuning`) and the error integral
    ``Int e += dt (y_N - y)`` (old values).
 
+**Optional plant hooks** (generic; a plant defines them only where needed):
+``measured(x, p)``: the outputs the controller sees (e.g. an observer's estimate; the errors of
+the kinematic block use them, the tracking diagnostics the true ``outputs``);
+``observe_noise(f, x, key, p)``: the observed response (noise keyed by
+``fold_in(fold_in(key(run.seed), _index), cycle)``, so independent of chunking);
+``project(x, p)``: applied after every integrator substep (e.g. non-negative concentrations);
+``hold(x, u, p)``: stores the held input in the plant state at the start of a cycle (a plant
+whose output derivatives depend on the input, e.g. dilution by inflows). Input limits (e.g.
+non-negative inflows) belong to the plant's ``control``.
+
+**Voting** (``tuning.rule: voting``): the deformation is the weighted vote of the proposals of
+an ``A_c`` grid (:func:`rfpt_jax.tuning.vote`); ``A_c`` is then the weighted mean of the grid
+(also used for ``deformation_slope``) and the traces add ``weights``.
+
 **Deformation space** (``space``; the thesis does not say, catalog 1.7/U15): ``response`` deforms
 the desired response (``r`` is an acceleration, ``f`` the realized one); ``force`` deforms the
 control itself: ``r_Des -> Q_Des = control(x, r_Des)``, ``f -> Q_Rec = control(x, f)`` (the
@@ -250,6 +264,7 @@ class ClosedLoop:
         """Integrate the exact plant over one cycle with ``u`` held; returns ``(x_next, f)``."""
         pl = self.plant
         h = self.dt / self.substeps
+        x = pl.hold(x, u, p) if hasattr(pl, "hold") else x  # zero-order-hold memory in the plant state
         project = (lambda x_: pl.project(x_, p)) if hasattr(pl, "project") else _identity
         x_new, xdot0 = INTEGRATORS[self.integrator](lambda x_: pl.dynamics(x_, u, p), x, h, self.substeps, project)
         if self.observe == "start":
@@ -267,7 +282,8 @@ class ClosedLoop:
 
         def g(r):
             u = r if self.space == "force" else pl.control(x, r, p)
-            f = pl.response(x, pl.dynamics(x, u, p), p)
+            xh = pl.hold(x, u, p) if hasattr(pl, "hold") else x
+            f = pl.response(xh, pl.dynamics(xh, u, p), p)
             f_d = pl.control(x, f, p) if self.space == "force" else f
             return G(r, f_d, target, self._rfpt(p, A_c), sig)
 

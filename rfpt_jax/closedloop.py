@@ -83,7 +83,7 @@ import numpy as np
 
 from rfpt_jax import tuning
 from rfpt_jax.classify import Regime
-from rfpt_jax.kinematics import Nominal, desired_response
+from rfpt_jax.kinematics import Nominal, desired_response, fractional_coefficients
 from rfpt_jax.maps import RFPTParams, get_map
 from rfpt_jax.sigmoids import get_sigmoid
 
@@ -101,6 +101,7 @@ class LoopState(NamedTuple):
     u_prev: jax.Array  # last exerted control (n_u,) (chatter observer)
     du_prev: jax.Array  # its last difference (n_u,)
     tune: tuning.TuneState
+    e_hist: Any = ()  # past measured errors (n_out, terms - 1) of the fractional D term, else ()
 
 
 class Acc(NamedTuple):
@@ -128,6 +129,8 @@ def euler(f, x, h, n, project=_identity):
     non-negativity); returns the end state and ``f(x)`` at the start."""
     k0 = f(x)
     x = project(x + h * k0)
+    if n > 4:  # many substeps (chemical plants: 10-80 per cycle): a loop, not an unrolled graph
+        return jax.lax.fori_loop(0, n - 1, lambda i, y: project(y + h * f(y)), x), k0
     for _ in range(n - 1):
         x = project(x + h * f(x))
     return x, k0
@@ -177,6 +180,9 @@ class ClosedLoop:
     chatter_lo: float = 0.01
     chatter_hi: float = 0.25
     spurious_ratio: float = 2.0
+    feedforward: bool = True
+    frac_alpha: float = 0.8  # order of the fractional D term (kinematics.form: fractional)
+    frac_terms: int = 0  # its number of terms; 0: the integer-order prescription  # kinematics.feedforward: include y^(rho)_N in r_Des
     vote_grid: tuple = ()  # relative A_c grid of the voting rule (tuning.A_grid / its geometric centre)
     seed: int = 0  # run.seed: observation-noise stream of plants with observe_noise
 
@@ -198,12 +204,13 @@ class ClosedLoop:
         z = lambda n: jnp.zeros(n, dtype)  # noqa: E731
         obs_dim = pl.n_u if tuning.OBSERVED[self.tuning] == "control" else self._n_d()
         return LoopState(pl.initial_state(p, dtype), z(pl.n_out), z(self._n_d()), z(self._n_d()), z(pl.n_u),
-                         z(pl.n_u), tuning.init(p, obs_dim, dtype, len(self.vote_grid), self._n_d()))
+                         z(pl.n_u), tuning.init(p, obs_dim, dtype, len(self.vote_grid), self._n_d()),
+                         jnp.zeros((pl.n_out, self.frac_terms - 1), dtype) if self.frac_terms else ())
 
     def _rfpt(self, p, A_c) -> RFPTParams:
         return RFPTParams(p["K_c"], p["B_c"], A_c, p["K_s"], p["eps"])
 
-    def desired(self, x, e_int, t, p):
+    def desired(self, x, e_int, t, p, e_hist=()):
         """True outputs, nominal derivatives ``(n_out, rho + 1)`` and the desired response ``r_Des``
         at ``(x, t)``. The errors use the *measured* outputs: ``plant.measured(x, p)`` where a plant
         defines it (e.g. an observer's estimate), else the true ``outputs``."""
@@ -212,13 +219,20 @@ class ClosedLoop:
         Ym = pl.measured(x, p) if hasattr(pl, "measured") else Y
         YN = self.nominal.derivatives(t, pl.order)
         errors = jnp.concatenate([e_int[:, None], YN[:, : pl.order] - Ym], axis=1)
-        return Y, YN, desired_response(errors, YN[:, pl.order], p["Lam"], self.order)
+        top = YN[:, pl.order] if self.feedforward else jnp.zeros_like(YN[:, pl.order])
+        if self.frac_terms:  # (3.26): 3 Lam^(2-alpha) D^alpha e in place of 3 Lam e'
+            c = jnp.asarray(fractional_coefficients(self.frac_alpha, self.frac_terms), x.dtype)
+            e = errors[:, 1]
+            D = (c[0] * e + e_hist @ c[1:]) / self.dt**self.frac_alpha
+            Lam = p["Lam"]
+            return Y, YN, top + Lam**3 * e_int + 3 * Lam**2 * e + 3 * Lam ** (2 - self.frac_alpha) * D
+        return Y, YN, desired_response(errors, top, p["Lam"], self.order)
 
     def cycle(self, s: LoopState, n, p, adaptive: bool):
         """One control cycle ``n``; returns the next state and this cycle's observables (a dict)."""
         pl = self.plant
         t = n.astype(s.x.dtype) * self.dt
-        Y, YN, r_des = self.desired(s.x, s.e_int, t, p)
+        Y, YN, r_des = self.desired(s.x, s.e_int, t, p, s.e_hist)
         target = pl.control(s.x, r_des, p) if self.space == "force" else r_des
         on = jnp.asarray(adaptive) & (t >= p["adapt_on"])
         tune0 = s.tune
@@ -253,7 +267,11 @@ class ClosedLoop:
             e_int = s.e_int + self.dt * (YN[:, 0] - Y[:, 0])
         else:
             e_int = jnp.zeros_like(s.e_int)
-        new = LoopState(x_new, e_int, r, f_d, u, du, tune)
+        e_hist = s.e_hist
+        if self.frac_terms:
+            Ym = pl.measured(s.x, p) if hasattr(pl, "measured") else pl.outputs(s.x, p)
+            e_hist = jnp.concatenate([(YN[:, 0] - Ym[:, 0])[:, None], s.e_hist[:, :-1]], axis=1)
+        new = LoopState(x_new, e_int, r, f_d, u, du, tune, e_hist)
         obs = dict(t=t, y=Y[:, 0], y_nominal=YN[:, 0], r_des=r_des, r=r, f=f, u=u, target=target, F_u=F_u,
                    du=du, du_prev=s.du_prev, F=F_tune, A_c=s.tune.A_c, F_hat=tune.F_hat, on=on)
         if self.vote_grid:

@@ -95,6 +95,9 @@ class KinematicsConfig(BaseModel):
     model_config = _strict()
     form: Literal[FORMS] = "pid"  # type: ignore[valid-type]
     order: Optional[int] = Field(None, ge=1)
+    alpha: float = Field(0.8, gt=0, lt=2, description="fractional form: order of the D term (3.26)")
+    terms: int = Field(6, ge=2, le=64, description="fractional form: terms of the truncated series")
+    feedforward: bool = Field(True, description="include the nominal y^(rho)_N in the desired response")
     nominal: list[NominalConfig]
 
 
@@ -182,7 +185,8 @@ def build_problem(cfg, plant) -> ClosedLoop:
         cycles=sim.cycles(), transient=min(int(round(sim.transient / sim.dt)), sim.cycles() - 1),
         substeps=sim.substeps, integrator=sim.integrator, space=sim.space, observe=sim.observe, bound=sim.bound,
         lyap_tol=cfg.classify.lyap_tol, chatter_lo=sim.chatter_lo, chatter_hi=sim.chatter_hi,
-        spurious_ratio=sim.spurious_ratio, vote_grid=tun.vote_grid(), seed=cfg.run.seed,
+        spurious_ratio=sim.spurious_ratio, feedforward=kin.feedforward,
+        frac_alpha=kin.alpha, frac_terms=kin.terms if kin.form == "fractional" else 0, vote_grid=tun.vote_grid(), seed=cfg.run.seed,
     )
 
 

@@ -20,6 +20,13 @@ held constant outside them), optionally multiplied by the smooth start
 This is our reading of "a nominal trajectory converging from zero to a third order spline
 function of time" (thesis 4.1.1.2, L794; the knots are not given: catalog U15).
 All derivatives are analytic (no nested autodiff, no repeated transcendental functions).
+
+**Fractional-order D term** (3.26; catalog 3, P7, C4; ``kinematics.form: fractional``, ``rho = 2``):
+the PID prescription with ``3 Lam e'`` replaced by ``3 Lam^(2 - alpha) D^alpha e``, the
+Grünwald-Letnikov sum ``D^alpha e_n ~ dt^-alpha sum_{j<J} c_j e_{n-j}`` over the errors of the last
+``J`` control cycles (``e_{n-j} = 0`` before ``t = 0``), ``c_j = (-1)^j binom(alpha, j)``: the
+truncated series of ``(1 - z^-1)^alpha`` (thesis: ``alpha = 0.8``, ``J = 6``:
+1, -0.8, -0.08, -0.032, -0.0176, -0.011264). ``alpha = 1``, ``J = 2`` is the backward difference.
 """
 
 from __future__ import annotations
@@ -31,7 +38,15 @@ from typing import Optional
 import jax.numpy as jnp
 import numpy as np
 
-FORMS = ("pid", "pd", "p")
+FORMS = ("pid", "pd", "p", "fractional")
+
+
+def fractional_coefficients(alpha: float, terms: int) -> list[float]:
+    """``c_j = (-1)^j binom(alpha, j)``, ``j < terms``: ``c_0 = 1``, ``c_j = c_{j-1} (j - 1 - alpha) / j``."""
+    c = [1.0]
+    for j in range(1, terms):
+        c.append(c[-1] * (j - 1 - alpha) / j)
+    return c
 
 
 def prescription_order(form: str, rho: int, order: Optional[int] = None) -> int:
@@ -40,7 +55,9 @@ def prescription_order(form: str, rho: int, order: Optional[int] = None) -> int:
         if not 1 <= order <= rho + 1:
             raise ValueError(f"kinematics.order must be in 1..{rho + 1} for a response of derivative order {rho}")
         return int(order)
-    return {"pid": rho + 1, "pd": rho, "p": 1}[form]
+    if form == "fractional" and rho != 2:
+        raise ValueError("the fractional form (3.26) is defined for responses of derivative order 2")
+    return {"pid": rho + 1, "pd": rho, "p": 1, "fractional": rho + 1}[form]
 
 
 def binomial_gains(n: int, Lam):

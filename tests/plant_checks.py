@@ -26,10 +26,17 @@ def prescribed_error(n: int, Lam: float, e0: np.ndarray, de0: np.ndarray, t: np.
     return np.asarray(out).T
 
 
-def check_perfect_model(problem, params, e0, de0, t_end=1.5, rel=0.03):
+def check_perfect_model(problem, params, t_end=1.5, rel=0.03):
     """Simulate ``problem`` (whose plant's inverse model is exact) non-adaptively and adaptively;
     the realized response equals the required one and the tracking error follows the prescribed
-    linear dynamics to O(dt) (explicit Euler). Returns the largest relative deviation."""
+    linear dynamics to O(dt) (explicit Euler) from the initial error. Returns the largest
+    relative deviation."""
+    pl = problem.plant
+    p = {k: np.float64(v) for k, v in params.items()}
+    x0 = pl.initial_state(p, np.float64)
+    Y0 = np.asarray(pl.measured(x0, p) if hasattr(pl, "measured") else pl.outputs(x0, p))
+    YN = np.asarray(problem.nominal.derivatives(np.float64(0.0), pl.order))
+    e0, de0 = YN[:, 0] - Y0[:, 0], YN[:, 1] - Y0[:, 1]
     cycles = int(round(t_end / problem.dt))
     cl = replace(problem, cycles=cycles, transient=0)
     t = np.arange(cycles) * cl.dt
@@ -43,6 +50,20 @@ def check_perfect_model(problem, params, e0, de0, t_end=1.5, rel=0.03):
         worst = max(worst, dev)
         assert dev < rel, (adaptive, dev)
     return worst
+
+
+_POINTS: dict = {}
+
+
+def points(res, overrides: list[dict]) -> dict[str, np.ndarray]:
+    """Diagnostics of several parameter sets (base values updated by each dict), one compiled
+    ``vmap`` per problem structure."""
+    prob = res.problem()
+    if prob not in _POINTS:
+        _POINTS[prob] = jax.jit(jax.vmap(prob.point))
+    keys = set(res.base) | {k for o in overrides for k in o}
+    P = {k: np.asarray([o.get(k, res.base.get(k, 0)) for o in overrides], np.float64) for k in keys}
+    return {k: np.asarray(v) for k, v in _POINTS[prob](P).items()}
 
 
 def jump_rms(series: np.ndarray) -> np.ndarray:

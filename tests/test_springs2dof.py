@@ -8,8 +8,8 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from tests.cl_helpers import point, resolved, trace
-from tests.plant_checks import Perfect, check_perfect_model, jump_rms
+from tests.cl_helpers import resolved, trace
+from tests.plant_checks import Perfect, check_perfect_model, jump_rms, points
 
 SHORT = ("simulation.duration=3.0", "simulation.transient=1.0", "grid={}", "traces=[]")
 
@@ -27,9 +27,7 @@ def test_response_jacobian_is_diag_2_4_3_c6():
 def test_perfect_model_gives_pid_error_dynamics():
     res = resolved("configs/springs2dof.yaml", *SHORT, "plant.q0=[1.9,4.0]", "tuning.rule=fixed")
     prob = replace(res.problem(), plant=Perfect(res.plant), vote_grid=())
-    p = dict(res.base, A_c=1e-6)  # A_c K_c df/dr = 1: deadbeat deformation
-    YN = np.asarray(prob.nominal.derivatives(jnp.asarray(0.0), 2))
-    check_perfect_model(prob, p, YN[:, 0] - np.array([1.9, 4.0]), YN[:, 1])
+    check_perfect_model(prob, dict(res.base, A_c=1e-6), t_end=1.0)  # A_c K_c df/dr = 1: deadbeat deformation
 
 
 @pytest.fixture(scope="module")
@@ -42,7 +40,7 @@ def runs():
 
 def test_nonconvergent_regime_is_chaotic_but_tracks(runs):
     u, _ = runs
-    out = point(u)
+    out = {k: v[0] for k, v in points(u, [{}]).items()}
     # thesis 3.1.1: chaotic control signal (positive exponent), acceptable tracking
     assert int(out["regime"]) == 3 and float(out["lyapunov"]) > 5.0, out["lyapunov"]  # measured ~22/s (10 s)
     assert np.all(out["tracking_rms"] < 5e-3), out["tracking_rms"]  # measured 0.8 / 2.2 mm (nominal +-0.4 m)
@@ -59,7 +57,8 @@ def test_bounded_map_curbs_chaos_on_shifted_grid(runs):
     the grid shifted to A_c = 1e-5 the unbounded loop diverges, K_s = 15 keeps it bounded and
     non-chaotic (negative exponent)."""
     u, b = runs
-    o_u, o_b = point(u, A_c=1e-5), point(b, A_c=1e-5)
+    o_u = {k: v[0] for k, v in points(u, [dict(A_c=1e-5)]).items()}
+    o_b = {k: v[0] for k, v in points(b, [dict(A_c=1e-5)]).items()}
     assert int(o_u["regime"]) == 4
     assert int(o_b["regime"]) in (1, 2) and float(o_b["lyapunov"]) < 0, o_b["lyapunov"]
     assert np.all(o_b["tracking_rms"] < 5e-3)

@@ -10,12 +10,14 @@ from __future__ import annotations
 
 from types import ModuleType
 
-from rfpt_jax.plants import affine, brusselator, brusselator_cstr, cartbeam3dof, springs2dof, tora, vanderpol
+from rfpt_jax.plants import (
+    affine, brusselator, brusselator_cstr, cartbeam3dof, luenberger, springs2dof, tora, vanderpol,
+)
 
 PLANTS: dict[str, ModuleType] = {
     "affine": affine, "tora": tora, "vanderpol": vanderpol,
     "springs2dof": springs2dof, "cartbeam3dof": cartbeam3dof, "brusselator": brusselator,
-    "brusselator_cstr": brusselator_cstr,
+    "brusselator_cstr": brusselator_cstr, "luenberger": luenberger,
 }
 
 

@@ -76,6 +76,7 @@ class ChemicalPlant:
     def model_response(self, x, u, p):
         """``(X'', Y'')`` of the controller's model at state ``x`` and input ``u``."""
         k = self.model_k(p)
+        x = self.hold(x, u, p) if hasattr(self, "hold") else x
         xdot = self.model_dynamics(x, u, p, k)
         return jax.jvp(lambda x_: self.rates(x_, p, k), (x,), (xdot,))[1]
 

@@ -23,7 +23,9 @@ Fallbacks (n.g., U13): a negative discriminant is clamped at 0 (``discriminant``
 ``|a2|`` tiny uses the linear root; then both inflows are cut below 0.
 
 Open (U13), our choices: ``V = 1 L``, ``rho_A = rho_B = 10 mole/L`` (about 10x the working
-concentrations); initial ``A = B = 0``, ``X = 0.5``, ``Y = 0.2`` (L514), inflows 0.
+concentrations); initial ``A = B = 0``, ``X = 0.5``, ``Y = 0.2`` (L514), inflows 0 before ``t = 0``
+(``W0``). The kinematic block sees ``X', Y'`` with the inflows of the previous cycle (what a
+sensor sees before the new inflow acts), so a jump of the inflows shifts the error derivative.
 """
 
 from __future__ import annotations
@@ -53,6 +55,7 @@ class Config(PlantConfig):
     rho_A: float = Field(10.0, gt=0, description="inlet concentration of A [mole/L] (n.g.)")
     rho_B: float = Field(10.0, gt=0, description="inlet concentration of B [mole/L] (n.g.)")
     x0: list[float] = Field([0.0, 0.0, 0.5, 0.2], min_length=4, max_length=4, description="initial (A, B, X, Y)")
+    W0: list[float] = Field([0.0, 0.0], min_length=2, max_length=2, description="inflows held before t = 0 [L/s]")
 
 
 def _tiny(x):
@@ -62,6 +65,7 @@ def _tiny(x):
 @dataclass(frozen=True)
 class BrusselatorCSTR(ChemicalPlant):
     x0: tuple = (0.0, 0.0, 0.5, 0.2)
+    W0: tuple = (0.0, 0.0)
 
     n_x = 6
     out_idx = (2, 3)
@@ -70,7 +74,7 @@ class BrusselatorCSTR(ChemicalPlant):
     param_names = ("k1", "k2", "k3", "k4", "k1_model", "k2_model", "k3_model", "k4_model", "V", "rho_A", "rho_B")
 
     def initial_state(self, p, dtype):
-        return jnp.asarray(tuple(self.x0) + (0.0, 0.0), dtype)
+        return jnp.asarray(tuple(self.x0) + tuple(self.W0), dtype)
 
     def _derivs(self, x, p, k):
         A, B, X, Y, WA, WB = x
@@ -126,4 +130,4 @@ class BrusselatorCSTR(ChemicalPlant):
 
 def build(cfg: Config):
     base = cfg.scalars()
-    return BrusselatorCSTR(x0=tuple(cfg.x0)), {k: base[k] for k in BrusselatorCSTR.param_names}
+    return BrusselatorCSTR(x0=tuple(cfg.x0), W0=tuple(cfg.W0)), {k: base[k] for k in BrusselatorCSTR.param_names}

@@ -242,7 +242,7 @@ class ClosedLoop:
                 A_i = p["A_c"] * jnp.asarray(self.vote_grid, s.x.dtype)
                 props = G(s.r_prev, s.f_prev, target, self._rfpt(p, A_i[:, None]), sig)
                 r_ad, vote, gamma = tuning.vote(s.tune.vote, props, s.r_prev, s.f_prev, target, p)
-                tune0 = s.tune._replace(A_c=jnp.dot(vote.w, A_i), F_hat=gamma, vote=vote)
+                tune0 = s.tune._replace(A_c=jnp.sum(vote.w * A_i), F_hat=gamma, vote=vote)
             else:
                 r_ad = G(s.r_prev, s.f_prev, target, self._rfpt(p, s.tune.A_c), sig)
             r = jnp.where(on, r_ad, target)

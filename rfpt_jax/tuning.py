@@ -107,15 +107,16 @@ def vote(v: VoteState, proposals, r_prev, f_prev, target, p):
     voted input, the new :class:`VoteState` and ``gamma`` (the secant gain)."""
     beta = p["beta_v"]
     dr, df = r_prev - v.r_prev2, f_prev - v.f_prev2
-    num = beta * v.num + jnp.dot(df, dr)
-    den = beta * v.den + jnp.dot(dr, dr)
+    # elementwise products and sums, not dot/matmul: identical rounding with and without vmap
+    num = beta * v.num + jnp.sum(df * dr)
+    den = beta * v.den + jnp.sum(dr * dr)
     ok = den > jnp.finfo(den.dtype).tiny
     gamma = jnp.where(ok, jnp.maximum(num, 0.0) / jnp.where(ok, den, 1.0), 1.0)
     err = f_prev + gamma * (v.P - r_prev) - target
     S = beta * v.S + (1.0 - beta) * jnp.sum(err * err, axis=-1)
     inv = 1.0 / (S + jnp.finfo(S.dtype).tiny / jnp.finfo(S.dtype).eps)
     w = inv / jnp.sum(inv)
-    r = w @ proposals
+    r = jnp.sum(w[:, None] * proposals, axis=0)
     return r, VoteState(w, S, proposals, num, den, r_prev, f_prev), gamma
 
 

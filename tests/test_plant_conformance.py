@@ -54,9 +54,13 @@ def test_vmap_equals_loop_and_jit_equals_eager(res):
     swept = sweep_to_arrays(prob, grid, chunk=4)
     jitted = jax.jit(prob.point)
     for i, a in enumerate(A):
-        one = jitted(dict(res.base, A_c=a))
-        for k in ("tracking_rms", "control_rms", "A_c_final"):
-            np.testing.assert_allclose(np.asarray(one[k]), swept[k][i], rtol=1e-9, atol=1e-12)
+        one = jitted(dict(res.base, A_c=a, _index=i))  # the flat index keys a plant's noise stream
+        # a chaotic point (exponent > 10/s; the 2-DoF springs reach 8000/s at switch-on) amplifies the
+        # rounding differences of vmap vs a single call like exp(lambda t): compare it loosely
+        chaotic = float(one["lyapunov"]) > 10.0
+        rtol = 1e-3 if chaotic else 1e-9
+        for k in ("tracking_rms", "control_rms") + (() if chaotic else ("A_c_final",)):  # voted A_c: chaotic
+            np.testing.assert_allclose(np.asarray(one[k]), swept[k][i], rtol=rtol, atol=1e-12)
     with jax.disable_jit():
         short = type(prob)(**{**prob.__dict__, "cycles": 8, "transient": 4})
         eager = short.point(res.base)

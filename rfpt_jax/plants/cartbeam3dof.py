@@ -80,8 +80,9 @@ class CartBeam3DoF(MechanicalPlant):
         return Mq @ r + bias
 
     def observe_noise(self, f, x, key, p):
-        """The observed response: ``f + noise * N(0, 1)``."""
-        return f + p["noise"] * jax.random.normal(key, f.shape, f.dtype)
+        """The observed response: ``f + noise * N(0, 1)`` (drawn in float32 and cast, so float32 and
+        float64 runs see the same noise)."""
+        return f + p["noise"] * jax.random.normal(key, f.shape, jnp.float32).astype(f.dtype)
 
 
 def build(cfg: Config):

@@ -1,7 +1,6 @@
 """Brusselators (thesis 3.2.3-3.2.8; catalog P5, P6, P7, C4, C5, C10, C11): perfect models, the
 truncated PID, the input-coupled inverse, the fractional kinematic block."""
 
-from dataclasses import replace
 
 import jax
 import jax.numpy as jnp

@@ -3,7 +3,6 @@ tracking under noise, recalculated ~ reference forces, non-chaotic forces, seede
 
 from dataclasses import replace
 
-import jax.numpy as jnp
 import numpy as np
 import pytest
 

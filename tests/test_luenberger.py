@@ -1,6 +1,5 @@
 """Nonlinear oscillator with a Luenberger observer (thesis 5.2; catalog P10, C13)."""
 
-from dataclasses import replace
 
 import jax
 import jax.numpy as jnp

@@ -26,6 +26,20 @@ parameter set, for the ``traces/`` group of the result file and for notebooks).
 6. update the tuning rule (:mod:`rfpt_jax.tuning`) and the error integral
    ``Int e += dt (y_N - y)`` (old values).
 
+**Optional plant hooks** (generic; a plant defines them only where needed):
+``measured(x, p)``: the outputs the controller sees (e.g. an observer's estimate; the errors of
+the kinematic block use them, the tracking diagnostics the true ``outputs``);
+``observe_noise(f, x, key, p)``: the observed response (noise keyed by
+``fold_in(fold_in(key(run.seed), _index), cycle)``, so independent of chunking);
+``project(x, p)``: applied after every integrator substep (e.g. non-negative concentrations);
+``hold(x, u, p)``: stores the held input in the plant state at the start of a cycle (a plant
+whose output derivatives depend on the input, e.g. dilution by inflows). Input limits (e.g.
+non-negative inflows) belong to the plant's ``control``.
+
+**Voting** (``tuning.rule: voting``): the deformation is the weighted vote of the proposals of
+an ``A_c`` grid (:func:`rfpt_jax.tuning.vote`); ``A_c`` is then the weighted mean of the grid
+(also used for ``deformation_slope``) and the traces add ``weights``.
+
 **Deformation space** (``space``; the thesis does not say, catalog 1.7/U15): ``response`` deforms
 the desired response (``r`` is an acceleration, ``f`` the realized one); ``force`` deforms the
 control itself: ``r_Des -> Q_Des = control(x, r_Des)``, ``f -> Q_Rec = control(x, f)`` (the
@@ -73,7 +87,7 @@ import numpy as np
 
 from rfpt_jax import tuning
 from rfpt_jax.classify import Regime
-from rfpt_jax.kinematics import Nominal, desired_response
+from rfpt_jax.kinematics import Nominal, desired_response, fractional_coefficients
 from rfpt_jax.maps import RFPTParams, get_map
 from rfpt_jax.sigmoids import get_sigmoid
 
@@ -92,6 +106,7 @@ class LoopState(NamedTuple):
     du_prev: jax.Array  # its last difference (n_u,)
     tune: tuning.TuneState
     sensor: jax.Array  # measurement-model memory (plant ``sensor_init``/``measure``; empty without one)
+    e_hist: Any = ()  # past measured errors (n_out, terms - 1) of the fractional D term, else ()
 
 
 class Acc(NamedTuple):
@@ -110,17 +125,25 @@ class Acc(NamedTuple):
     A_max: jax.Array
 
 
-def euler(f, x, h, n):
-    """``n`` explicit Euler steps of size ``h``; returns the end state and ``f(x)`` at the start."""
+def _identity(x):
+    return x
+
+
+def euler(f, x, h, n, project=_identity):
+    """``n`` explicit Euler steps of size ``h`` (each followed by ``project``, e.g. a plant's
+    non-negativity); returns the end state and ``f(x)`` at the start."""
     k0 = f(x)
-    x = x + h * k0
+    x = project(x + h * k0)
+    if n > 4:  # many substeps (chemical plants: 10-80 per cycle): a loop, not an unrolled graph
+        return jax.lax.fori_loop(0, n - 1, lambda i, y: project(y + h * f(y)), x), k0
     for _ in range(n - 1):
-        x = x + h * f(x)
+        x = project(x + h * f(x))
     return x, k0
 
 
-def rk4(f, x, h, n):
-    """``n`` classical Runge-Kutta steps of size ``h``; returns the end state and ``f(x)`` at the start."""
+def rk4(f, x, h, n, project=_identity):
+    """``n`` classical Runge-Kutta steps of size ``h`` (each followed by ``project``); returns the
+    end state and ``f(x)`` at the start."""
     k0 = None
     for i in range(n):
         k1 = f(x)
@@ -128,7 +151,7 @@ def rk4(f, x, h, n):
         k2 = f(x + 0.5 * h * k1)
         k3 = f(x + 0.5 * h * k2)
         k4 = f(x + h * k3)
-        x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        x = project(x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4))
     return x, k0
 
 
@@ -164,6 +187,11 @@ class ClosedLoop:
     chatter_hi: float = 0.25
     spurious_ratio: float = 2.0
     micro_batch: Optional[int] = 256  # CPU: points per pass through the cycle loop (rfpt_jax.sweep.micro_batch)
+    feedforward: bool = True
+    frac_alpha: float = 0.8  # order of the fractional D term (kinematics.form: fractional)
+    frac_terms: int = 0  # its number of terms; 0: the integer-order prescription  # kinematics.feedforward: include y^(rho)_N in r_Des
+    vote_grid: tuple = ()  # relative A_c grid of the voting rule (tuning.A_grid / its geometric centre)
+    seed: int = 0  # run.seed: observation-noise stream of plants with observe_noise
 
     @property
     def steps(self) -> int:
@@ -206,7 +234,8 @@ class ClosedLoop:
         x0 = pl.initial_state(p, dtype)
         sensor = pl.sensor_init(x0, p, dtype) if hasattr(pl, "measure") else z(0)
         return LoopState(x0, z(pl.n_out), z(self._n_d()), z(self._n_d()), z(pl.n_u),
-                         z(pl.n_u), tuning.init(p, obs_dim, dtype), sensor)
+                         z(pl.n_u), tuning.init(p, obs_dim, dtype, len(self.vote_grid), self._n_d()), sensor,
+                         jnp.zeros((pl.n_out, self.frac_terms - 1), dtype) if self.frac_terms else ())
 
     def _rfpt(self, p, A_c) -> RFPTParams:
         return RFPTParams(p["K_c"], p["B_c"], A_c, p["K_s"], p["eps"])
@@ -218,22 +247,33 @@ class ClosedLoop:
         controller-side signal histories), ``Y_hat`` ``(n_out, rho)`` or
         ``(n_out, rho + 1)`` with an estimated response in the last column, ``x_hat`` the state
         estimate the controller's model uses): the kinematic block sees ``Y_hat`` instead of the
-        exact outputs and ``control`` gets ``x_hat``. Without a ``measure`` method: exact values."""
+        exact outputs and ``control`` gets ``x_hat``. Without a ``measure`` method: the plant's
+        ``measured(x, p)`` where it defines one (e.g. an observer's estimate carried in the plant
+        state), else the exact outputs."""
         pl = self.plant
-        if not hasattr(pl, "measure"):
-            return s.sensor, pl.outputs(s.x, p), s.x
-        return pl.measure(s.sensor, s.x, p, self.dt, s.r_prev, s.u_prev)
+        if hasattr(pl, "measure"):
+            return pl.measure(s.sensor, s.x, p, self.dt, s.r_prev, s.u_prev)
+        Y = pl.measured(s.x, p) if hasattr(pl, "measured") else pl.outputs(s.x, p)
+        return s.sensor, Y, s.x
 
-    def desired(self, x, e_int, t, p, Y=None):
-        """Nominal derivatives ``(n_out, rho + 1)`` and the desired response ``r_Des`` at ``(x, t)``
-        (from the measured outputs ``Y`` if given, else the exact ones)."""
+    def desired(self, x, e_int, t, p, Y=None, e_hist=()):
+        """Measured outputs ``(n_out, rho)``, nominal derivatives ``(n_out, rho + 1)`` and the
+        desired response ``r_Des`` at ``(x, t)``, from the measured outputs ``Y`` if given (see
+        :meth:`measure`), else the exact ones."""
         pl = self.plant
         Y = pl.outputs(x, p) if Y is None else Y[:, : pl.order]
         YN = self.nominal.derivatives(t, pl.order)
         errors = jnp.concatenate([e_int[:, None], YN[:, : pl.order] - Y], axis=1)
+        top = YN[:, pl.order] if self.feedforward else jnp.zeros_like(YN[:, pl.order])
         if self.gains is not None:  # explicit gains of [Int e, e, e', ...] (kinematics.gains)
-            return Y, YN, YN[:, pl.order] + errors @ jnp.asarray(self.gains, errors.dtype)
-        return Y, YN, desired_response(errors, YN[:, pl.order], p["Lam"], self.order)
+            return Y, YN, top + errors @ jnp.asarray(self.gains, errors.dtype)
+        if self.frac_terms:  # (3.26): 3 Lam^(2-alpha) D^alpha e in place of 3 Lam e'
+            c = jnp.asarray(fractional_coefficients(self.frac_alpha, self.frac_terms), x.dtype)
+            e = errors[:, 1]
+            D = (c[0] * e + e_hist @ c[1:]) / self.dt**self.frac_alpha
+            Lam = p["Lam"]
+            return Y, YN, top + Lam**3 * e_int + 3 * Lam**2 * e + 3 * Lam ** (2 - self.frac_alpha) * D
+        return Y, YN, desired_response(errors, top, p["Lam"], self.order)
 
     def cycle(self, s: LoopState, n, p, adaptive: bool):
         """One control cycle ``n``; returns the next state and this cycle's observables (a dict)."""
@@ -241,28 +281,38 @@ class ClosedLoop:
         t = n.astype(s.x.dtype) * self.dt
         sensor, Y_meas, xc = self.measure(s, p)
         Y_true = pl.outputs(s.x, p)
-        _, YN, r_des = self.desired(s.x, s.e_int, t, p, Y_meas)
-        Y = Y_meas[:, : pl.order]
+        Y, YN, r_des = self.desired(s.x, s.e_int, t, p, Y_meas, s.e_hist)
         target = self._to_d(xc, r_des, p)
         on = jnp.asarray(adaptive) & (t >= p["adapt_on"])
         f_prev = s.f_prev
         if self.observe == "sensor":  # the sensor's estimate of the last realized response
             f_hat = Y_meas[:, pl.order]
             f_prev = self._to_d(xc, f_hat, p)
+        tune0 = s.tune
         if adaptive:
-            G = get_map(self.variant)
-            r = jnp.where(on, G(s.r_prev, f_prev, target, self._rfpt(p, s.tune.A_c), get_sigmoid(self.sigmoid)),
-                          target)
+            G, sig = get_map(self.variant), get_sigmoid(self.sigmoid)
+            if self.vote_grid:  # voting rule: weighted proposals of the A_c grid (tuning.vote)
+                A_i = p["A_c"] * jnp.asarray(self.vote_grid, s.x.dtype)
+                props = G(s.r_prev, f_prev, target, self._rfpt(p, A_i[:, None]), sig)
+                r_ad, vote, gamma = tuning.vote(s.tune.vote, props, s.r_prev, f_prev, target, p)
+                tune0 = s.tune._replace(A_c=jnp.sum(vote.w * A_i), F_hat=gamma, vote=vote)
+            else:
+                r_ad = G(s.r_prev, f_prev, target, self._rfpt(p, s.tune.A_c), sig)
+            r = jnp.where(on, r_ad, target)
         else:
             r = target
         u = self._exert(xc, r, p)
         # barriers: compute these once per cycle instead of inside every fused consumer (XLA CPU)
         r, u = jax.lax.optimization_barrier((r, u))
         x_new, f = jax.lax.optimization_barrier(self.advance(s.x, u, p))
+        if hasattr(pl, "observe_noise"):  # noisy observation of the response, keyed (seed, point, cycle)
+            idx = jnp.asarray(p.get("_index", 0)).astype(jnp.uint32)
+            key = jax.random.fold_in(jax.random.fold_in(jax.random.key(self.seed), idx), n)
+            f = pl.observe_noise(f, s.x, key, p)
         f_d = self._to_d(xc, f, p)
         z = u if tuning.OBSERVED[self.tuning] == "control" else r
         if adaptive:
-            tune, F_tune = tuning.update(self.tuning, s.tune, z, p, self.dt, on)
+            tune, F_tune = tuning.update(self.tuning, tune0, z, p, self.dt, on)
         else:
             tune, F_tune = s.tune, jnp.zeros((), r.dtype)
         F_u, du = tuning.observe(u, s.u_prev, s.du_prev)
@@ -271,16 +321,23 @@ class ClosedLoop:
             e_int = s.e_int + self.dt * (YN[:, 0] - Y[:, 0])
         else:
             e_int = jnp.zeros_like(s.e_int)
-        new = LoopState(x_new, e_int, r, f_d, u, du, tune, sensor)
+        e_hist = s.e_hist
+        if self.frac_terms:
+            e_hist = jnp.concatenate([(YN[:, 0] - Y[:, 0])[:, None], s.e_hist[:, :-1]], axis=1)
+        new = LoopState(x_new, e_int, r, f_d, u, du, tune, sensor, e_hist)
         obs = dict(t=t, y=Y_true[:, 0], y_nominal=YN[:, 0], r_des=r_des, r=r, f=f, u=u, target=target, F_u=F_u,
                    du=du, du_prev=s.du_prev, F=F_tune, A_c=s.tune.A_c, F_hat=tune.F_hat, on=on, x_ctrl=xc)
+        if self.vote_grid:
+            obs["weights"] = tune.vote.w
         return new, obs
 
     def advance(self, x, u, p):
         """Integrate the exact plant over one cycle with ``u`` held; returns ``(x_next, f)``."""
         pl = self.plant
         h = self.dt / self.substeps
-        x_new, xdot0 = INTEGRATORS[self.integrator](lambda x_: pl.dynamics(x_, u, p), x, h, self.substeps)
+        x = pl.hold(x, u, p) if hasattr(pl, "hold") else x  # zero-order-hold memory in the plant state
+        project = (lambda x_: pl.project(x_, p)) if hasattr(pl, "project") else _identity
+        x_new, xdot0 = INTEGRATORS[self.integrator](lambda x_: pl.dynamics(x_, u, p), x, h, self.substeps, project)
         if self.observe in ("start", "sensor"):  # "sensor": f is recorded exact, G sees the estimate
             f = pl.response(x, xdot0, p)
         else:
@@ -298,7 +355,8 @@ class ClosedLoop:
 
         def g(r):
             u = self._exert(xc, r, p)
-            f = pl.response(x, pl.dynamics(x, u, p), p)
+            xh = pl.hold(x, u, p) if hasattr(pl, "hold") else x
+            f = pl.response(xh, pl.dynamics(xh, u, p), p)
             f_d = self._to_d(xc, f, p)
             return G(r, f_d, target, self._rfpt(p, A_c), sig)
 
@@ -461,6 +519,8 @@ class ClosedLoop:
                 u_recalculated=pl.control(obs["x_ctrl"], obs["f"], p), A_c=obs["A_c"], F_hat=obs["F_hat"], F=obs["F"],
                 frozen=frozen,
             )
+            if "weights" in obs:
+                out["weights"] = obs["weights"]
             return (s_new, frozen), out
 
         ns = jnp.arange(self.cycles, dtype=jnp.int32)

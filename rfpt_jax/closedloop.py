@@ -259,9 +259,11 @@ class ClosedLoop:
     def desired(self, x, e_int, t, p, Y=None, e_hist=()):
         """Measured outputs ``(n_out, rho)``, nominal derivatives ``(n_out, rho + 1)`` and the
         desired response ``r_Des`` at ``(x, t)``, from the measured outputs ``Y`` if given (see
-        :meth:`measure`), else the exact ones."""
+        :meth:`measure`), else the plant's ``measured`` outputs or the exact ones."""
         pl = self.plant
-        Y = pl.outputs(x, p) if Y is None else Y[:, : pl.order]
+        if Y is None:  # the outputs the controller sees without a sensor model (see measure)
+            Y = pl.measured(x, p) if hasattr(pl, "measured") else pl.outputs(x, p)
+        Y = Y[:, : pl.order]
         YN = self.nominal.derivatives(t, pl.order)
         errors = jnp.concatenate([e_int[:, None], YN[:, : pl.order] - Y], axis=1)
         top = YN[:, pl.order] if self.feedforward else jnp.zeros_like(YN[:, pl.order])

@@ -92,10 +92,10 @@ class ChemicalPlant:
         return jnp.asarray(True)
 
 
-class Config(PlantConfig):
-    """``plant: {name: brusselator, ...}``; defaults: thesis rate constants, our initial state."""
+class RateConstants(PlantConfig):
+    """Exact and model rate constants of the Brusselator reactions (thesis 3.2.3: ``k = 1``,
+    ``k~ = (0.8, 0.9, 0.7, 0.6)``), shared by both Brusselator plants."""
 
-    model_config = PlantConfig.model_config
     k1: float = 1.0
     k2: float = 1.0
     k3: float = 1.0
@@ -104,6 +104,11 @@ class Config(PlantConfig):
     k2_model: float = 0.9
     k3_model: float = 0.7
     k4_model: float = 0.6
+
+
+class Config(RateConstants):
+    """``plant: {name: brusselator, ...}``; defaults: thesis rate constants, our initial state."""
+
     x0: list[float] = Field([1.0, 1.0, 1.0, 1.0], min_length=4, max_length=4,
                             description="initial (A, B, X, Y) [mole/L] (n.g.; default: the equilibrium at u = (1, 1))")
 

@@ -36,21 +36,12 @@ import jax
 import jax.numpy as jnp
 from pydantic import Field
 
-from rfpt_jax.plants.base import PlantConfig
-from rfpt_jax.plants.brusselator import ChemicalPlant, reaction_rates
+from rfpt_jax.plants.brusselator import ChemicalPlant, RateConstants, reaction_rates
 
 
-class Config(PlantConfig):
+class Config(RateConstants):
     """``plant: {name: brusselator_cstr, ...}``; thesis rate constants and initial state; V, rho: ours."""
 
-    k1: float = 1.0
-    k2: float = 1.0
-    k3: float = 1.0
-    k4: float = 1.0
-    k1_model: float = 0.8
-    k2_model: float = 0.9
-    k3_model: float = 0.7
-    k4_model: float = 0.6
     V: float = Field(1.0, gt=0, description="reactor volume [L] (n.g.)")
     rho_A: float = Field(10.0, gt=0, description="inlet concentration of A [mole/L] (n.g.)")
     rho_B: float = Field(10.0, gt=0, description="inlet concentration of B [mole/L] (n.g.)")

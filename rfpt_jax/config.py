@@ -84,6 +84,7 @@ class RunConfig(BaseModel):
     devices: Optional[int] = Field(None, gt=0, le=4096, description="CPU devices; default: one per core")
     seed: int = Field(0, ge=0, lt=2**32, description="seed of the observation noise")
     early_exit: bool = Field(True, description="stop a chunk's transient once every point is settled")
+    zero_one: bool = Field(True, description="0-1 test for chaos over the tail (open-loop maps); false stores NaN")
     continuation: Optional[str] = Field(None, description="grid axis to follow an attractor along (rfpt_jax.bifurcation)")
     continuation_reverse: bool = False
 
@@ -446,7 +447,7 @@ class ResolvedConfig:
             plant=self.plant, variant=c.variant, sigmoid=c.sigmoid, steps=r.steps, tail=r.tail,
             store_tail=r.store_tail, bound=r.bound, max_period=self.cfg.classify.max_period,
             tol=tol, sol_tol=sol_tol, lyap_tol=self.cfg.classify.lyap_tol, noisy=noisy, seed=r.seed,
-            early_exit=64 if r.early_exit else 0,
+            early_exit=64 if r.early_exit else 0, zero_one=r.zero_one,
         )
 
 

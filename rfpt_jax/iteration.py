@@ -15,6 +15,7 @@ import jax
 import jax.numpy as jnp
 
 from rfpt_jax.classify import classify
+from rfpt_jax.diagnostics import ZeroOneTest
 from rfpt_jax.maps import RFPTParams, get_map
 from rfpt_jax.orbit import rollout
 from rfpt_jax.sigmoids import get_sigmoid
@@ -60,6 +61,7 @@ class MapIteration:
     sol_tol: float = 1e-6
     lyap_tol: float = 0.01
     early_exit: int = 64
+    zero_one: bool = True  # the 0-1 test over the tail (rfpt_jax.diagnostics); off: NaN
     noisy: bool = False
     seed: int = 0
     micro_batch: Optional[int] = 4096  # CPU: points per pass through the step loop (rfpt_jax.sweep.micro_batch)
@@ -108,7 +110,7 @@ class MapIteration:
         orbit = rollout(
             self.map_fn(params, key), r0, steps=self.steps, tail=self.tail, max_period=self.max_period,
             tol=self.tol, bound=self.bound, store_tail=self.store_tail, indexed=True,
-            early_exit=self.early_exit, spectrum=dim > 1,
+            early_exit=self.early_exit, spectrum=dim > 1, zero_one=ZeroOneTest() if self.zero_one else None,
         )
         c = orbit.final
         h, r_des = self.response_error(c.x, params)

@@ -25,18 +25,31 @@ import jax
 import jax.numpy as jnp
 
 from rfpt_jax import diagnostics as dg
-from rfpt_jax.diagnostics import DiagState, ZeroOneTest
+from rfpt_jax.diagnostics import RateState, SpectrumState, ZeroOneState, ZeroOneTest
+
+
+class Tangent(NamedTuple):
+    """Tail-only part of the carry (absent during the transient, so the transient loop carries
+    nothing it does not update)."""
+
+    v: jax.Array  # unit tangent vector, (d,)
+    log_growth: jax.Array  # sum of log |J v| over the tail
+    flips: jax.Array  # tail steps at which the tangent reversed direction (v_{n+1} . v_n < 0)
+    spectrum: Optional[SpectrumState]  # tangent frame of the Lyapunov spectrum, if requested
+    zero_one: Optional[ZeroOneState]  # 0-1 test accumulators, if requested
 
 
 class Carry(NamedTuple):
     x: jax.Array  # current state, (d,)
-    frozen: jax.Array  # bool: exceeded the bound or became non-finite
-    diverged_at: jax.Array  # step of divergence, -1 if none
+    diverged_at: jax.Array  # step of divergence (exceeded the bound or became non-finite), -1 if none
     n: jax.Array  # step counter
-    v: jax.Array  # unit tangent vector, (d,)
-    log_growth: jax.Array  # sum of log |J v| over the tail
-    flips: jax.Array  # tail steps at which the tangent reversed direction (v_{n+1} . v_n < 0)
-    diag: DiagState  # accumulators of rfpt_jax.diagnostics
+    rate: RateState  # convergence-rate accumulator (whole run)
+    tan: Optional[Tangent] = None  # tail accumulators (None during the transient)
+
+    @property
+    def frozen(self):
+        """The point diverged and is frozen (one array less to carry than a separate flag)."""
+        return self.diverged_at >= 0
 
 
 class Orbit(NamedTuple):
@@ -56,7 +69,6 @@ class Orbit(NamedTuple):
 
 class _Opts(NamedTuple):
     bound: float
-    tail: int
     zero_one: Optional[ZeroOneTest]
 
 
@@ -79,55 +91,93 @@ def _dot(a, b):
     return a[0] * b[0] if a.shape[-1] == 1 else jnp.vdot(a, b)
 
 
-def _advance(step, c: Carry, tangent: bool, o: _Opts, j=None) -> Carry:
-    """One step; ``j`` is the 1-based tail step (an unbatched counter from the tail scans)."""
-    bound, lin = o.bound, None
-    if tangent and c.diag.Q.shape[1] > 0:  # Lyapunov spectrum: the whole linearisation
+def _advance(step, c: Carry, o: _Opts, phase=None) -> Carry:
+    """One step; on the tail (``c.tan`` present) also the tangent and the tail diagnostics
+    (``phase``: this tail step's row of the 0-1 test's phase table)."""
+    t, lin = c.tan, None
+    if t is not None and t.spectrum is not None:  # Lyapunov spectrum: the whole linearisation
         x_new, lin = jax.linearize(lambda x: step(x, c.n), c.x)
-        v_new = lin(c.v)
-    elif tangent:
-        x_new, v_new = jax.jvp(lambda x: step(x, c.n), (c.x,), (c.v,))
+        v_new = lin(t.v)
+    elif t is not None:
+        x_new, v_new = jax.jvp(lambda x: step(x, c.n), (c.x,), (t.v,))
     else:
-        x_new, v_new = step(c.x, c.n), c.v
-    bad = ~_all_finite(x_new) | (inf_norm(x_new) > bound)
-    frozen = c.frozen | bad
-    log_growth, v, flips = c.log_growth, c.v, c.flips
-    if tangent:
+        x_new = step(c.x, c.n)
+    was_frozen = c.frozen
+    bad = ~_all_finite(x_new) | (inf_norm(x_new) > o.bound)
+    frozen = was_frozen | bad
+    floor = jnp.sqrt(jnp.finfo(c.x.dtype).eps) * (1.0 + inf_norm(c.x))
+    if t is not None:
         norm = _norm(v_new)
         ok = (norm > 0) & jnp.isfinite(norm) & ~frozen
         tiny = jnp.finfo(c.x.dtype).tiny
-        log_growth = jnp.where(ok, log_growth + jnp.log(jnp.maximum(norm, tiny)), log_growth)
-        flips = flips + (ok & (_dot(v_new, c.v) < 0)).astype(flips.dtype)
-        v = jnp.where(ok, v_new / jnp.where(ok, norm, 1.0), v)
-    floor = jnp.sqrt(jnp.finfo(c.x.dtype).eps) * (1.0 + inf_norm(c.x))
-    diag = dg.update_rate(c.diag, inf_norm(x_new - c.x), floor, ~frozen)
-    if tangent:
-        diag = dg.update_spectrum(diag, lin, ~frozen)
-        diag = dg.update_zero_one(diag, o.zero_one, x_new[0], j, o.tail, ~frozen)
+        t = Tangent(
+            v=jnp.where(ok, v_new / jnp.where(ok, norm, 1.0), t.v),
+            log_growth=jnp.where(ok, t.log_growth + jnp.log(jnp.maximum(norm, tiny)), t.log_growth),
+            flips=t.flips + (ok & (_dot(v_new, t.v) < 0)).astype(t.flips.dtype),
+            spectrum=None if t.spectrum is None else dg.update_spectrum(t.spectrum, lin, ~frozen),
+            zero_one=None if t.zero_one is None else dg.update_zero_one(t.zero_one, phase, x_new[0], ~frozen),
+        )
     return Carry(
         x=jnp.where(frozen, c.x, x_new),
-        frozen=frozen,
-        diverged_at=jnp.where(bad & ~c.frozen, c.n + 1, c.diverged_at),
+        diverged_at=jnp.where(bad & ~was_frozen, c.n + 1, c.diverged_at),
         n=c.n + 1,
-        v=v,
-        log_growth=log_growth,
-        flips=flips,
-        diag=diag,
+        rate=dg.update_rate(c.rate, inf_norm(x_new - c.x), floor, ~frozen),
+        tan=t,
     )
 
 
-def _roll(step, c: Carry, length: int, tangent: bool, record: bool, opts: _Opts, offset: int = 0):
-    """``length`` steps; on the tail (``tangent``) step ``i`` is tail step ``offset + i + 1``."""
+def _roll(step, c: Carry, length: int, record: bool, opts: _Opts, phases=None):
+    """``length`` steps; returns the carry and, if ``record``, the iterates ``(length, d)``.
+    ``phases``: the 0-1 test's phase table rows of these steps (tail only)."""
     if length <= 0:
-        return c, None
+        return c, (jnp.zeros((0, c.x.shape[0]), c.x.dtype) if record else None)
 
-    def body(c, j):
-        c = _advance(step, c, tangent, opts, j)
+    def body(c, phase):
+        c = _advance(step, c, opts, phase)
         return c, (c.x if record else None)
 
-    # The tail index comes from the scan's xs, not from c.n: it is unbatched under vmap (so the
-    # 0-1 test's sample buffer is written in place) and unaffected by an early-exited transient.
-    return jax.lax.scan(body, c, jnp.arange(offset + 1, offset + length + 1, dtype=jnp.int32))
+    return jax.lax.scan(body, c, phases, length=length)
+
+
+def _roll_blocks(step, c: Carry, phases, record: bool, opts: _Opts):
+    """Blocks of tail steps (``phases``: ``(blocks, block, 2, n_c)``); emits the 0-1 test's
+    ``p_c, q_c`` after each block (as scan outputs, written once per block) and, if ``record``,
+    the iterates."""
+    d = c.x.shape[0]
+    if phases.shape[0] == 0:
+        return c, c.tan.zero_one.pq[None][:0], (jnp.zeros((0, d), c.x.dtype) if record else None)
+
+    def body(c, block_phases):
+        c, xs = _roll(step, c, block_phases.shape[0], record, opts, block_phases)
+        return c, (c.tan.zero_one.pq, xs)
+
+    c, (pq, xs) = jax.lax.scan(body, c, phases)
+    return c, pq, (xs.reshape(-1, d) if record else None)
+
+
+def _tail(step, c: Carry, tail: int, recorded: int, opts: _Opts):
+    """Roll the tail, recording its last ``recorded`` iterates; returns (carry, 0-1 samples, iterates).
+
+    With the 0-1 test, steps ``1 .. n_full * stride`` run as blocks of ``stride`` steps (``p_c,
+    q_c`` are sampled at each block's end), the remaining steps as a plain scan; each part is
+    split where the recorded range begins, so only the last ``recorded`` iterates are written.
+    """
+    first_recorded = tail - recorded  # 0-based tail step of the first recorded iterate
+    if not opts.zero_one:
+        c, _ = _roll(step, c, first_recorded, False, opts)
+        c, xs = _roll(step, c, recorded, True, opts)
+        return c, None, xs
+    stride, n_full = dg.zero_one_samples(opts.zero_one, tail)
+    phases = dg.zero_one_phases(opts.zero_one, tail, c.x.dtype)
+    blocks = phases[: n_full * stride].reshape(n_full, stride, *phases.shape[1:])
+    quiet_blocks = min(n_full, first_recorded // stride)
+    c, pq_a, _ = _roll_blocks(step, c, blocks[:quiet_blocks], False, opts)
+    c, pq_b, xs_b = _roll_blocks(step, c, blocks[quiet_blocks:], True, opts)
+    rest = phases[n_full * stride :]
+    quiet_rest = max(0, first_recorded - n_full * stride)
+    c, _ = _roll(step, c, quiet_rest, False, opts, rest[:quiet_rest])
+    c, xs_c = _roll(step, c, rest.shape[0] - quiet_rest, True, opts, rest[quiet_rest:])
+    return c, jnp.concatenate([pq_a, pq_b]), jnp.concatenate([xs_b, xs_c])[-recorded:]
 
 
 def _transient(step, c: Carry, length: int, opts: _Opts, block: int):
@@ -140,8 +190,8 @@ def _transient(step, c: Carry, length: int, opts: _Opts, block: int):
     converged or divergent points stop early while chunks with chaotic points run to the end.
     """
     if block <= 0 or length < block:
-        return _roll(step, c, length, False, False, opts)[0]
-    c, _ = _roll(step, c, length % block, False, False, opts)
+        return _roll(step, c, length, False, opts)[0]
+    c, _ = _roll(step, c, length % block, False, opts)
 
     def settled(c):
         x2 = step(step(c.x, c.n), c.n + 1)
@@ -149,7 +199,7 @@ def _transient(step, c: Carry, length: int, opts: _Opts, block: int):
 
     def body(state):
         i, c, _ = state
-        c, _ = _roll(step, c, block, False, False, opts)
+        c, _ = _roll(step, c, block, False, opts)
         return i + 1, c, settled(c)
 
     def cond(state):
@@ -160,18 +210,24 @@ def _transient(step, c: Carry, length: int, opts: _Opts, block: int):
     return c
 
 
-def initial_carry(x0, spectrum: bool = False, zero_one: Optional[ZeroOneTest] = None) -> Carry:
-    dim = x0.shape[0]
+def initial_carry(x0) -> Carry:
     finite = jnp.all(jnp.isfinite(x0))
     return Carry(
         x=x0,
-        frozen=~finite,
         diverged_at=jnp.where(finite, -1, 0).astype(jnp.int32),
         n=jnp.zeros((), jnp.int32),
+        rate=dg.init_rate(x0.dtype),
+    )
+
+
+def initial_tangent(x0, spectrum: bool = False, zero_one: Optional[ZeroOneTest] = None) -> Tangent:
+    dim = x0.shape[0]
+    return Tangent(
         v=jnp.full((dim,), 1.0 / jnp.sqrt(dim), x0.dtype),
         log_growth=jnp.zeros((), x0.dtype),
         flips=jnp.zeros((), jnp.int32),
-        diag=dg.init_state(x0, spectrum, zero_one),
+        spectrum=dg.init_spectrum(x0) if spectrum else None,
+        zero_one=dg.init_zero_one(zero_one, x0.dtype) if zero_one else None,
     )
 
 
@@ -199,6 +255,20 @@ def detect_period(window, max_period: int, tol: float, samples: int = 8):
     return period, step_error
 
 
+def _where_needed(need, compute, operands, otherwise):
+    """``compute(*operands)`` where ``need``, else ``otherwise``. Under ``vmap`` a one-pass
+    ``while_loop`` runs ``compute`` only when some point of the batch needs it, so batches of
+    converged, periodic or divergent points skip it (a plain ``where`` would evaluate it always).
+    The operands go through an optimisation barrier together with the loop state, so that XLA
+    can neither hoist ``compute`` out of the loop nor has to carry them through it."""
+    def body(state):
+        flag, _ = state
+        ops, flag = jax.lax.optimization_barrier((operands, flag))
+        return jnp.zeros_like(flag), compute(*ops)
+
+    return jax.lax.while_loop(lambda s: s[0], body, (need, otherwise))[1]
+
+
 def rollout(step: Callable, x0, *, steps: int, tail: int, max_period: int = 64, tol: float = 1e-9,
             bound: float = 1e12, store_tail: bool = False, early_exit: int = 64,
             indexed: bool = False, spectrum: bool = False,
@@ -218,17 +288,20 @@ def rollout(step: Callable, x0, *, steps: int, tail: int, max_period: int = 64, 
         step = (lambda f: lambda x, n: f(x))(step)
     window = min(tail, max_period + 8)
     recorded = tail if store_tail else window
-    opts = _Opts(bound, tail, zero_one)
-    c = initial_carry(x0, spectrum, zero_one)
-    c = _transient(step, c, steps - tail, opts, early_exit)
-    c, _ = _roll(step, c, tail - recorded, True, False, opts)
-    c, xs = _roll(step, c, recorded, True, True, opts, offset=tail - recorded)
+    opts = _Opts(bound, zero_one)
+    c = _transient(step, initial_carry(x0), steps - tail, opts, early_exit)
+    c = c._replace(tan=initial_tangent(x0, spectrum, zero_one))
+    c, samples, xs = _tail(step, c, tail, recorded, opts)
     win = xs[-window:]
     period, step_error = detect_period(win, max_period, tol)
     period = jnp.where(c.frozen, 0, period)
-    lyapunov = jnp.where(c.frozen, jnp.nan, c.log_growth / tail)
-    alternating = 2 * c.flips > tail
-    zero_one_k = jnp.where(c.frozen, jnp.nan, dg.zero_one_statistic(c.diag, zero_one, tail))
-    spec = jnp.where(c.frozen, jnp.nan, dg.spectrum(c.diag, tail))
+    lyapunov = jnp.where(c.frozen, jnp.nan, c.tan.log_growth / tail)
+    alternating = 2 * c.tan.flips > tail
+    zero_one_k = _where_needed(
+        ~c.frozen & (period == 0),
+        lambda state, samples: dg.zero_one_statistic(state, samples, zero_one, tail, x0.dtype),
+        (c.tan.zero_one, samples),
+        jnp.where(c.frozen | (zero_one is None), jnp.nan, 0.0).astype(x0.dtype))  # a cycle is regular: K = 0
+    spec = jnp.where(c.frozen, jnp.nan, dg.spectrum(c.tan.spectrum, tail, x0.dtype))
     return Orbit(c, win, xs if store_tail else None, lyapunov, period, step_error, alternating,
-                 zero_one_k, spec, dg.convergence_rate(c.diag))
+                 zero_one_k, spec, dg.convergence_rate(c.rate))

@@ -78,6 +78,22 @@ def batch_layout(problem, chunk: int, n_devices: int) -> tuple[int, Optional[int
     return n_devices * k * micro, micro
 
 
+@functools.lru_cache(maxsize=None)
+def compiler_options(platform: str) -> dict:
+    """XLA options of the sweep programs. On CPU, YNNPACK reduction fusions are switched off:
+    they materialise every reduction's input, while XLA's own reduction fusion computes it on the
+    fly (the 0-1 statistic of the affine sweep: 30% less time for the whole sweep). Where this
+    jaxlib does not know the option, nothing is set."""
+    if platform != "cpu":
+        return {}
+    options = {"xla_cpu_experimental_ynn_fusion_type": ""}
+    try:
+        jax.jit(lambda x: x + 1, compiler_options=options).lower(np.float32(1)).compile()
+    except Exception:  # noqa: BLE001 - an unknown option: fall back to the defaults
+        return {}
+    return options
+
+
 @functools.lru_cache(maxsize=32)
 def compiled_point_fn(problem, n_devices: int, micro: Optional[int] = None) -> Callable:
     """``jit(vmap(problem.point))`` with inputs and outputs sharded over the first local devices."""
@@ -97,7 +113,8 @@ def compiled_point_fn(problem, n_devices: int, micro: Optional[int] = None) -> C
             return jax.tree_util.tree_map(merge, out)
     else:
         batched = point
-    fn = jax.jit(batched, in_shardings=(sharding,), out_shardings=sharding)
+    fn = jax.jit(batched, in_shardings=(sharding,), out_shardings=sharding,
+                 compiler_options=compiler_options(devices[0].platform))
     return fn, sharding
 
 

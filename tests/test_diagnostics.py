@@ -5,6 +5,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
+from rfpt_jax.diagnostics import ZeroOneState, ZeroOneTest, zero_one_phases, zero_one_samples, zero_one_statistic
 from rfpt_jax.orbit import rollout
 from tests.helpers import THESIS_41, deep_update, sweep
 
@@ -26,13 +27,71 @@ def test_zero_one_chaotic_logistic(mu):
 
 @pytest.mark.parametrize("mu,period", [(3.2, 2), (3.5, 4), (3.83, 3), (2.8, 1)])
 def test_zero_one_regular_logistic(mu, period):
-    """K close to 0 on stable cycles (period 2 at mu = 3.2, 4 at 3.5, 3 in the window at 3.83)
-    and exactly 0 on a fixed point."""
+    """On a detected cycle (period 2 at mu = 3.2, 4 at 3.5, 3 in the window at 3.83, a fixed
+    point at 2.8) the rollout reports K = 0 without computing it (a cycle is regular)."""
     orbit = run(logistic(mu), [0.3], steps=6000, tail=5000)
     assert int(orbit.period) == period
+    assert float(orbit.zero_one) == 0.0
+
+
+def numpy_zero_one(phi, zo=ZeroOneTest()):
+    """Plain NumPy 0-1 test (Gottwald & Melbourne 2009, correlation method, with the sampling and
+    exact mean removal documented in rfpt_jax.diagnostics), independent of the JAX code."""
+    tail = len(phi)
+    stride = max(1, tail // zo.samples)
+    n_full = min(zo.samples, tail // stride)
+    n_cut = max(2, min(zo.lags, n_full // 2))
+    j = np.arange(1, tail + 1)
+    ks = []
+    for c in zo.c:
+        z = np.cumsum((phi - phi.mean()) * np.exp(1j * j * c))[stride - 1 : n_full * stride : stride]
+        pairs = n_full - n_cut
+        msd = np.array([np.mean(np.abs(z[m : m + pairs] - z[:pairs]) ** 2) for m in range(1, n_cut + 1)])
+        ks.append(np.corrcoef(np.arange(1, n_cut + 1), msd)[0, 1])
+    return float(np.median(ks))
+
+
+def jax_zero_one(phi, zo=ZeroOneTest()):
+    """rfpt_jax.diagnostics on a given series: the accumulation and sampling of the rollout."""
+    tail = len(phi)
+    stride, n_full = zero_one_samples(zo, tail)
+    phases = np.asarray(zero_one_phases(zo, tail, jnp.float64))
+    pq = np.cumsum(phi[:, None, None] * phases, axis=0)
+    samples = jnp.asarray(pq[stride - 1 : n_full * stride : stride])
+    state = ZeroOneState(jnp.asarray(pq[-1]), jnp.asarray(phi.sum()))
+    return float(zero_one_statistic(state, samples, zo, tail, jnp.float64))
+
+
+def logistic_series(mu, n, x=0.3, skip=1000):
+    out = []
+    for i in range(skip + n):
+        x = mu * x * (1 - x)
+        out.append(x)
+    return np.array(out[skip:])
+
+
+@pytest.mark.parametrize("series,chaotic", [
+    (logistic_series(4.0, 5000), True), (logistic_series(3.7, 5000), True),
+    (logistic_series(3.2, 5000), False), (logistic_series(3.5, 5000), False),  # cycles 2, 4
+    (logistic_series(3.83, 5000), False),  # the period-3 window
+    (np.cos(0.5 * (np.sqrt(5) - 1) * 2 * np.pi * np.arange(5000)), False),  # quasi-periodic
+], ids=["mu4", "mu3.7", "p2", "p4", "p3", "quasi"])
+def test_zero_one_statistic_matches_numpy_and_theory(series, chaotic):
+    """The statistic itself (computed here even on cycles) agrees with a plain NumPy
+    implementation, and is near 1 on chaos, near 0 on cycles and quasi-periodic motion."""
+    k = jax_zero_one(series)
+    assert k == pytest.approx(numpy_zero_one(series), abs=1e-9)
+    assert k > 0.8 if chaotic else abs(k) < 0.2
+
+
+def test_zero_one_quasi_periodic_rollout():
+    """An aperiodic but regular orbit (circle rotation by the golden mean, observed through
+    cos) gets period 0 and a computed K near 0."""
+    omega = 2 * np.pi * 0.5 * (np.sqrt(5) - 1)
+    rot = jnp.array([[np.cos(omega), -np.sin(omega)], [np.sin(omega), np.cos(omega)]])
+    orbit = run(lambda x: rot @ x, [1.0, 0.0], steps=6000, tail=5000, bound=1e300)
+    assert int(orbit.period) == 0
     assert abs(float(orbit.zero_one)) < 0.2
-    if period == 1:
-        assert float(orbit.zero_one) == 0.0
 
 
 @pytest.mark.parametrize("M", [

@@ -125,12 +125,16 @@ def update_zero_one(s: ZeroOneState, phase, phi, ok) -> ZeroOneState:
 def _ordered_sum(x):
     """Sum over the last axis in a fixed order. ``jnp.sum`` inside ``vmap`` may be vectorised
     differently for different batch sizes, which changes the last bits; results must not depend
-    on the chunk size (rfpt_jax.sweep), so the 0-1 statistic sums this way: a tree of
-    elementwise adds of contiguous halves (static shapes, no reduction op, no loop)."""
+    on the chunk size (rfpt_jax.sweep), so the 0-1 statistic sums this way: trees of elementwise
+    adds of contiguous halves over power-of-two pieces (static slices only, no reduction op, no
+    concatenation, no loop: XLA fuses it with the terms' computation)."""
+    n = x.shape[-1]
+    if n & (n - 1):  # not a power of two: the largest power-of-two piece plus the rest
+        head = 1 << (n.bit_length() - 1)
+        return _ordered_sum(x[..., :head]) + _ordered_sum(x[..., head:])
     while x.shape[-1] > 1:
         half = x.shape[-1] // 2
-        pairs = x[..., :half] + x[..., half : 2 * half]
-        x = jnp.concatenate([pairs, x[..., 2 * half :]], axis=-1) if x.shape[-1] % 2 else pairs
+        x = x[..., :half] + x[..., half:]
     return x[..., 0]
 
 
@@ -161,14 +165,17 @@ def zero_one_statistic(s: ZeroOneState | None, samples, zo: ZeroOneTest | None, 
     sum_cos = (np.sin((times + 0.5) * c[:, None]) - np.sin(half)) / (2 * np.sin(half))  # sum_{j<=n} cos(j c)
     sum_sin = (np.cos(half) - np.cos((times + 0.5) * c[:, None])) / (2 * np.sin(half))
     mean = s.phi / tail
-    # (n_c, n_full): the sample axis last and contiguous, so every lag is one slice and the sum
-    # over pairs runs along the minor axis.
+    n_c = len(zo.c)
+    # (n_c, n_full): the sample axis last and contiguous
     P = samples[:, 0].T - mean * jnp.asarray(sum_cos, dt)
     Qs = samples[:, 1].T - mean * jnp.asarray(sum_sin, dt)
-    msd = jnp.stack([
-        _ordered_sum((P[:, m : m + pairs] - P[:, :pairs]) ** 2 + (Qs[:, m : m + pairs] - Qs[:, :pairs]) ** 2)
-        for m in range(1, n_cut + 1)
-    ], axis=-1) / pairs  # (n_c, n_cut)
+    def add_pair(k, acc):  # pair k of every lag at once: |Z(k + m) - Z(k)|^2, m = 1 .. n_cut
+        window = lambda a: jax.lax.dynamic_slice_in_dim(a, k + 1, n_cut, axis=-1)  # noqa: E731
+        start = lambda a: jax.lax.dynamic_slice_in_dim(a, k, 1, axis=-1)  # noqa: E731
+        return acc + (window(P) - start(P)) ** 2 + (window(Qs) - start(Qs)) ** 2
+
+    # a sequential sum over the pairs (the same bits for every batch size), all lags per pass
+    msd = jax.lax.fori_loop(0, pairs, add_pair, jnp.zeros((n_c, n_cut), dt)) / pairs  # (n_c, n_cut)
     lags = np.arange(1, n_cut + 1, dtype=np.float64)
     lc = jnp.asarray(lags - lags.mean(), dt)
     mc = msd - _ordered_mean(msd)[:, None]

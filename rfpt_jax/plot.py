@@ -11,6 +11,7 @@ Every function takes a result file path or a :class:`SweepData` (``load(path)`` 
 * :func:`attractor`: the tail of one point; 2-D scatter of ``r`` (Figs 3.4, 3.13), or the return
   map ``r_{n+1}`` against ``r_n`` for scalar ``r``.
 * :func:`trace`: time-series panels of a closed-loop trace stored under ``traces/<name>/``.
+  :func:`load_trace` reads that trace's series (for notebooks' own figures).
 
 Selection: axes that are neither plotted nor in ``select`` are fixed at their *first* value, and
 a note saying so is returned by :func:`select_indices` (``rfpt-plot`` prints it on stderr; the
@@ -26,7 +27,7 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Optional, Union
+from typing import Optional, Sequence, Union
 
 import matplotlib
 import numpy as np
@@ -45,13 +46,15 @@ REGIME_COLORS = {
     "spurious": "#984ea3",
 }
 
-#: panels of :func:`trace` (title, datasets); datasets not listed get a panel each
+#: panels of :func:`trace` (title, datasets); datasets not listed get a panel each. Each panel
+#: lists the generic names and those :mod:`rfpt_jax.traces` writes for closed-loop sweeps
+#: (``y_nominal``/``y``, ``r_des``/``r``/``f``, ``u_desired``/``u_recalculated``/``u_exerted``, ``F_hat``).
 TRACE_PANELS = (
-    ("trajectory", ("nominal", "desired", "realized")),
-    ("response", ("required_response", "desired_response", "realized_response")),
-    ("force", ("force_desired", "force_recalculated", "force_exerted")),
+    ("trajectory", ("nominal", "desired", "realized", "y_nominal", "y")),
+    ("response", ("required_response", "desired_response", "realized_response", "r_des", "r", "f")),
+    ("force", ("force_desired", "force_recalculated", "force_exerted", "u_desired", "u_recalculated", "u_exerted")),
     ("adaptive A_c", ("A_c",)),
-    ("forgetting integral", ("forgetting_integral",)),
+    ("forgetting integral", ("forgetting_integral", "F_hat")),
 )
 
 
@@ -364,15 +367,30 @@ def _trace_group(f, source: str, name: Optional[str], point: Optional[dict]):
     return min(names, key=distance), []
 
 
-def trace(data: Union[str, Path], point: Optional[dict] = None, name: Optional[str] = None):
-    """Time-series panels (thesis style: trajectories, responses, forces, A_c, forgetting
-    integral) of the trace ``traces/<name>/`` nearest to ``point`` (group attributes hold its
-    parameter values). Datasets that are missing are skipped; unknown ones get a panel each."""
+def load_trace(data: Union[str, Path], point: Optional[dict] = None,
+               name: Optional[str] = None) -> tuple[str, dict[str, np.ndarray], dict]:
+    """The trace ``traces/<name>/`` nearest to ``point`` (as :func:`trace` picks it): its name,
+    every dataset as a float array, and the group attributes (parameter values)."""
     with _open(data) as f:
         chosen, _ = _trace_group(f, str(data), name, point)
         g = f["traces"][chosen]
         series = {k: np.asarray(v[()], float) for k, v in g.items() if hasattr(v, "shape")}
         attrs = {k: g.attrs[k] for k in g.attrs}
+    return chosen, series, attrs
+
+
+def trace(data: Union[str, Path], point: Optional[dict] = None, name: Optional[str] = None,
+          datasets: Optional[Sequence[str]] = None):
+    """Time-series panels (thesis style: trajectories, responses, forces, A_c, forgetting
+    integral) of the trace ``traces/<name>/`` nearest to ``point`` (group attributes hold its
+    parameter values). Datasets that are missing are skipped; unknown ones get a panel each;
+    ``datasets`` (names) draws only those."""
+    chosen, series, attrs = load_trace(data, point, name)
+    if datasets is not None:
+        unknown = [d for d in datasets if d not in series]
+        if unknown:
+            raise PlotError(f"trace {chosen!r} has no dataset(s) {', '.join(unknown)}; has: {', '.join(sorted(series))}")
+        series = {k: v for k, v in series.items() if k in datasets or k == "t"}
     n = max((len(v) for v in series.values() if v.ndim >= 1), default=0)
     t = series.pop("t", np.arange(n, dtype=float))
     listed = {d for _, ds in TRACE_PANELS for d in ds}

@@ -6,6 +6,7 @@ import h5py
 import numpy as np
 import pytest
 
+from rfpt_jax import plot
 from tests.test_cli import cli
 from tests.cl_helpers import REPO
 
@@ -34,6 +35,18 @@ def test_tora_yaml_end_to_end(tmp_path):
             assert tr[k].shape[0] == 1500, k
         assert json.loads(f["traces"].attrs["outputs"]) == ["q2", "q3"]
         assert bool(f.attrs["complete"])
+    # rfpt-plot trace groups the engine's series in the thesis panels (Figs 4.5-4.9)
+    fig = plot.trace(tmp_path / "t.h5", name="0")
+    labels = [a.get_ylabel() for a in fig.axes]
+    assert labels[:5] == ["trajectory", "response", "force", "adaptive A_c", "forgetting integral"], labels
+    force = {t.get_text() for t in fig.axes[2].get_legend().get_texts()}
+    assert force == {f"{k}[{i}]" for k in ("u_desired", "u_recalculated", "u_exerted") for i in (0, 1)}
+    name, series, attrs = plot.load_trace(tmp_path / "t.h5", {"A_c": 1e-5})
+    assert name == "0" and series["u_exerted"].shape == (1500, 2) and attrs["A_c"] == pytest.approx(1e-5)
+    fig = plot.trace(tmp_path / "t.h5", datasets=["A_c", "F_hat"])
+    assert [a.get_ylabel() for a in fig.axes] == ["adaptive A_c", "forgetting integral"]
+    with pytest.raises(plot.PlotError, match="no dataset"):
+        plot.trace(tmp_path / "t.h5", datasets=["nope"])
 
 
 def test_duffing_example_through_cli(tmp_path):

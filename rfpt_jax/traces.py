@@ -21,11 +21,18 @@ BASELINE_KEYS = ("y", "r_des", "f", "u_exerted")
 
 def compute_trace(problem, params: dict[str, float], dtype=np.float64) -> dict[str, np.ndarray]:
     """Adaptive trace plus the baseline series of one parameter set, as NumPy arrays."""
-    p = {k: np.asarray(v, dtype) for k, v in params.items()}
-    out = {k: np.asarray(v) for k, v in _jit_trace(problem, True)(p).items()}
-    base = _jit_trace(problem, False)(p)
-    out.update({f"{k}_baseline": np.asarray(base[k]) for k in BASELINE_KEYS})
+    out = trace_run(problem, params, True, dtype)
+    base = trace_run(problem, params, False, dtype)
+    out.update({f"{k}_baseline": base[k] for k in BASELINE_KEYS})
     return out
+
+
+def trace_run(problem, params: dict[str, float], adaptive: bool = True, dtype=np.float64) -> dict[str, np.ndarray]:
+    """Every series of :meth:`ClosedLoop.trace` for one run (``adaptive=False``: the baseline in
+    full, e.g. its recalculated forces), as NumPy arrays; compiled once per problem and mode and
+    shared with :func:`compute_trace` and the stored traces."""
+    p = {k: np.asarray(v, dtype) for k, v in params.items()}
+    return {k: np.asarray(v) for k, v in _jit_trace(problem, adaptive)(p).items()}
 
 
 _CACHE: dict = {}

@@ -12,6 +12,7 @@ from rfpt_jax.closedloop import ClosedLoop, euler, rk4
 from rfpt_jax.kinematics import Nominal, NominalSpec
 from rfpt_jax.plants import tora, vanderpol
 from rfpt_jax.tuning import TUNING_DEFAULTS
+from rfpt_jax.traces import trace_run
 from tests.cl_helpers import point, resolved, trace
 
 TORA_P = dict(tora.Config().scalars())
@@ -105,9 +106,13 @@ def test_tora_mrac_illusion_c8(tora_thesis):
     exe = np.abs(tr["u_exerted"] - tr["u_desired"])[on].mean(axis=0)
     assert np.all(rec < exe), (rec, exe)  # recalculated closer to desired than exerted (Fig 4.7)
     assert rec[0] < 0.2 * exe[0]  # Q1: measured 3.8 vs 67 N m
-    # non-adaptive: desired = exerted exactly (5.1.3, Fig 5.24)
-    base = ClosedLoop.trace(tora_thesis.problem(), tora_thesis.base, adaptive=False)
-    np.testing.assert_array_equal(np.asarray(base["u_exerted"]), np.asarray(base["u_desired"]))
+    # non-adaptive: desired = exerted exactly (5.1.3, Fig 5.24), and without the deformation the
+    # reference model's recalculated force is far from the desired one (no MRAC illusion)
+    base = trace_run(tora_thesis.problem(), tora_thesis.base, adaptive=False)
+    np.testing.assert_array_equal(base["u_exerted"], base["u_desired"])
+    np.testing.assert_array_equal(base["y"], tr["y_baseline"])
+    rec_base = np.abs(base["u_recalculated"] - base["u_desired"])[on].mean(axis=0)
+    assert rec_base[0] > 5 * rec[0], (rec_base, rec)  # Q1: measured 52 vs 4.5 N m on the 15 s run
 
 
 def test_tora_precursor_rule_stops_chattering_of_too_large_A_c(tora_thesis):

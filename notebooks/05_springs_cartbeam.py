@@ -319,7 +319,8 @@ for j, nz in enumerate(noise):
 #   `df/dr = diag(2, 4/3)`: the `q1` multiplier `1 - A K 2` leaves the unit disc first.
 # * **K_s = 15 on the thesis grid: no effect** (not reproduced: "considerably improved the
 #   tracking precision", "practically free of any chaos"): 0.81 / 2.11 mm against 0.83 / 2.24,
-#   still chaotic (+33/s). Reason: `|B~ K| = K sig(A_3 |h|)` stays below 1.9 (median 0.2) in the
+#   still chaotic (+33/s); the forces fluctuate by 3.3 % of the `Q1` RMS with or without the bound
+#   ("small relative fluctuation", Fig 3.9, holds for both). Reason: `|B~ K| = K sig(A_3 |h|)` stays below 1.9 (median 0.2) in the
 #   evaluation window, so `K_s sig(. / K_s)` shrinks the largest step by 11 % at most; the bound
 #   acts only in the first cycles (336 there).
 # * **Where the bound acts** (the `(A_c, K_s)` map): on the grid shifted to `A_c = 1e-5` the

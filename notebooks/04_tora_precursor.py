@@ -125,7 +125,9 @@ for n, sign in zip(("0", "1"), SIGNS):
 T_LATE = min(3.0, 0.7 * t[-1])  # after (4.5) has lifted A_c from 1e-7 to the precursor edge (about 2 s)
 late = t >= T_LATE
 for lab, tr in (("non-adaptive", base), ("adaptive, K_c < 0", tr0), ("adaptive, K_c > 0", traces["1"][0])):
-    print(f"  {lab}, t >= {T_LATE:g} s: RMS {np.round(np.sqrt(np.mean((tr['y_nominal'] - tr['y'])[late] ** 2, axis=0)), 7)}")
+    e = tr["y_nominal"] - tr["y"]
+    print(f"  {lab}, t >= {T_LATE:g} s: RMS {np.round(np.sqrt(np.mean(e[late] ** 2, axis=0)), 7)}; "
+          f"max |error| before {T_LATE:g} s {np.round(np.abs(e[~late]).max(axis=0), 5)}")
 
 # %% [markdown]
 # ## The MRAC illusion: desired, exerted, recalculated forces (Figs 4.7, 4.12, 5.24, 5.27)
@@ -339,7 +341,9 @@ for a in ax:
 #   with `A_c_ini = 1e-7` tuned by (4.5) the tracking RMS over `t >= 1 s` is
 #   `(1.95e-4 rad, 5.1e-5 m)` against `(4.5e-4, 2.1e-3)` non-adaptive: 2.3x (`q2`), 41x (`q3`),
 #   10.7x for the norm; after `t = 3 s`, once `A_c` has climbed to the precursor edge,
-#   `(1.7e-5, 7.4e-6)`: 27x and 290x. `{K_c = 1e4, B_c = -1}` gives the same numbers to three
+#   `(1.7e-5, 7.4e-6)`: 27x and 290x. Not said in the text: before that the adaptive loop is
+#   *worse* (largest `q2` error 9.7e-3 rad at about 0.6 s against 8e-4 non-adaptive; see the
+#   switch-on below). `{K_c = 1e4, B_c = -1}` gives the same numbers to three
 #   digits as `{K_c = -1e4, B_c = 1}` (4.1.1.3: "similar"). Over the grid (`Lam = 10`) (4.5) is
 #   10-107x better than the non-adaptive loop for every `A_c_ini` from 1e-7 to 5.6e-4.
 # * **MRAC illusion** (Figs 4.7, 4.12, 5.24, 5.27, C8): without adaptation exerted = desired bit

@@ -2,10 +2,8 @@
 
 All run the same loop of ``configs/tora.yaml`` (MRAC with the reference model (4.4), MIMO RFPT
 (2.3) with x/(1+|x|), PID kinematic block, precursor tuning rule (4.5), one Euler step per 1 ms
-cycle, tracking-error accumulators) over a grid of points that differ in ``A_c`` and ``Lam``.
-The JAX side is the engine's own rollout (no Lyapunov tangent, no baseline run), vmapped and
-sharded over the CPU devices by the sweep driver; the NumPy and Numba loops are written out
-below (the nominal trajectory is a precomputed table for them, not counted).
+cycle, tracking-error accumulators) over a grid of points that differ in ``A_c`` and ``Lam``
+(shared machinery: ``benchmarks/_closedloop.py``).
 
     python benchmarks/bench_tora.py --engine jax|numpy|numba [--points 10000] [--cycles 5000] [--devices 2]
     python benchmarks/bench_tora.py --check [--fixed]      # agreement of the three on a small grid
@@ -14,46 +12,16 @@ One measurement per process (``RESULT {json}`` line with peak RSS); ``benchmarks
 runs them all.
 """
 
-import argparse
 import os
 import sys
-from dataclasses import dataclass
+
+import numpy as np
 
 sys.path.insert(0, os.path.dirname(__file__))
-from _common import Clock, report, set_devices  # noqa: E402
+from _closedloop import grid_axes, measure, parse, print_agreement, run_jax, setup  # noqa: E402
 
-ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-ap.add_argument("--engine", choices=["jax", "numpy", "numba"], default="jax")
-ap.add_argument("--points", type=int, default=10000)
-ap.add_argument("--cycles", type=int, default=5000)
-ap.add_argument("--devices", type=int, default=os.cpu_count())
-ap.add_argument("--check", action="store_true", help="compare the three engines on a small grid")
-ap.add_argument("--fixed", action="store_true", help="fixed A_c (v_plus = 0): smooth runs, exact agreement check")
-args = ap.parse_args()
-set_devices(args.devices)
-
-import jax  # noqa: E402
-import jax.numpy as jnp  # noqa: E402
-import numpy as np  # noqa: E402
-
-sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
-from rfpt_jax.closedloop import ClosedLoop  # noqa: E402
-from rfpt_jax.config import load_config  # noqa: E402
-from rfpt_jax.sweep import Grid, sweep_to_arrays  # noqa: E402
-
-CFG = os.path.join(os.path.dirname(__file__), "..", "configs", "tora.yaml")
 DT = 1e-3
-
-
-@dataclass(frozen=True)
-class Lean(ClosedLoop):
-    """The adaptive rollout only: what the NumPy and Numba loops below compute."""
-
-    def point(self, params):
-        dtype = jnp.asarray(params["A_c"]).dtype
-        p = {k: jnp.asarray(v, dtype) for k, v in params.items()}
-        s, acc, *_ = self._rollout(p, dtype, adaptive=True, tangent=False)
-        return {"tracking_rms": jnp.sqrt(acc.sq_track / jnp.maximum(acc.n_eval, 1)), "frozen": acc.frozen}
+EXTRA = [(("--fixed",), dict(action="store_true", help="fixed A_c (v_plus = 0): smooth runs, exact agreement check"))]
 
 
 def numpy_loop(base, A, Lam, cycles, nominal, transient):
@@ -185,75 +153,35 @@ def numba_loop_fn():
     return run
 
 
-def setup(points, cycles):
-    res = load_config(CFG, [f"simulation.duration={cycles * DT}", "simulation.transient=0.5", "traces=[]",
-                            "grid={}"] + (["tuning.v_plus=0.0"] if args.fixed else []))
-    full = res.problem()
-    lean = Lean(**full.__dict__)
-    side = int(np.ceil(np.sqrt(points)))
-    A = np.logspace(-6, -4, side)
-    Lam = np.linspace(5.0, 20.0, int(np.ceil(points / side)))
-    grid = Grid({"A_c": A, "Lam": Lam}, res.base)
-    nominal_fn = jax.jit(lambda t: full.nominal.derivatives(t, 2))
-    table = np.asarray(jax.vmap(nominal_fn)(jnp.arange(cycles) * DT))  # (cycles, 2, 3), not counted
-    flat_A, flat_L = np.repeat(A, len(Lam)), np.tile(Lam, len(A))
-    return res.base, lean, grid, table, flat_A, flat_L
-
-
 def numba_params(b):
     keys = ("m", "M", "L", "g", "m_ref", "M_ref", "Theta_ref", "K_c", "B_c", "v_plus", "c_v", "F_thr", "beta",
             "A_c_min_ratio", "A_c_max_ratio", "adapt_on", "Theta")
     return np.array([b[k] for k in keys])
 
 
-def run_jax(lean, grid, cycles):
-    warm = Grid({"A_c": np.full(grid.size, 1e-5)}, grid.base)  # same chunk shape: the same compiled program
-    with Clock() as first:
-        sweep_to_arrays(lean, warm, chunk=grid.size)
-    with Clock() as c:
-        out = sweep_to_arrays(lean, grid, chunk=grid.size)
-    return out, c, first.wall - c.wall
-
-
-def main():
-    base, lean, grid, table, flat_A, flat_L = setup(args.points, args.cycles)
-    n, cycles = grid.size, args.cycles
+def main(argv=None):
+    args = parse(__doc__, argv, EXTRA)
+    A, Lam = grid_axes(args.points, (-6, -4), (5.0, 20.0))
+    res, lean, grid, table, flat_A, flat_L = setup("tora.yaml", args.cycles, A, Lam,
+                                                   ["tuning.v_plus=0.0"] if args.fixed else [])
+    base, prm = res.base, numba_params(res.base)
     if args.check:
         return check(base, lean, grid, table, flat_A, flat_L)
-    if args.engine == "jax":
-        _, c, compile_s = run_jax(lean, grid, cycles)
-        report(workload="tora", engine="jax", devices=len(jax.devices()), points=n, steps=cycles, seconds=c.wall,
-               rate=n * cycles / c.wall, compile_s=compile_s, cpu_per_wall=c.cpu_per_wall)
-    elif args.engine == "numpy":
-        with Clock() as c:
-            numpy_loop(base, flat_A, flat_L, cycles, lambda t: table[int(round(t / DT))], lean.transient)
-        report(workload="tora", engine="numpy", devices=1, points=n, steps=cycles, seconds=c.wall,
-               rate=n * cycles / c.wall, compile_s=0.0, cpu_per_wall=c.cpu_per_wall)
-    else:
-        import numba
-
-        run = numba_loop_fn()
-        prm = numba_params(base)
-        with Clock() as first:
-            run(flat_A[:4], flat_L[:4], table[:10], 5, prm)
-        with Clock() as c:
-            run(flat_A, flat_L, table, lean.transient, prm)
-        report(workload="tora", engine="numba", devices=numba.get_num_threads(), points=n, steps=cycles,
-               seconds=c.wall, rate=n * cycles / c.wall, compile_s=first.wall, cpu_per_wall=c.cpu_per_wall)
+    measure("tora", args, lean, grid,
+            lambda: numpy_loop(base, flat_A, flat_L, args.cycles, lambda t: table[int(round(t / DT))], lean.transient),
+            numba_loop_fn, (flat_A, flat_L, table, lean.transient, prm), (flat_A[:4], flat_L[:4], table[:10], 5, prm))
 
 
 def check(base, lean, grid, table, flat_A, flat_L):
-    out, _, _ = run_jax(lean, grid, args.cycles)
+    out, _, _ = run_jax(lean, grid)
     jax_tr = out["tracking_rms"].reshape(-1, 2)
     ok = ~out["frozen"].reshape(-1) & (flat_A <= 1e-4)
-    tr_np, _ = numpy_loop(base, flat_A, flat_L, args.cycles, lambda t: table[int(round(t / DT))], lean.transient)
+    cycles = table.shape[0]
+    tr_np, _ = numpy_loop(base, flat_A, flat_L, cycles, lambda t: table[int(round(t / DT))], lean.transient)
     tr_nb, _ = numba_loop_fn()(flat_A, flat_L, table, lean.transient, numba_params(base))
     # points whose tuned A_c reaches the precursor edge chatter intermittently: their trajectories
     # separate at the last bit (FMA contraction), so compare the bulk, not the worst point
-    for name, other in (("NumPy", tr_np.T), ("Numba", tr_nb)):
-        rel = np.max(np.abs(jax_tr[ok] - other[ok]) / (np.abs(other[ok]) + 1e-12), axis=1)
-        print(f"JAX vs {name} on {ok.sum()} points: tracking RMS relative difference median {np.median(rel):.1e}, "
-              f"99th percentile {np.percentile(rel, 99):.1e}, max {rel.max():.1e}")
+    print_agreement(jax_tr, {"NumPy": tr_np.T, "Numba": tr_nb}, ok)
 
 
 if __name__ == "__main__":

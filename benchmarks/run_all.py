@@ -2,8 +2,8 @@
 
     python benchmarks/run_all.py [--repeat 3] [--quick] [--scaling-max 1e7] [--json results.json]
 
-Workloads: the affine map (1e6 points x 2000 steps), the TORA closed loop (1e4 points x 5000
-cycles) and the 2-DoF springs plant when it is registered (skipped otherwise). Engines:
+Workloads: the affine map (1e6 points x 2000 steps), the TORA closed loop and the 2-DoF springs
+closed loop with voting (1e4 points x 5000 cycles each). Engines:
 rfpt-jax on 1 device and on every core, plain NumPy (vectorised over points, one core) and a
 Numba ``prange`` loop (every core), all in the same run; each measurement is repeated
 ``--repeat`` times and the best rate is kept (the machine may be shared). Ratios are against
@@ -46,8 +46,7 @@ def workloads(quick: bool):
     tora = ["--points", "1000" if quick else "10000", "--cycles", "1000" if quick else "5000"]
     yield "affine", "bench_affine.py", aff, ["--numpy-steps", "50" if quick else "100"]
     yield "tora", "bench_tora.py", tora, []
-    if (HERE / "bench_springs.py").exists():  # 2-DoF springs plant (when it exists)
-        yield "springs", "bench_springs.py", tora, []
+    yield "springs", "bench_springs.py", tora, []
 
 
 def run(args) -> list[dict]:

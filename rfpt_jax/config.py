@@ -105,12 +105,12 @@ class ClassifyConfig(BaseModel):
 
 
 class RefineConfig(BaseModel):
-    """``refine:``: re-sweep the cells of regime-boundary points at ``factor`` times the resolution
-    (:mod:`rfpt_jax.refine`); one level."""
+    """``refine:``: re-sweep the cells of regime-boundary points at ``factor`` times the resolution,
+    ``levels`` times, each level around the boundaries of the previous one (:mod:`rfpt_jax.refine`)."""
 
     model_config = _strict()
     factor: int = Field(gt=1, le=1024)
-    levels: int = Field(1, ge=1, le=1, description="refinement levels (only 1 so far)")
+    levels: int = Field(1, ge=1, le=16, description="refinement levels (level l: factor^l x the coarse resolution)")
 
 
 LAYOUT_KEYS = ("chunk", "devices", "early_exit")  #: run keys that never change a result: not hashed
@@ -407,6 +407,13 @@ def parse_config(raw: Any, *, name: str = "sweep", text: str = "", base_dir: Opt
         elif cont is not None and (cont not in cfg.grid or cont == "r0"):
             problems.append(f"run.continuation: got {cont!r}; must be a grid axis other than r0 "
                             f"(grid axes: {', '.join(cfg.grid) or 'none'}){_line_for(lines, ('run', 'continuation'))}")
+        if cfg.refine is not None:  # flat indices of the finest grid must fit in int64
+            K = cfg.refine.factor**cfg.refine.levels
+            fine = math.prod((len(v) - 1) * K + 1 for v in cfg.axes().values())
+            if fine >= 2**62:
+                problems.append(f"refine: factor^levels = {cfg.refine.factor}^{cfg.refine.levels} makes a finest grid of "
+                                f"{float(fine):.3g} points; at most 2^62 (fewer levels or a smaller factor)"
+                                f"{_line_for(lines, ('refine',))}")
         ctrl = cfg.controller
         needed = ["K_c", "B_c", "A_c", "Lam"]
         if ctrl.variant in NEEDS_K_S:

@@ -35,6 +35,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
 from rfpt_jax.classify import REGIME_NAMES
+from rfpt_jax.refine import level_count
 
 REGIME_COLORS = {
     "monotone": "#2c7fb8",
@@ -67,6 +68,7 @@ class SweepData:
     fields: dict[str, np.ndarray]
     codes: dict[int, str] = field(default_factory=lambda: dict(REGIME_NAMES))
     source: str = "sweep"
+    refined: int = 0  # complete refinement levels in the file ``source`` (rfpt_jax.refine)
 
     def need(self, name: str, hint: str = "") -> np.ndarray:
         if name not in self.fields:
@@ -107,7 +109,8 @@ def load(path) -> SweepData:
         fields = {k: f[k][()] for k, v in f.items()
                   if hasattr(v, "shape") and v.shape[: reg.ndim] == reg.shape and k not in axes}
         codes = {int(k): v for k, v in json.loads(reg.attrs.get("codes", "{}")).items()} or dict(REGIME_NAMES)
-    return SweepData(axes, fields, codes, source=str(path))
+        refined = level_count(f)
+    return SweepData(axes, fields, codes, source=str(path), refined=refined)
 
 
 def _data(d: Data) -> SweepData:
@@ -234,10 +237,15 @@ def _draw_map(data, field_values, x, y, select, draw):
     return fig, ax, mesh
 
 
-def regime_map(data: Data, x: Optional[str] = None, y: Optional[str] = None, select: Optional[dict] = None):
-    """Regime codes over axes ``x`` and ``y`` (default: the first two grid axes)."""
+def regime_map(data: Data, x: Optional[str] = None, y: Optional[str] = None, select: Optional[dict] = None,
+               level: Optional[int] = None):
+    """Regime codes over axes ``x`` and ``y`` (default: the first two grid axes).
+
+    For a file with adaptive refinement (``refine:``) the map of refinement level ``level``
+    (default: the finest complete one; 0: the coarse grid) over the plotted axes, the other axes
+    held at their selected coarse values (:func:`rfpt_jax.refine.regime_map`).
+    """
     data = _data(data)
-    reg = data.need("regime").astype(float)
     names = [data.codes.get(i, str(i)) for i in range(len(REGIME_NAMES))]
     cmap = ListedColormap([REGIME_COLORS.get(n, "#cccccc") for n in names]).with_extremes(bad="white")
     norm = BoundaryNorm(np.arange(-0.5, len(names) + 0.5), cmap.N)
@@ -245,10 +253,31 @@ def regime_map(data: Data, x: Optional[str] = None, y: Optional[str] = None, sel
     def draw(ax, xe, ye, z):
         return ax.pcolormesh(xe, ye, np.ma.masked_less(z, 0), cmap=cmap, norm=norm, shading="flat")
 
-    fig, ax, _ = _draw_map(data, reg, x, y, select, draw)
+    level = data.refined if level is None else level
+    if not 0 <= level <= data.refined:
+        raise PlotError(f"{data.source} has {data.refined} refinement level(s); --level {level} is not among them")
+    if level:
+        fine, title = _refined_regimes(data, x, y, select, level)
+        fig, ax, _ = _draw_map(fine, fine.fields["regime"].astype(float), x, y, None, draw)
+        ax.set_title(title, fontsize=9)
+    else:
+        fig, ax, _ = _draw_map(data, data.need("regime").astype(float), x, y, select, draw)
     handles = [Patch(color=REGIME_COLORS.get(n, "#cccccc"), label=f"{i} {n}") for i, n in enumerate(names)]
     fig.legend(handles=handles, loc="outside right center", fontsize=8, title="regime")
     return fig
+
+
+def _refined_regimes(data: SweepData, x, y, select, level: int) -> tuple[SweepData, str]:
+    """The level-``level`` regime map over the plotted axes (others: length 1) and its title."""
+    from rfpt_jax.refine import regime_map as rasterise
+
+    x, y = _map_axes(data, x, y)
+    idx, _ = select_indices(data, [x] + ([y] if y else []), select)
+    reg, axes = rasterise(data.source, level, fixed=idx)
+    k = round((len(axes[x]) - 1) / max(len(data.axes[x]) - 1, 1))
+    fixed = _title(data, idx)
+    title = f"refined {k}x ({level} level{'s' * (level > 1)})" + (f", {fixed}" if fixed else "")
+    return SweepData(axes, {"regime": reg}, data.codes, source=data.source), title
 
 
 def lyapunov_map(data: Data, x: Optional[str] = None, y: Optional[str] = None, select: Optional[dict] = None):

@@ -63,11 +63,13 @@ def _map_axes(x, y):
 @app.command()
 def regime(file: Path = FILE, x: Optional[str] = typer.Option(None, help="horizontal axis (default: first grid axis)"),
            y: Optional[str] = typer.Option(None, help="vertical axis (default: next grid axis)"),
-           select: List[str] = SELECT, out: Optional[Path] = OUT, dpi: int = DPI):
-    """Regime map over two axes (categorical colours, legend naming the six regimes)."""
+           select: List[str] = SELECT, out: Optional[Path] = OUT, dpi: int = DPI,
+           level: Optional[int] = typer.Option(None, help="refinement level (default: the finest in the file; 0: coarse)")):
+    """Regime map over two axes (categorical colours, legend naming the six regimes); the finest
+    refined map where the sweep used refine:."""
     from rfpt_jax.plot import regime_map
 
-    _run("regime", file, out, dpi, lambda d, s: regime_map(d, x, y, s), _map_axes(x, y), select)
+    _run("regime", file, out, dpi, lambda d, s: regime_map(d, x, y, s, level), _map_axes(x, y), select)
 
 
 @app.command()

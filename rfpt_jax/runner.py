@@ -235,23 +235,11 @@ def sweep_to_file(resolved: ResolvedConfig, out: Path, *, n_devices: Optional[in
 
 
 def _refine(h5, problem, grid, cfg, dtype, n_devices, stop) -> int:
-    """Sweep the refined cells of the boundary points and write the ``refined`` group."""
-    from rfpt_jax.refine import refine_points, write_refined
+    """Sweep (or finish) the refinement levels of the boundary points (:mod:`rfpt_jax.refine`)."""
+    from rfpt_jax.refine import sweep_levels
 
-    log = cfg.log_axes()
-    points, F = refine_points(grid.axes, log, grid.base, h5["regime"][()], cfg.refine.factor)
-    specs = field_specs(problem, grid.base, dtype)
-    out = {k: np.empty((points.size, *s.trailing), s.dtype) for k, s in specs.items()}
-
-    def store(i, start, stop_, res):
-        for k, v in res.items():
-            out[k][start:stop_] = v
-
-    if points.size:
-        run_chunks(problem, points, chunk=cfg.run.chunk, dtype=dtype, n_devices=n_devices, on_chunk=store)
-    with stop.deferred():
-        write_refined(h5, points, F, out, cfg.refine.factor, grid.shape, log)
-    return points.size
+    return sweep_levels(h5, problem, grid, factor=cfg.refine.factor, levels=cfg.refine.levels, log=cfg.log_axes(),
+                        chunk=cfg.run.chunk, dtype=dtype, n_devices=n_devices, deferred=stop.deferred)
 
 
 def _share(shard_text: str) -> str:

@@ -274,7 +274,8 @@ def _refined_regimes(data: SweepData, x, y, select, level: int) -> tuple[SweepDa
     x, y = _map_axes(data, x, y)
     idx, _ = select_indices(data, [x] + ([y] if y else []), select)
     reg, axes = rasterise(data.source, level, fixed=idx)
-    k = round((len(axes[x]) - 1) / max(len(data.axes[x]) - 1, 1))
+    with _open(data.source) as f:
+        k = int(f["refined"].attrs["factor"]) ** level
     fixed = _title(data, idx)
     title = f"refined {k}x ({level} level{'s' * (level > 1)})" + (f", {fixed}" if fixed else "")
     return SweepData(axes, {"regime": reg}, data.codes, source=data.source), title

@@ -45,14 +45,20 @@ REGIME_COLORS = {
     "spurious": "#984ea3",
 }
 
-#: panels of :func:`trace` (title, datasets); datasets not listed get a panel each
+#: panels of :func:`trace` (title, datasets): the generic names and those the closed-loop engine
+#: writes (:meth:`rfpt_jax.closedloop.ClosedLoop.trace`, :mod:`rfpt_jax.traces`); datasets not
+#: listed get a panel each
 TRACE_PANELS = (
-    ("trajectory", ("nominal", "desired", "realized")),
-    ("response", ("required_response", "desired_response", "realized_response")),
-    ("force", ("force_desired", "force_recalculated", "force_exerted")),
+    ("trajectory", ("nominal", "desired", "realized", "y_nominal", "y", "y_baseline")),
+    ("response", ("required_response", "desired_response", "realized_response", "r_des", "r", "f")),
+    ("force", ("force_desired", "force_recalculated", "force_exerted", "u_desired", "u_recalculated", "u_exerted")),
+    ("non-adaptive response", ("r_des_baseline", "f_baseline")),
+    ("non-adaptive force", ("u_exerted_baseline",)),
     ("adaptive A_c", ("A_c",)),
-    ("forgetting integral", ("forgetting_integral",)),
+    ("forgetting integral", ("forgetting_integral", "F_hat")),
 )
+#: derived panel of :func:`trace`: tracking error ``y_nominal - y`` (adaptive and non-adaptive)
+ERROR_PANEL = "tracking error"
 
 
 class PlotError(ValueError):
@@ -364,21 +370,37 @@ def _trace_group(f, source: str, name: Optional[str], point: Optional[dict]):
     return min(names, key=distance), []
 
 
-def trace(data: Union[str, Path], point: Optional[dict] = None, name: Optional[str] = None):
-    """Time-series panels (thesis style: trajectories, responses, forces, A_c, forgetting
-    integral) of the trace ``traces/<name>/`` nearest to ``point`` (group attributes hold its
-    parameter values). Datasets that are missing are skipped; unknown ones get a panel each."""
+def trace(data: Union[str, Path], point: Optional[dict] = None, name: Optional[str] = None,
+          panels: Optional[tuple] = None):
+    """Time-series panels (thesis style: trajectories, tracking error, responses, forces, A_c,
+    forgetting integral) of the trace ``traces/<name>/`` nearest to ``point`` (group attributes
+    hold its parameter values). Datasets that are missing are skipped; unknown ones get a panel
+    each. ``panels``: titles (:data:`TRACE_PANELS`, ``"tracking error"``, or a dataset name) of
+    the panels to draw, in that order (default: all)."""
     with _open(data) as f:
         chosen, _ = _trace_group(f, str(data), name, point)
         g = f["traces"][chosen]
         series = {k: np.asarray(v[()], float) for k, v in g.items() if hasattr(v, "shape")}
         attrs = {k: g.attrs[k] for k in g.attrs}
+        names = {key: json.loads(f["traces"].attrs.get(key, "[]")) for key in ("outputs", "inputs")}
     n = max((len(v) for v in series.values() if v.ndim >= 1), default=0)
     t = series.pop("t", np.arange(n, dtype=float))
-    listed = {d for _, ds in TRACE_PANELS for d in ds}
-    panels = [(title, [d for d in ds if d in series]) for title, ds in TRACE_PANELS]
-    panels += [(k, [k]) for k in sorted(series) if k not in listed and series[k].shape[:1] == t.shape]
-    panels = [(title, ds) for title, ds in panels if ds]
+    if "y_nominal" in series:  # the closed-loop engine's layout: derived tracking errors
+        for k in ("y", "y_baseline"):
+            if k in series:
+                series[f"error{k[1:]}"] = series["y_nominal"] - series[k]
+    listed = {d for _, ds in TRACE_PANELS for d in ds} | {"error", "error_baseline"}
+    groups = TRACE_PANELS[:1] + ((ERROR_PANEL, ("error", "error_baseline")),) + TRACE_PANELS[1:]
+    found = [(title, [d for d in ds if d in series]) for title, ds in groups]
+    found += [(k, [k]) for k in sorted(series) if k not in listed and series[k].shape[:1] == t.shape]
+    found = [(title, ds) for title, ds in found if ds]
+    if panels is not None:
+        by_title = dict(found)
+        missing = [p for p in panels if p not in by_title]
+        if missing:
+            raise PlotError(f"trace {chosen!r} has no panel {missing[0]!r}; panels: {', '.join(by_title)}")
+        found = [(p, by_title[p]) for p in panels]
+    panels = found
     if not panels:
         raise PlotError(f"trace {chosen!r} has no time series to plot")
     fig = Figure(figsize=(8, 1.9 * len(panels) + 0.6), layout="constrained")
@@ -386,8 +408,10 @@ def trace(data: Union[str, Path], point: Optional[dict] = None, name: Optional[s
     for ax, (title, ds) in zip(axes[:, 0], panels):
         for d in ds:
             y = series[d].reshape(len(series[d]), -1)
-            for c in range(y.shape[1]):
-                label = d if y.shape[1] == 1 else f"{d}[{c}]"
+            comp = names["inputs" if d.startswith("u_") else "outputs"]
+            comp = comp if len(comp) == y.shape[1] else range(y.shape[1])
+            for c, cname in enumerate(comp):
+                label = d if y.shape[1] == 1 else f"{d}[{cname}]"
                 ax.plot(t[: len(y)], y[:, c], lw=0.8, label=label)
         ax.set_ylabel(title, fontsize=8)
         ax.legend(fontsize=7, loc="upper right")

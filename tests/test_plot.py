@@ -111,3 +111,33 @@ def test_library_functions_return_figures(result):
     fig = plot.regime_map(data, "K_c", "A_c", {"Lam": 0.9})
     assert fig.axes[0].get_yscale() == "log" and fig.axes[0].get_xscale() == "linear"
     assert len(fig.legends[0].get_texts()) == 6
+
+
+def test_trace_groups_the_closed_loop_datasets(tmp_path):
+    """A real closed-loop trace (the names ClosedLoop.trace writes) is drawn in the thesis panels,
+    with the derived tracking error y_nominal - y of both runs; ``panels`` picks and orders them."""
+    from rfpt_jax.config import load_config
+    from rfpt_jax.sweep import Grid
+    from rfpt_jax.traces import write_traces
+    from tests.cl_helpers import REPO
+
+    res = load_config(REPO / "configs/luenberger.yaml", ["simulation.duration=0.05", "simulation.transient=0.0",
+                                                         "grid={c: [3.0]}", "traces=[{c: 3.0}]"])
+    path = tmp_path / "cl.h5"
+    with h5py.File(path, "w") as f:
+        write_traces(f, res.problem(), Grid(res.cfg.axes(), res.base), res.cfg.traces)
+        g = f["traces/0"]
+        err, err_b = (g["y_nominal"][()] - g[k][()] for k in ("y", "y_baseline"))
+    fig = plot.trace(path)
+    labels = [a.get_ylabel() for a in fig.axes]
+    assert labels[:7] == ["trajectory", "tracking error", "response", "force", "non-adaptive response",
+                          "non-adaptive force", "adaptive A_c"]
+    assert not {"y", "y_nominal", "r_des", "u_exerted", "F_hat"} & set(labels)
+    lines = {ln.get_label(): ln.get_ydata() for ln in fig.axes[1].get_lines()}
+    np.testing.assert_array_equal(lines["error"], err[:, 0])
+    np.testing.assert_array_equal(lines["error_baseline"], err_b[:, 0])
+    fig = plot.trace(path, panels=("force", "tracking error"))
+    assert [a.get_ylabel() for a in fig.axes] == ["force", "tracking error"]
+    assert {ln.get_label() for ln in fig.axes[0].get_lines()} == {"u_desired", "u_recalculated", "u_exerted"}
+    with pytest.raises(plot.PlotError, match="no panel 'nope'"):
+        plot.trace(path, panels=("nope",))

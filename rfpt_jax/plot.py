@@ -56,6 +56,7 @@ TRACE_PANELS = (
     ("non-adaptive force", ("u_exerted_baseline",)),
     ("adaptive A_c", ("A_c",)),
     ("forgetting integral", ("forgetting_integral", "F_hat")),
+    ("diverged (frozen)", ("frozen", "frozen_baseline")),
 )
 #: derived panel of :func:`trace`: tracking error ``y_nominal - y`` (adaptive and non-adaptive)
 ERROR_PANEL = "tracking error"

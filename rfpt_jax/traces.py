@@ -4,7 +4,8 @@ Layout: group ``traces``, one subgroup per entry (``traces/0``, ``traces/1``, ..
 ``params`` (JSON of every parameter value of that point), ``grid_index`` (flat index) and the
 axis values (nearest grid values), and one dataset per series of
 :meth:`rfpt_jax.closedloop.ClosedLoop.trace` (first axis ``cycle``); the baseline (non-adaptive)
-run of the same point adds ``y_baseline``, ``r_des_baseline``, ``f_baseline``, ``u_exerted_baseline``.
+run of the same point adds ``y_baseline``, ``r_des_baseline``, ``f_baseline``, ``u_exerted_baseline`` and
+``frozen_baseline`` (after a divergence a run is frozen: its series hold the last valid state).
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ import numpy as np
 
 from rfpt_jax.closedloop_config import trace_points
 
-BASELINE_KEYS = ("y", "r_des", "f", "u_exerted")
+BASELINE_KEYS = ("y", "r_des", "f", "u_exerted", "frozen")
 
 
 def compute_trace(problem, params: dict[str, float], dtype=np.float64) -> dict[str, np.ndarray]:

@@ -66,6 +66,11 @@ def test_working_regions_c13(res):
     assert est < 0.05  # estimation error of the adaptive run
     t6 = out[6.0]
     assert not t6["frozen"].any() and _errors(t6) < 0.1  # adaptive works at c = 6 (measured 0.07)
+    # the non-adaptive run of the trace diverges at c = 6 (the thesis: "for higher values of c it was
+    # found to be divergent") and is marked frozen from then on, holding its last valid state
+    stop = int(np.argmax(t6["frozen_baseline"]))
+    assert t6["frozen_baseline"].any() and t6["frozen_baseline"][stop:].all()
+    assert np.all(t6["y_baseline"][stop:] == t6["y_baseline"][stop]) and np.abs(t6["y_baseline"][stop]).max() > 1
     pts = points(res, [dict(c=3.0), dict(c=6.0), dict(c=10.0)])
     assert np.isfinite(pts["tracking_rms_baseline"][0]).all()
     assert np.isnan(pts["tracking_rms_baseline"][1]).all()  # the non-adaptive controller diverges at c = 6

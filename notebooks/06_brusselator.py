@@ -49,7 +49,7 @@ from rfpt_jax.config import load_config
 from rfpt_jax.kinematics import fractional_coefficients
 from rfpt_jax.runner import sweep_to_file
 from rfpt_jax.sweep import Grid
-from rfpt_jax.traces import compute_trace, write_traces
+from rfpt_jax.traces import compute_trace, read_trace, write_traces
 
 TINY = os.environ.get("RFPT_TINY") == "1"
 CONFIGS = Path(rfpt_jax.__file__).resolve().parents[1] / "configs"
@@ -64,12 +64,6 @@ def sweep(config, name, *overrides):
     out = OUT / f"{name}.h5"
     print(sweep_to_file(resolved, out, force=True).text())
     return resolved, out, plot.load(out)
-
-
-def read_trace(path, i=0):
-    """The series of ``traces/<i>`` of a result file (adaptive run and ``*_baseline``)."""
-    with h5py.File(path, "r") as f:
-        return {k: v[()] for k, v in f[f"traces/{i}"].items()}
 
 
 def rms(a, axis=0):
@@ -156,6 +150,9 @@ plot.lyapunov_map(dos, "A_c", "Lam")
 for j, lam in enumerate(dos.axes["Lam"]):
     names = [dos.codes[int(c)] for c in dos.fields["regime"][:, j]]
     print(f"Lam = {lam:g}:", ", ".join(f"{a:.2g} {n}" for a, n in zip(A, names)))
+    ok = dos.fields["regime"][:, j] != 4
+    print(f"   RMS (X, Y) at A_c = {A[k[0]]:.3g}: adaptive {dos.fields['tracking_rms'][k[0], j]}, non-adaptive "
+          f"{dos.fields['tracking_rms_baseline'][k[0], j]}; adaptive X over A_c {np.where(ok, dos.fields['tracking_rms'][:, j, 0], np.nan)}")
 print("largest exponent [1/s] at Lam = 6:", dos.fields["lyapunov"][:, k[1]])
 
 # %% [markdown]
@@ -206,7 +203,10 @@ for j, rho in enumerate(cstr.axes["rho_A"]):
     ax.axhline(cstr.fields["tracking_rms_baseline"][0, j, 0], color=line.get_color(), ls="--", lw=0.8)
 ax.set(xlabel="A_c (centre of the voted grid)", ylabel="RMS error X [mole/L]", title="CSTR (dashed: non-adaptive)")
 ax.legend(fontsize=7)
-print("largest exponent [1/s] at rho_A = 10:", cstr.fields["lyapunov"][:, int(np.argmin(np.abs(cstr.axes["rho_A"] - 10)))])
+j = int(np.argmin(np.abs(cstr.axes["rho_A"] - 10)))
+print("rho_A = 10:", ", ".join(f"{a:.2g} {cstr.codes[int(c)]}" for a, c in zip(cstr.axes["A_c"], cstr.fields["regime"][:, j])))
+print("   RMS X adaptive", cstr.fields["tracking_rms"][:, j, 0], "non-adaptive", cstr.fields["tracking_rms_baseline"][0, j, 0])
+print("   largest exponent [1/s]", cstr.fields["lyapunov"][:, j])
 
 # %% [markdown]
 # ## 4. Fractional kinematic block (3.26), sampling 0.08 s and 0.05 s (C4, Figs 3.36 - 3.47)
@@ -245,25 +245,32 @@ for dt, path in frac_files.items():
 #
 # Numbers from the full-size run (`RFPT_TINY` unset); the cells above print them.
 #
-# * **C11 reproduced.** With `H = 0.5` the truncated PID is useless: RMS errors about 1 mole/L,
-#   `u = 0` in nearly every cycle after the start (97 % / 100 %); the adaptive controller cannot
-#   help (same inputs cut at 0). With `H = 0.05` the PID works (RMS 1e-3) and the adaptive
-#   controller switched on at 5 s is **about 13x more precise** (7e-5 / 6e-5 mole/L at `Lam = 6`).
-# * Beyond the text: the improvement is flat in `A_c` over two decades (`1e-4 .. 1e-2`, the
-#   whole voted grid shifted rigidly) and grows with `Lam` (`Lam = 12`: 1.2e-5 against the PID's
-#   ~2e-4). Too small an `A_c` (`<= 3e-5` at `Lam = 12`, `<= 1e-5` at `Lam = 6`) **diverges**: the
-#   slow deformation acts as a lagging integrator in the kinematic loop (as for TORA). The voted
-#   loop is mostly precursor (negative deformation slope, alternating proposals) with isolated
-#   chaotic points (`A_c ~ 3e-3`, exponent +5..9 /s), still tracking at the 1e-5 level.
-# * **C10 reproduced.** `Y X'' - X Y''` is affine in `W` (Hessian 0 to rounding), the
-#   discriminant of (3.22) stays >= 2.6, inflows are never cut. Adaptive improves the CSTR
-#   tracking modestly (RMS X 7.4e-3 vs 8.8e-3, Y 1.4e-3 vs 2.3e-3) while the switch-on transient
-#   raises the maximum `X` error (0.035 vs 0.022); realized - desired 2.4e-4 vs required - desired
-#   0.038 (Fig 3.33). Too small `A_c` (`<= 1.8e-5`) is worse than the PID (regime `spurious`).
+# * **C11 reproduced.** With `H = 0.5` the truncated PID is useless: RMS errors 1.06 / 0.87
+#   mole/L, `u = 0` in 97 % / 100 % of the cycles after 6 s; the adaptive controller cannot help
+#   (the same inputs are cut at 0). With `H = 0.05` the PID works (RMS 1e-3) and the adaptive
+#   controller switched on at 5 s is **14x more precise** (7.4e-5 / 6.5e-5 mole/L at `Lam = 6`).
+# * Beyond the text: the improvement is flat in `A_c` over two decades (`1e-4 .. 1e-2`, the voted
+#   grid shifted rigidly) and scales with `Lam`: at `Lam = 3` 1.4e-3 vs 3.6e-3, at `Lam = 12`
+#   1.3e-5 vs 1.6e-4. Too small an `A_c` fails (`<= 1.7e-5` at `Lam = 6`, `<= 3e-5` at `Lam = 12`:
+#   divergent, or chaotic with errors of 0.45 - 0.75 mole/L): the slow deformation acts as a
+#   lagging integrator in the kinematic loop (as for TORA). The voted loop is mostly `precursor`
+#   (negative deformation slope) with isolated chaotic points (e.g. `A_c = 3e-3`, exponent
+#   +9.5 /s) that still track at the 1e-4 level.
+# * **C10 reproduced.** `Y X'' - X Y''` is affine in `W` (second differences 1e-17), the
+#   discriminant of (3.22) stays >= 2.4 along the run, inflows are never cut. Adaptive improves
+#   the CSTR tracking modestly (RMS X 7.4e-3 vs 8.8e-3, Y 1.4e-3 vs 2.3e-3) while the switch-on
+#   transient raises the largest `X` error (0.035 vs 0.022, the "transients" of Figs 3.31/3.32);
+#   realized - desired 2.4e-4 vs required - desired 0.038 (Fig 3.33). The gain is the same for
+#   every `A_c` from 2.5e-5 to 8e-3; below that (`<= 1.4e-5`) the adaptive loop is 20x *worse*
+#   than the PID (0.17 - 0.18).
 # * **3.2.8 reproduced in part.** With `Lam = 1` the fractional block stays usable at the larger
-#   sampling time: 0.08 s RMS 4.1e-3 / 6e-4 (non-adaptive 5.6e-3 / 1.2e-3), 0.05 s 3.5e-3 / 6e-4;
-#   at 25 ms, with the same settings, it gets worse (Y 3.9e-3). The thesis's `lambda` is not
-#   given; the map shows it matters: `Lam = 0.5` adaptive (0.02) is *worse* than the PID (0.015),
-#   and `Lam = 2` fails at 0.08 s for every `A_c` (non-adaptive RMS 0.19, adaptive >= 0.05).
+#   sampling time: 0.08 s RMS 4.1e-3 / 6.0e-4 (non-adaptive 5.6e-3 / 1.25e-3), 0.05 s
+#   3.4e-3 / 5.4e-4 (4.7e-3 / 1.1e-3): "approximately the same result" in both cases. At 25 ms
+#   the same settings are *worse* than the PID alone (4.7e-3 / 3.7e-3 vs 3.7e-3 / 6.2e-4). The
+#   growing fluctuation of the 2nd derivatives (Fig 3.37, up to 0.3 mol/(L s^2)) is not seen:
+#   realized and desired `X''` stay within 1.3e-3 in the second half. The thesis does not give
+#   `lambda`, and it matters: `Lam = 0.5` adaptive is worse than the PID at 0.08 s (0.019 vs
+#   0.015), and `Lam = 2` fails at every sampling time (0.08 s: RMS 0.84, realized `X''` 61 away
+#   from the desired one; 0.05 s and 0.025 s: diverges at 11.6 s and 17.7 s).
 # * Regime labels at these cycle times: `chaotic` means an exponent above `lyap_tol / dt`, i.e.
-#   0.4 /s at 25 ms and 0.125 /s at 80 ms (10 /s at 1 ms); exponents are printed per second.
+#   0.4 /s at 25 ms and 1 /s at 10 ms (10 /s at 1 ms); exponents are printed per second.

@@ -30,7 +30,6 @@ import os
 import tempfile
 from pathlib import Path
 
-import h5py
 import jax
 import jax.numpy as jnp
 import matplotlib.pyplot as plt
@@ -52,12 +51,6 @@ A_AXIS = [1.0e-6, 1.5e-6] if TINY else [1.0e-7, 3.0e-7, 1.0e-6, 1.5e-6, 1.9e-6, 
 
 def rms(a, axis=0):
     return np.sqrt(np.mean(np.asarray(a) ** 2, axis=axis))
-
-
-def read_trace(path, i=0):
-    """The series of ``traces/<i>`` of a result file (adaptive run and ``*_baseline``)."""
-    with h5py.File(path, "r") as f:
-        return {k: v[()] for k, v in f[f"traces/{i}"].items()}
 
 
 # %% [markdown]

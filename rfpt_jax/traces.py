@@ -39,6 +39,20 @@ def _jit_trace(problem, adaptive):
     return _CACHE[key]
 
 
+def read_trace(path, index: int = 0) -> dict[str, np.ndarray]:
+    """The series of ``traces/<index>`` of a result file (the adaptive run and ``*_baseline``),
+    with its axis values (group attributes) under ``"point"``."""
+    import h5py
+
+    with h5py.File(path, "r") as f:
+        if f"traces/{index}" not in f:
+            raise KeyError(f"{path} has no trace {index} (traces: {', '.join(f.get('traces', {})) or 'none'})")
+        g = f[f"traces/{index}"]
+        out = {k: v[()] for k, v in g.items()}
+        out["point"] = {k: float(v) for k, v in g.attrs.items() if k not in ("params", "grid_index")}
+    return out
+
+
 def write_traces(h5file, problem, grid, traces, dtype=np.float64) -> None:
     """Compute and write every ``traces:`` entry into the open result file ``h5file``."""
     if "traces" in h5file:  # a resumed sweep recomputes its traces

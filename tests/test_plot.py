@@ -118,7 +118,7 @@ def test_trace_groups_the_closed_loop_datasets(tmp_path):
     with the derived tracking error y_nominal - y of both runs; ``panels`` picks and orders them."""
     from rfpt_jax.config import load_config
     from rfpt_jax.sweep import Grid
-    from rfpt_jax.traces import write_traces
+    from rfpt_jax.traces import compute_trace, read_trace, write_traces
     from tests.cl_helpers import REPO
 
     res = load_config(REPO / "configs/luenberger.yaml", ["simulation.duration=0.05", "simulation.transient=0.0",
@@ -141,3 +141,10 @@ def test_trace_groups_the_closed_loop_datasets(tmp_path):
     assert {ln.get_label() for ln in fig.axes[0].get_lines()} == {"u_desired", "u_recalculated", "u_exerted"}
     with pytest.raises(plot.PlotError, match="no panel 'nope'"):
         plot.trace(path, panels=("nope",))
+    # read back for notebooks: the same series as computing the trace of that point directly
+    back, direct = read_trace(path), compute_trace(res.problem(), dict(res.base, c=3.0))
+    assert back.pop("point") == {"c": 3.0} and set(back) == set(direct)
+    for k, v in direct.items():
+        np.testing.assert_array_equal(back[k], v)
+    with pytest.raises(KeyError, match="no trace 1"):
+        read_trace(path, 1)

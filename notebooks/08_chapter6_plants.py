@@ -321,9 +321,10 @@ plot.trace(m_file, {"A_c": 1.0e-9, "Lam": 0.5}, panels=("trajectory", "tracking 
 # (its largest error settles at 9e-4 m in the last two thirds) and neither run shows hectic force
 # fluctuations (second-difference RMS 1.5e-6 N in both, forces of 39 N). The regime is `periodic`
 # only because `df/dr = 0` within a cycle (slope exactly 1); `A_c = 1e-7` and `>= 1.8e-6` are
-# chaotic (exponents 46 - 89 /s), `>= 5.6e-6` diverges within 0.1 s. Beyond the text: the chaotic
-# `A_c = 1e-7` point is sensitive to rounding: with another batch layout of the same sweep it
-# diverged at 14.8 s instead of staying bounded (a property of chaos, not of the grid).
+# chaotic (exponents 46 - 83 /s), `>= 5.6e-6` diverges within 0.1 s. Beyond the text: the chaotic
+# `A_c = 1e-7` point is sensitive to rounding: in a sweep with another grid shape and evaluation
+# window the same point diverged at 14.8 s instead of staying bounded (a property of the chaotic
+# loop, not a defect of the grid; the plant is flagged `chaotic_startup`).
 #
 # **WMR with DC motors**
 #

@@ -73,7 +73,7 @@ def test_cstr_real_nonnegative_inflows_and_adaptive_improvement(cstr):
     pl, p = cstr.plant, {k: np.float64(v) for k, v in cstr.base.items()}
     tr = trace(cstr)
     disc = jax.vmap(lambda x, r: pl.discriminant(x, r, p))(tr["state"], tr["r"])
-    assert float(disc.min()) > 0  # real roots of (3.22) throughout (measured min 2.6)
+    assert float(disc.min()) > 0  # real roots of (3.22) throughout (measured min 2.40, at t = 27.8 s)
     assert tr["u_exerted"].min() >= 0 and tr["u_exerted_baseline"].min() >= 0
     on = tr["t"] >= 5.0
     e_ad = np.sqrt(np.mean((tr["y_nominal"] - tr["y"])[on] ** 2, axis=0))

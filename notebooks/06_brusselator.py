@@ -128,7 +128,8 @@ A = dos.axes["A_c"]
 fig, axes = plt.subplots(1, 2, figsize=(11, 3.8), sharey=True)
 for ax, (i, name) in zip(axes, enumerate("XY")):
     for j, lam in enumerate(dos.axes["Lam"]):
-        line, = ax.loglog(A, dos.fields["tracking_rms"][:, j, i], "o-", ms=3, label=f"adaptive, Lam = {lam:g}")
+        ok = dos.fields["regime"][:, j] != 4  # divergent points left out
+        line, = ax.loglog(A[ok], dos.fields["tracking_rms"][ok, j, i], "o-", ms=3, label=f"adaptive, Lam = {lam:g}")
         ax.axhline(dos.fields["tracking_rms_baseline"][0, j, i], color=line.get_color(), ls="--", lw=0.8)
     ax.axvline(A_DOSING, color="grey", lw=0.5)
     ax.set(xlabel="A_c (centre of the voted grid)", title=f"{name}: RMS tracking error (dashed: non-adaptive)")
@@ -199,7 +200,8 @@ print("  RMS realized - desired", rms((tr["f"] - tr["r_des"])[on]), ", required 
 display(plot.regime_map(cstr, "A_c", "rho_A"))  # noqa: F821
 fig, ax = plt.subplots(figsize=(7, 3.6))
 for j, rho in enumerate(cstr.axes["rho_A"]):
-    line, = ax.loglog(cstr.axes["A_c"], cstr.fields["tracking_rms"][:, j, 0], "o-", ms=3, label=f"X, rho_A = {rho:g}")
+    ok = cstr.fields["regime"][:, j] != 4
+    line, = ax.loglog(cstr.axes["A_c"][ok], cstr.fields["tracking_rms"][ok, j, 0], "o-", ms=3, label=f"X, rho_A = {rho:g}")
     ax.axhline(cstr.fields["tracking_rms_baseline"][0, j, 0], color=line.get_color(), ls="--", lw=0.8)
 ax.set(xlabel="A_c (centre of the voted grid)", ylabel="RMS error X [mole/L]", title="CSTR (dashed: non-adaptive)")
 ax.legend(fontsize=7)

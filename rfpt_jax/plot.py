@@ -47,16 +47,21 @@ REGIME_COLORS = {
     "spurious": "#984ea3",
 }
 
-#: panels of :func:`trace` (title, datasets); datasets not listed get a panel each. Each panel
-#: lists the generic names and those :mod:`rfpt_jax.traces` writes for closed-loop sweeps
-#: (``y_nominal``/``y``, ``r_des``/``r``/``f``, ``u_desired``/``u_recalculated``/``u_exerted``, ``F_hat``).
+#: panels of :func:`trace` (title, datasets): the generic names and those the closed-loop engine
+#: writes (:meth:`rfpt_jax.closedloop.ClosedLoop.trace`, :mod:`rfpt_jax.traces`); datasets not
+#: listed get a panel each
 TRACE_PANELS = (
-    ("trajectory", ("nominal", "desired", "realized", "y_nominal", "y")),
+    ("trajectory", ("nominal", "desired", "realized", "y_nominal", "y", "y_baseline")),
     ("response", ("required_response", "desired_response", "realized_response", "r_des", "r", "f")),
     ("force", ("force_desired", "force_recalculated", "force_exerted", "u_desired", "u_recalculated", "u_exerted")),
+    ("non-adaptive response", ("r_des_baseline", "f_baseline")),
+    ("non-adaptive force", ("u_exerted_baseline",)),
     ("adaptive A_c", ("A_c",)),
     ("forgetting integral", ("forgetting_integral", "F_hat")),
+    ("diverged (frozen)", ("frozen", "frozen_baseline")),
 )
+#: derived panel of :func:`trace`: tracking error ``y_nominal - y`` (adaptive and non-adaptive)
+ERROR_PANEL = "tracking error"
 
 
 class PlotError(ValueError):
@@ -410,12 +415,15 @@ def load_trace(data: Union[str, Path], point: Optional[dict] = None,
 
 
 def trace(data: Union[str, Path], point: Optional[dict] = None, name: Optional[str] = None,
-          datasets: Optional[Sequence[str]] = None):
-    """Time-series panels (thesis style: trajectories, responses, forces, A_c, forgetting
-    integral) of the trace ``traces/<name>/`` nearest to ``point`` (group attributes hold its
-    parameter values). Datasets that are missing are skipped; unknown ones get a panel each;
-    ``datasets`` (names) draws only those."""
+          panels: Optional[tuple] = None, datasets: Optional[Sequence[str]] = None):
+    """Time-series panels (thesis style: trajectories, tracking error, responses, forces, A_c,
+    forgetting integral) of the trace ``traces/<name>/`` nearest to ``point`` (group attributes
+    hold its parameter values). Datasets that are missing are skipped; unknown ones get a panel
+    each. ``panels``: titles (:data:`TRACE_PANELS`, ``"tracking error"``, or a dataset name) of
+    the panels to draw, in that order (default: all); ``datasets`` (names): draw only those."""
     chosen, series, attrs = load_trace(data, point, name)
+    with _open(data) as f:
+        names = {key: json.loads(f["traces"].attrs.get(key, "[]")) for key in ("outputs", "inputs")}
     if datasets is not None:
         unknown = [d for d in datasets if d not in series]
         if unknown:
@@ -423,10 +431,22 @@ def trace(data: Union[str, Path], point: Optional[dict] = None, name: Optional[s
         series = {k: v for k, v in series.items() if k in datasets or k == "t"}
     n = max((len(v) for v in series.values() if v.ndim >= 1), default=0)
     t = series.pop("t", np.arange(n, dtype=float))
-    listed = {d for _, ds in TRACE_PANELS for d in ds}
-    panels = [(title, [d for d in ds if d in series]) for title, ds in TRACE_PANELS]
-    panels += [(k, [k]) for k in sorted(series) if k not in listed and series[k].shape[:1] == t.shape]
-    panels = [(title, ds) for title, ds in panels if ds]
+    if "y_nominal" in series:  # the closed-loop engine's layout: derived tracking errors
+        for k in ("y", "y_baseline"):
+            if k in series:
+                series[f"error{k[1:]}"] = series["y_nominal"] - series[k]
+    listed = {d for _, ds in TRACE_PANELS for d in ds} | {"error", "error_baseline"}
+    groups = TRACE_PANELS[:1] + ((ERROR_PANEL, ("error", "error_baseline")),) + TRACE_PANELS[1:]
+    found = [(title, [d for d in ds if d in series]) for title, ds in groups]
+    found += [(k, [k]) for k in sorted(series) if k not in listed and series[k].shape[:1] == t.shape]
+    found = [(title, ds) for title, ds in found if ds]
+    if panels is not None:
+        by_title = dict(found)
+        missing = [p for p in panels if p not in by_title]
+        if missing:
+            raise PlotError(f"trace {chosen!r} has no panel {missing[0]!r}; panels: {', '.join(by_title)}")
+        found = [(p, by_title[p]) for p in panels]
+    panels = found
     if not panels:
         raise PlotError(f"trace {chosen!r} has no time series to plot")
     fig = Figure(figsize=(8, 1.9 * len(panels) + 0.6), layout="constrained")
@@ -434,8 +454,10 @@ def trace(data: Union[str, Path], point: Optional[dict] = None, name: Optional[s
     for ax, (title, ds) in zip(axes[:, 0], panels):
         for d in ds:
             y = series[d].reshape(len(series[d]), -1)
-            for c in range(y.shape[1]):
-                label = d if y.shape[1] == 1 else f"{d}[{c}]"
+            comp = names["inputs" if d.startswith("u_") else "outputs"]
+            comp = comp if len(comp) == y.shape[1] else range(y.shape[1])
+            for c, cname in enumerate(comp):
+                label = d if y.shape[1] == 1 else f"{d}[{cname}]"
                 ax.plot(t[: len(y)], y[:, c], lw=0.8, label=label)
         ax.set_ylabel(title, fontsize=8)
         ax.legend(fontsize=7, loc="upper right")

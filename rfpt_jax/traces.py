@@ -4,7 +4,8 @@ Layout: group ``traces``, one subgroup per entry (``traces/0``, ``traces/1``, ..
 ``params`` (JSON of every parameter value of that point), ``grid_index`` (flat index) and the
 axis values (nearest grid values), and one dataset per series of
 :meth:`rfpt_jax.closedloop.ClosedLoop.trace` (first axis ``cycle``); the baseline (non-adaptive)
-run of the same point adds ``y_baseline``, ``r_des_baseline``, ``f_baseline``, ``u_exerted_baseline``.
+run of the same point adds ``y_baseline``, ``r_des_baseline``, ``f_baseline``, ``u_exerted_baseline`` and
+``frozen_baseline`` (after a divergence a run is frozen: its series hold the last valid state).
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ import numpy as np
 
 from rfpt_jax.closedloop_config import trace_points
 
-BASELINE_KEYS = ("y", "r_des", "f", "u_exerted")
+BASELINE_KEYS = ("y", "r_des", "f", "u_exerted", "frozen")
 
 
 def compute_trace(problem, params: dict[str, float], dtype=np.float64) -> dict[str, np.ndarray]:
@@ -43,6 +44,20 @@ def _jit_trace(problem, adaptive):
     if key not in _CACHE:
         _CACHE[key] = jax.jit(lambda p: problem.trace(p, adaptive))
     return _CACHE[key]
+
+
+def read_trace(path, index: int = 0) -> dict[str, np.ndarray]:
+    """The series of ``traces/<index>`` of a result file (the adaptive run and ``*_baseline``),
+    with its axis values (group attributes) under ``"point"``."""
+    import h5py
+
+    with h5py.File(path, "r") as f:
+        if f"traces/{index}" not in f:
+            raise KeyError(f"{path} has no trace {index} (traces: {', '.join(f.get('traces', {})) or 'none'})")
+        g = f[f"traces/{index}"]
+        out = {k: v[()] for k, v in g.items()}
+        out["point"] = {k: float(v) for k, v in g.attrs.items() if k not in ("params", "grid_index")}
+    return out
 
 
 def write_traces(h5file, problem, grid, traces, dtype=np.float64) -> None:

@@ -171,7 +171,7 @@ class ClosedLoop:
     nominal: Nominal
     variant: str = "mimo"
     sigmoid: str = "rational"
-    order: int = 3  # n of the kinematic prescription (Lam + d/dt)^n e^(rho-n) = 0
+    order: Any = 3  # n of the kinematic prescription (Lam + d/dt)^n e^(rho-n) = 0 (or a tuple, one n per output)
     gains: Any = None  # or explicit gains (tuple, rho + 1) of [Int e, e, ..., e^(rho-1)] (replaces Lam)
     tuning: str = "fixed"
     dt: float = 1e-3
@@ -202,6 +202,30 @@ class ClosedLoop:
 
     # -----------------------------------------------------------------------------------------
     # one cycle
+
+    def _rhos(self) -> tuple[int, ...]:
+        """Response order ``rho_i`` of each output (plant ``orders``; default all ``plant.order``)."""
+        pl = self.plant
+        return tuple(getattr(pl, "orders", None) or (pl.order,) * pl.n_out)
+
+    def _ns(self) -> tuple[int, ...]:
+        """Prescription order ``n_i`` of each output."""
+        return (self.order,) * self.plant.n_out if isinstance(self.order, int) else tuple(self.order)
+
+    def _uses_integral(self) -> tuple[bool, ...]:
+        """Per output: the error integral enters the prescription (PID-type or an integral gain)."""
+        if self.gains is not None:
+            return (self.gains[0] != 0,) * self.plant.n_out
+        if self.frac_terms:
+            return (True,) * self.plant.n_out
+        return tuple(n == rho + 1 for n, rho in zip(self._ns(), self._rhos()))
+
+    @staticmethod
+    def _per_output(M, cols):
+        """``M[i, cols[i]]`` for each row ``i`` (static columns)."""
+        if len(set(cols)) == 1:
+            return M[:, cols[0]]
+        return jnp.stack([M[i, c] for i, c in enumerate(cols)])
 
     def _n_d(self):
         if self.space == "force":
@@ -266,7 +290,9 @@ class ClosedLoop:
         Y = Y[:, : pl.order]
         YN = self.nominal.derivatives(t, pl.order)
         errors = jnp.concatenate([e_int[:, None], YN[:, : pl.order] - Y], axis=1)
-        top = YN[:, pl.order] if self.feedforward else jnp.zeros_like(YN[:, pl.order])
+        rhos = self._rhos()
+        top = self._per_output(YN, rhos)  # y^(rho_i)_N
+        top = top if self.feedforward else jnp.zeros_like(top)
         if self.gains is not None:  # explicit gains of [Int e, e, e', ...] (kinematics.gains)
             return Y, YN, top + errors @ jnp.asarray(self.gains, errors.dtype)
         if self.frac_terms:  # (3.26): 3 Lam^(2-alpha) D^alpha e in place of 3 Lam e'
@@ -275,7 +301,7 @@ class ClosedLoop:
             D = (c[0] * e + e_hist @ c[1:]) / self.dt**self.frac_alpha
             Lam = p["Lam"]
             return Y, YN, top + Lam**3 * e_int + 3 * Lam**2 * e + 3 * Lam ** (2 - self.frac_alpha) * D
-        return Y, YN, desired_response(errors, top, p["Lam"], self.order)
+        return Y, YN, desired_response(errors, top, p["Lam"], self._ns(), rhos)
 
     def cycle(self, s: LoopState, n, p, adaptive: bool):
         """One control cycle ``n``; returns the next state and this cycle's observables (a dict)."""
@@ -288,7 +314,7 @@ class ClosedLoop:
         on = jnp.asarray(adaptive) & (t >= p["adapt_on"])
         f_prev = s.f_prev
         if self.observe == "sensor":  # the sensor's estimate of the last realized response
-            f_hat = Y_meas[:, pl.order]
+            f_hat = self._per_output(Y_meas, self._rhos())
             f_prev = self._to_d(xc, f_hat, p)
         tune0 = s.tune
         if adaptive:
@@ -319,8 +345,11 @@ class ClosedLoop:
             tune, F_tune = s.tune, jnp.zeros((), r.dtype)
         F_u, du = tuning.observe(u, s.u_prev, s.du_prev)
         # the integral is used (PID-type / integral gain); else keep it 0 (no neutral mode)
-        if (self.order == pl.order + 1 and self.gains is None) or (self.gains is not None and self.gains[0] != 0):
+        used = self._uses_integral()
+        if all(used):
             e_int = s.e_int + self.dt * (YN[:, 0] - Y[:, 0])
+        elif any(used):
+            e_int = jnp.where(jnp.asarray(used), s.e_int + self.dt * (YN[:, 0] - Y[:, 0]), 0.0)
         else:
             e_int = jnp.zeros_like(s.e_int)
         e_hist = s.e_hist
@@ -342,8 +371,9 @@ class ClosedLoop:
         x_new, xdot0 = INTEGRATORS[self.integrator](lambda x_: pl.dynamics(x_, u, p), x, h, self.substeps, project)
         if self.observe in ("start", "sensor"):  # "sensor": f is recorded exact, G sees the estimate
             f = pl.response(x, xdot0, p)
-        else:
-            f = (pl.outputs(x_new, p)[:, -1] - pl.outputs(x, p)[:, -1]) / self.dt
+        else:  # the change of y^(rho_i - 1) over the cycle
+            cols = tuple(r - 1 for r in self._rhos())
+            f = (self._per_output(pl.outputs(x_new, p), cols) - self._per_output(pl.outputs(x, p), cols)) / self.dt
         return x_new, f
 
     def deformation_map(self, x, r_des, p, A_c, xc=None):

@@ -8,13 +8,13 @@ Used by :mod:`rfpt_jax.config` only when the plant is a closed-loop plant; with 
 from __future__ import annotations
 
 import math
-from typing import Literal, Optional
+from typing import Literal, Optional, Union
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from rfpt_jax.closedloop import INTEGRATORS, LOOP_PARAMS, ClosedLoop
-from rfpt_jax.kinematics import FORMS, Nominal, NominalSpec, prescription_order
+from rfpt_jax.kinematics import FORMS, Nominal, NominalSpec, prescription_orders
 from rfpt_jax.tuning import RULES, TUNING_DEFAULTS, TUNING_PARAMS
 
 SECTIONS = ("simulation", "kinematics", "tuning", "traces")
@@ -94,7 +94,8 @@ class KinematicsConfig(BaseModel):
 
     model_config = _strict()
     form: Literal[FORMS] = "pid"  # type: ignore[valid-type]
-    order: Optional[int] = Field(None, ge=1)
+    order: Optional[Union[int, list[int]]] = Field(
+        None, description="n of (Lam + d/dt)^n e^(rho - n) = 0: one value, or one per controlled output")
     gains: Optional[list[float]] = Field(None, description="explicit gains of [Int e, e, e', ..., e^(rho-1)] "
                                          "(e.g. the wing's P = 1000, I = 200, D = 0: [200, 1000, 0]); replaces Lam")
     alpha: float = Field(0.8, gt=0, lt=2, description="fractional form: order of the D term (3.26)")
@@ -159,8 +160,13 @@ def check(cfg, plant, lines_for) -> list[str]:
         if g is not None and len(g) != plant.order + 1:
             problems.append(f"kinematics.gains: {len(g)} values but the plant needs {plant.order + 1} "
                             f"(Int e, e, ..., e^({plant.order - 1})){lines_for(('kinematics', 'gains'))}")
+        rhos = plant_orders(plant)
+        mixed = len(set(rhos)) > 1
+        if g is not None and mixed:
+            problems.append(f"kinematics.gains: the plant's outputs have different response orders {list(rhos)}; "
+                            f"use form/order{lines_for(('kinematics', 'gains'))}")
         try:
-            prescription_order(cfg.kinematics.form, plant.order, cfg.kinematics.order)
+            prescription_orders(cfg.kinematics.form, rhos, cfg.kinematics.order)
         except ValueError as e:
             problems.append(f"kinematics.order: {e}{lines_for(('kinematics', 'order'))}")
     if cfg.simulation is not None and cfg.simulation.observe == "sensor" and not hasattr(plant, "measure"):
@@ -178,6 +184,11 @@ def check(cfg, plant, lines_for) -> list[str]:
     return problems
 
 
+def plant_orders(plant) -> tuple[int, ...]:
+    """Response order of each controlled output (plant ``orders``, default ``plant.order``)."""
+    return tuple(getattr(plant, "orders", None) or (plant.order,) * plant.n_out)
+
+
 def base_params(cfg) -> dict[str, float]:
     tun = cfg.tuning or TuningConfig()
     return {**tun.params(), "adapt_on": float(cfg.simulation.adapt_on)}
@@ -187,9 +198,12 @@ def build_problem(cfg, plant) -> ClosedLoop:
     sim, kin = cfg.simulation, cfg.kinematics
     tun = cfg.tuning or TuningConfig()
     c = cfg.controller
+    if hasattr(plant, "with_cycle"):  # a plant whose controller needs the control cycle (backward differences)
+        plant = plant.with_cycle(sim.dt)
+    ns = prescription_orders(kin.form, plant_orders(plant), kin.order)
     return ClosedLoop(
         plant=plant, nominal=Nominal(tuple(n.spec() for n in kin.nominal)), variant=c.variant, sigmoid=c.sigmoid,
-        order=prescription_order(kin.form, plant.order, kin.order), tuning=tun.rule, dt=sim.dt,
+        order=ns[0] if len(set(ns)) == 1 else ns, tuning=tun.rule, dt=sim.dt,
         gains=None if kin.gains is None else tuple(float(g) for g in kin.gains),
         cycles=sim.cycles(), transient=min(int(round(sim.transient / sim.dt)), sim.cycles() - 1),
         substeps=sim.substeps, integrator=sim.integrator, space=sim.space, observe=sim.observe, bound=sim.bound,

@@ -13,6 +13,13 @@ Forms (``kinematics.form``): ``pid``: ``n = rho + 1`` (for ``rho = 2`` this is
 ``n = rho`` (``q''_N + 2 Lam e' + Lam^2 e``, section 4.3); ``p``: ``n = 1``
 (``y^(rho)_N + Lam e^(rho-1)``). ``kinematics.order`` sets any ``1 <= n <= rho + 1`` directly.
 
+**Per-output orders**: a plant may control outputs of different response orders ``rho_i``
+(plant attribute ``orders``; e.g. the aeroplane's ``u''`` and ``w'`` (6.3), ``rho = (2, 1)``), and
+``kinematics.order`` may be a list ``[n_1, ..., n_m]`` (one prescription order per output): output
+``i`` follows ``(Lam + d/dt)^(n_i) e_i^(rho_i - n_i) = 0``. A form gives ``n_i`` from ``rho_i``
+(``pid``: ``rho_i + 1``), so the thesis's (6.3) (``u``: ``(Lam + d/dt)^3 Int e``, ``w``:
+``(Lam + d/dt)^2 Int e``) is ``form: pid`` or ``order: [3, 2]``.
+
 **Nominal trajectories** (one spec per controlled output): the sum of a constant set-point, sines
 ``a sin(omega t + phi)`` and a clamped cubic spline through knots (zero slope at both end knots,
 held constant outside them), optionally multiplied by the smooth start
@@ -33,7 +40,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from math import comb
-from typing import Optional
+from typing import Optional, Sequence, Union
 
 import jax.numpy as jnp
 import numpy as np
@@ -60,22 +67,44 @@ def prescription_order(form: str, rho: int, order: Optional[int] = None) -> int:
     return {"pid": rho + 1, "pd": rho, "p": 1, "fractional": rho + 1}[form]
 
 
+def prescription_orders(form: str, rhos: Sequence[int], order: Union[int, Sequence[int], None] = None) -> tuple[int, ...]:
+    """Per-output ``n_i`` (see :func:`prescription_order`) for response orders ``rhos``; ``order``:
+    one ``n`` for every output, or a list with one entry per output."""
+    if order is None or isinstance(order, int):
+        return tuple(prescription_order(form, rho, order) for rho in rhos)
+    if len(order) != len(rhos):
+        raise ValueError(f"kinematics.order has {len(order)} entries but the plant controls {len(rhos)} outputs")
+    return tuple(prescription_order(form, rho, n) for rho, n in zip(rhos, order))
+
+
 def binomial_gains(n: int, Lam):
     """``[C(n, j) Lam^(n-j) for j = 0..n-1]`` (the coefficients of (3.4)/(6.6)/(6.17))."""
     return [comb(n, j) * Lam ** (n - j) for j in range(n)]
 
 
-def desired_response(errors, nominal_top, Lam, n: int):
-    """Desired response ``y^(rho)_Des`` of the prescription of order ``n``.
+def desired_response(errors, nominal_top, Lam, n: Union[int, Sequence[int]], rhos: Optional[Sequence[int]] = None):
+    """Desired response ``y^(rho_i)_Des`` of the prescription of order ``n`` (or ``n_i`` per output).
 
     **Arguments:** ``errors``: ``(n_out, rho + 1)``, column ``k`` is ``e^(k-1)`` (column 0 the
-    error integral); ``nominal_top``: ``(n_out,)`` the nominal ``y^(rho)_N``; ``Lam > 0`` [1/s].
+    error integral; output ``i`` uses columns ``0 .. rho_i``); ``nominal_top``: ``(n_out,)`` the
+    nominal ``y^(rho_i)_N``; ``Lam > 0`` [1/s]; ``rhos``: per-output response orders (default all
+    ``rho = errors.shape[-1] - 1``).
     """
-    rho = errors.shape[-1] - 1
-    out = nominal_top
-    for j, c in enumerate(binomial_gains(n, Lam)):
-        out = out + c * errors[..., rho - n + j + 1]
-    return out
+    n_out = errors.shape[-2]
+    rhos = (errors.shape[-1] - 1,) * n_out if rhos is None else tuple(rhos)
+    ns = (n,) * n_out if isinstance(n, int) else tuple(n)
+    if len(set(zip(ns, rhos))) == 1:  # one prescription for every output: vectorised
+        out = nominal_top
+        for j, c in enumerate(binomial_gains(ns[0], Lam)):
+            out = out + c * errors[..., rhos[0] - ns[0] + j + 1]
+        return out
+    rows = []
+    for i, (ni, rho) in enumerate(zip(ns, rhos)):
+        out = nominal_top[..., i]
+        for j, c in enumerate(binomial_gains(ni, Lam)):
+            out = out + c * errors[..., i, rho - ni + j + 1]
+        rows.append(out)
+    return jnp.stack(rows, axis=-1)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -11,41 +11,54 @@ import numpy as np
 from scipy.linalg import expm
 
 
-def prescribed_error(n: int, Lam: float, e0: np.ndarray, de0: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """Solution ``e(t)`` of ``(Lam + d/dt)^n e^(rho - n) = 0`` for ``rho = 2`` with ``e(0) = e0``,
-    ``e'(0) = de0`` and (PID, ``n = 3``) ``Int e (0) = 0``: the companion system of the error."""
+def prescribed_error(n: int, Lam: float, e_init, t: np.ndarray, rho: int = 2) -> np.ndarray:
+    """Solution ``e(t)`` of ``(Lam + d/dt)^n e^(rho - n) = 0`` (``rho <= n <= rho + 1``) for one
+    output with ``[e, e', ..., e^(rho-1)](0) = e_init`` and, for the PID-type ``n = rho + 1``,
+    ``Int e (0) = 0``: the companion system of ``z = e^(rho - n)``."""
+    if not rho <= n <= rho + 1:
+        raise ValueError("closed form only for n = rho or rho + 1")
     coef = [comb(n, j) * Lam ** (n - j) for j in range(n)]  # z^(n) = -sum coef_j z^(j)
     A = np.zeros((n, n))
     A[:-1, 1:] = np.eye(n - 1)
     A[-1, :] = -np.asarray(coef)
-    out = []
-    for a, b in zip(np.atleast_1d(e0), np.atleast_1d(de0)):
-        z0 = np.array([0.0, a, b]) if n == 3 else np.array([a, b])
-        col = 1 if n == 3 else 0
-        out.append([(expm(A * tt) @ z0)[col] for tt in t])
-    return np.asarray(out).T
+    e_init = list(np.atleast_1d(e_init)[:rho])
+    z0 = np.asarray(([0.0] if n == rho + 1 else []) + e_init)
+    col = n - rho  # e = z^(n - rho)
+    t = np.asarray(t, float)
+    h = t[1] - t[0] if len(t) > 1 else 0.0
+    if t[0] == 0 and np.allclose(np.diff(t), h):  # uniform samples from 0: one matrix exponential
+        M, z, out = expm(A * h), z0, []
+        for _ in t:
+            out.append(z[col])
+            z = M @ z
+        return np.asarray(out)
+    return np.array([(expm(A * tt) @ z0)[col] for tt in t])
 
 
 def check_perfect_model(problem, params, t_end=1.5, rel=0.03):
     """Simulate ``problem`` (whose plant's inverse model is exact) non-adaptively and adaptively;
-    the realized response equals the required one and the tracking error follows the prescribed
-    linear dynamics to O(dt) (explicit Euler) from the initial error. Returns the largest
-    relative deviation."""
+    the realized response equals the required one and the tracking error of every output follows
+    its prescribed linear dynamics to O(dt) (explicit Euler) from the initial error. Returns the
+    largest relative deviation."""
     pl = problem.plant
     p = {k: np.float64(v) for k, v in params.items()}
     x0 = pl.initial_state(p, np.float64)
     Y0 = np.asarray(pl.measured(x0, p) if hasattr(pl, "measured") else pl.outputs(x0, p))
     YN = np.asarray(problem.nominal.derivatives(np.float64(0.0), pl.order))
-    e0, de0 = YN[:, 0] - Y0[:, 0], YN[:, 1] - Y0[:, 1]
+    E0 = YN[:, : pl.order] - Y0[:, : pl.order]
     cycles = int(round(t_end / problem.dt))
     cl = replace(problem, cycles=cycles, transient=0)
     t = np.arange(cycles) * cl.dt
+    ref = np.stack([prescribed_error(n, float(params["Lam"]), E0[i], t, rho)
+                    for i, (n, rho) in enumerate(zip(cl._ns(), cl._rhos()))], axis=1)
     worst = 0.0
     for adaptive in (False, True):
         tr = {k: np.asarray(v) for k, v in jax.jit(lambda q: cl.trace(q, adaptive))(params).items()}
         e = tr["y_nominal"] - tr["y"]
-        np.testing.assert_allclose(tr["f"][1:], tr["r"][1:], rtol=1e-7, atol=1e-7 * np.max(np.abs(tr["r"])))
-        ref = prescribed_error(cl.order, float(params["Lam"]), e0, de0, t)
+        f = tr["f"]
+        if hasattr(pl, "allocate"):  # r lives in the deformation space: compare the allocated f
+            f = np.asarray(jax.vmap(lambda x, y: pl.allocate(x, y, p))(tr["state"], tr["f"]))
+        np.testing.assert_allclose(f[1:], tr["r"][1:], rtol=1e-7, atol=1e-7 * np.max(np.abs(tr["r"])))
         dev = np.max(np.abs(e - ref)) / np.max(np.abs(ref))
         worst = max(worst, dev)
         assert dev < rel, (adaptive, dev)

@@ -1,12 +1,14 @@
 """Kinematic block (binomial prescriptions, nominal trajectories) and the A_c tuning rules."""
 
+from dataclasses import dataclass
+
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
 from rfpt_jax import tuning
-from rfpt_jax.kinematics import NominalSpec, binomial_gains, desired_response, prescription_order
+from rfpt_jax.kinematics import NominalSpec, binomial_gains, desired_response, prescription_order, prescription_orders
 
 
 def test_binomial_gains_match_thesis_prescriptions():
@@ -73,3 +75,69 @@ def test_emerging_rule_4_9_and_fixed():
     assert float(s_q.A_c) == pytest.approx(5e-3 - 3e-6)
     s_f, _ = tuning.update("fixed", s, jnp.array([9.0]), p, 1e-3, True)
     assert float(s_f.A_c) == 5e-3
+
+
+def test_desired_response_per_output_orders():
+    """Output 0: rho = 2, n = 3 ((6.3) for u); output 1: rho = 1, n = 2 ((6.3) for w: the columns
+    beyond rho_1 = 1 are ignored)."""
+    errs = jnp.array([[0.3, 0.2, -0.1], [0.05, -0.4, 123.0]])  # Int e, e, e' (e' of output 1: unused)
+    L = 12.0
+    got = desired_response(errs, jnp.array([1.5, -0.7]), L, (3, 2), (2, 1))
+    np.testing.assert_allclose(got, [1.5 + L**3 * 0.3 + 3 * L**2 * 0.2 + 3 * L * -0.1,
+                                     -0.7 + L**2 * 0.05 + 2 * L * -0.4])
+    assert prescription_orders("pid", (2, 1)) == (3, 2) and prescription_orders("pd", (2, 1)) == (2, 1)
+    assert prescription_orders("pid", (2, 1), [3, 1]) == (3, 1)
+    with pytest.raises(ValueError, match="1..2"):
+        prescription_orders("pid", (2, 1), [3, 3])
+    with pytest.raises(ValueError, match="2 outputs"):
+        prescription_orders("pid", (2, 1), [3])
+
+
+@dataclass(frozen=True)
+class MixedChain:
+    """``q'' = u_0`` (response ``q''``, rho 2) and ``y' = u_1`` (response ``y'``, rho 1): an exact
+    inverse model, so the closed loop realizes the kinematic block exactly (up to Euler/ZOH)."""
+
+    n_x = 3
+    n_out = 2
+    n_u = 2
+    order = 2
+    orders = (2, 1)
+    output_names = ("q", "y")
+    input_names = ("u0", "u1")
+    param_names = ()
+
+    def initial_state(self, p, dtype):
+        return jnp.asarray([0.2, -0.3, 0.1], dtype)  # q, q', y
+
+    def dynamics(self, x, u, p):
+        return jnp.stack([x[1], u[0], u[1]])
+
+    def outputs(self, x, p):
+        return jnp.stack([jnp.stack([x[0], x[1]]), jnp.stack([x[2], 0.0 * x[2]])])
+
+    def response(self, x, xdot, p):
+        return jnp.stack([xdot[1], xdot[2]])
+
+    def control(self, x, r, p):
+        return r
+
+    def is_valid(self, x, p):
+        return jnp.asarray(True)
+
+
+@pytest.mark.parametrize("order", [(3, 2), (2, 1)])
+def test_per_output_orders_follow_their_closed_form_error_dynamics(order):
+    """``(Lam + d/dt)^(n_i) e_i^(rho_i - n_i) = 0`` per output, e.g. (6.3): ``u`` third order on
+    ``Int e``, ``w`` second order on ``Int e``; closed forms of the companion systems."""
+    from rfpt_jax.closedloop import ClosedLoop
+    from rfpt_jax.kinematics import Nominal
+    from tests.plant_checks import check_perfect_model
+
+    nominal = Nominal((NominalSpec.make(sines=[(0.1, 1.0, 0.0)]), NominalSpec.make(constant=0.05)))
+    cl = ClosedLoop(MixedChain(), nominal, variant="mimo", order=order, cycles=10)
+    p = dict(tuning.TUNING_DEFAULTS, K_c=-1e3, B_c=1.0, A_c=1e-3, K_s=1.0, eps=1.0, Lam=6.0, adapt_on=0.0)
+    worst = check_perfect_model(cl, p, t_end=1.5, rel=0.02)
+    assert worst < 0.02
+    # the integral is carried only where the prescription uses it (n_i = rho_i + 1)
+    assert cl._uses_integral() == tuple(n == r + 1 for n, r in zip(order, (2, 1)))

@@ -15,7 +15,7 @@ from rfpt_jax.sweep import Grid, sweep_to_arrays
 from tests.cl_helpers import REPO, resolved
 
 CONFIGS = [f"configs/{n}.yaml" for n, m in PLANTS.items() if is_closed_loop(m.build(m.Config())[0])]
-CONFIGS.append("examples/duffing.yaml")
+CONFIGS += ["configs/aeroplane_lat.yaml", "examples/duffing.yaml"]  # second subsystem of a plant; the example
 SHORT = ("simulation.duration=0.4", "simulation.transient=0.1", "simulation.adapt_on=0.01", "traces=[]")
 
 

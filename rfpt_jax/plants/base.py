@@ -34,6 +34,15 @@ Optional allocation (deformation in a space other than the outputs' responses):
 ``chaotic_startup``                                     optional: a reason string where short runs are chaotic
                                                         (runs agree only up to exponentially amplified rounding)
 
+Optional per-output response orders and the control cycle:
+
+``orders``                                              ``(n_out,)`` tuple: the response of output ``i`` is
+                                                        ``y_i^(rho_i)``, ``rho_i <= order`` (columns ``rho_i..order-1``
+                                                        of ``outputs`` are ignored); default all ``order``
+``with_cycle(dt) -> plant``                             the plant with the control cycle bound (called once when the
+                                                        problem is built), for a controller or response that uses
+                                                        backward differences of the exerted input
+
 :class:`MechanicalPlant` derives all of these from ``accelerations(q, q', u, p)`` (exact) and
 ``inverse_model(q, q', r, p)`` (approximate / reference), with ``x = (q, q')``. A plant module
 exposes ``Config`` (a pydantic model, subclass of :class:`PlantConfig`) and

@@ -11,8 +11,8 @@ from __future__ import annotations
 from types import ModuleType
 
 from rfpt_jax.plants import (
-    aeroplane, affine, brusselator, brusselator_cstr, cartbeam3dof, luenberger, spring4, springs2dof, tora,
-    twomass, vanderpol, wing, wmr_dc,
+    aeroplane, affine, brusselator, brusselator_cstr, cartbeam3dof, caster_cart, luenberger, spring4, springs2dof,
+    tora, twomass, vanderpol, wing, wmr_dc,
 )
 
 PLANTS: dict[str, ModuleType] = {
@@ -20,7 +20,7 @@ PLANTS: dict[str, ModuleType] = {
     "springs2dof": springs2dof, "cartbeam3dof": cartbeam3dof, "brusselator": brusselator,  # issue 6
     "brusselator_cstr": brusselator_cstr, "luenberger": luenberger,
     "spring4": spring4, "wing": wing, "twomass": twomass, "wmr_dc": wmr_dc,  # issue 7
-    "aeroplane": aeroplane,
+    "aeroplane": aeroplane, "caster_cart": caster_cart,
 }
 
 

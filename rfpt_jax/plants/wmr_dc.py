@@ -48,34 +48,24 @@ from dataclasses import dataclass
 import jax.numpy as jnp
 from pydantic import Field
 
-from rfpt_jax.plants.base import PlantConfig
+from rfpt_jax.plants import dc_drive
+from rfpt_jax.plants.dc_drive import MotorConfig
 
 
-class Config(PlantConfig):
+class Config(MotorConfig):
     """``plant: {name: wmr_dc, ...}``; defaults are the thesis values (load sign: ours, U21)."""
 
-    r: float = Field(0.1, gt=0, description="wheel radius [m]")
-    D: float = Field(1.0, gt=0, description="wheel-to-centre distance [m]")
     M: float = Field(20.0, gt=0)
     I: float = Field(10.0, gt=0)
     M_hat: float = Field(25.0, gt=0)
     I_hat: float = Field(15.0, gt=0)
-    R: float = Field(1.0, gt=0, description="coil resistance [Ohm]")
-    L: float = Field(0.5, gt=0, description="coil inductance [H]")
-    Th: float = Field(0.01, gt=0, description="rotor inertia [kg m^2]")
-    b: float = Field(0.1, ge=0, description="motor viscous friction [N m s/rad]")
-    K: float = Field(0.01, gt=0, description="torque constant")
-    nu: float = Field(0.1, gt=0, description="gear ratio (6.10) placement")
-    R_hat: float = Field(1.0, gt=0)
-    K_hat: float = Field(0.01, gt=0)
-    b_hat: float = Field(0.1, ge=0)
     pose0: list[float] = [0.0, 0.0, 0.0]
 
 
 def wheel_torque_matrix(M, I, r, D):
     """``T = A q''`` from (6.9)."""
-    a, c = M * r * r / 4.0, I * r * r / (4.0 * D * D)
-    return jnp.stack([jnp.stack([a + c, a - c]), jnp.stack([a - c, a + c])])
+    J = dc_drive.drive_jacobian(r, D, 1.0)
+    return dc_drive.wheel_inertia(jnp.diag(jnp.stack([M, I])), J)
 
 
 @dataclass(frozen=True)
@@ -93,25 +83,26 @@ class WmrDC:
     order = 2
     output_names = ("x", "y", "theta")
     input_names = ("U_r", "U_l")
-    param_names = ("r", "D", "M", "I", "M_hat", "I_hat", "R", "L", "Th", "b", "K", "nu", "R_hat", "K_hat", "b_hat")
+    param_names = dc_drive.MOTOR_PARAMS + ("M", "I", "M_hat", "I_hat")
 
     def initial_state(self, p, dtype):
         return jnp.concatenate([jnp.asarray(self.pose0, dtype), jnp.zeros(4, dtype)])
 
     def effective_inertia(self, p):
         """``Th nu 1 + A/nu`` (positive definite with the corrected load sign)."""
-        return p["Th"] * p["nu"] * jnp.eye(2) + wheel_torque_matrix(p["M"], p["I"], p["r"], p["D"]) / p["nu"]
+        return dc_drive.effective_inertia(wheel_torque_matrix(p["M"], p["I"], p["r"], p["D"]), p)
 
     def wheel_accelerations(self, s, p):
         w, Qe = s[3:5], s[5:7]
-        return jnp.linalg.solve(self.effective_inertia(p), Qe - p["b"] * p["nu"] * w)
+        A = wheel_torque_matrix(p["M"], p["I"], p["r"], p["D"])
+        return dc_drive.wheel_accelerations(A, jnp.zeros_like(w), Qe, w, p)
 
     def dynamics(self, s, u, p):
         th, w, Qe = s[2], s[3:5], s[5:7]
         v = 0.5 * p["r"] * (w[0] + w[1])
         om = 0.5 * p["r"] / p["D"] * (w[0] - w[1])
         qdd = self.wheel_accelerations(s, p)
-        Qd = (-p["R"] * Qe - p["K"] ** 2 * p["nu"] * w + p["K"] * u) / p["L"]
+        Qd = dc_drive.coil_rate(Qe, w, u, p)
         return jnp.concatenate([jnp.stack([v * jnp.cos(th), v * jnp.sin(th), om]), qdd, Qd])
 
     def outputs(self, s, p):
@@ -139,10 +130,8 @@ class WmrDC:
 
     def control_d(self, s, qdd, p):
         """(6.9) with ``M^, I^``, the motor's mechanical equation, and (6.11)."""
-        w = s[3:5]
         T = wheel_torque_matrix(p["M_hat"], p["I_hat"], p["r"], p["D"]) @ qdd
-        Qe = p["Th"] * p["nu"] * qdd + T / p["nu"] + p["b_hat"] * p["nu"] * w
-        return p["R_hat"] / p["K_hat"] * Qe + p["K_hat"] * p["nu"] * w
+        return dc_drive.steady_voltage(T, qdd, s[3:5], p)
 
     def control(self, s, X2, p):
         return self.control_d(s, self.allocate(s, X2, p), p)

@@ -39,12 +39,12 @@ import jax.numpy as jnp
 from pydantic import Field
 
 from rfpt_jax.plants import dc_drive
-from rfpt_jax.plants.dc_drive import MotorConfig
+from rfpt_jax.plants.dc_drive import CartConfig, DrivenCart, build_cart
 
 YAW = -1.0  # (6.31): qv' = -(r/D)(qr' - ql')/2
 
 
-class Config(MotorConfig):
+class Config(CartConfig):
     """``plant: {name: caster_cart, ...}``; defaults are the thesis values of 6.4.5."""
 
     M: float = Field(2.0, gt=0, description="mass [kg]")
@@ -63,7 +63,6 @@ class Config(MotorConfig):
     kappa2: float = Field(1.0, gt=0, description="least-squares weight of the x1 error (6.49)")
     kappa3: float = Field(1.0, gt=0, description="least-squares weight of the x2 error (6.49)")
     dynamic_weights: bool = Field(False, description="kappa2 = kappa2 sin^2 qv, kappa3 = kappa3 cos^2 qv")
-    pose0: list[float] = [0.0, 0.0, 0.0]  # (qv, R1, R2)
 
 
 def cart_matrices(M, I_c, a, b, v, omega):
@@ -73,22 +72,13 @@ def cart_matrices(M, I_c, a, b, v, omega):
 
 
 @dataclass(frozen=True)
-class CasterCart:
+class CasterCart(DrivenCart):
     pose0: tuple = (0.0, 0.0, 0.0)
     dynamic_weights: bool = False
 
-    n_x = 7
-    n_out = 3
-    n_u = 2
-    n_d = 2
-    order = 2
     output_names = ("qv", "R1", "R2")
-    input_names = ("U_r", "U_l")
     param_names = dc_drive.MOTOR_PARAMS + ("M", "Th11", "Th22", "S1", "S2", "M_hat", "Th11_hat", "Th22_hat",
                                            "S1_hat", "S2_hat", "kappa2", "kappa3")
-
-    def initial_state(self, p, dtype):
-        return jnp.concatenate([jnp.asarray(self.pose0, dtype), jnp.zeros(4, dtype)])
 
     def _speeds(self, w, p):
         J = dc_drive.drive_jacobian(p["r"], p["D"], YAW)
@@ -152,16 +142,6 @@ class CasterCart:
         """The model's torques (mass centre on the axle midpoint) and the voltage of (6.37)."""
         return dc_drive.steady_voltage(self.torques(s, qdd, p, "_hat"), qdd, s[3:5], p)
 
-    def control(self, s, X2, p):
-        return self.control_d(s, self.allocate(s, X2, p), p)
-
-    def is_valid(self, s, p):
-        return jnp.asarray(True)
-
 
 def build(cfg: Config):
-    if len(cfg.pose0) != 3:
-        raise ValueError("pose0 needs 3 components (qv, R1, R2)")
-    base = cfg.scalars()
-    plant = CasterCart(pose0=tuple(cfg.pose0), dynamic_weights=cfg.dynamic_weights)
-    return plant, {k: base[k] for k in CasterCart.param_names}
+    return build_cart(CasterCart, cfg, dynamic_weights=cfg.dynamic_weights)

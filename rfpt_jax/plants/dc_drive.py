@@ -17,13 +17,14 @@ q'`` and the steady-state voltage ``U = (R/K) Qe_Des + K nu q'`` (``Qe' = 0``).
 from __future__ import annotations
 
 import jax.numpy as jnp
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from rfpt_jax.plants.base import PlantConfig
 
 
-class MotorConfig(PlantConfig):
-    """Motor fields of a ``plant:`` section (defaults: thesis 6.2 values; ``*_hat``: the model's)."""
+class CartConfig(PlantConfig):
+    """Wheel and motor fields of a cart's ``plant:`` section (defaults: thesis 6.2 values; ``*_hat``:
+    the model's) and the initial pose."""
 
     r: float = Field(0.1, gt=0, description="wheel radius [m]")
     D: float = Field(1.0, gt=0, description="wheel-to-centre distance [m]")
@@ -36,6 +37,42 @@ class MotorConfig(PlantConfig):
     R_hat: float = Field(1.0, gt=0)
     K_hat: float = Field(0.01, gt=0)
     b_hat: float = Field(0.1, ge=0)
+    pose0: list[float] = [0.0, 0.0, 0.0]
+
+    @model_validator(mode="after")
+    def _pose(self):
+        if len(self.pose0) != 3:
+            raise ValueError("pose0 needs 3 components (the controlled outputs)")
+        return self
+
+
+class DrivenCart:
+    """Mixin of the two-wheel carts (frozen dataclasses with a field ``pose0``): state ``(pose (3),
+    qr', ql', Qe_r, Qe_l)``, inputs the voltages, the least-squares wheel accelerations
+    (``allocate``) as the deformation space; subclasses define the kinematics, ``allocate`` and
+    ``control_d``."""
+
+    n_x = 7
+    n_out = 3
+    n_u = 2
+    n_d = 2
+    order = 2
+    input_names = ("U_r", "U_l")
+
+    def initial_state(self, p, dtype):
+        return jnp.concatenate([jnp.asarray(self.pose0, dtype), jnp.zeros(4, dtype)])
+
+    def control(self, s, X2, p):
+        return self.control_d(s, self.allocate(s, X2, p), p)
+
+    def is_valid(self, s, p):
+        return jnp.asarray(True)
+
+
+def build_cart(cls, cfg: CartConfig, **fields):
+    """``build`` of a :class:`DrivenCart`: the static initial pose, scalar params as base values."""
+    base = cfg.scalars()
+    return cls(pose0=tuple(cfg.pose0), **fields), {k: base[k] for k in cls.param_names}
 
 
 MOTOR_PARAMS = ("r", "D", "R", "L", "Th", "b", "K", "nu", "R_hat", "K_hat", "b_hat")

@@ -49,17 +49,16 @@ import jax.numpy as jnp
 from pydantic import Field
 
 from rfpt_jax.plants import dc_drive
-from rfpt_jax.plants.dc_drive import MotorConfig
+from rfpt_jax.plants.dc_drive import CartConfig, DrivenCart, build_cart
 
 
-class Config(MotorConfig):
+class Config(CartConfig):
     """``plant: {name: wmr_dc, ...}``; defaults are the thesis values (load sign: ours, U21)."""
 
     M: float = Field(20.0, gt=0)
     I: float = Field(10.0, gt=0)
     M_hat: float = Field(25.0, gt=0)
     I_hat: float = Field(15.0, gt=0)
-    pose0: list[float] = [0.0, 0.0, 0.0]
 
 
 def wheel_torque_matrix(M, I, r, D):
@@ -69,24 +68,15 @@ def wheel_torque_matrix(M, I, r, D):
 
 
 @dataclass(frozen=True)
-class WmrDC:
+class WmrDC(DrivenCart):
     pose0: tuple = (0.0, 0.0, 0.0)
 
     #: with the printed A_c, K_c the adaptive loop is unstable in our discrete reading (see the
     #: module docstring and the README): short adaptive runs are chaotic
     chaotic_startup = "adaptive loop unstable with the printed settings (map integrator vs coil lag)"
 
-    n_x = 7
-    n_out = 3
-    n_u = 2
-    n_d = 2
-    order = 2
     output_names = ("x", "y", "theta")
-    input_names = ("U_r", "U_l")
     param_names = dc_drive.MOTOR_PARAMS + ("M", "I", "M_hat", "I_hat")
-
-    def initial_state(self, p, dtype):
-        return jnp.concatenate([jnp.asarray(self.pose0, dtype), jnp.zeros(4, dtype)])
 
     def effective_inertia(self, p):
         """``Th nu 1 + A/nu`` (positive definite with the corrected load sign)."""
@@ -133,15 +123,7 @@ class WmrDC:
         T = wheel_torque_matrix(p["M_hat"], p["I_hat"], p["r"], p["D"]) @ qdd
         return dc_drive.steady_voltage(T, qdd, s[3:5], p)
 
-    def control(self, s, X2, p):
-        return self.control_d(s, self.allocate(s, X2, p), p)
-
-    def is_valid(self, s, p):
-        return jnp.asarray(True)
 
 
 def build(cfg: Config):
-    if len(cfg.pose0) != 3:
-        raise ValueError("pose0 needs 3 components (x, y, theta)")
-    base = cfg.scalars()
-    return WmrDC(pose0=tuple(cfg.pose0)), {k: base[k] for k in WmrDC.param_names}
+    return build_cart(WmrDC, cfg)

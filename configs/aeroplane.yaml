@@ -28,8 +28,8 @@ kinematics:
     - {sines: [{amplitude: 2.0, omega: 0.2}, {amplitude: 1.0, omega: 0.5, phase: 1.0}], tau: 1.0}   # u [m/s]
     - {sines: [{amplitude: 0.5, omega: 0.3}, {amplitude: 0.2, omega: 0.7, phase: 2.0}], tau: 1.0}   # w [m/s]
 grid:
-  A_c: {logspace: [-8.5, -5.5, 7]}
-  Lam: [6.0, 12.0]
+  A_c: {logspace: [-8.5, -5.5, 13]}
+  Lam: [6.0, 12.0, 18.0]
 traces:
   - {A_c: 1.0e-7, Lam: 12.0}
 output: sweeps/aeroplane.h5

@@ -20,8 +20,8 @@ kinematics:
     - {sines: [{amplitude: 0.05, omega: 0.4, phase: 0.5}, {amplitude: 0.02, omega: 1.1}], tau: 1.0}  # r [rad/s]
 tuning: {rule: precursor, v_plus: 1.0e-6, c_v: 10.0, F_thr: 0.0, beta: 0.995, A_c_max_ratio: 10.0, A_c_min_ratio: 0.1}
 grid:
-  A_c: [3.0e-6, 1.0e-5]
-  v_plus: [0.0, 1.0e-6]
+  A_c: [3.0e-6, 1.0e-5, 2.0e-5]
+  v_plus: [0.0, 5.0e-7, 1.0e-6]
 traces:
   - {A_c: 1.0e-5, v_plus: 1.0e-6}
 output: sweeps/aeroplane_lat.h5

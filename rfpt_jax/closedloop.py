@@ -129,6 +129,11 @@ def _identity(x):
     return x
 
 
+def plant_orders(plant) -> tuple[int, ...]:
+    """Response order ``rho_i`` of each controlled output (plant ``orders``, default all ``plant.order``)."""
+    return tuple(getattr(plant, "orders", None) or (plant.order,) * plant.n_out)
+
+
 def euler(f, x, h, n, project=_identity):
     """``n`` explicit Euler steps of size ``h`` (each followed by ``project``, e.g. a plant's
     non-negativity); returns the end state and ``f(x)`` at the start."""
@@ -204,9 +209,7 @@ class ClosedLoop:
     # one cycle
 
     def _rhos(self) -> tuple[int, ...]:
-        """Response order ``rho_i`` of each output (plant ``orders``; default all ``plant.order``)."""
-        pl = self.plant
-        return tuple(getattr(pl, "orders", None) or (pl.order,) * pl.n_out)
+        return plant_orders(self.plant)
 
     def _ns(self) -> tuple[int, ...]:
         """Prescription order ``n_i`` of each output."""

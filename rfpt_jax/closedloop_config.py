@@ -13,7 +13,7 @@ from typing import Literal, Optional, Union
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from rfpt_jax.closedloop import INTEGRATORS, LOOP_PARAMS, ClosedLoop
+from rfpt_jax.closedloop import INTEGRATORS, LOOP_PARAMS, ClosedLoop, plant_orders
 from rfpt_jax.kinematics import FORMS, Nominal, NominalSpec, prescription_orders
 from rfpt_jax.tuning import RULES, TUNING_DEFAULTS, TUNING_PARAMS
 
@@ -182,11 +182,6 @@ def check(cfg, plant, lines_for) -> list[str]:
                 problems.append(f"traces.{i}.{k}: not a grid axis; allowed: {', '.join(cfg.grid) or '(no axes)'}"
                                 f"{lines_for(('traces', i, k))}")
     return problems
-
-
-def plant_orders(plant) -> tuple[int, ...]:
-    """Response order of each controlled output (plant ``orders``, default ``plant.order``)."""
-    return tuple(getattr(plant, "orders", None) or (plant.order,) * plant.n_out)
 
 
 def base_params(cfg) -> dict[str, float]:

@@ -15,17 +15,18 @@ from rfpt_jax.sweep import Grid, sweep_to_arrays
 from tests.cl_helpers import REPO, resolved
 
 CONFIGS = [f"configs/{n}.yaml" for n, m in PLANTS.items() if is_closed_loop(m.build(m.Config())[0])]
-CONFIGS += ["configs/aeroplane_lat.yaml", "examples/duffing.yaml"]  # second subsystem of a plant; the example
+CONFIGS.append("examples/duffing.yaml")
+SLOW_CONFIGS = ["configs/aeroplane_lat.yaml"]  # the second subsystem of a registered plant
 SHORT = ("simulation.duration=0.4", "simulation.transient=0.1", "simulation.adapt_on=0.01", "traces=[]")
 
 
 def test_every_closed_loop_plant_has_a_config():
     assert {"configs/tora.yaml", "configs/vanderpol.yaml"} <= set(CONFIGS)
-    for c in CONFIGS:
+    for c in CONFIGS + SLOW_CONFIGS:
         assert (REPO / c).exists()
 
 
-@pytest.fixture(scope="module", params=CONFIGS)
+@pytest.fixture(scope="module", params=CONFIGS + [pytest.param(c, marks=pytest.mark.slow) for c in SLOW_CONFIGS])
 def res(request):
     return resolved(request.param, *SHORT, "grid={}")
 

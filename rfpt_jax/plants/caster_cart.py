@@ -29,6 +29,13 @@ least-squares wheel accelerations (:meth:`allocate`; ``kappa1`` cancels; static 
 ``kappa2, kappa3`` or the dynamic ``kappa20 sin^2 qv``, ``kappa30 cos^2 qv``); the RFPT map deforms
 them (deformation space = wheel accelerations, like ``wmr_dc``); the model (mass centre on the axle
 midpoint, ``Th11^, Th22^, M^``, motor ``b^, R^, K^``) gives the torques and (6.37) the voltage.
+
+**Measured** (``configs/caster_cart.yaml``, README): the voltage acts on ``Qe'`` only, so the
+realized ``q''`` does not react within the cycle and the map works as an integrator through the
+coil lag ``L/R``. With the printed ``L = 0.5 H`` (``L/R = 0.5 s``) no ``A_c`` gives a physical run
+(small ``A_c``: the cart is lost; ``A_c >= 1e-4``: tracking by deformed accelerations of the order
+of ``K_c``, ~1e5 V): **not reproduced**. With ``L <= 0.1 H`` the adaptive controller tracks the
+axle midpoint 40-400x better than the non-adaptive one at ~27 V (``A_c`` 3e-7 .. 3e-5).
 """
 
 from __future__ import annotations

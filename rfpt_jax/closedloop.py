@@ -191,7 +191,7 @@ class ClosedLoop:
     chatter_lo: float = 0.01
     chatter_hi: float = 0.25
     spurious_ratio: float = 2.0
-    micro_batch: Optional[int] = 256  # CPU: points per pass through the cycle loop (rfpt_jax.sweep.micro_batch)
+    micro_batch: Optional[int] = 1024  # CPU: points per pass through the cycle loop (rfpt_jax.sweep.micro_batch)
     feedforward: bool = True
     frac_alpha: float = 0.8  # order of the fractional D term (kinematics.form: fractional)
     frac_terms: int = 0  # its number of terms; 0: the integer-order prescription  # kinematics.feedforward: include y^(rho)_N in r_Des

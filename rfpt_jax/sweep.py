@@ -55,9 +55,11 @@ def micro_batch(problem, platform: str) -> Optional[int]:
 
     On CPU every fused operation of a loop body streams its arrays over the whole batch once per
     step; a closed-loop body has dozens of them, so a batch larger than the caches makes every
-    step memory-bound. Rolling micro-batches of a few hundred points one after another
-    (``lax.map``) keeps them in cache (TORA 256 points: about 1.5x; the affine map 4096 points:
-    1.6-2x). Results do not change (points are independent). Accelerators want the whole batch.
+    step memory-bound, while tiny batches pay the per-kernel overhead. Rolling micro-batches one
+    after another (``lax.map``) keeps them in cache (closed loops 1024 points: 1.08x over 256 and
+    1.03x over 5000 for TORA, 1.12x over 256 for the springs; the affine map 4096 points:
+    1.6-2x over the whole batch). Results do not change (points are independent). Accelerators
+    want the whole batch.
     """
     return getattr(problem, "micro_batch", None) if platform == "cpu" else None
 

@@ -1,7 +1,7 @@
 """Benchmark: affine-map sweep (thesis 4.1), rfpt-jax vs plain NumPy vs a Numba ``prange`` loop.
 
     python benchmarks/bench_affine.py --engine jax|numpy|numba [--points 1000000] [--steps 2000]
-                                      [--tail 128] [--devices N] [--early-exit] [--no-zero-one]
+                                      [--tail 128] [--devices N] [--early-exit] [--no-zero-one] [--no-rate]
 
 All three iterate the SISO map (2.1) with the P-type desired response on the same grid of
 (A_c, K_c) values, float64. rfpt-jax runs its full sweep engine (chunked, sharded over the CPU
@@ -34,6 +34,7 @@ def parse(argv=None):
     ap.add_argument("--devices", type=int, default=os.cpu_count())
     ap.add_argument("--early-exit", action="store_true", help="engine default early exit (results identical)")
     ap.add_argument("--no-zero-one", action="store_true", help="run.zero_one: false (no 0-1 test)")
+    ap.add_argument("--no-rate", action="store_true", help="run.convergence_rate: false")
     ap.add_argument("--numpy-steps", type=int, default=100, help="NumPy steps to time (its rate is per step)")
     return ap.parse_args(argv)
 
@@ -99,7 +100,7 @@ def run_jax(args):
         "plant": {"name": "affine", "a": A, "b": B, "r_nom": R_NOM, "r0": R0},
         "controller": {"variant": "siso", "sigmoid": "rational", "K_c": -6.0, "B_c": B_C, "A_c": 0.2, "Lam": LAM},
         "run": {"steps": args.steps, "tail": args.tail, "chunk": args.chunk, "early_exit": args.early_exit,
-                "zero_one": not args.no_zero_one},
+                "zero_one": not args.no_zero_one, "convergence_rate": not args.no_rate},
     }
     resolved = parse_config(raw)
     problem = resolved.problem()
@@ -114,7 +115,7 @@ def run_jax(args):
         times.append(c.wall)
     with Clock() as c:
         run_chunks(problem, grid, chunk=chunk, dtype=np.float64, n_devices=n_dev, on_chunk=lambda *a: None)
-    report(workload="affine", engine="jax" + ("+early-exit" if args.early_exit else "") + ("-no-0-1" if args.no_zero_one else ""), devices=n_dev,
+    report(workload="affine", engine="jax" + ("+early-exit" if args.early_exit else "") + ("-no-0-1" if args.no_zero_one else "") + ("-no-rate" if args.no_rate else ""), devices=n_dev,
            points=grid.size, steps=args.steps, seconds=c.wall, rate=grid.size * args.steps / c.wall,
            compile_s=times[0] - times[1], cpu_per_wall=c.cpu_per_wall, chunk=chunk)
 

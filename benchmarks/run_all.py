@@ -63,8 +63,9 @@ def run(args) -> list[dict]:
         if name == "affine":
             group.append(measure(script, "--engine", "jax", "--devices", str(CORES), "--early-exit", *common,
                                  repeat=args.repeat))
-            group.append(measure(script, "--engine", "jax", "--devices", str(CORES), "--no-zero-one", *common,
-                                 repeat=args.repeat))
+            for lean in (["--no-zero-one"], ["--no-zero-one", "--no-rate"]):  # issue 3's diagnostics off
+                group.append(measure(script, "--engine", "jax", "--devices", str(CORES), *lean, *common,
+                                     repeat=args.repeat))
         group.append(measure(script, "--engine", "numpy", *common, *np_extra, repeat=args.repeat))
         group.append(measure(script, "--engine", "numba", *common, env=nb_env, repeat=args.repeat))
         ref = {r["engine"]: r["rate"] for r in group}

@@ -11,7 +11,7 @@
 # ---
 
 # %% [markdown]
-# # 08 Chapter-6 plants: wing, 4th-order SISO and MIMO, DC-motor WMR
+# # 08 Chapter-6 plants: wing, 4th-order SISO and MIMO, DC-motor WMR, aeroplane, caster cart
 #
 # Four shipped closed-loop configs (1 ms cycle, explicit Euler, evaluation after the transient):
 #
@@ -33,7 +33,8 @@
 #   control, least-squares allocation (6.7) onto the wheel accelerations, `B_c = -1`, `K_c = 1e8`,
 #   `A_c = 5e-9`, `Lam = 0.5` and `1/s`, a slalom nominal (ours).
 #
-# The aeroplane (6.1.2) and the caster cart (6.4) are not in this notebook.
+# Sections 6 and 7: the small aeroplane (6.1.2; P12, U20, C16, `configs/aeroplane.yaml`) and the
+# caster-supported cart (6.4; P16, U24, `configs/caster_cart.yaml`).
 # `RFPT_TINY=1` runs short simulations on tiny grids (CI).
 
 # %%
@@ -281,6 +282,44 @@ for i in (0, 1):
 plot.trace(m_file, {"A_c": 1.0e-9, "Lam": 0.5}, panels=("trajectory", "tracking error", "force"))
 
 # %% [markdown]
+# ## 6. Small aeroplane, longitudinal (6.1.2, C16)
+# `configs/aeroplane.yaml`: the column-block `A_long` (open-loop eigenvalues as C16 states), model
+# matrices 0.8x, `u` of response order 2 (3rd-order PID block) and `w` of order 1 (2nd order),
+# `Lam = 12/s`, a throttle disturbance. The claim: adaptivity cuts the longitudinal tracking error
+# by more than an order of magnitude.
+
+# %%
+a_cfg, a_file, plane = sweep("aeroplane.yaml", "aeroplane",
+                             *(["simulation.duration=4.0", "simulation.transient=1.0",
+                                "grid={A_c: [1.0e-8, 1.0e-7, 1.0e-6], Lam: [12.0]}"] if TINY else []))
+pl, p = a_cfg.plant, {k: jnp.asarray(v) for k, v in a_cfg.base.items()}
+from rfpt_jax.plants.aeroplane import longitudinal_matrix  # noqa: E402
+
+print("open-loop eigenvalues of the column-block A_long:", np.sort_complex(np.linalg.eigvals(longitudinal_matrix())))
+j = list(plane.axes["Lam"]).index(12.0)
+print("non-adaptive RMS (u, w):", plane.fields["tracking_rms_baseline"][0, j])
+for a, v, reg in zip(plane.axes["A_c"], plane.fields["tracking_rms"][:, j], plane.fields["regime"][:, j]):
+    gain = "" if reg == 4 else f", gain {plane.fields['tracking_rms_baseline'][0, j] / v}"
+    print(f"  A_c = {a:.2g}: {plane.codes[int(reg)]:10s}" + ("" if reg == 4 else f" adaptive RMS {v}") + gain)
+display(tracking_plot(plane, "A_c", "Lam", "aeroplane: u (dashed: non-adaptive)", "[m/s]"))  # noqa: F821
+
+# %% [markdown]
+# ## 7. Caster-supported cart with an offset mass centre and DC motors (6.4)
+# `configs/caster_cart.yaml`: the axle midpoint is tracked (the mass centre is 0.5 m away), order
+# reduced from 3 to 2 (PD block, `Lam = 3/s`), `K_c = 1e4`, `B_c = -1`, a circle nominal with
+# increasing speed; the grid crosses `A_c` with the coil inductance `L` (printed 0.5 H).
+
+# %%
+c_cfg, c_file, cart = sweep("caster_cart.yaml", "caster_cart",
+                            *(["simulation.duration=4.0", "simulation.transient=1.0",
+                               "grid={A_c: [1.0e-6, 1.0e-5], L: [0.1, 0.5]}", "traces=[]"] if TINY else []))
+for j, L in enumerate(cart.axes["L"]):
+    print(f"L = {L:g} H: non-adaptive RMS (qv, R1, R2) {cart.fields['tracking_rms_baseline'][0, j]}")
+    for a, v, reg, u in zip(cart.axes["A_c"], cart.fields["tracking_rms"][:, j], cart.fields["regime"][:, j],
+                            cart.fields["control_rms"][:, j]):
+        print(f"   A_c = {a:.2g}: {cart.codes[int(reg)]:10s} adaptive RMS {v}, voltage RMS {float(u):.3g} V")
+
+# %% [markdown]
 # ## What we see
 #
 # Numbers from the full-size run (`RFPT_TINY` unset); the cells above print them.
@@ -342,3 +381,20 @@ plot.trace(m_file, {"A_c": 1.0e-9, "Lam": 0.5}, panels=("trajectory", "tracking 
 #   initially, then smooth" in the thesis's words, but kV with these motor constants. It is
 #   labelled `spurious` because its wheel-acceleration response error exceeds twice the
 #   non-adaptive one. The window is narrow: 3.2e-9 is still bounded at 25 s but its error grows.
+#
+# **Small aeroplane, longitudinal (6.1.2)**: the column-block `A_long` has the C16 eigenvalues
+# (-4.43 +- 10.1i, -2.90, -0.055 +- 0.57i, ~0). **Reproduced**: at the config's `A_c = 1e-7`
+# (`Lam = 12/s`, model 0.8x, throttle disturbance) the RMS errors of `(u, w)` are
+# (4.3e-6, 2.6e-6) against (3.2e-4, 1.1e-4) non-adaptive: 75x and 41x, more than the order of
+# magnitude the thesis reports. The gain grows with `A_c` (monotone up to 5.6e-7, 216x / 331x),
+# precursor oscillations at 1e-6 (242x / 1000x), divergence from 1.8e-6 and below 1e-8 (too slow
+# to follow the disturbance), the window the linear theory of the map gives (`df/dr` 1.5625 and
+# 1.25). The lateral subsystem with the precursor rule is `configs/aeroplane_lat.yaml`
+# (`tests/test_aeroplane.py`).
+#
+# **Caster cart (6.4)**: **not reproduced with the printed coil inductance `L = 0.5 H`**: up to
+# `A_c = 3.2e-5` the adaptive cart is lost (`spurious`, errors of metres) and from 1e-4 it tracks
+# (qv error 1.5e-3 .. 6.5e-5 against 2.4e-3) only with 5e4 - 7e4 V RMS. **Reproduced with a faster
+# coil** (`L` = 0.05 .. 0.1 H): for `A_c` 3.2e-7 .. 3.2e-5 the loop is monotone at about 27 V and
+# tracks the axle midpoint (0.5 m from the mass centre) with the order reduced from 3 to 2: qv
+# error 5e-6 .. 6e-5 rad against 2.3e-3, R1 and R2 about 40x smaller than non-adaptive.

@@ -85,6 +85,7 @@ class RunConfig(BaseModel):
     seed: int = Field(0, ge=0, lt=2**32, description="seed of the observation noise")
     early_exit: bool = Field(True, description="stop a chunk's transient once every point is settled")
     zero_one: bool = Field(True, description="0-1 test for chaos over the tail (open-loop maps); false stores NaN")
+    convergence_rate: bool = Field(True, description="convergence-rate accumulator (open-loop maps); false stores NaN")
     continuation: Optional[str] = Field(None, description="grid axis to follow an attractor along (rfpt_jax.bifurcation)")
     continuation_reverse: bool = False
 
@@ -455,6 +456,7 @@ class ResolvedConfig:
             store_tail=r.store_tail, bound=r.bound, max_period=self.cfg.classify.max_period,
             tol=tol, sol_tol=sol_tol, lyap_tol=self.cfg.classify.lyap_tol, noisy=noisy, seed=r.seed,
             early_exit=64 if r.early_exit else 0, zero_one=r.zero_one,
+            convergence_rate=r.convergence_rate,
         )
 
 

@@ -62,6 +62,7 @@ class MapIteration:
     lyap_tol: float = 0.01
     early_exit: int = 64
     zero_one: bool = True  # the 0-1 test over the tail (rfpt_jax.diagnostics); off: NaN
+    convergence_rate: bool = True  # the step-size accumulator of the convergence rate; off: NaN
     noisy: bool = False
     seed: int = 0
     micro_batch: Optional[int] = 4096  # CPU: points per pass through the step loop (rfpt_jax.sweep.micro_batch)
@@ -110,7 +111,7 @@ class MapIteration:
         orbit = rollout(
             self.map_fn(params, key), r0, steps=self.steps, tail=self.tail, max_period=self.max_period,
             tol=self.tol, bound=self.bound, store_tail=self.store_tail, indexed=True,
-            early_exit=self.early_exit, spectrum=dim > 1, zero_one=ZeroOneTest() if self.zero_one else None,
+            early_exit=self.early_exit, spectrum=dim > 1, zero_one=ZeroOneTest() if self.zero_one else None, rate=self.convergence_rate,
         )
         c = orbit.final
         h, r_des = self.response_error(c.x, params)

@@ -70,6 +70,7 @@ class Orbit(NamedTuple):
 class _Opts(NamedTuple):
     bound: float
     zero_one: Optional[ZeroOneTest]
+    rate: bool = True
 
 
 # Reductions over a length-1 axis break XLA's loop fusion on CPU (2x slower scan bodies for
@@ -121,7 +122,7 @@ def _advance(step, c: Carry, o: _Opts, phase=None) -> Carry:
         x=jnp.where(frozen, c.x, x_new),
         diverged_at=jnp.where(bad & ~was_frozen, c.n + 1, c.diverged_at),
         n=c.n + 1,
-        rate=dg.update_rate(c.rate, inf_norm(x_new - c.x), floor, ~frozen),
+        rate=dg.update_rate(c.rate, inf_norm(x_new - c.x), floor, ~frozen) if o.rate else c.rate,
         tan=t,
     )
 
@@ -272,7 +273,7 @@ def _where_needed(need, compute, operands, otherwise):
 def rollout(step: Callable, x0, *, steps: int, tail: int, max_period: int = 64, tol: float = 1e-9,
             bound: float = 1e12, store_tail: bool = False, early_exit: int = 64,
             indexed: bool = False, spectrum: bool = False,
-            zero_one: Optional[ZeroOneTest] = ZeroOneTest()) -> Orbit:
+            zero_one: Optional[ZeroOneTest] = ZeroOneTest(), rate: bool = True) -> Orbit:
     """Iterate ``step`` ``steps`` times from ``x0`` (shape ``(d,)``) and diagnose the tail.
 
     ``early_exit``: block length (even) of the settled-orbit check in the transient, 0 = off;
@@ -280,7 +281,7 @@ def rollout(step: Callable, x0, *, steps: int, tail: int, max_period: int = 64, 
     ``step(x, n)`` with the step number ``n`` (int32, 0 for the first step), e.g. to draw
     per-step noise; otherwise ``step(x)``. ``spectrum`` (static) adds the full Lyapunov
     spectrum (a ``d x d`` tangent frame); ``zero_one`` (static, ``None`` to switch off) sets up
-    the 0-1 test.
+    the 0-1 test; ``rate`` (static) the convergence-rate accumulator (off: ``rate`` is NaN).
     """
     if early_exit % 2:
         raise ValueError(f"early_exit must be even (a block length) or 0, got {early_exit}")
@@ -288,7 +289,7 @@ def rollout(step: Callable, x0, *, steps: int, tail: int, max_period: int = 64, 
         step = (lambda f: lambda x, n: f(x))(step)
     window = min(tail, max_period + 8)
     recorded = tail if store_tail else window
-    opts = _Opts(bound, zero_one)
+    opts = _Opts(bound, zero_one, rate)
     c = _transient(step, initial_carry(x0), steps - tail, opts, early_exit)
     c = c._replace(tan=initial_tangent(x0, spectrum, zero_one))
     c, samples, xs = _tail(step, c, tail, recorded, opts)
@@ -304,4 +305,4 @@ def rollout(step: Callable, x0, *, steps: int, tail: int, max_period: int = 64, 
         jnp.where(c.frozen | (zero_one is None), jnp.nan, 0.0).astype(x0.dtype))  # a cycle is regular: K = 0
     spec = jnp.where(c.frozen, jnp.nan, dg.spectrum(c.tan.spectrum, tail, x0.dtype))
     return Orbit(c, win, xs if store_tail else None, lyapunov, period, step_error, alternating,
-                 zero_one_k, spec, dg.convergence_rate(c.rate))
+                 zero_one_k, spec, dg.convergence_rate(c.rate) if rate else jnp.full((), jnp.nan, x0.dtype))

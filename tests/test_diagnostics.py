@@ -134,3 +134,17 @@ def test_sweep_fields_for_vector_plant():
     assert res["lyapunov_spectrum"].shape == (2, 2)
     np.testing.assert_allclose(res["lyapunov_spectrum"][:, 0], res["lyapunov"], atol=1e-3)  # frames differ at the start
     assert np.isfinite(res["convergence_rate"][0]) and np.isnan(res["convergence_rate"][1])
+
+
+@pytest.mark.parametrize("switch,field", [("zero_one", "zero_one"), ("convergence_rate", "convergence_rate")])
+def test_diagnostic_switches_only_blank_their_field(switch, field):
+    """``run.zero_one: false`` / ``run.convergence_rate: false`` store NaN in that field and leave
+    every other field bit-identical (neither feeds the regime or another diagnostic)."""
+    grid = {"A_c": [0.1, 0.4, 0.6, 2.0, 9.0]}  # monotone, precursor, periodic, chaotic, divergent
+    _, full = sweep(deep_update(THESIS_41, {"grid": grid}))
+    _, lean = sweep(deep_update(THESIS_41, {"grid": grid, "run": {switch: False}}))
+    assert np.all(np.isnan(lean[field]))
+    assert np.any(np.isfinite(full[field]))
+    for k in full:
+        if k != field:
+            assert full[k].tobytes() == lean[k].tobytes(), k

@@ -511,18 +511,22 @@ class ClosedLoop:
                                 jnp.where(spurious, Regime.SPURIOUS,
                                           jnp.where((slope < 0) | (chatter > self.chatter_lo), Regime.PRECURSOR,
                                                     Regime.MONOTONE)))))
+        # averages over the evaluated cycles (those before a divergence); NaN without any (the
+        # run diverged before the transient ended), never a misleading 0
+        none = acc.n_eval == 0
+        blank = lambda a: jnp.where(none, nan, a)  # noqa: E731
         return {
             "regime": code.astype(jnp.int8),
             "lyapunov": lyap_cycle / self.dt,
             "deformation_slope": slope,
-            "tracking_rms": jnp.sqrt(acc.sq_track / n_ev),
-            "tracking_max": acc.max_track,
+            "tracking_rms": blank(jnp.sqrt(acc.sq_track / n_ev)),
+            "tracking_max": blank(acc.max_track),
             "tracking_rms_baseline": jnp.where(base.frozen, nan, jnp.sqrt(base.sq_track / n_ev_b)),
-            "response_error_rms": resp,
+            "response_error_rms": blank(resp),
             "response_error_rms_baseline": resp_b,
-            "control_rms": jnp.sqrt(acc.sq_u / n_ev),
-            "fluctuation_rms": jnp.sqrt(acc.sq_fluct / n_ev),
-            "chatter_index": chatter,
+            "control_rms": blank(jnp.sqrt(acc.sq_u / n_ev)),
+            "fluctuation_rms": blank(jnp.sqrt(acc.sq_fluct / n_ev)),
+            "chatter_index": blank(chatter),
             "A_c_final": s.tune.A_c,
             "A_c_min": acc.A_min,
             "A_c_max": acc.A_max,

@@ -13,7 +13,7 @@ from rfpt_jax.kinematics import Nominal, NominalSpec
 from rfpt_jax.plants import tora, vanderpol
 from rfpt_jax.tuning import TUNING_DEFAULTS
 from rfpt_jax.traces import trace_run
-from tests.cl_helpers import point, resolved, trace
+from tests.cl_helpers import REPO, point, resolved, trace
 
 TORA_P = dict(tora.Config().scalars())
 
@@ -152,3 +152,20 @@ def test_closed_loop_lyapunov_sign(vdp):
                    "traces=[]", "controller.variant=siso")
     chat = point(res, A_c=0.05, dA_c=0.0, K_s=1e9)
     assert float(chat["lyapunov"]) > 10.0 and int(chat["regime"]) == 3 and chat["chatter_index"] > 0.1
+
+
+def test_run_diverging_before_the_transient_has_nan_averages():
+    """A run that diverges before the evaluation window starts has no evaluated cycle: its
+    averages are NaN (never a perfect-looking 0); a run evaluated until it diverges keeps them."""
+    from rfpt_jax.config import load_config
+    from rfpt_jax.sweep import Grid, sweep_to_arrays
+
+    res = load_config(REPO / "configs" / "tora.yaml", [
+        "simulation.duration=1.5", "simulation.transient=1.0", "traces=[]",
+        "grid={A_c: [1.0e-5], K_c: [-1.0e4, 1.0e4]}"])  # the right sign, and the wrong one (diverges)
+    out = sweep_to_arrays(res.problem(), Grid(res.cfg.axes(), res.base))
+    good, bad = 0, 1
+    assert out["diverged_at"][0, bad] < 1000 and out["diverged_at"][0, good] == -1
+    for k in ("tracking_rms", "tracking_max", "response_error_rms", "control_rms", "fluctuation_rms", "chatter_index"):
+        assert np.all(np.isnan(out[k][0, bad])), k
+        assert np.all(np.isfinite(out[k][0, good])), k

@@ -159,28 +159,27 @@ def zero_one_statistic(s: ZeroOneState | None, samples, zo: ZeroOneTest | None, 
     stride, n_full = zero_one_samples(zo, tail)
     n_cut = max(2, min(zo.lags, n_full // 2))
     pairs = n_full - n_cut  # the same number of pairs for every lag (GM 2009, (2.4))
-    c = np.asarray(zo.c)
+    c = np.asarray(zo.c)[:, None]
     times = (np.arange(1, n_full + 1) * stride)[None, :]
-    half = 0.5 * c[:, None]
-    sum_cos = (np.sin((times + 0.5) * c[:, None]) - np.sin(half)) / (2 * np.sin(half))  # sum_{j<=n} cos(j c)
-    sum_sin = (np.cos(half) - np.cos((times + 0.5) * c[:, None])) / (2 * np.sin(half))
+    sum_cos = (np.sin((times + 0.5) * c) - np.sin(c / 2)) / (2 * np.sin(c / 2))  # sum_{j<=n} cos(j c)
+    sum_sin = (np.cos(c / 2) - np.cos((times + 0.5) * c)) / (2 * np.sin(c / 2))
     mean = s.phi / tail
-    n_c = len(zo.c)
     # (n_c, n_full): the sample axis last and contiguous
     P = samples[:, 0].T - mean * jnp.asarray(sum_cos, dt)
     Qs = samples[:, 1].T - mean * jnp.asarray(sum_sin, dt)
+
     def add_pair(k, acc):  # pair k of every lag at once: |Z(k + m) - Z(k)|^2, m = 1 .. n_cut
         window = lambda a: jax.lax.dynamic_slice_in_dim(a, k + 1, n_cut, axis=-1)  # noqa: E731
         start = lambda a: jax.lax.dynamic_slice_in_dim(a, k, 1, axis=-1)  # noqa: E731
         return acc + (window(P) - start(P)) ** 2 + (window(Qs) - start(Qs)) ** 2
 
     # a sequential sum over the pairs (the same bits for every batch size), all lags per pass
-    msd = jax.lax.fori_loop(0, pairs, add_pair, jnp.zeros((n_c, n_cut), dt)) / pairs  # (n_c, n_cut)
+    msd = jax.lax.fori_loop(0, pairs, add_pair, jnp.zeros((len(zo.c), n_cut), dt)) / pairs  # (n_c, n_cut)
     lags = np.arange(1, n_cut + 1, dtype=np.float64)
-    lc = jnp.asarray(lags - lags.mean(), dt)
+    lags -= lags.mean()
     mc = msd - _ordered_mean(msd)[:, None]
-    den = jnp.sqrt(float(np.sum((lags - lags.mean()) ** 2)) * _ordered_sum(mc**2))
-    k_c = jnp.where(den > 0, _ordered_sum(lc * mc) / jnp.where(den > 0, den, 1.0), 0.0)
+    den = jnp.sqrt(float(np.sum(lags**2)) * _ordered_sum(mc**2))
+    k_c = jnp.where(den > 0, _ordered_sum(jnp.asarray(lags, dt) * mc) / jnp.where(den > 0, den, 1.0), 0.0)
     floor = jnp.sqrt(jnp.finfo(dt).eps) * (1.0 + jnp.abs(mean))
     return jnp.where(jnp.max(msd) <= n_cut * stride * floor**2, 0.0, jnp.median(k_c))
 

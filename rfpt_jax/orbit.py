@@ -298,11 +298,12 @@ def rollout(step: Callable, x0, *, steps: int, tail: int, max_period: int = 64, 
     period = jnp.where(c.frozen, 0, period)
     lyapunov = jnp.where(c.frozen, jnp.nan, c.tan.log_growth / tail)
     alternating = 2 * c.tan.flips > tail
-    zero_one_k = _where_needed(
+    nan = jnp.full((), jnp.nan, x0.dtype)
+    zero_one_k = nan if zero_one is None else _where_needed(
         ~c.frozen & (period == 0),
         lambda state, samples: dg.zero_one_statistic(state, samples, zero_one, tail, x0.dtype),
         (c.tan.zero_one, samples),
-        jnp.where(c.frozen | (zero_one is None), jnp.nan, 0.0).astype(x0.dtype))  # a cycle is regular: K = 0
+        jnp.where(c.frozen, jnp.nan, 0.0).astype(x0.dtype))  # a cycle is regular: K = 0
     spec = jnp.where(c.frozen, jnp.nan, dg.spectrum(c.tan.spectrum, tail, x0.dtype))
     return Orbit(c, win, xs if store_tail else None, lyapunov, period, step_error, alternating,
-                 zero_one_k, spec, dg.convergence_rate(c.rate) if rate else jnp.full((), jnp.nan, x0.dtype))
+                 zero_one_k, spec, dg.convergence_rate(c.rate) if rate else nan)

@@ -128,6 +128,46 @@ def test_tora_precursor_rule_stops_chattering_of_too_large_A_c(tora_thesis):
     assert np.mean(tr["F_hat"][tr["t"] > 0.2] < 0) > 0.05  # and F-hat did go negative
 
 
+@dataclass(frozen=True)
+class NoSharedTerms(ClosedLoop):
+    """The same loop evaluating every term inline (no carried ``shared`` terms)."""
+
+    def shared_terms(self, x, p):
+        return None
+
+
+@pytest.mark.parametrize("integrator,substeps", [("euler", 1), ("rk4", 2)])
+def test_carried_shared_terms_change_no_result(integrator, substeps):
+    """TORA's ``sin q1, cos q1`` are computed once per cycle and carried to the next one
+    (``ClosedLoop.shared_terms``, a speed-up only): every result equals the inline evaluation, on
+    converging, tuned, chattering and diverging (wrong sign) points, and the cache is really
+    passed to the dynamics at the cycle start."""
+    res = resolved("configs/tora.yaml", "simulation.duration=2.5", "simulation.transient=2.0", "grid={}",
+                   "traces=[]", f"simulation.integrator={integrator}", f"simulation.substeps={substeps}")
+    prob = res.problem()
+    seen = []
+
+    @dataclass(frozen=True)
+    class Spy(tora.Tora):
+        def accelerations(self, q, qd, u, p, shared=None):
+            seen.append(shared is not None)
+            return super().accelerations(q, qd, u, p, shared)
+
+    spy = Spy(q0=prob.plant.q0, qd0=prob.plant.qd0, q1_limit=prob.plant.q1_limit)
+    cached = ClosedLoop(**dict(prob.__dict__, plant=spy))
+    inline = NoSharedTerms(**prob.__dict__)
+    pts = dict(A_c=np.array([1e-6, 1e-5, 1e-5, 1.78e-4, 1e-5]), v_plus=np.array([0.0, 0.0, 1e-4, 0.0, 0.0]),
+               K_c=np.array([-1e4, -1e4, -1e4, -1e4, 1e4]))
+    params = {k: np.broadcast_to(np.asarray(res.base.get(k, 0.0)), (5,)).copy() for k in res.base}
+    params.update(pts)
+    a = jax.jit(jax.vmap(cached.point))(params)
+    b = jax.jit(jax.vmap(inline.point))(params)
+    assert any(seen) and not all(seen)  # the cycle start uses the cache, the other evaluations not
+    assert int(a["diverged_at"][4]) >= 0 and np.all(np.asarray(a["diverged_at"][:4]) == -1)
+    for k in a:
+        np.testing.assert_allclose(np.asarray(a[k]), np.asarray(b[k]), rtol=1e-12, atol=0, err_msg=k)
+
+
 @pytest.fixture(scope="module")
 def vdp():
     return resolved("configs/vanderpol.yaml", "simulation.duration=10.0", "grid={}", "traces=[]")

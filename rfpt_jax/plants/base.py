@@ -31,6 +31,14 @@ Optional allocation (deformation in a space other than the outputs' responses):
 ``control_d(x, r_d, p) -> u``                           the control for a deformed ``r_d`` (``control(x, r)`` should
                                                         equal ``control_d(x, allocate(x, r))``)
 
+Optional speed-up (results unchanged):
+
+``shared(x, p) -> terms``                               expensive terms several components of ``x'`` need (e.g.
+                                                        ``sin``/``cos`` of an angle); the engine computes them once
+                                                        per cycle and calls ``dynamics(x, u, p, shared=terms)`` at the
+                                                        cycle start (``ClosedLoop.shared_terms``); ``dynamics`` must
+                                                        accept ``shared=None`` (evaluate them itself)
+
 ``chaotic_startup``                                     optional: a reason string where short runs are chaotic
                                                         (runs agree only up to exponentially amplified rounding)
 
@@ -121,9 +129,12 @@ class MechanicalPlant:
     def initial_state(self, p, dtype):
         return jnp.asarray(tuple(self.q0) + tuple(self.qd0), dtype)
 
-    def dynamics(self, x, u, p):
+    def dynamics(self, x, u, p, shared=None):
+        """``x' = (q', q'')``; ``shared``: the plant's ``shared(x, p)`` if it defines one (passed on
+        to ``accelerations``), computed beforehand by the engine."""
         q, qd = self.split(x)
-        return jnp.concatenate([qd, self.accelerations(q, qd, u, p)])
+        acc = self.accelerations(q, qd, u, p) if shared is None else self.accelerations(q, qd, u, p, shared=shared)
+        return jnp.concatenate([qd, acc])
 
     def outputs(self, x, p):
         q, qd = self.split(x)

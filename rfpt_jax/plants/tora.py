@@ -9,11 +9,11 @@ Coordinates: beam ``q1`` [rad] (the actively driven axle with internal dynamics)
 
     [[m L^2 + Th, Th, m L c], [Th, Th, 0], [m L c, 0, m + M]] q'' + [-m L g s, 0, -m L s q1'^2] = [Q1, Q2, 0]
 
-(``s, c = sin q1, cos q1``, computed once per evaluation). The system is solved in closed form:
-row 2 gives ``q1'' + q2'' = Q2/Th``; rows 1 and 3 then form a 2x2 system with determinant
-``m L^2 (M + m sin^2 q1) > 0``. The mass matrix is positive definite for every ``q1`` (its
-determinant is ``Th m L^2 (M + m sin^2 q1)``); the *reduced* model (4.3) is singular at
-``cos q1 = 0``, so states with ``|q1| >= q1_limit`` count as divergence.
+(``s, c = sin q1, cos q1``: the plant's ``shared`` terms, computed once per control cycle). The
+system is solved in closed form: row 2 gives ``q1'' + q2'' = Q2/Th``; rows 1 and 3 then form a
+2x2 system with determinant ``m L^2 (M + m sin^2 q1) > 0``. The mass matrix is positive
+definite for every ``q1`` (its determinant is ``Th m L^2 (M + m sin^2 q1)``); the *reduced*
+model (4.3) is singular at ``cos q1 = 0``, so states with ``|q1| >= q1_limit`` count as divergence.
 Row 3 is the conservation of horizontal momentum: ``m L sin q1 + (m + M) q3 = const + const t``.
 
 **Reference model** (4.4), used as the controller's inverse model (the MRAC reading of catalog 1.7):
@@ -74,16 +74,21 @@ class Tora(MechanicalPlant):
             jnp.stack([m * L * c, z, m + p["M"] + z]),
         ])
 
-    def accelerations(self, q, qd, u, p):
-        """(4.1) solved for ``q''`` with ``Q = (u[0], u[1], 0)``."""
+    def shared(self, x, p):
+        """``sin q1``, ``cos q1``: every acceleration needs them (the engine computes them once
+        per cycle, :meth:`rfpt_jax.closedloop.ClosedLoop.shared_terms`; the determinant's inverse
+        is cheaper to recompute per acceleration than to re-evaluate ``sin`` for it)."""
+        return jnp.sin(x[0]), jnp.cos(x[0])
+
+    def accelerations(self, q, qd, u, p, shared=None):
+        """(4.1) solved for ``q''`` with ``Q = (u[0], u[1], 0)``; ``shared``: :meth:`shared` of the state."""
         m, M, L, Th, g = p["m"], p["M"], p["L"], p["Theta"], p["g"]
-        # once per evaluation: the barrier stops XLA from re-computing them inside every fused output
-        s, c = jax.lax.optimization_barrier((jnp.sin(q[0]), jnp.cos(q[0])))
+        s, c = self.shared(q, p) if shared is None else shared
         mL = m * L
+        inv_det = 1.0 / (mL * L * (M + m * s * s))
         b1 = u[0] + mL * g * s
         b2 = u[1]
         b3 = mL * s * qd[0] * qd[0]
-        inv_det = 1.0 / (mL * L * (M + m * s * s))
         d12 = b1 - b2  # row1 - row2: m L^2 q1'' + m L c q3'' = b1 - b2
         a1 = ((m + M) * d12 - mL * c * b3) * inv_det
         a3 = (mL * L * b3 - mL * c * d12) * inv_det

@@ -138,10 +138,10 @@ class NoSharedTerms(ClosedLoop):
 
 @pytest.mark.parametrize("integrator,substeps", [("euler", 1), ("rk4", 2)])
 def test_carried_shared_terms_change_no_result(integrator, substeps):
-    """TORA's ``sin q1, cos q1`` are computed once per cycle and carried to the next one
-    (``ClosedLoop.shared_terms``, a speed-up only): every result equals the inline evaluation, on
-    converging, tuned, chattering and diverging (wrong sign) points, and the cache is really
-    passed to the dynamics at the cycle start."""
+    """TORA's ``sin q1, cos q1`` are computed once per cycle and carried to the next one, with
+    their tangent in the Lyapunov phase (``ClosedLoop.shared_terms``, a speed-up only): every
+    result equals the inline evaluation, on converging, tuned, chattering and diverging (wrong
+    sign) points, and the cache is really passed to the dynamics at the cycle start."""
     res = resolved("configs/tora.yaml", "simulation.duration=2.5", "simulation.transient=2.0", "grid={}",
                    "traces=[]", f"simulation.integrator={integrator}", f"simulation.substeps={substeps}")
     prob = res.problem()
@@ -162,10 +162,14 @@ def test_carried_shared_terms_change_no_result(integrator, substeps):
     params.update(pts)
     a = jax.jit(jax.vmap(cached.point))(params)
     b = jax.jit(jax.vmap(inline.point))(params)
-    assert any(seen) and not all(seen)  # the cycle start uses the cache, the other evaluations not
+    # every evaluation at a cycle start uses the cache (Euler with one substep: all of them), later
+    # substeps and RK4 stages evaluate inline
+    assert all(seen) if substeps == 1 else any(seen) and not all(seen)
     assert int(a["diverged_at"][4]) >= 0 and np.all(np.asarray(a["diverged_at"][:4]) == -1)
-    for k in a:
-        np.testing.assert_allclose(np.asarray(a[k]), np.asarray(b[k]), rtol=1e-12, atol=0, err_msg=k)
+    for k in a:  # the exponent of the tuned point moves by 1e-8 (rounding of the tangent; XLA's
+        # fast-math reassociation moves it by 1.4e-2; dropping the cached terms' tangent by 6e-4)
+        tol = 1e-6 if k == "lyapunov" else 1e-12
+        np.testing.assert_allclose(np.asarray(a[k]), np.asarray(b[k]), rtol=tol, atol=0, err_msg=k)
 
 
 @pytest.fixture(scope="module")

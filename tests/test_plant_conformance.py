@@ -76,6 +76,25 @@ def test_vmap_equals_loop_and_jit_equals_eager(res):
         np.testing.assert_allclose(np.asarray(eager[k]), np.asarray(jit_short[k]), rtol=1e-9, atol=1e-12)
 
 
+SHARED = [n for n, m in PLANTS.items() if hasattr(m.build(m.Config())[0], "shared")]
+
+
+@pytest.mark.parametrize("name", SHARED)
+def test_shared_terms_are_what_dynamics_computes_itself(name):
+    """A plant's optional ``shared(x, p)`` terms (evaluated once per cycle by the engine) give
+    the same ``x'`` as the dynamics evaluating them itself, on random states and inputs."""
+    m = PLANTS[name]
+    pl, base = m.build(m.Config())
+    p = {k: jnp.asarray(v) for k, v in base.items()}
+    rng = np.random.default_rng(0)
+    x0 = pl.initial_state(p, jnp.float64)
+    for _ in range(5):
+        x = x0 + 0.3 * jnp.asarray(rng.standard_normal(pl.n_x))
+        u = jnp.asarray(rng.standard_normal(pl.n_u)) * 10.0
+        np.testing.assert_allclose(pl.dynamics(x, u, p, shared=pl.shared(x, p)), pl.dynamics(x, u, p),
+                                   rtol=1e-14, atol=1e-14)
+
+
 def test_float32_close_to_float64(res):
     prob = res.problem()
     why = getattr(res.plant, "float64_only", None) or getattr(res.plant, "chaotic_startup", None)

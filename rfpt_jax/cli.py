@@ -112,9 +112,10 @@ def _sweep(config, out, set_, devices, resume, force, quiet, shard_text, spmd):
         shard = parse_shard(shard_text) if shard_text is not None else None
     except ValueError as e:
         raise ConfigError([str(e)]) from None
-    from rfpt_jax.sweep import configure_cpu_devices
+    from rfpt_jax.sweep import configure_cpu_devices, enable_compilation_cache
 
     configure_cpu_devices(devices or resolved.cfg.run.devices)
+    enable_compilation_cache()
     if coordinator is not None:
         shard = _initialize_distributed(coordinator, n_proc, proc_id)
     from rfpt_jax.runner import default_output, sweep_to_file

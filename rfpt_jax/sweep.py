@@ -40,6 +40,52 @@ def configure_cpu_devices(n: Optional[int] = None) -> None:
         pass
 
 
+#: environment variable naming the persistent compilation cache directory ("off": none)
+CACHE_ENV = "RFPT_JAX_CACHE"
+
+
+def compilation_cache_dir() -> Optional[str]:
+    """Directory of the persistent XLA compilation cache: ``$RFPT_JAX_CACHE`` ("off" / "0" /
+    empty: none), by default ``$XDG_CACHE_HOME/rfpt-jax/xla`` (``~/.cache/rfpt-jax/xla``)."""
+    value = os.environ.get(CACHE_ENV)
+    if value is not None:
+        return None if value.strip().lower() in ("", "0", "off", "no", "false") else os.path.expanduser(value)
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return os.path.join(base, "rfpt-jax", "xla")
+
+
+def enable_compilation_cache(max_mb: float = 512) -> Optional[str]:
+    """Keep compiled sweep programs on disk (:func:`compilation_cache_dir`), so a later run of
+    the same config structure skips most of the compilation (``configs/tora.yaml``: the first
+    sweep of a new process 3.9 s -> 2.3 s). Programs that compile in under 0.2 s are not
+    stored. Above ``max_mb`` the oldest entries are deleted here (JAX's own size cap needs
+    the ``filelock`` package). Returns the directory, or None (switched off, or not
+    creatable: then nothing is cached)."""
+    path = compilation_cache_dir()
+    if path is None:
+        return None
+    try:
+        os.makedirs(path, exist_ok=True)
+        _trim_cache(path, max_mb * 2**20)
+    except OSError:
+        return None
+    jax.config.update("jax_compilation_cache_dir", path)
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.2)
+    return path
+
+
+def _trim_cache(path: str, max_bytes: int) -> None:
+    """Delete the least recently modified files of ``path`` until the rest fit in ``max_bytes``."""
+    files = [e for e in os.scandir(path) if e.is_file()]
+    files.sort(key=lambda e: e.stat().st_mtime)
+    total = sum(e.stat().st_size for e in files)
+    for e in files:
+        if total <= max_bytes:
+            break
+        total -= e.stat().st_size
+        os.remove(e.path)
+
+
 def local_devices() -> list:
     """This process's devices (all devices unless ``jax.distributed`` runs several processes).
 

@@ -3,6 +3,7 @@
 import os
 
 os.environ.setdefault("XLA_FLAGS", "--xla_force_host_platform_device_count=2")
+os.environ.setdefault("RFPT_JAX_CACHE", "off")  # in-process CLI calls: no persistent cache (hermetic)
 
 import jax  # noqa: E402
 

@@ -18,9 +18,32 @@ grid:
 """
 
 
-def cli(*args, cwd):
+def cli(*args, cwd, env=None):
     return subprocess.run([sys.executable, "-m", "rfpt_jax.cli", *map(str, args)], cwd=cwd,
-                          capture_output=True, text=True, timeout=300)
+                          capture_output=True, text=True, timeout=300, env=env)
+
+
+def test_persistent_compilation_cache(tmp_path):
+    """``RFPT_JAX_CACHE`` (default ``$XDG_CACHE_HOME/rfpt-jax/xla``, "off": none) keeps the
+    compiled programs: the second run of a config finds them and gives the same results."""
+    import os
+
+    cfg = tmp_path / "tiny.yaml"
+    cfg.write_text(TINY)
+    env = {k: v for k, v in os.environ.items() if k != "RFPT_JAX_CACHE"}
+    default = tmp_path / "xdg" / "rfpt-jax" / "xla"
+    assert cli(cfg, "-o", "a.h5", cwd=tmp_path, env=dict(env, XDG_CACHE_HOME=str(tmp_path / "xdg"))).returncode == 0
+    entries = {q.name: q.stat().st_mtime_ns for q in default.iterdir()}
+    assert any(name.startswith("jit_point") for name in entries)  # the sweep program was stored
+    p = cli(cfg, "-o", "b.h5", cwd=tmp_path, env=dict(env, RFPT_JAX_CACHE=str(default)))
+    assert p.returncode == 0, p.stderr
+    assert {q.name: q.stat().st_mtime_ns for q in default.iterdir()} == entries  # read, not written again
+    with h5py.File(tmp_path / "a.h5") as a, h5py.File(tmp_path / "b.h5") as b:
+        for k in ("regime", "lyapunov", "r_final"):
+            assert (a[k][()] == b[k][()]).all() or k == "lyapunov", k
+    assert cli(cfg, "-o", "c.h5", cwd=tmp_path, env=dict(env, RFPT_JAX_CACHE="off",
+                                                          XDG_CACHE_HOME=str(tmp_path / "xdg2"))).returncode == 0
+    assert not (tmp_path / "xdg2").exists()
 
 
 def test_smoke_sweep_through_cli(tmp_path):
@@ -93,3 +116,17 @@ def test_bad_set_override(tmp_path):
 def test_version():
     p = cli("--version", cwd=REPO)
     assert p.returncode == 0 and p.stdout.startswith("rfpt-sweep ")
+
+
+def test_compilation_cache_trim_deletes_oldest_first(tmp_path):
+    import os
+
+    from rfpt_jax.sweep import _trim_cache
+
+    for i, name in enumerate(["old", "mid", "new"]):
+        (tmp_path / name).write_bytes(b"x" * 1000)
+        os.utime(tmp_path / name, (1e9 + i, 1e9 + i))
+    _trim_cache(str(tmp_path), 2500)
+    assert sorted(q.name for q in tmp_path.iterdir()) == ["mid", "new"]
+    _trim_cache(str(tmp_path), 0)
+    assert not list(tmp_path.iterdir())

@@ -394,7 +394,7 @@ class ClosedLoop:
         where they are their own fusion, and carries them, so the next cycle reads them from
         memory (1.45x faster TORA cycles). In the Lyapunov phase their tangent along the state's
         tangent is carried with them (``jax.jvp`` of ``shared``: the chain rule, so the tangent
-        is unchanged up to rounding; 1.2x faster TORA sweeps). Results unchanged (tested). Not
+        is unchanged up to rounding; full TORA points 1.3x faster). Results unchanged (tested). Not
         with a ``hold`` (it may change the state they depend on); later substeps and RK4 stages
         evaluate them inline."""
         pl = self.plant
@@ -501,7 +501,7 @@ class ClosedLoop:
             return (s_next, acc, v, lg, w, wlg, walt, cache), None
 
         def tangent_cache(s_, v_):
-            if self.shared_terms(s_.x, p) is None:
+            if not has_shared:
                 return None
             return jax.jvp(lambda x_: self.shared_terms(x_, p), (s_.x,), (v_.x,))
 
@@ -509,8 +509,9 @@ class ClosedLoop:
         n_leaves = sum(leaf.size for leaf in jax.tree_util.tree_leaves(s0))
         v0 = tm(lambda a: jnp.full(a.shape, 1.0 / np.sqrt(n_leaves), dtype), s0)
         z = jnp.zeros((), dtype)
-        carry = (s0, self._init_acc(dtype, s0.tune.A_c), v0, z, jnp.full(nd, 1.0 / np.sqrt(nd), dtype), z, z,
-                 self.shared_terms(s0.x, p))
+        shared0 = self.shared_terms(s0.x, p)
+        has_shared = shared0 is not None
+        carry = (s0, self._init_acc(dtype, s0.tune.A_c), v0, z, jnp.full(nd, 1.0 / np.sqrt(nd), dtype), z, z, shared0)
         split = self.transient if tangent else self.cycles
         ns = jnp.arange(self.cycles, dtype=jnp.int32)
         carry, _ = jax.lax.scan(lambda c, n: body(c, n, False), carry, ns[:split])

@@ -372,7 +372,7 @@ class ClosedLoop:
         h = self.dt / self.substeps
         x = pl.hold(x, u, p) if hasattr(pl, "hold") else x  # zero-order-hold memory in the plant state
         project = (lambda x_: pl.project(x_, p)) if hasattr(pl, "project") else _identity
-        f_start = None if shared is None else (lambda x_: pl.dynamics(x_, u, p, shared=shared))
+        f_start = None if shared is None else (lambda x_: self._xdot(x_, u, p, shared))
         x_new, xdot0 = INTEGRATORS[self.integrator](lambda x_: pl.dynamics(x_, u, p), x, h, self.substeps, project,
                                                     f_start)
         if self.observe in ("start", "sensor"):  # "sensor": f is recorded exact, G sees the estimate
@@ -402,6 +402,13 @@ class ClosedLoop:
             return pl.shared(x, p)
         return None
 
+    def _xdot(self, x, u, p, shared=None):
+        """The exact ``x'``, with the :meth:`shared_terms` of ``x`` if given (a plant without
+        ``shared`` keeps its three-argument ``dynamics``)."""
+        if shared is None:
+            return self.plant.dynamics(x, u, p)
+        return self.plant.dynamics(x, u, p, shared=shared)
+
     def deformation_map(self, x, r_des, p, A_c, xc=None, shared=None):
         """``r -> G(r, f(x, control(x, r)), r_Des)`` with the plant state frozen (response space)
         or ``Q -> G(Q, Q_Rec(x, Q), Q_Des)`` (force space); ``xc``: the controller's state
@@ -414,8 +421,7 @@ class ClosedLoop:
         def g(r):
             u = self._exert(xc, r, p)
             xh = pl.hold(x, u, p) if hasattr(pl, "hold") else x
-            xdot = pl.dynamics(xh, u, p) if shared is None else pl.dynamics(xh, u, p, shared=shared)
-            f_d = self._to_d(xc, pl.response(xh, xdot, p), p)
+            f_d = self._to_d(xc, pl.response(xh, self._xdot(xh, u, p, shared), p), p)
             return G(r, f_d, target, self._rfpt(p, A_c), sig)
 
         return g

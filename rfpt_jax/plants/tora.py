@@ -83,7 +83,7 @@ class Tora(MechanicalPlant):
     def accelerations(self, q, qd, u, p, shared=None):
         """(4.1) solved for ``q''`` with ``Q = (u[0], u[1], 0)``; ``shared``: :meth:`shared` of the state."""
         m, M, L, Th, g = p["m"], p["M"], p["L"], p["Theta"], p["g"]
-        s, c = self.shared(q, p) if shared is None else shared
+        s, c = self.shared(q, p) if shared is None else shared  # shared reads x[0] = q[0] = q1
         mL = m * L
         inv_det = 1.0 / (mL * L * (M + m * s * s))
         b1 = u[0] + mL * g * s

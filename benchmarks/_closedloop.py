@@ -20,11 +20,11 @@ from pathlib import Path
 import jax
 import jax.numpy as jnp
 import numpy as np
-
 from _common import Clock, report, set_devices
-from rfpt_jax.closedloop import ClosedLoop
-from rfpt_jax.config import load_config
-from rfpt_jax.sweep import Grid, sweep_to_arrays
+
+from rfpt_jax.config.schema import load_config
+from rfpt_jax.engine.closedloop import ClosedLoop
+from rfpt_jax.sweep.driver import Grid, sweep_to_arrays
 
 CONFIGS = Path(__file__).resolve().parent.parent / "configs"
 
@@ -63,9 +63,16 @@ def setup(config: str, cycles: int, A, Lam, overrides=(), transient: float = 0.5
     Returns ``(resolved, lean, grid, table, flat_A, flat_Lam)``: ``table`` ``(cycles, n_out,
     rho + 1)`` holds the nominal derivatives of every cycle, ``flat_*`` the points in grid order.
     """
-    res = load_config(CONFIGS / config, ["traces=[]", "grid={}", *overrides,
-                                         f"simulation.duration={cycles * 1e-3}",
-                                         f"simulation.transient={min(transient, cycles * 0.5e-3)}"])
+    res = load_config(
+        CONFIGS / config,
+        [
+            "traces=[]",
+            "grid={}",
+            *overrides,
+            f"simulation.duration={cycles * 1e-3}",
+            f"simulation.transient={min(transient, cycles * 0.5e-3)}",
+        ],
+    )
     lean = Lean(**res.problem().__dict__)
     grid = Grid({"A_c": A, "Lam": Lam}, res.base)
     flat_A, flat_L = np.repeat(A, len(Lam)), np.tile(Lam, len(A))
@@ -118,8 +125,17 @@ def measure(workload: str, args, lean, grid, numpy_run, numba_build, numba_args,
         with Clock() as c:
             run(*numba_args)
         compile_s, devices = first.wall, numba.get_num_threads()
-    report(workload=workload, engine=args.engine, devices=devices, points=n, steps=cycles, seconds=c.wall,
-           rate=n * cycles / c.wall, compile_s=compile_s, cpu_per_wall=c.cpu_per_wall)
+    report(
+        workload=workload,
+        engine=args.engine,
+        devices=devices,
+        points=n,
+        steps=cycles,
+        seconds=c.wall,
+        rate=n * cycles / c.wall,
+        compile_s=compile_s,
+        cpu_per_wall=c.cpu_per_wall,
+    )
 
 
 def relative_difference(a, b) -> np.ndarray:
@@ -131,5 +147,7 @@ def print_agreement(jax_tr, others: dict, ok) -> None:
     """Median, 99th percentile and largest relative difference of the tracking RMS on ``ok`` points."""
     for name, other in others.items():
         rel = relative_difference(jax_tr[ok], other[ok])
-        print(f"JAX vs {name} on {ok.sum()} points: tracking RMS relative difference median {np.median(rel):.1e}, "
-              f"99th percentile {np.percentile(rel, 99):.1e}, max {rel.max():.1e}")
+        print(
+            f"JAX vs {name} on {ok.sum()} points: tracking RMS relative difference median {np.median(rel):.1e}, "
+            f"99th percentile {np.percentile(rel, 99):.1e}, max {rel.max():.1e}"
+        )

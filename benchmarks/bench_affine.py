@@ -93,14 +93,20 @@ def run_jax(args):
     import numpy as np
 
     import rfpt_jax  # noqa: F401
-    from rfpt_jax.config import parse_config
-    from rfpt_jax.sweep import Grid, chunk_layout, run_chunks
+    from rfpt_jax.config.schema import parse_config
+    from rfpt_jax.sweep.driver import Grid, chunk_layout, run_chunks
 
     raw = {
         "plant": {"name": "affine", "a": A, "b": B, "r_nom": R_NOM, "r0": R0},
         "controller": {"variant": "siso", "sigmoid": "rational", "K_c": -6.0, "B_c": B_C, "A_c": 0.2, "Lam": LAM},
-        "run": {"steps": args.steps, "tail": args.tail, "chunk": args.chunk, "early_exit": args.early_exit,
-                "zero_one": not args.no_zero_one, "convergence_rate": not args.no_rate},
+        "run": {
+            "steps": args.steps,
+            "tail": args.tail,
+            "chunk": args.chunk,
+            "early_exit": args.early_exit,
+            "zero_one": not args.no_zero_one,
+            "convergence_rate": not args.no_rate,
+        },
     }
     resolved = parse_config(raw)
     problem = resolved.problem()
@@ -115,9 +121,21 @@ def run_jax(args):
         times.append(c.wall)
     with Clock() as c:
         run_chunks(problem, grid, chunk=chunk, dtype=np.float64, n_devices=n_dev, on_chunk=lambda *a: None)
-    report(workload="affine", engine="jax" + ("+early-exit" if args.early_exit else "") + ("-no-0-1" if args.no_zero_one else "") + ("-no-rate" if args.no_rate else ""), devices=n_dev,
-           points=grid.size, steps=args.steps, seconds=c.wall, rate=grid.size * args.steps / c.wall,
-           compile_s=times[0] - times[1], cpu_per_wall=c.cpu_per_wall, chunk=chunk)
+    report(
+        workload="affine",
+        engine="jax"
+        + ("+early-exit" if args.early_exit else "")
+        + ("-no-0-1" if args.no_zero_one else "")
+        + ("-no-rate" if args.no_rate else ""),
+        devices=n_dev,
+        points=grid.size,
+        steps=args.steps,
+        seconds=c.wall,
+        rate=grid.size * args.steps / c.wall,
+        compile_s=times[0] - times[1],
+        cpu_per_wall=c.cpu_per_wall,
+        chunk=chunk,
+    )
 
 
 def main(argv=None):
@@ -128,8 +146,17 @@ def main(argv=None):
     if args.engine == "numpy":
         with Clock() as c:
             numpy_sweep(Ac, K, args.numpy_steps)
-        report(workload="affine", engine="numpy", devices=1, points=Ac.size, steps=args.numpy_steps, seconds=c.wall,
-               rate=Ac.size * args.numpy_steps / c.wall, compile_s=0.0, cpu_per_wall=c.cpu_per_wall)
+        report(
+            workload="affine",
+            engine="numpy",
+            devices=1,
+            points=Ac.size,
+            steps=args.numpy_steps,
+            seconds=c.wall,
+            rate=Ac.size * args.numpy_steps / c.wall,
+            compile_s=0.0,
+            cpu_per_wall=c.cpu_per_wall,
+        )
         return
     import numba
 
@@ -138,8 +165,17 @@ def main(argv=None):
         run(Ac[:64], K[:64], 10)
     with Clock() as c:
         run(Ac, K, args.steps)
-    report(workload="affine", engine="numba", devices=numba.get_num_threads(), points=Ac.size, steps=args.steps,
-           seconds=c.wall, rate=Ac.size * args.steps / c.wall, compile_s=first.wall, cpu_per_wall=c.cpu_per_wall)
+    report(
+        workload="affine",
+        engine="numba",
+        devices=numba.get_num_threads(),
+        points=Ac.size,
+        steps=args.steps,
+        seconds=c.wall,
+        rate=Ac.size * args.steps / c.wall,
+        compile_s=first.wall,
+        cpu_per_wall=c.cpu_per_wall,
+    )
 
 
 if __name__ == "__main__":

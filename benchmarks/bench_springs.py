@@ -2,7 +2,7 @@
 
 All run the same loop of ``configs/springs2dof.yaml`` (thesis 3.1.1): exact plant (3.2) with
 cubic springs, controller on the rough inverse model (3.3) with 5th powers, MIMO RFPT (2.3) with
-x/(1+|x|), the voting rule over three ``A_c`` values (``rfpt_jax.tuning.vote``: secant gain,
+x/(1+|x|), the voting rule over three ``A_c`` values (``rfpt_jax.controllers.tuning.vote``: secant gain,
 filtered proposal scores, weighted vote, every cycle from the start), PID kinematic block
 (3.4), one Euler step per 1 ms cycle, tracking-error accumulators, over a grid of points that
 differ in ``A_c`` (the grid centre) and ``Lam`` (shared machinery: ``benchmarks/_closedloop.py``).
@@ -28,8 +28,26 @@ from _closedloop import grid_axes, measure, parse, print_agreement, run_jax, set
 
 DT = 1e-3
 A_LOG10, LAM = (-7.0, -6.0), (4.0, 8.0)  # A_c about the thesis 10^-6.5; Lam about the config's 6/s
-PLANT = ("m1", "m2", "g", "L1", "L2", "k1", "k2", "b1", "b2", "m1_hat", "m2_hat", "g_hat", "L1_hat", "L2_hat",
-         "k1_hat", "k2_hat", "b1_hat", "b2_hat")
+PLANT = (
+    "m1",
+    "m2",
+    "g",
+    "L1",
+    "L2",
+    "k1",
+    "k2",
+    "b1",
+    "b2",
+    "m1_hat",
+    "m2_hat",
+    "g_hat",
+    "L1_hat",
+    "L2_hat",
+    "k1_hat",
+    "k2_hat",
+    "b1_hat",
+    "b2_hat",
+)
 LOOP = ("K_c", "B_c", "beta_v", "adapt_on")
 TINY, EPS = np.finfo(np.float64).tiny, np.finfo(np.float64).eps
 
@@ -71,18 +89,31 @@ def numpy_loop(base, A, Lam, table, transient, vote_grid, q0, bound):
         r = (w_n[:, None] * props).sum(0) if c * DT >= adapt_on else rdes
         # rough inverse model (3.3) and exact plant (3.2), one Euler step
         s1, s2 = (q[0] - L1h) ** 5, (q[1] - q[0] - L2h) ** 5
-        u = np.stack([m1h * (r[0] - gh) + k1h * s1 - k2h * s2 + b1h * qd[0], m2h * (r[1] - gh) + k2h * s2 + b2h * qd[1]])
+        u = np.stack(
+            [m1h * (r[0] - gh) + k1h * s1 - k2h * s2 + b1h * qd[0], m2h * (r[1] - gh) + k2h * s2 + b2h * qd[1]]
+        )
         c1, c2 = (q[0] - L1) ** 3, (q[1] - q[0] - L2) ** 3
         acc = np.stack([g + (u[0] - k1 * c1 + k2 * c2 - b1 * qd[0]) / m1, g + (u[1] - k2 * c2 - b2 * qd[1]) / m2])
         qn, qdn = q + DT * qd, qd + DT * acc
         x = np.concatenate([qn, qdn])
         with np.errstate(invalid="ignore"):
-            bad = ~(np.isfinite(x).all(0) & (np.abs(x).max(0) <= bound) & np.isfinite(u).all(0)
-                    & (np.abs(u).max(0) <= bound) & np.isfinite(r).all(0) & np.isfinite((w_n * Ai).sum(0)))
+            bad = ~(
+                np.isfinite(x).all(0)
+                & (np.abs(x).max(0) <= bound)
+                & np.isfinite(u).all(0)
+                & (np.abs(u).max(0) <= bound)
+                & np.isfinite(r).all(0)
+                & np.isfinite((w_n * Ai).sum(0))
+            )
         frozen |= bad
         keep = ~frozen
         q, qd, eint = np.where(keep, qn, q), np.where(keep, qdn, qd), np.where(keep, eint + DT * e, eint)
-        rp2, fp2, rp, fp = np.where(keep, rp, rp2), np.where(keep, fp, fp2), np.where(keep, r, rp), np.where(keep, acc, fp)
+        rp2, fp2, rp, fp = (
+            np.where(keep, rp, rp2),
+            np.where(keep, fp, fp2),
+            np.where(keep, r, rp),
+            np.where(keep, acc, fp),
+        )
         w, S, P = np.where(keep, w_n, w), np.where(keep, S_n, S), np.where(keep, props, P)
         num, den = np.where(keep, num_n, num), np.where(keep, den_n, den)
         if c >= transient:
@@ -147,9 +178,19 @@ def numba_loop_fn():
                 a1 = g + (u1 - k2 * c2 - b2 * qd1) / m2
                 n0, n1, nd0, nd1 = q0_ + DT * qd0, q1_ + DT * qd1, qd0 + DT * a0, qd1 + DT * a1
                 xmax = max(abs(n0), abs(n1), abs(nd0), abs(nd1))
-                ok = (math.isfinite(n0) and math.isfinite(n1) and math.isfinite(nd0) and math.isfinite(nd1)
-                      and xmax <= bound and math.isfinite(u0) and math.isfinite(u1) and max(abs(u0), abs(u1)) <= bound
-                      and math.isfinite(r0) and math.isfinite(r1) and math.isfinite(Aw))
+                ok = (
+                    math.isfinite(n0)
+                    and math.isfinite(n1)
+                    and math.isfinite(nd0)
+                    and math.isfinite(nd1)
+                    and xmax <= bound
+                    and math.isfinite(u0)
+                    and math.isfinite(u1)
+                    and max(abs(u0), abs(u1)) <= bound
+                    and math.isfinite(r0)
+                    and math.isfinite(r1)
+                    and math.isfinite(Aw)
+                )
                 frozen = frozen or not ok
                 if not frozen:
                     q0_, q1_, qd0, qd1 = n0, n1, nd0, nd1
@@ -188,10 +229,16 @@ def main(argv=None):
     prm = numba_params(base)
     if args.check:
         return check(res, lean, grid, table, flat_A, flat_L)
-    measure("springs", args, lean, grid,
-            lambda: numpy_loop(base, flat_A, flat_L, table, lean.transient, vg, q0, bound),
-            numba_loop_fn, (flat_A, flat_L, table, lean.transient, prm, vg, q0, bound),
-            (flat_A[:4], flat_L[:4], table[:10], 5, prm, vg, q0, bound))
+    measure(
+        "springs",
+        args,
+        lean,
+        grid,
+        lambda: numpy_loop(base, flat_A, flat_L, table, lean.transient, vg, q0, bound),
+        numba_loop_fn,
+        (flat_A, flat_L, table, lean.transient, prm, vg, q0, bound),
+        (flat_A[:4], flat_L[:4], table[:10], 5, prm, vg, q0, bound),
+    )
 
 
 def check(res, lean, grid, table, flat_A, flat_L):

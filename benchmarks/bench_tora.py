@@ -136,8 +136,14 @@ def numba_loop_fn():
                     Ac = min(max(Ac + DT * (vp if up else -cv * vp), lo), hi)
                 zp0, zp1, dzp0, dzp1 = u1, u2, dz0, dz1
                 ei0, ei1 = ei0 + DT * e0, ei1 + DT * e1
-                fin = (math.isfinite(nq0) and math.isfinite(nq1) and math.isfinite(nq2) and math.isfinite(nqd0)
-                       and math.isfinite(nqd1) and math.isfinite(nqd2))
+                fin = (
+                    math.isfinite(nq0)
+                    and math.isfinite(nq1)
+                    and math.isfinite(nq2)
+                    and math.isfinite(nqd0)
+                    and math.isfinite(nqd1)
+                    and math.isfinite(nqd2)
+                )
                 frozen = frozen or not fin or abs(nq0) >= 1.4
                 if not frozen:
                     q0, q1, q2, qd0, qd1, qd2 = nq0, nq1, nq2, nqd0, nqd1, nqd2
@@ -154,22 +160,47 @@ def numba_loop_fn():
 
 
 def numba_params(b):
-    keys = ("m", "M", "L", "g", "m_ref", "M_ref", "Theta_ref", "K_c", "B_c", "v_plus", "c_v", "F_thr", "beta",
-            "A_c_min_ratio", "A_c_max_ratio", "adapt_on", "Theta")
+    keys = (
+        "m",
+        "M",
+        "L",
+        "g",
+        "m_ref",
+        "M_ref",
+        "Theta_ref",
+        "K_c",
+        "B_c",
+        "v_plus",
+        "c_v",
+        "F_thr",
+        "beta",
+        "A_c_min_ratio",
+        "A_c_max_ratio",
+        "adapt_on",
+        "Theta",
+    )
     return np.array([b[k] for k in keys])
 
 
 def main(argv=None):
     args = parse(__doc__, argv, EXTRA)
     A, Lam = grid_axes(args.points, (-6, -4), (5.0, 20.0))
-    res, lean, grid, table, flat_A, flat_L = setup("tora.yaml", args.cycles, A, Lam,
-                                                   ["tuning.v_plus=0.0"] if args.fixed else [])
+    res, lean, grid, table, flat_A, flat_L = setup(
+        "tora.yaml", args.cycles, A, Lam, ["tuning.v_plus=0.0"] if args.fixed else []
+    )
     base, prm = res.base, numba_params(res.base)
     if args.check:
         return check(base, lean, grid, table, flat_A, flat_L)
-    measure("tora", args, lean, grid,
-            lambda: numpy_loop(base, flat_A, flat_L, args.cycles, lambda t: table[int(round(t / DT))], lean.transient),
-            numba_loop_fn, (flat_A, flat_L, table, lean.transient, prm), (flat_A[:4], flat_L[:4], table[:10], 5, prm))
+    measure(
+        "tora",
+        args,
+        lean,
+        grid,
+        lambda: numpy_loop(base, flat_A, flat_L, args.cycles, lambda t: table[int(round(t / DT))], lean.transient),
+        numba_loop_fn,
+        (flat_A, flat_L, table, lean.transient, prm),
+        (flat_A[:4], flat_L[:4], table[:10], 5, prm),
+    )
 
 
 def check(base, lean, grid, table, flat_A, flat_L):

@@ -31,8 +31,13 @@ def measure(script: str, *args: str, env=None, repeat: int = 1) -> dict:
     """Best (highest rate) of ``repeat`` runs of ``script args``; each prints one ``RESULT`` line."""
     best = None
     for _ in range(repeat):
-        p = subprocess.run([sys.executable, str(HERE / script), *args], capture_output=True, text=True,
-                           env={**os.environ, **(env or {})}, timeout=3600)
+        p = subprocess.run(
+            [sys.executable, str(HERE / script), *args],
+            capture_output=True,
+            text=True,
+            env={**os.environ, **(env or {})},
+            timeout=3600,
+        )
         lines = [ln for ln in p.stdout.splitlines() if ln.startswith("RESULT ")]
         if p.returncode or not lines:
             raise SystemExit(f"{script} {' '.join(args)} failed:\n{p.stderr[-3000:]}")
@@ -61,11 +66,13 @@ def run(args) -> list[dict]:
             measure(script, "--engine", "jax", "--devices", str(CORES), *common, repeat=args.repeat),
         ]
         if name == "affine":
-            group.append(measure(script, "--engine", "jax", "--devices", str(CORES), "--early-exit", *common,
-                                 repeat=args.repeat))
+            group.append(
+                measure(script, "--engine", "jax", "--devices", str(CORES), "--early-exit", *common, repeat=args.repeat)
+            )
             for lean in (["--no-zero-one"], ["--no-zero-one", "--no-rate"]):  # issue 3's diagnostics off
-                group.append(measure(script, "--engine", "jax", "--devices", str(CORES), *lean, *common,
-                                     repeat=args.repeat))
+                group.append(
+                    measure(script, "--engine", "jax", "--devices", str(CORES), *lean, *common, repeat=args.repeat)
+                )
         group.append(measure(script, "--engine", "numpy", *common, *np_extra, repeat=args.repeat))
         group.append(measure(script, "--engine", "numba", *common, env=nb_env, repeat=args.repeat))
         ref = {r["engine"]: r["rate"] for r in group}
@@ -80,8 +87,20 @@ def run(args) -> list[dict]:
 def scaling(args) -> list[dict]:
     out, n = [], 1000
     while n <= args.scaling_max:
-        r = measure("bench_affine.py", "--engine", "jax", "--devices", str(CORES), "--points", str(n),
-                    "--steps", "200", "--tail", "64", repeat=args.repeat)
+        r = measure(
+            "bench_affine.py",
+            "--engine",
+            "jax",
+            "--devices",
+            str(CORES),
+            "--points",
+            str(n),
+            "--steps",
+            "200",
+            "--tail",
+            "64",
+            repeat=args.repeat,
+        )
         r["ns_per_point_step"] = 1e9 * r["seconds"] / (r["points"] * r["steps"])
         out.append(r)
         n *= 10
@@ -89,17 +108,23 @@ def scaling(args) -> list[dict]:
 
 
 def table(rows, scale) -> str:
-    lines = ["| workload | engine | devices / threads | steps/s | vs NumPy | vs Numba | compile s | peak RSS MB | cpu/wall | of limit |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+    lines = [
+        "| workload | engine | devices / threads | steps/s | vs NumPy | vs Numba | compile s | peak RSS MB | cpu/wall | of limit |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
     for r in rows:
         lim = f"{r['of_limit']:.0%}" if r.get("of_limit") else "-"
-        lines.append(f"| {r['workload']} | {r['engine']} | {r['devices']} | {r['rate']:.3g} | {r['vs_numpy']:.2f}x | "
-                     f"{r['vs_numba']:.2f}x | {r['compile_s']:.2f} | {r['peak_rss_mb']:.0f} | {r['cpu_per_wall']:.2f} | {lim} |")
+        lines.append(
+            f"| {r['workload']} | {r['engine']} | {r['devices']} | {r['rate']:.3g} | {r['vs_numpy']:.2f}x | "
+            f"{r['vs_numba']:.2f}x | {r['compile_s']:.2f} | {r['peak_rss_mb']:.0f} | {r['cpu_per_wall']:.2f} | {lim} |"
+        )
     if scale:
         lines += ["", "| points | seconds | ns per point-step | steps/s | peak RSS MB |", "|---|---|---|---|---|"]
         for r in scale:
-            lines.append(f"| {r['points']:,} | {r['seconds']:.3f} | {r['ns_per_point_step']:.2f} | {r['rate']:.3g} | "
-                         f"{r['peak_rss_mb']:.0f} |")
+            lines.append(
+                f"| {r['points']:,} | {r['seconds']:.3f} | {r['ns_per_point_step']:.2f} | {r['rate']:.3g} | "
+                f"{r['peak_rss_mb']:.0f} |"
+            )
     return "\n".join(lines)
 
 

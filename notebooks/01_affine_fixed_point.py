@@ -25,8 +25,8 @@ import numpy as np
 
 import rfpt_jax  # noqa: F401  (float64)
 from rfpt_jax import plot
-from rfpt_jax.config import parse_config
-from rfpt_jax.sweep import Grid, sweep_to_arrays
+from rfpt_jax.config.schema import parse_config
+from rfpt_jax.sweep.driver import Grid, sweep_to_arrays
 
 TINY = os.environ.get("RFPT_TINY") == "1"
 N_A, N_K, STEPS, TAIL = (24, 6, 600, 100) if TINY else (600, 91, 4000, 1000)
@@ -38,7 +38,7 @@ BASE = {
 
 
 def run(grid, **run_opts):
-    """Sweep ``grid`` over BASE; returns (resolved config, SweepData for rfpt_jax.plot)."""
+    """Sweep ``grid`` over BASE; returns (resolved config, SweepData for rfpt_jax.plot.figures)."""
     raw = {**BASE, "run": {**BASE["run"], **run_opts}, "grid": grid}
     resolved = parse_config(raw)
     axes = resolved.cfg.axes()
@@ -88,7 +88,7 @@ plot.bifurcation_diagram(bif, "A_c")
 # %%
 from dataclasses import replace  # noqa: E402
 
-from rfpt_jax.bifurcation import continuation  # noqa: E402
+from rfpt_jax.sweep.continuation import continuation  # noqa: E402
 
 res_up = continuation(replace(resolved.problem(), store_tail=True), resolved.base, "A_c", bif.axes["A_c"])
 same = np.mean(bif.fields["regime"] == res_up["regime"])
@@ -116,8 +116,14 @@ plot.lyapunov_map(rmap, "A_c", "K_c")
 counts = {n: int(np.sum(rmap.fields["regime"] == c)) for c, n in rmap.codes.items()}
 p6 = run({"A_c": [2.0]})[1]
 print("regime counts:", counts)
-print("A_c = 2, K_c = -6: period", int(p6.fields["period"][0]), ", exponent", float(p6.fields["lyapunov"][0]),
-      ", 0-1 K", float(p6.fields["zero_one"][0]))
+print(
+    "A_c = 2, K_c = -6: period",
+    int(p6.fields["period"][0]),
+    ", exponent",
+    float(p6.fields["lyapunov"][0]),
+    ", 0-1 K",
+    float(p6.fields["zero_one"][0]),
+)
 
 # %% [markdown]
 # ## What we see

@@ -28,8 +28,8 @@ import numpy as np
 
 import rfpt_jax  # noqa: F401
 from rfpt_jax import plot
-from rfpt_jax.config import parse_config
-from rfpt_jax.sweep import Grid, sweep_to_arrays
+from rfpt_jax.config.schema import parse_config
+from rfpt_jax.sweep.driver import Grid, sweep_to_arrays
 
 TINY = os.environ.get("RFPT_TINY") == "1"
 N_A, N_KS, STEPS, TAIL = (16, 4, 600, 100) if TINY else (281, 60, 4000, 1000)
@@ -39,8 +39,16 @@ VARIANTS = ("bounded", "bounded_signed")
 def config(variant, grid, **ctrl):
     raw = {
         "plant": {"name": "affine", "a": 1.0, "b": 1.0, "r_nom": 5.0, "r0": 0.0},
-        "controller": {"variant": variant, "sigmoid": "rational", "K_s": 10.0, "K_c": -1000.0,
-                       "B_c": 1.0, "A_c": 1e-3, "Lam": 0.9, **ctrl},
+        "controller": {
+            "variant": variant,
+            "sigmoid": "rational",
+            "K_s": 10.0,
+            "K_c": -1000.0,
+            "B_c": 1.0,
+            "A_c": 1e-3,
+            "Lam": 0.9,
+            **ctrl,
+        },
         "run": {"steps": STEPS, "tail": TAIL},
         "grid": grid,
     }
@@ -88,9 +96,13 @@ for variant in VARIANTS:
         fig.axes[0].set_title(f"{variant}, B_c = {B:g}")
         display(fig)  # noqa: F821  (IPython)
     r_fin = data.fields["r_final"]
-    print(variant, "dangerous (K_c=+1000, B_c=+1) at A_c~1e-2: regime",
-          data.codes[int(data.fields["regime"][np.argmin(abs(axes_["A_c"] - 1e-2)), 1, 1])],
-          ", r_final", float(r_fin[np.argmin(abs(axes_["A_c"] - 1e-2)), 1, 1]))
+    print(
+        variant,
+        "dangerous (K_c=+1000, B_c=+1) at A_c~1e-2: regime",
+        data.codes[int(data.fields["regime"][np.argmin(abs(axes_["A_c"] - 1e-2)), 1, 1])],
+        ", r_final",
+        float(r_fin[np.argmin(abs(axes_["A_c"] - 1e-2)), 1, 1]),
+    )
 
 # %% [markdown]
 # ## The effect of K_s (K_c = -1000, B_c = 1)

@@ -25,8 +25,8 @@ import numpy as np
 
 import rfpt_jax  # noqa: F401
 from rfpt_jax import plot
-from rfpt_jax.config import parse_config
-from rfpt_jax.sweep import Grid, sweep_to_arrays
+from rfpt_jax.config.schema import parse_config
+from rfpt_jax.sweep.driver import Grid, sweep_to_arrays
 
 TINY = os.environ.get("RFPT_TINY") == "1"
 N, STEPS, TAIL = (16, 600, 100) if TINY else (241, 4000, 1000)
@@ -62,14 +62,18 @@ for r0 in (3.0, -10.0):
 for r0, data in maps.items():
     counts = {n: int(np.sum(data.fields["regime"] == c)) for c, n in data.codes.items()}
     spur = data.fields["regime"] == 5
-    print(f"r0 = {r0:g}: {counts}; spurious points end exactly on -K_c = 6:",
-          bool(np.all(data.fields["r_final"][spur] == 6.0)) if spur.any() else "none")
+    print(
+        f"r0 = {r0:g}: {counts}; spurious points end exactly on -K_c = 6:",
+        bool(np.all(data.fields["r_final"][spur] == 6.0)) if spur.any() else "none",
+    )
 
 # %% [markdown]
 # ## Basins over r0 (the thesis condition r_ini << -K_c), eps = 1
 
 # %%
-basins = run({"r0": {"linspace": [-30, 15, N * 2]}, "A_c": {"logspace": [-2, 0.5, N]}}, )
+basins = run(
+    {"r0": {"linspace": [-30, 15, N * 2]}, "A_c": {"logspace": [-2, 0.5, N]}},
+)
 fig = plot.regime_map(basins, "r0", "A_c", {})
 fig.axes[0].axvline(6.0, color="w", lw=1)
 fig

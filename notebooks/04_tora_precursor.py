@@ -21,7 +21,7 @@
 # (4.1.1.3, 5.1.3). Everything comes from `configs/tora.yaml` (catalog P8; its comments list our
 # choices for what the thesis leaves open: `g = 9.81`, the spline nominal, and the U6 resolution
 # of (4.5): `A_c' ` is a rate and the cap is raised to `A_c_max = 1e4 A_c_ini`, because the
-# printed `10 A_c_ini = 1e-6` diverges), swept through `rfpt_jax.runner.sweep_to_file` exactly
+# printed `10 A_c_ini = 1e-6` diverges), swept through `rfpt_jax.sweep.runner.sweep_to_file` exactly
 # as `rfpt-sweep configs/tora.yaml` does, with our own list of stored traces.
 #
 # Analogues of Figs 4.5-4.12 (trajectories, tracking errors, desired / exerted / recalculated
@@ -42,9 +42,9 @@ from matplotlib.ticker import SymmetricalLogLocator
 
 import rfpt_jax
 from rfpt_jax import plot
-from rfpt_jax.config import load_config
-from rfpt_jax.runner import sweep_to_file
-from rfpt_jax.traces import trace_run
+from rfpt_jax.config.schema import load_config
+from rfpt_jax.sweep.runner import sweep_to_file
+from rfpt_jax.sweep.traces import trace_run
 
 TINY = os.environ.get("RFPT_TINY") == "1"
 CONFIG = Path(rfpt_jax.__file__).resolve().parents[1] / "configs" / "tora.yaml"
@@ -98,8 +98,13 @@ ax[2].plot(t, base["state"][:, 0], "r:", lw=1, label="non-adaptive")
 for a, title in zip(ax, ("adaptive (Fig 4.5 LHS)", "non-adaptive (Fig 5.22)", "q1 [rad] (Figs 4.5 RHS, 5.25, 5.31)")):
     a.set(title=title, xlabel="t [s]")
     a.legend(fontsize=7)
-print("max |q1| adaptive / non-adaptive:", float(np.max(np.abs(tr0["state"][:, 0]))), float(np.max(np.abs(base["state"][:, 0]))),
-      "; max |q1 adaptive - q1 non-adaptive|:", float(np.max(np.abs(tr0["state"][:, 0] - base["state"][:, 0]))))
+print(
+    "max |q1| adaptive / non-adaptive:",
+    float(np.max(np.abs(tr0["state"][:, 0]))),
+    float(np.max(np.abs(base["state"][:, 0]))),
+    "; max |q1 adaptive - q1 non-adaptive|:",
+    float(np.max(np.abs(tr0["state"][:, 0] - base["state"][:, 0]))),
+)
 
 # %% [markdown]
 # ## Tracking errors, non-adaptive vs adaptive (Figs 4.6, 4.10 RHS, 5.23, 5.26)
@@ -119,15 +124,19 @@ print("tracking RMS (q2 [rad], q3 [m]) over t >= transient, from the sweep resul
 for n, sign in zip(("0", "1"), SIGNS):
     r = traces[n][2]
     ad, nad = r["tracking_rms"], r["tracking_rms_baseline"]
-    print(f"  {sign}: adaptive {np.round(ad, 7)}, non-adaptive {np.round(nad, 7)}, ratio per output "
-          f"{np.round(nad / ad, 1)}, of the norms {np.linalg.norm(nad) / np.linalg.norm(ad):.1f}x; "
-          f"regime {data.codes[int(r['regime'])]}")
+    print(
+        f"  {sign}: adaptive {np.round(ad, 7)}, non-adaptive {np.round(nad, 7)}, ratio per output "
+        f"{np.round(nad / ad, 1)}, of the norms {np.linalg.norm(nad) / np.linalg.norm(ad):.1f}x; "
+        f"regime {data.codes[int(r['regime'])]}"
+    )
 T_LATE = min(3.0, 0.7 * t[-1])  # after (4.5) has lifted A_c from 1e-7 to the precursor edge (about 2 s)
 late = t >= T_LATE
 for lab, tr in (("non-adaptive", base), ("adaptive, K_c < 0", tr0), ("adaptive, K_c > 0", traces["1"][0])):
     e = tr["y_nominal"] - tr["y"]
-    print(f"  {lab}, t >= {T_LATE:g} s: RMS {np.round(np.sqrt(np.mean(e[late] ** 2, axis=0)), 7)}; "
-          f"max |error| before {T_LATE:g} s {np.round(np.abs(e[~late]).max(axis=0), 5)}")
+    print(
+        f"  {lab}, t >= {T_LATE:g} s: RMS {np.round(np.sqrt(np.mean(e[late] ** 2, axis=0)), 7)}; "
+        f"max |error| before {T_LATE:g} s {np.round(np.abs(e[~late]).max(axis=0), 5)}"
+    )
 
 # %% [markdown]
 # ## The MRAC illusion: desired, exerted, recalculated forces (Figs 4.7, 4.12, 5.24, 5.27)
@@ -142,8 +151,14 @@ def forces(ax, tr, window=None, comps=(0, 1)):
     on = slice(None) if window is None else (tr["t"] >= window[0]) & (tr["t"] <= window[1])
     for k, (lab, c, ls) in STYLE.items():
         for i in comps:
-            ax.plot(tr["t"][on], tr[k][on, i], ls, color=c if i == 0 else {"k": "g", "r": "orange", "brown": "navy"}[c],
-                    lw=0.8, label=f"Q{i + 1}^{lab}")
+            ax.plot(
+                tr["t"][on],
+                tr[k][on, i],
+                ls,
+                color=c if i == 0 else {"k": "g", "r": "orange", "brown": "navy"}[c],
+                lw=0.8,
+                label=f"Q{i + 1}^{lab}",
+            )
     ax.set(xlabel="t [s]", ylabel="[N m]")
     ax.legend(fontsize=6, ncol=3)
 
@@ -160,7 +175,9 @@ for lab, tr in [("non-adaptive", base)] + [(s, traces[n][0]) for n, s in zip(("0
     rec = np.mean(np.abs(tr["u_recalculated"] - tr["u_desired"])[w], axis=0)
     exe = np.mean(np.abs(tr["u_exerted"] - tr["u_desired"])[w], axis=0)
     rms = np.sqrt(np.mean(tr["u_exerted"][w] ** 2, axis=0))
-    print(f"  {lab}: recalculated {np.round(rec, 2)}, exerted {np.round(exe, 2)}, RMS of the exerted {np.round(rms, 1)}")
+    print(
+        f"  {lab}: recalculated {np.round(rec, 2)}, exerted {np.round(exe, 2)}, RMS of the exerted {np.round(rms, 1)}"
+    )
 
 # %% [markdown]
 # ## The switch-on at t = 0.2 s (Fig 5.29) and precursor episodes (Figs 4.8, 4.12, 5.30)
@@ -174,7 +191,11 @@ edges = np.flatnonzero(np.diff(np.r_[0, neg.astype(int), 0]))
 episodes = list(zip(edges[::2], edges[1::2]))  # [start, stop) cycle ranges with F_hat < 0
 longest = max(episodes, key=lambda e: e[1] - e[0]) if episodes else (len(t) // 2, len(t) // 2 + 1)
 fig5_30 = min(episodes, key=lambda e: abs(t[e[0]] - 14.33)) if episodes else longest
-windows = [(0.1, min(2.5, t[-1])), (t[longest[0]] - 0.02, t[longest[0]] + 0.16), (t[fig5_30[0]] - 0.02, t[fig5_30[0]] + 0.16)]
+windows = [
+    (0.1, min(2.5, t[-1])),
+    (t[longest[0]] - 0.02, t[longest[0]] + 0.16),
+    (t[fig5_30[0]] - 0.02, t[fig5_30[0]] + 0.16),
+]
 fig, ax = plt.subplots(2, 3, figsize=(16, 6), sharex="col", height_ratios=[2, 1])
 for j, win in enumerate(windows):
     forces(ax[0, j], tr1, win)
@@ -195,19 +216,28 @@ print("after the switch-on, mean |Q_Rec - Q_Des| vs |Q - Q_Des| of Q1 [N m], and
 for a, b_ in ((0.2, 0.5), (0.5, 1.0), (1.0, 2.0), (2.0, t[-1])):
     w = (t >= a) & (t < b_)
     if w.any():
-        print(f"  {a:4.1f} .. {b_:4.1f} s: recalculated {np.mean(np.abs(tr1['u_recalculated'] - tr1['u_desired'])[w, 0]):7.2f}, "
-              f"exerted {np.mean(np.abs(tr1['u_exerted'] - tr1['u_desired'])[w, 0]):7.2f}, A_c {tr1['A_c'][w][-1]:.2g}")
+        print(
+            f"  {a:4.1f} .. {b_:4.1f} s: recalculated {np.mean(np.abs(tr1['u_recalculated'] - tr1['u_desired'])[w, 0]):7.2f}, "
+            f"exerted {np.mean(np.abs(tr1['u_exerted'] - tr1['u_desired'])[w, 0]):7.2f}, A_c {tr1['A_c'][w][-1]:.2g}"
+        )
 lengths = np.array([b - a for a, b in episodes]) if episodes else np.zeros(1, int)
 dA = np.diff(tr1["A_c"])
 jump = np.abs(np.diff(tr1["u_exerted"], axis=0)).max(axis=1)
 in_ep, calm = jump[neg[1:]], jump[~neg[1:] & (t[1:] >= T_EVAL)]
-print(f"K_c > 0 run: {len(episodes)} episodes with F_hat < 0 after 0.2 s ({100 * neg.mean():.1f} % of the cycles), "
-      f"median / longest {np.median(lengths):.0f} / {lengths.max()} cycles")
-print("A_c falls in every cycle with F_hat < 0:", bool(np.all(dA[neg[:-1]] <= 0)),
-      f"; A_c max {tr1['A_c'].max():.3g}, final {tr1['A_c'][-1]:.3g}")
+print(
+    f"K_c > 0 run: {len(episodes)} episodes with F_hat < 0 after 0.2 s ({100 * neg.mean():.1f} % of the cycles), "
+    f"median / longest {np.median(lengths):.0f} / {lengths.max()} cycles"
+)
+print(
+    "A_c falls in every cycle with F_hat < 0:",
+    bool(np.all(dA[neg[:-1]] <= 0)),
+    f"; A_c max {tr1['A_c'].max():.3g}, final {tr1['A_c'][-1]:.3g}",
+)
 if in_ep.size and calm.size:
-    print(f"cycle-to-cycle torque change max_i |Q_i(n) - Q_i(n-1)|: median {np.median(in_ep):.3g} / max {in_ep.max():.3g} N m "
-          f"in the episodes, median {np.median(calm):.3g} / max {calm.max():.3g} N m outside them")
+    print(
+        f"cycle-to-cycle torque change max_i |Q_i(n) - Q_i(n-1)|: median {np.median(in_ep):.3g} / max {in_ep.max():.3g} N m "
+        f"in the episodes, median {np.median(calm):.3g} / max {calm.max():.3g} N m outside them"
+    )
 
 # %% [markdown]
 # ## A_c(t) and the forgetting integral, both sign settings (Figs 4.9, 4.11, 5.28, 5.32)
@@ -225,8 +255,10 @@ for a in ax:
     a.legend(fontsize=7)
 for n, sign in zip(("0", "1"), SIGNS):
     tr, _, r = traces[n]
-    print(f"{sign}: A_c 1e-7 -> max {r['A_c_max']:.3g} (t = {t[np.argmax(tr['A_c'])]:.2f} s) -> final {r['A_c_final']:.3g}; "
-          f"F_hat < 0 in {100 * np.mean(tr['F_hat'][t >= 0.2] < 0):.1f} % of the cycles; chatter index {r['chatter_index']:.3f}")
+    print(
+        f"{sign}: A_c 1e-7 -> max {r['A_c_max']:.3g} (t = {t[np.argmax(tr['A_c'])]:.2f} s) -> final {r['A_c_final']:.3g}; "
+        f"F_hat < 0 in {100 * np.mean(tr['F_hat'][t >= 0.2] < 0):.1f} % of the cycles; chatter index {r['chatter_index']:.3f}"
+    )
 
 # %%
 plot.trace(PATH, name="1", datasets=["y_nominal", "y", "r_des", "r", "f", "A_c", "F_hat"])
@@ -243,9 +275,11 @@ ax[0].set_title("fixed A_c = 1.78e-4")
 ax[1].set_title("A_c_ini = 1.78e-4 tuned by (4.5)")
 for n, lab in (("0", "tuned from 1e-7"), ("2", "fixed 1.78e-4"), ("3", "tuned from 1.78e-4")):
     r = traces[n][2]
-    print(f"{lab}: regime {data.codes[int(r['regime'])]}, chatter index {r['chatter_index']:.3f}, force 2nd-difference RMS "
-          f"{r['fluctuation_rms']:.3g} N m, tracking RMS {np.round(r['tracking_rms'], 7)}, A_c final {r['A_c_final']:.3g}, "
-          f"deformation slope {r['deformation_slope']:.2f}")
+    print(
+        f"{lab}: regime {data.codes[int(r['regime'])]}, chatter index {r['chatter_index']:.3f}, force 2nd-difference RMS "
+        f"{r['fluctuation_rms']:.3g} N m, tracking RMS {np.round(r['tracking_rms'], 7)}, A_c final {r['A_c_final']:.3g}, "
+        f"deformation slope {r['deformation_slope']:.2f}"
+    )
 
 # %% [markdown]
 # ## Adaptive vs non-adaptive over the grid (Lam = 10)
@@ -257,18 +291,27 @@ for sign, sel in SIGNS.items():
     for vp, ls in ((0.0, "-"), (1e-4, "--")):
         ix, _ = plot.select_indices(data, ["A_c"], {"Lam": 10.0, "v_plus": vp, **sel})
         key = tuple(slice(None) if k == "A_c" else ix[k] for k in data.axes)
-        ax.loglog(A, np.linalg.norm(data.fields["tracking_rms"][key], axis=-1), ls, marker=".",
-                  label=f"{sign}, {'fixed A_c' if vp == 0 else '(4.5) from A_c_ini'}")
+        ax.loglog(
+            A,
+            np.linalg.norm(data.fields["tracking_rms"][key], axis=-1),
+            ls,
+            marker=".",
+            label=f"{sign}, {'fixed A_c' if vp == 0 else '(4.5) from A_c_ini'}",
+        )
 base_rms = float(np.linalg.norm(res0["tracking_rms_baseline"]))
 ax.axhline(base_rms, color="k", lw=1, label="non-adaptive")
-ax.set(xlabel="A_c (fixed) or A_c_ini (tuned)", ylabel="|tracking RMS| (q2, q3)", ylim=(base_rms * 1e-3, base_rms * 1e3))
+ax.set(
+    xlabel="A_c (fixed) or A_c_ini (tuned)", ylabel="|tracking RMS| (q2, q3)", ylim=(base_rms * 1e-3, base_rms * 1e3)
+)
 ax.legend(fontsize=7)
 ix, _ = plot.select_indices(data, ["A_c"], {"Lam": 10.0, "v_plus": 1e-4, "K_c": -1e4, "B_c": 1.0})
 key = tuple(slice(None) if k == "A_c" else ix[k] for k in data.axes)
 ok = data.fields["regime"][key] != 4
 ratio = base_rms / np.linalg.norm(data.fields["tracking_rms"][key], axis=-1)
-print(f"tuned, K_c = -1e4: not divergent for A_c_ini in [{A[ok].min():.2g}, {A[ok].max():.2g}]; "
-      f"non-adaptive / adaptive tracking RMS {ratio[ok].min():.1f} .. {ratio[ok].max():.1f}x there")
+print(
+    f"tuned, K_c = -1e4: not divergent for A_c_ini in [{A[ok].min():.2g}, {A[ok].max():.2g}]; "
+    f"non-adaptive / adaptive tracking RMS {ratio[ok].min():.1f} .. {ratio[ok].max():.1f}x there"
+)
 
 # %% [markdown]
 # ## Regime maps over (A_c, Lam): fixed A_c, and A_c_ini tuned by (4.5) (K_c = -1e4, B_c = 1)
@@ -305,7 +348,13 @@ for vp in (0.0, 1e-4):
         print(f"{'fixed A_c' if vp == 0 else 'tuned    '}, Lam = {L:4g}: {ranges(row)}  (K_c > 0 differs: {diff})")
 kc, bc = data.axes["K_c"], data.axes["B_c"]
 wrong = [reg[..., i, j] for i in range(len(kc)) for j in range(len(bc)) if kc[i] * bc[j] > 0]  # r* repulsive
-print("K_c B_c > 0 (wrong sign): divergent at", int(sum(np.sum(w == 4) for w in wrong)), "of", int(sum(w.size for w in wrong)), "points")
+print(
+    "K_c B_c > 0 (wrong sign): divergent at",
+    int(sum(np.sum(w == 4) for w in wrong)),
+    "of",
+    int(sum(w.size for w in wrong)),
+    "points",
+)
 
 # %% [markdown]
 # ## S1 against the truncated sigmoid S2, c_v = 6 (5.1.3, Figs 5.26-5.35)
@@ -315,15 +364,20 @@ print("K_c B_c > 0 (wrong sign): divergent at", int(sum(np.sum(w == 4) for w in 
 # %%
 res_s2 = load_config(CONFIG, overrides + ["controller.sigmoid=truncated", "controller.eps=1.0", "grid={}", "traces=[]"])
 p56 = dict(params0, K_c=1.0e4, B_c=-1.0, c_v=6.0)
-runs = {"S1 x/(1+|x|)": trace_run(problem, p56), "S2 eps = 1": trace_run(res_s2.problem(), dict(p56, eps=res_s2.base["eps"]))}
+runs = {
+    "S1 x/(1+|x|)": trace_run(problem, p56),
+    "S2 eps = 1": trace_run(res_s2.problem(), dict(p56, eps=res_s2.base["eps"])),
+}
 fig, ax = plt.subplots(1, 2, figsize=(13, 3.4))
 for lab, tr in runs.items():
     w = tr["t"] >= T_EVAL
     e = tr["y_nominal"] - tr["y"]
     ax[0].plot(tr["t"], e[:, 1], lw=0.7, label=f"q3 error, {lab}")
     ax[1].semilogy(tr["t"], tr["A_c"], lw=0.9, label=lab)
-    print(f"{lab}, c_v = 6: tracking RMS {np.round(np.sqrt(np.mean(e[w] ** 2, axis=0)), 7)}, "
-          f"A_c max {tr['A_c'].max():.3g}, F_hat < 0 in {100 * np.mean(tr['F_hat'][tr['t'] >= 0.2] < 0):.1f} % of the cycles")
+    print(
+        f"{lab}, c_v = 6: tracking RMS {np.round(np.sqrt(np.mean(e[w] ** 2, axis=0)), 7)}, "
+        f"A_c max {tr['A_c'].max():.3g}, F_hat < 0 in {100 * np.mean(tr['F_hat'][tr['t'] >= 0.2] < 0):.1f} % of the cycles"
+    )
     x = tr["A_c"][1:] * np.linalg.norm(tr["f"][:-1] - tr["r_des"][1:], axis=1)  # the sigmoid's argument A_c |h|
     print(f"   sigmoid argument A_c |h| after 0.2 s: median {np.median(x[tr['t'][1:] >= 0.2]):.2g}, max {x.max():.2g}")
 ax[0].set(xlabel="t [s]", title="Figs 5.26 / 5.33")

@@ -27,7 +27,7 @@
 # bounded RFPT `K_s = 600, K_c = 7000, B_c = -1`, fixed `A_c = 3e-5` (the thesis tunes "in case
 # of necessity", rule not given), the response observed with zero-mean Gaussian noise (0.1, ours).
 # Figs 3.16-3.25 and a sweep over `(A_c, noise)`. Runs go through
-# `rfpt_jax.runner.sweep_to_file` (as `rfpt-sweep`) with the traces stored in the result files.
+# `rfpt_jax.sweep.runner.sweep_to_file` (as `rfpt-sweep`) with the traces stored in the result files.
 # `RFPT_TINY=1` runs 2.5 s and small grids.
 
 # %%
@@ -41,9 +41,9 @@ import numpy as np
 
 import rfpt_jax
 from rfpt_jax import plot
-from rfpt_jax.config import load_config
-from rfpt_jax.runner import sweep_to_file
-from rfpt_jax.traces import trace_run
+from rfpt_jax.config.schema import load_config
+from rfpt_jax.sweep.runner import sweep_to_file
+from rfpt_jax.sweep.traces import trace_run
 
 TINY = os.environ.get("RFPT_TINY") == "1"
 CONFIGS = Path(rfpt_jax.__file__).resolve().parents[1] / "configs"
@@ -91,18 +91,22 @@ T_EVAL = res_s.cfg.simulation.transient
 t = unb["t"]
 ev = t >= T_EVAL
 for lab, (tr, _, r) in zip(("unbounded, thesis grid", "K_s = 15, thesis grid", "K_s = 15, grid x 10^1.5"), spr_tr):
-    print(f"{lab}: regime {spr.codes[int(r['regime'])]}, exponent {r['lyapunov']:.1f}/s, tracking RMS "
-          f"{np.round(1e3 * r['tracking_rms'], 2)} mm (non-adaptive: {r['tracking_rms_baseline']}), response error RMS "
-          f"{r['response_error_rms']:.3g} m/s^2, jumps of r {np.round(jumps(tr['r'][ev]), 3)} m/s^2")
+    print(
+        f"{lab}: regime {spr.codes[int(r['regime'])]}, exponent {r['lyapunov']:.1f}/s, tracking RMS "
+        f"{np.round(1e3 * r['tracking_rms'], 2)} mm (non-adaptive: {r['tracking_rms_baseline']}), response error RMS "
+        f"{r['response_error_rms']:.3g} m/s^2, jumps of r {np.round(jumps(tr['r'][ev]), 3)} m/s^2"
+    )
 # where the bound acts: |B~ K| = K sig(A_i |h|) against K_s, for the largest grid value A_3 = 10^-5.5
 h = np.linalg.norm(unb["f"][:-1] - unb["r_des"][1:], axis=1)  # h of the map at cycle n: f_{n-1} - r_Des_n
 grid = np.asarray(res_s.cfg.tuning.A_grid)
 A_3 = p_unb["A_c"] * grid[-1] / np.exp(np.mean(np.log(grid)))  # the rigid grid around the point's A_c
 y = abs(p_unb["K_c"]) * A_3 * h
 y_ev = y[t[1:] >= T_EVAL]
-print(f"unbounded, thesis grid: K A_3 |h| median {np.median(y_ev):.2g}, max {y_ev.max():.2g} for t >= {T_EVAL:g} s "
-      f"(max {y.max():.3g} in the first cycles); with K_s = 15 the largest step would shrink by "
-      f"{100 * (1 - 15 * (y_ev.max() / 15) / (1 + y_ev.max() / 15) / y_ev.max()):.0f} %")
+print(
+    f"unbounded, thesis grid: K A_3 |h| median {np.median(y_ev):.2g}, max {y_ev.max():.2g} for t >= {T_EVAL:g} s "
+    f"(max {y.max():.3g} in the first cycles); with K_s = 15 the largest step would shrink by "
+    f"{100 * (1 - 15 * (y_ev.max() / 15) / (1 + y_ev.max() / 15) / y_ev.max()):.0f} %"
+)
 
 # %% [markdown]
 # ### Tracking, response error (Figs 3.2, 3.3, 3.6, 3.7)
@@ -123,37 +127,49 @@ ax[2].set(title="tracking error (Figs 3.6, 3.7)", xlabel="t [s]", ylabel="[mm]",
 for a in ax[::2]:
     a.legend(fontsize=7)
 sec = np.floor(t).astype(int)
-print("|response error| RMS per second [m/s^2], unbounded:",
-      [round(float(np.sqrt(np.mean(np.sum((unb["f"] - unb["r_des"])[sec == k] ** 2, axis=1)))), 3) for k in np.unique(sec)])
+print(
+    "|response error| RMS per second [m/s^2], unbounded:",
+    [
+        round(float(np.sqrt(np.mean(np.sum((unb["f"] - unb["r_des"])[sec == k] ** 2, axis=1)))), 3)
+        for k in np.unique(sec)
+    ],
+)
 
 # %% [markdown]
 # ### The "strange attractor" of the required accelerations (Figs 3.4, 3.5, 3.13, 3.14)
 # `r_n = q''Req(n)` over the evaluation window; the excerpt joins 40 consecutive points.
 
+
 # %%
 def fine(r, n=25):
     """``r`` minus its centred moving mean over ``n`` cycles: the fine structure without the slow drift."""
     k = np.ones(n) / n
-    return np.stack([c[n // 2: len(c) - n // 2] - np.convolve(c, k, "valid") for c in r.T], axis=1)
+    return np.stack([c[n // 2 : len(c) - n // 2] - np.convolve(c, k, "valid") for c in r.T], axis=1)
 
 
 fig, ax = plt.subplots(2, 3, figsize=(15, 9), layout="constrained")
-for j, (tr, lab) in enumerate(((unb, "unbounded, thesis grid (Fig 3.4)"), (bnd, "K_s = 15, thesis grid (Fig 3.13)"),
-                               (shf, "K_s = 15, shifted grid"))):
+for j, (tr, lab) in enumerate(
+    (
+        (unb, "unbounded, thesis grid (Fig 3.4)"),
+        (bnd, "K_s = 15, thesis grid (Fig 3.13)"),
+        (shf, "K_s = 15, shifted grid"),
+    )
+):
     r = tr["r"][ev]
     ax[0, j].scatter(r[:, 0], r[:, 1], s=0.5, c=tr["t"][ev], cmap="viridis", linewidths=0)
     ax[0, j].set(title=lab, xlabel="q1''Req [m/s^2]", ylabel="q2''Req [m/s^2]")
-    ex = r[len(r) // 2: len(r) // 2 + 40]
+    ex = r[len(r) // 2 : len(r) // 2 + 40]
     inset = ax[0, j].inset_axes([0.62, 0.62, 0.36, 0.36])
     inset.plot(ex[:, 0], ex[:, 1], ".-", lw=0.4, ms=2, color="r")
     inset.tick_params(labelsize=5)
     d = fine(r)
     ax[1, j].scatter(d[:, 0], d[:, 1], s=0.5, c=tr["t"][ev][12:-12], cmap="viridis", linewidths=0)
-    ax[1, j].set(title="r - 25-cycle moving mean (Figs 3.5, 3.14)", xlabel="q1''Req [m/s^2]",
-                 ylabel="q2''Req [m/s^2]")
+    ax[1, j].set(title="r - 25-cycle moving mean (Figs 3.5, 3.14)", xlabel="q1''Req [m/s^2]", ylabel="q2''Req [m/s^2]")
 for lab, tr in (("unbounded", unb), ("K_s = 15", bnd), ("K_s = 15 shifted", shf)):
-    print(f"{lab}: median |r_n - r_(n-1)| {np.median(np.linalg.norm(np.diff(tr['r'][ev], axis=0), axis=1)):.3g} m/s^2, "
-          f"fine-structure RMS (q1'', q2'') {g2(np.sqrt(np.mean(fine(tr['r'][ev]) ** 2, axis=0)))} m/s^2")
+    print(
+        f"{lab}: median |r_n - r_(n-1)| {np.median(np.linalg.norm(np.diff(tr['r'][ev], axis=0), axis=1)):.3g} m/s^2, "
+        f"fine-structure RMS (q1'', q2'') {g2(np.sqrt(np.mean(fine(tr['r'][ev]) ** 2, axis=0)))} m/s^2"
+    )
 
 # %% [markdown]
 # ### Accelerations, voting weights and forces with K_s = 15 (Figs 3.8-3.12)
@@ -169,7 +185,9 @@ req = ax[0, 1].twinx()
 for j, c in enumerate("kb"):
     ax[0, 1].plot(t[zoom], shf["r_des"][zoom, j], "-", color=c, lw=0.8, label=f"q{j + 1}'' desired")
     ax[0, 1].plot(t[zoom], shf["f"][zoom, j], "--", color=c, lw=0.8, label=f"q{j + 1}'' realized")
-    req.plot(t[zoom], shf["r"][zoom, j], ":", color="r" if j == 0 else "m", lw=0.8, label=f"q{j + 1}'' required (right)")
+    req.plot(
+        t[zoom], shf["r"][zoom, j], ":", color="r" if j == 0 else "m", lw=0.8, label=f"q{j + 1}'' required (right)"
+    )
 ax[0, 1].set(xlabel="t [s]", ylabel="desired, realized [m/s^2]")
 req.set_ylabel("required [m/s^2]")
 req.legend(fontsize=6, loc="lower right")
@@ -181,12 +199,16 @@ for i, c in enumerate("kbg"):
 ax[1, 0].set(title="voting weights, K_s = 15 (Fig 3.12)", xlabel="t [s]")
 ax[1, 0].legend(fontsize=7)
 ax[1, 1].plot(t, shf["u_exerted"], lw=0.7)
-ax[1, 1].set(title="driving forces, K_s = 15, shifted grid (Fig 3.9)", xlabel="t [s]", ylabel="[N]",
-             ylim=np.percentile(shf["u_exerted"][ev], [0, 100]) * 1.2)
+ax[1, 1].set(
+    title="driving forces, K_s = 15, shifted grid (Fig 3.9)",
+    xlabel="t [s]",
+    ylabel="[N]",
+    ylim=np.percentile(shf["u_exerted"][ev], [0, 100]) * 1.2,
+)
 print("mean voting weights (thesis grid, K_s = 15):", np.round(bnd["weights"][ev].mean(axis=0), 3))
 for lab, tr in (("unbounded, thesis grid", unb), ("K_s = 15, thesis grid", bnd), ("K_s = 15, shifted grid", shf)):
     Q = tr["u_exerted"][ev]
-    print(f"{lab}: force 2nd-difference RMS / force RMS (Q1, Q2) {g2(jumps(Q) / np.sqrt(np.mean(Q ** 2, axis=0)))}")
+    print(f"{lab}: force 2nd-difference RMS / force RMS (Q1, Q2) {g2(jumps(Q) / np.sqrt(np.mean(Q**2, axis=0)))}")
 
 # %% [markdown]
 # ### Regimes over (A_c, K_s): the bound acts only where the deformation is large
@@ -199,8 +221,12 @@ plot.lyapunov_map(spr, "A_c", "K_s")
 A, Ks = spr.axes["A_c"], spr.axes["K_s"]
 for j, k in enumerate(Ks):
     reg = spr.fields["regime"][:, j]
-    print(f"K_s = {k:g}: " + ", ".join(f"{a:.2g}: {spr.codes[int(c)]} ({lam:+.0f}/s)"
-                                       for a, c, lam in zip(A, reg, spr.fields["lyapunov"][:, j])))
+    print(
+        f"K_s = {k:g}: "
+        + ", ".join(
+            f"{a:.2g}: {spr.codes[int(c)]} ({lam:+.0f}/s)" for a, c, lam in zip(A, reg, spr.fields["lyapunov"][:, j])
+        )
+    )
 
 # %% [markdown]
 # ## Springs, truncated sigmoid S2 (5.1.2): eps = 1, 1.6, 2.4 against S1 (K_s = 15)
@@ -216,10 +242,12 @@ for lab, tr in rows:
     ax[0].plot(t, 1e3 * (tr["y_nominal"] - tr["y"])[:, 0], lw=0.7, label=lab)
     ax[2].plot(t, tr["weights"][:, 2], lw=0.5, label=lab)
     w = tr["t"] >= T_EVAL
-    print(f"{lab}: tracking RMS {np.round(1e3 * np.sqrt(np.mean((tr['y_nominal'] - tr['y'])[w] ** 2, axis=0)), 2)} mm, "
-          f"response error RMS {np.round(np.sqrt(np.mean((tr['f'] - tr['r_des'])[w] ** 2, axis=0)), 3)} m/s^2, "
-          f"weights' 2nd-difference RMS {np.linalg.norm(jumps(tr['weights'][w])):.2g}, "
-          f"forces' {g2(jumps(tr['u_exerted'][w]))} N")
+    print(
+        f"{lab}: tracking RMS {np.round(1e3 * np.sqrt(np.mean((tr['y_nominal'] - tr['y'])[w] ** 2, axis=0)), 2)} mm, "
+        f"response error RMS {np.round(np.sqrt(np.mean((tr['f'] - tr['r_des'])[w] ** 2, axis=0)), 3)} m/s^2, "
+        f"weights' 2nd-difference RMS {np.linalg.norm(jumps(tr['weights'][w])):.2g}, "
+        f"forces' {g2(jumps(tr['u_exerted'][w]))} N"
+    )
 for e, (tr, _, _) in zip(EPS, trc_tr):
     ax[1].plot(t, tr["weights"][:, 0], lw=0.5, label=f"eps = {e:g}")
 ax[0].set(title="q1 tracking error (Figs 5.x)", xlabel="t [s]", ylabel="[mm]", ylim=(-12, 12))
@@ -232,21 +260,28 @@ for a in ax:
 # ## 3-DoF cart-beam MRAC under observation noise (Figs 3.16-3.25)
 
 # %%
-CB_GRID = ({"A_c": {"logspace": [-6, -4, 3]}, "noise": [0.0, 0.1]} if TINY
-           else {"A_c": {"logspace": [-6, -4, 9]}, "noise": [0.0, 0.1, 0.3, 1.0]})
-res_c, cb, _, cb_tr = run("cartbeam3dof.yaml", "cartbeam", CB_GRID, [dict(A_c=3e-5, noise=0.1), dict(A_c=3e-5, noise=0.0)])
+CB_GRID = (
+    {"A_c": {"logspace": [-6, -4, 3]}, "noise": [0.0, 0.1]}
+    if TINY
+    else {"A_c": {"logspace": [-6, -4, 9]}, "noise": [0.0, 0.1, 0.3, 1.0]}
+)
+res_c, cb, _, cb_tr = run(
+    "cartbeam3dof.yaml", "cartbeam", CB_GRID, [dict(A_c=3e-5, noise=0.1), dict(A_c=3e-5, noise=0.0)]
+)
 (cbt, _, r_cb), (cbq, _, r_q) = cb_tr
 tc, evc = cbt["t"], cbt["t"] >= res_c.cfg.simulation.transient
-print(f"A_c = {cbt['A_c'][0]:.2g}, noise 0.1: regime {cb.codes[int(r_cb['regime'])]} (chatter index {r_cb['chatter_index']:.2f}; "
-      f"noise 0: {cb.codes[int(r_q['regime'])]}, {r_q['chatter_index']:.2f}), exponent {r_cb['lyapunov']:.1f}/s, tracking RMS "
-      f"{r_cb['tracking_rms']} against {r_cb['tracking_rms_baseline']} non-adaptive "
-      f"({np.round(r_cb['tracking_rms_baseline'] / r_cb['tracking_rms'], 0)}x)")
+print(
+    f"A_c = {cbt['A_c'][0]:.2g}, noise 0.1: regime {cb.codes[int(r_cb['regime'])]} (chatter index {r_cb['chatter_index']:.2f}; "
+    f"noise 0: {cb.codes[int(r_q['regime'])]}, {r_q['chatter_index']:.2f}), exponent {r_cb['lyapunov']:.1f}/s, tracking RMS "
+    f"{r_cb['tracking_rms']} against {r_cb['tracking_rms_baseline']} non-adaptive "
+    f"({np.round(r_cb['tracking_rms_baseline'] / r_cb['tracking_rms'], 0)}x)"
+)
 rec = np.mean(np.abs(cbt["u_recalculated"] - cbt["u_desired"])[evc], axis=0)
 exe = np.mean(np.abs(cbt["u_exerted"] - cbt["u_desired"])[evc], axis=0)
 print("mean |Q_Rec - Q_Des|", np.round(rec, 1), "vs |Q - Q_Des|", np.round(exe, 1), "[N m, N m, N] (C8)")
 for lab, tr in (("noise 0.1", cbt), ("noise 0", cbq)):
     Q = tr["u_exerted"][evc]
-    print(f"{lab}: force 2nd-difference RMS / force RMS {g2(jumps(Q) / np.sqrt(np.mean(Q ** 2, axis=0)))}")
+    print(f"{lab}: force 2nd-difference RMS / force RMS {g2(jumps(Q) / np.sqrt(np.mean(Q**2, axis=0)))}")
 
 # %%
 fig, ax = plt.subplots(2, 3, figsize=(16, 7.5), layout="constrained")
@@ -262,7 +297,11 @@ ax[0, 1].set(title="phase trajectories (Fig 3.17)", xlabel="q", ylabel="q'")
 ax[0, 2].set(title="tracking error (Fig 3.22)", xlabel="t [s]", ylabel="[mrad, mm]")
 ax[1, 0].set(title="accelerations (Fig 3.19)", xlabel="t [s]")
 zoom = (tc >= 5.0) & (tc <= 5.2) if not TINY else (tc >= 1.5) & (tc <= 1.7)
-for k, (lab, ls) in {"u_desired": ("reference", "-"), "u_recalculated": ("recalculated", ":"), "u_exerted": ("exerted", "--")}.items():
+for k, (lab, ls) in {
+    "u_desired": ("reference", "-"),
+    "u_recalculated": ("recalculated", ":"),
+    "u_exerted": ("exerted", "--"),
+}.items():
     for j, c in enumerate("kbg"):
         ax[1, 1].plot(tc, cbt[k][:, j], ls, color=c, lw=0.7, label=f"Q{j + 1} {lab}")
         ax[1, 2].plot(tc[zoom], cbt[k][zoom, j], ls, color=c, lw=0.8)
@@ -278,7 +317,7 @@ Q = cbt["u_exerted"][evc]
 for a, (i, j) in zip(ax, ((0, 1), (1, 2), (2, 0))):
     a.plot(Q[:, i], Q[:, j], lw=0.3, color="k")
     a.set(xlabel=f"Q{i + 1}", ylabel=f"Q{j + 1}", title=f"Q{i + 1}-Q{j + 1} projection (Figs 3.23-3.25)")
-    ex = Q[len(Q) // 2: len(Q) // 2 + 60]
+    ex = Q[len(Q) // 2 : len(Q) // 2 + 60]
     inset = a.inset_axes([0.6, 0.6, 0.38, 0.38])
     inset.plot(ex[:, i], ex[:, j], ".-", lw=0.4, ms=2, color="r")
     inset.tick_params(labelsize=5)
@@ -294,8 +333,11 @@ ax.axhline(float(np.linalg.norm(cb.fields["tracking_rms_baseline"][0, 0])), colo
 ax.set(xlabel="A_c", ylabel="|tracking RMS|")
 ax.legend(fontsize=7)
 for j, nz in enumerate(noise):
-    print(f"noise {nz:g}: |tracking RMS| " + ", ".join(f"{a:.2g}: {v:.2g}" for a, v in zip(A_cb, trk[:, j])),
-          "; regimes", [cb.codes[int(c)] for c in cb.fields["regime"][:, j]])
+    print(
+        f"noise {nz:g}: |tracking RMS| " + ", ".join(f"{a:.2g}: {v:.2g}" for a, v in zip(A_cb, trk[:, j])),
+        "; regimes",
+        [cb.codes[int(c)] for c in cb.fields["regime"][:, j]],
+    )
 
 # %% [markdown]
 # ## What we see

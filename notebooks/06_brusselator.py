@@ -45,11 +45,12 @@ import numpy as np
 
 import rfpt_jax
 from rfpt_jax import plot
-from rfpt_jax.config import load_config
-from rfpt_jax.kinematics import fractional_coefficients
-from rfpt_jax.runner import sweep_to_file
-from rfpt_jax.sweep import Grid
-from rfpt_jax.traces import compute_trace, read_trace, write_traces
+from rfpt_jax.config.schema import load_config
+from rfpt_jax.controllers.kinematics import fractional_coefficients
+from rfpt_jax.io.traces import read_trace
+from rfpt_jax.sweep.driver import Grid
+from rfpt_jax.sweep.runner import sweep_to_file
+from rfpt_jax.sweep.traces import compute_trace, write_traces
 
 TINY = os.environ.get("RFPT_TINY") == "1"
 CONFIGS = Path(rfpt_jax.__file__).resolve().parents[1] / "configs"
@@ -81,8 +82,10 @@ def summary(t, run="adaptive", t0=0.0):
 
 def nominal_xy(H):
     """The decoupled-dosing nominal with amplitude H (an override of kinematics.nominal)."""
-    return (f"kinematics.nominal=[{{constant: 1.0, sines: [{{amplitude: {H}, omega: 3.0}}]}}, "
-            f"{{constant: 1.0, sines: [{{amplitude: {H}, omega: 3.0, phase: 1.5707963267948966}}]}}]")
+    return (
+        f"kinematics.nominal=[{{constant: 1.0, sines: [{{amplitude: {H}, omega: 3.0}}]}}, "
+        f"{{constant: 1.0, sines: [{{amplitude: {H}, omega: 3.0, phase: 1.5707963267948966}}]}}]"
+    )
 
 
 # %% [markdown]
@@ -92,13 +95,23 @@ def nominal_xy(H):
 
 # %%
 DUR = 8.0 if TINY else 15.0
-big_cfg = load_config(CONFIGS / "brusselator.yaml", ["grid={}", "traces=[]", f"simulation.duration={DUR}", nominal_xy(0.5)])
+big_cfg = load_config(
+    CONFIGS / "brusselator.yaml", ["grid={}", "traces=[]", f"simulation.duration={DUR}", nominal_xy(0.5)]
+)
 big = compute_trace(big_cfg.problem(), big_cfg.base)
 on = big["t"] >= 6.0
-print("H = 0.5, t >= 6 s: RMS error (X, Y) non-adaptive", rms((big["y_nominal"] - big["y_baseline"])[on]),
-      ", adaptive", rms((big["y_nominal"] - big["y"])[on]))
-print("  cycles with u = 0 (u_A, u_B): non-adaptive", np.mean(big["u_exerted_baseline"][on] <= 0, axis=0),
-      ", adaptive", np.mean(big["u_exerted"][on] <= 0, axis=0))
+print(
+    "H = 0.5, t >= 6 s: RMS error (X, Y) non-adaptive",
+    rms((big["y_nominal"] - big["y_baseline"])[on]),
+    ", adaptive",
+    rms((big["y_nominal"] - big["y"])[on]),
+)
+print(
+    "  cycles with u = 0 (u_A, u_B): non-adaptive",
+    np.mean(big["u_exerted_baseline"][on] <= 0, axis=0),
+    ", adaptive",
+    np.mean(big["u_exerted"][on] <= 0, axis=0),
+)
 fig, axes = plt.subplots(2, 1, figsize=(8, 4.5), sharex=True)
 for i, name in enumerate("XY"):
     axes[0].plot(big["t"], big["y_nominal"][:, i], "k--", lw=0.8)
@@ -117,10 +130,18 @@ for ax in axes:
 # %%
 A_DOSING = 2.9637e-4
 lc = np.log10(A_DOSING)  # log grids centred on the thesis value, so that the trace is at it
-grid = (f"{{A_c: [1.0e-5, {A_DOSING}, 3.0e-3], Lam: [3.0, 6.0]}}" if TINY
-        else f"{{A_c: {{logspace: [{lc - 1.5}, {lc + 1.5}, 13]}}, Lam: [3.0, 6.0, 12.0]}}")
-dos_cfg, dos_file, dos = sweep("brusselator.yaml", "dosing", f"simulation.duration={DUR}", f"grid={grid}",
-                               f"traces=[{{A_c: {A_DOSING}, Lam: 6.0}}]")
+grid = (
+    f"{{A_c: [1.0e-5, {A_DOSING}, 3.0e-3], Lam: [3.0, 6.0]}}"
+    if TINY
+    else f"{{A_c: {{logspace: [{lc - 1.5}, {lc + 1.5}, 13]}}, Lam: [3.0, 6.0, 12.0]}}"
+)
+dos_cfg, dos_file, dos = sweep(
+    "brusselator.yaml",
+    "dosing",
+    f"simulation.duration={DUR}",
+    f"grid={grid}",
+    f"traces=[{{A_c: {A_DOSING}, Lam: 6.0}}]",
+)
 plot.trace(dos_file, panels=("tracking error", "response", "force", "weights"))
 
 # %%
@@ -129,16 +150,20 @@ fig, axes = plt.subplots(1, 2, figsize=(11, 3.8), sharey=True)
 for ax, (i, name) in zip(axes, enumerate("XY")):
     for j, lam in enumerate(dos.axes["Lam"]):
         ok = dos.fields["regime"][:, j] != 4  # divergent points left out
-        line, = ax.loglog(A[ok], dos.fields["tracking_rms"][ok, j, i], "o-", ms=3, label=f"adaptive, Lam = {lam:g}")
+        (line,) = ax.loglog(A[ok], dos.fields["tracking_rms"][ok, j, i], "o-", ms=3, label=f"adaptive, Lam = {lam:g}")
         ax.axhline(dos.fields["tracking_rms_baseline"][0, j, i], color=line.get_color(), ls="--", lw=0.8)
     ax.axvline(A_DOSING, color="grey", lw=0.5)
     ax.set(xlabel="A_c (centre of the voted grid)", title=f"{name}: RMS tracking error (dashed: non-adaptive)")
 axes[0].set_ylabel("mole/L")
 axes[0].legend(fontsize=7)
 k = (int(np.argmin(np.abs(A - A_DOSING))), int(np.argmin(np.abs(dos.axes["Lam"] - 6.0))))
-print(f"A_c = {A[k[0]]:.3g}, Lam = 6: RMS (X, Y) adaptive", dos.fields["tracking_rms"][k],
-      ", non-adaptive", dos.fields["tracking_rms_baseline"][k],
-      f", ratio {np.mean(dos.fields['tracking_rms_baseline'][k] / dos.fields['tracking_rms'][k]):.1f}x")
+print(
+    f"A_c = {A[k[0]]:.3g}, Lam = 6: RMS (X, Y) adaptive",
+    dos.fields["tracking_rms"][k],
+    ", non-adaptive",
+    dos.fields["tracking_rms_baseline"][k],
+    f", ratio {np.mean(dos.fields['tracking_rms_baseline'][k] / dos.fields['tracking_rms'][k]):.1f}x",
+)
 
 # %% [markdown]
 # ### Regime map and largest Lyapunov exponent over (A_c, Lam)
@@ -152,8 +177,10 @@ for j, lam in enumerate(dos.axes["Lam"]):
     names = [dos.codes[int(c)] for c in dos.fields["regime"][:, j]]
     print(f"Lam = {lam:g}:", ", ".join(f"{a:.2g} {n}" for a, n in zip(A, names)))
     ok = dos.fields["regime"][:, j] != 4
-    print(f"   RMS (X, Y) at A_c = {A[k[0]]:.3g}: adaptive {dos.fields['tracking_rms'][k[0], j]}, non-adaptive "
-          f"{dos.fields['tracking_rms_baseline'][k[0], j]}; adaptive X over A_c {np.where(ok, dos.fields['tracking_rms'][:, j, 0], np.nan)}")
+    print(
+        f"   RMS (X, Y) at A_c = {A[k[0]]:.3g}: adaptive {dos.fields['tracking_rms'][k[0], j]}, non-adaptive "
+        f"{dos.fields['tracking_rms_baseline'][k[0], j]}; adaptive X over A_c {np.where(ok, dos.fields['tracking_rms'][:, j, 0], np.nan)}"
+    )
 print("largest exponent [1/s] at Lam = 6:", dos.fields["lyapunov"][:, k[1]])
 
 # %% [markdown]
@@ -165,10 +192,18 @@ print("largest exponent [1/s] at Lam = 6:", dos.fields["lyapunov"][:, k[1]])
 CDUR = 8.0 if TINY else 30.0
 A_CSTR = 7.9032e-4
 lc = np.log10(A_CSTR)
-grid = (f"{{A_c: [1.0e-5, {A_CSTR}, 3.0e-3], rho_A: [10.0]}}" if TINY
-        else f"{{A_c: {{logspace: [{lc - 2.0}, {lc + 1.0}, 13]}}, rho_A: [5.0, 10.0, 20.0]}}")
-cstr_cfg, cstr_file, cstr = sweep("brusselator_cstr.yaml", "cstr", f"simulation.duration={CDUR}", f"grid={grid}",
-                                  f"traces=[{{A_c: {A_CSTR}, rho_A: 10.0}}]")
+grid = (
+    f"{{A_c: [1.0e-5, {A_CSTR}, 3.0e-3], rho_A: [10.0]}}"
+    if TINY
+    else f"{{A_c: {{logspace: [{lc - 2.0}, {lc + 1.0}, 13]}}, rho_A: [5.0, 10.0, 20.0]}}"
+)
+cstr_cfg, cstr_file, cstr = sweep(
+    "brusselator_cstr.yaml",
+    "cstr",
+    f"simulation.duration={CDUR}",
+    f"grid={grid}",
+    f"traces=[{{A_c: {A_CSTR}, rho_A: 10.0}}]",
+)
 plot.trace(cstr_file, panels=("trajectory", "tracking error", "response", "force"))
 
 # %%
@@ -183,31 +218,58 @@ def comb(W):
 
 
 W0, dW = np.array([0.05, 0.02]), np.array([[0.03, 0.0], [0.0, 0.03], [0.03, -0.02]])
-print("second differences of Y X'' - X Y'' along W (affine: zero):",
-      [comb(W0 + d) - 2 * comb(W0) + comb(W0 - d) for d in dW])
+print(
+    "second differences of Y X'' - X Y'' along W (affine: zero):",
+    [comb(W0 + d) - 2 * comb(W0) + comb(W0 - d) for d in dW],
+)
 tr = read_trace(cstr_file)
 disc = jax.jit(jax.vmap(lambda s, r: pl.discriminant(s, r, p)))(tr["state"], tr["r"])
 on = tr["t"] >= 5.0
-print(f"min discriminant of (3.22) along the adaptive run: {float(disc.min()):.3g}; "
-      f"min inflow adaptive {tr['u_exerted'].min():.3g}, non-adaptive {tr['u_exerted_baseline'].min():.3g}")
-print("t >= 5 s, RMS (X, Y): adaptive", rms((tr["y_nominal"] - tr["y"])[on]),
-      ", non-adaptive", rms((tr["y_nominal"] - tr["y_baseline"])[on]))
-print("  max |error| X: adaptive", np.abs(tr["y_nominal"] - tr["y"])[on, 0].max(),
-      ", non-adaptive", np.abs(tr["y_nominal"] - tr["y_baseline"])[on, 0].max())
-print("  RMS realized - desired", rms((tr["f"] - tr["r_des"])[on]), ", required - desired", rms((tr["r"] - tr["r_des"])[on]))
+print(
+    f"min discriminant of (3.22) along the adaptive run: {float(disc.min()):.3g}; "
+    f"min inflow adaptive {tr['u_exerted'].min():.3g}, non-adaptive {tr['u_exerted_baseline'].min():.3g}"
+)
+print(
+    "t >= 5 s, RMS (X, Y): adaptive",
+    rms((tr["y_nominal"] - tr["y"])[on]),
+    ", non-adaptive",
+    rms((tr["y_nominal"] - tr["y_baseline"])[on]),
+)
+print(
+    "  max |error| X: adaptive",
+    np.abs(tr["y_nominal"] - tr["y"])[on, 0].max(),
+    ", non-adaptive",
+    np.abs(tr["y_nominal"] - tr["y_baseline"])[on, 0].max(),
+)
+print(
+    "  RMS realized - desired",
+    rms((tr["f"] - tr["r_des"])[on]),
+    ", required - desired",
+    rms((tr["r"] - tr["r_des"])[on]),
+)
 
 # %%
 display(plot.regime_map(cstr, "A_c", "rho_A"))  # noqa: F821
 fig, ax = plt.subplots(figsize=(7, 3.6))
 for j, rho in enumerate(cstr.axes["rho_A"]):
     ok = cstr.fields["regime"][:, j] != 4
-    line, = ax.loglog(cstr.axes["A_c"][ok], cstr.fields["tracking_rms"][ok, j, 0], "o-", ms=3, label=f"X, rho_A = {rho:g}")
+    (line,) = ax.loglog(
+        cstr.axes["A_c"][ok], cstr.fields["tracking_rms"][ok, j, 0], "o-", ms=3, label=f"X, rho_A = {rho:g}"
+    )
     ax.axhline(cstr.fields["tracking_rms_baseline"][0, j, 0], color=line.get_color(), ls="--", lw=0.8)
 ax.set(xlabel="A_c (centre of the voted grid)", ylabel="RMS error X [mole/L]", title="CSTR (dashed: non-adaptive)")
 ax.legend(fontsize=7)
 j = int(np.argmin(np.abs(cstr.axes["rho_A"] - 10)))
-print("rho_A = 10:", ", ".join(f"{a:.2g} {cstr.codes[int(c)]}" for a, c in zip(cstr.axes["A_c"], cstr.fields["regime"][:, j])))
-print("   RMS X adaptive", cstr.fields["tracking_rms"][:, j, 0], "non-adaptive", cstr.fields["tracking_rms_baseline"][0, j, 0])
+print(
+    "rho_A = 10:",
+    ", ".join(f"{a:.2g} {cstr.codes[int(c)]}" for a, c in zip(cstr.axes["A_c"], cstr.fields["regime"][:, j])),
+)
+print(
+    "   RMS X adaptive",
+    cstr.fields["tracking_rms"][:, j, 0],
+    "non-adaptive",
+    cstr.fields["tracking_rms_baseline"][0, j, 0],
+)
 print("   largest exponent [1/s]", cstr.fields["lyapunov"][:, j])
 
 # %% [markdown]
@@ -222,9 +284,16 @@ print("(1 - z^-1)^0.8 coefficients (C4):", fractional_coefficients(0.8, 6))
 LAMS = (0.5, 1.0, 2.0)
 frac_files = {}
 for dt in (0.08,) if TINY else (0.08, 0.05, 0.025):
-    c = load_config(CONFIGS / "brusselator_fractional.yaml", [
-        f"simulation.duration={CDUR}", f"simulation.dt={dt}", f"simulation.substeps={round(dt / 1e-3)}",
-        f"grid={{Lam: {list(LAMS)}}}", "traces=[" + ", ".join(f"{{Lam: {lam}}}" for lam in LAMS) + "]"])
+    c = load_config(
+        CONFIGS / "brusselator_fractional.yaml",
+        [
+            f"simulation.duration={CDUR}",
+            f"simulation.dt={dt}",
+            f"simulation.substeps={round(dt / 1e-3)}",
+            f"grid={{Lam: {list(LAMS)}}}",
+            "traces=[" + ", ".join(f"{{Lam: {lam}}}" for lam in LAMS) + "]",
+        ],
+    )
     frac_files[dt] = OUT / f"fractional_{dt}.h5"
     with h5py.File(frac_files[dt], "w") as f:
         write_traces(f, c.problem(), Grid(c.cfg.axes(), c.base), c.cfg.traces)
@@ -233,8 +302,10 @@ for dt in (0.08,) if TINY else (0.08, 0.05, 0.025):
         print(f"dt = {dt}, Lam = {lam}: " + "; ".join(summary(t, run, 5.0) for run in ("adaptive", "non-adaptive")))
         if not t["frozen"].any():
             late = t["t"] >= CDUR / 2
-            print(f"    2nd half, adaptive: largest |realized - desired| X'', Y'' {np.abs(t['f'] - t['r_des'])[late].max(axis=0)}"
-                  f", largest 2nd difference of the realized {np.abs(np.diff(t['f'][late], 2, axis=0)).max(axis=0)}")
+            print(
+                f"    2nd half, adaptive: largest |realized - desired| X'', Y'' {np.abs(t['f'] - t['r_des'])[late].max(axis=0)}"
+                f", largest 2nd difference of the realized {np.abs(np.diff(t['f'][late], 2, axis=0)).max(axis=0)}"
+            )
 
 # %%
 for dt, path in frac_files.items():

@@ -37,8 +37,8 @@ import numpy as np
 
 import rfpt_jax
 from rfpt_jax import plot
-from rfpt_jax.config import load_config
-from rfpt_jax.runner import sweep_to_file
+from rfpt_jax.config.schema import load_config
+from rfpt_jax.sweep.runner import sweep_to_file
 
 TINY = os.environ.get("RFPT_TINY") == "1"
 CONFIGS = Path(rfpt_jax.__file__).resolve().parents[1] / "configs"
@@ -59,8 +59,14 @@ def rms(a, axis=0):
 # `e' = (A - L I) e` (5.11) for `c = 0`, poles from (5.12) `mu^2 + (b + 2L) mu + L(b + L) + k = 0`.
 
 # %%
-res = load_config(CONFIGS / "luenberger.yaml", [f"simulation.duration={DUR}", f"grid={{c: {C_AXIS}, A_c: {A_AXIS}}}",
-                                                "traces=[{c: 3.0, A_c: 1.0e-6}, {c: 6.0, A_c: 1.0e-6}]"])
+res = load_config(
+    CONFIGS / "luenberger.yaml",
+    [
+        f"simulation.duration={DUR}",
+        f"grid={{c: {C_AXIS}, A_c: {A_AXIS}}}",
+        "traces=[{c: 3.0, A_c: 1.0e-6}, {c: 6.0, A_c: 1.0e-6}]",
+    ],
+)
 p = {k: float(v) for k, v in res.base.items()}
 k, b, L, lam1 = p["k"], p["b"], p["L_obs"], -p["Lam"]
 print("K1, K2 =", lam1**2 - k, -b - 2 * lam1)
@@ -94,12 +100,19 @@ ax.legend(fontsize=7)
 print("non-adaptive works for c in", c_ax[np.isfinite(base)], "; diverges for c in", c_ax[~np.isfinite(base)])
 for j, A in enumerate(a_ax):
     ok = ~divergent[:, j]
-    print(f"A_c = {A:g}: slope 1 - 1e6 A_c = {1 - 1e6 * A:+.2f}, measured {np.nanmedian(data.fields['deformation_slope'][:, j]):+.3f}; "
-          f"adaptive works up to c = {c_ax[ok].max() if ok.any() else '-'}; RMS at c = 3: {track[c_ax == 3.0, j]}")
+    print(
+        f"A_c = {A:g}: slope 1 - 1e6 A_c = {1 - 1e6 * A:+.2f}, measured {np.nanmedian(data.fields['deformation_slope'][:, j]):+.3f}; "
+        f"adaptive works up to c = {c_ax[ok].max() if ok.any() else '-'}; RMS at c = 3: {track[c_ax == 3.0, j]}"
+    )
 i0 = int(np.argmin(np.abs(c_ax)))
-print("c = 0 (exact model): response error adaptive", data.fields["response_error_rms"][i0],
-      ", non-adaptive", data.fields["response_error_rms_baseline"][i0], "-> regimes",
-      [data.codes[int(r)] for r in data.fields["regime"][i0]])
+print(
+    "c = 0 (exact model): response error adaptive",
+    data.fields["response_error_rms"][i0],
+    ", non-adaptive",
+    data.fields["response_error_rms_baseline"][i0],
+    "-> regimes",
+    [data.codes[int(r)] for r in data.fields["regime"][i0]],
+)
 
 # %% [markdown]
 # ## Traces at c = 3 and c = 6 (Figs 5.37 - 5.41)
@@ -115,8 +128,10 @@ plot.trace(out, {"c": 6.0}, panels=("tracking error", "force", "diverged (frozen
 
 # %%
 problem = res.problem()
-run_trace = {name: jax.jit(lambda q, a=adaptive: problem.trace(q, a))
-             for name, adaptive in (("adaptive", True), ("non-adaptive", False))}
+run_trace = {
+    name: jax.jit(lambda q, a=adaptive: problem.trace(q, a))
+    for name, adaptive in (("adaptive", True), ("non-adaptive", False))
+}
 runs = {}
 for c in (0.0, 3.0, 6.0):
     for name, fn in run_trace.items():
@@ -125,8 +140,10 @@ for c in (0.0, 3.0, 6.0):
         if tr["frozen"].any():
             print(f"c = {c:g} {name:>12}: diverged at t = {tr['t'][np.argmax(tr['frozen'])]:.2f} s")
             continue
-        print(f"c = {c:g} {name:>12}: RMS estimation error q - q^ {rms(s[on, 0] - s[on, 2]):.4g}, "
-              f"q' - q^' {rms(s[on, 1] - s[on, 3]):.4g}; tracking {rms(tr['y_nominal'][on, 0] - s[on, 0]):.4g}")
+        print(
+            f"c = {c:g} {name:>12}: RMS estimation error q - q^ {rms(s[on, 0] - s[on, 2]):.4g}, "
+            f"q' - q^' {rms(s[on, 1] - s[on, 3]):.4g}; tracking {rms(tr['y_nominal'][on, 0] - s[on, 0]):.4g}"
+        )
 ad3, bs3 = runs[3.0, "adaptive"], runs[3.0, "non-adaptive"]
 du = ad3["u_exerted"][:, 0] - bs3["u_exerted"][:, 0]
 print(f"c = 3: RMS(u_adaptive - u_non-adaptive) / RMS(u_non-adaptive) = {rms(du) / rms(bs3['u_exerted'][:, 0]):.3g}")
@@ -151,6 +168,7 @@ for ax in axes:
 # the recorded c = 3 runs (the true `q, q'` and the inputs of each cycle, the same Euler step)
 # shows the size of that effect; it is open loop (the controller used the applied-`u` estimate).
 
+
 # %%
 def replay_observer(tr, u, dt):
     """Euler integration of x^' = A x^ + B u + L (x - x^) along the recorded true state."""
@@ -166,12 +184,16 @@ def replay_observer(tr, u, dt):
 dt = problem.dt
 on = ad3["t"] >= 1.0
 same = replay_observer(ad3, ad3["u_exerted"][:, 0], dt)
-print("replay with the applied u reproduces the adaptive run's estimate: max |diff| =",
-      f"{np.abs(same - ad3['state'][:, 2:4]).max():.2g}")
+print(
+    "replay with the applied u reproduces the adaptive run's estimate: max |diff| =",
+    f"{np.abs(same - ad3['state'][:, 2:4]).max():.2g}",
+)
 for name, tr in (("adaptive", ad3), ("non-adaptive", bs3)):
     xh = replay_observer(tr, tr["u_desired"][:, 0], dt)
-    print(f"(5.10) reading, {name:>12}: RMS q - q^ {rms(tr['state'][on, 0] - xh[on, 0]):.4g}, "
-          f"q' - q^' {rms(tr['state'][on, 1] - xh[on, 1]):.4g}")
+    print(
+        f"(5.10) reading, {name:>12}: RMS q - q^ {rms(tr['state'][on, 0] - xh[on, 0]):.4g}, "
+        f"q' - q^' {rms(tr['state'][on, 1] - xh[on, 1]):.4g}"
+    )
 
 # %% [markdown]
 # ## What we see

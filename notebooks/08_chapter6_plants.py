@@ -49,11 +49,14 @@ import numpy as np
 
 import rfpt_jax
 from rfpt_jax import plot
-from rfpt_jax.classify import REGIME_NAMES
-from rfpt_jax.config import load_config
-from rfpt_jax.differentiator import PolynomialDifferentiator, chained_differences
-from rfpt_jax.runner import sweep_to_file
-from rfpt_jax.traces import read_trace
+from rfpt_jax.analysis.classify import REGIME_NAMES
+from rfpt_jax.config.schema import load_config
+from rfpt_jax.controllers.differentiator import (
+    PolynomialDifferentiator,
+    chained_differences,
+)
+from rfpt_jax.io.traces import read_trace
+from rfpt_jax.sweep.runner import sweep_to_file
 
 TINY = os.environ.get("RFPT_TINY") == "1"
 CONFIGS = Path(rfpt_jax.__file__).resolve().parents[1] / "configs"
@@ -85,7 +88,7 @@ def tracking_plot(data, x, curve, title, unit=""):
     fig, ax = plt.subplots(figsize=(7, 3.6))
     for j, v in enumerate(data.axes[curve]):
         y = np.where(data.fields["regime"][:, j] == 4, np.nan, data.fields["tracking_rms"][:, j, 0])
-        line, = ax.loglog(data.axes[x], y, "o-", ms=3, label=f"adaptive, {curve} = {v:g}")
+        (line,) = ax.loglog(data.axes[x], y, "o-", ms=3, label=f"adaptive, {curve} = {v:g}")
         ax.axhline(data.fields["tracking_rms_baseline"][0, j, 0], color=line.get_color(), ls="--", lw=0.8)
     ax.set(xlabel=x, ylabel=f"RMS tracking error {unit}", title=title)
     ax.legend(fontsize=7)
@@ -99,14 +102,21 @@ def tracking_plot(data, x, curve, title, unit=""):
 
 # %%
 WDUR = 3.0 if TINY else 10.0
-w_cfg, w_file, wing = sweep("wing.yaml", "wing", f"simulation.duration={WDUR}",
-                           "grid={A_c: [2.5e-5, 2.5e-4, 1.0e-3], U: [10.0, 14.1]}" if TINY else
-                           "grid={A_c: [1.0e-5, 2.5e-5, 5.0e-5, 1.0e-4, 2.5e-4, 5.0e-4, 1.0e-3, 2.0e-3], U: [10.0, 14.1]}",
-                           "traces=[{A_c: 2.5e-4, U: 14.1}]")
+w_cfg, w_file, wing = sweep(
+    "wing.yaml",
+    "wing",
+    f"simulation.duration={WDUR}",
+    "grid={A_c: [2.5e-5, 2.5e-4, 1.0e-3], U: [10.0, 14.1]}"
+    if TINY
+    else "grid={A_c: [1.0e-5, 2.5e-5, 5.0e-5, 1.0e-4, 2.5e-4, 5.0e-4, 1.0e-3, 2.0e-3], U: [10.0, 14.1]}",
+    "traces=[{A_c: 2.5e-4, U: 14.1}]",
+)
 pl, p = w_cfg.plant, {k: jnp.asarray(v) for k, v in w_cfg.base.items()}
 jac = jax.jit(lambda U: jax.jacfwd(lambda x: pl.dynamics(x, jnp.zeros(1), dict(p, U=U)))(jnp.zeros(6)))
 for U in (5.0, 10.0, 14.1):
-    print(f"U = {U:4.1f} m/s: largest real part of the open-loop eigenvalues {np.linalg.eigvals(np.asarray(jac(U))).real.max():+.3f} /s")
+    print(
+        f"U = {U:4.1f} m/s: largest real part of the open-loop eigenvalues {np.linalg.eigvals(np.asarray(jac(U))).real.max():+.3f} /s"
+    )
 x = jnp.array([0.01, 0.05, 0.02, 0.1, -0.2, 0.3])
 
 
@@ -125,17 +135,30 @@ display(plot.trace(w_file, panels=("trajectory", "tracking error", "force")))  #
 tr = read_trace(w_file)
 late = tr["t"] >= 1.0
 e, eb = (tr["y_nominal"] - tr["y"])[late, 0], (tr["y_nominal"] - tr["y_baseline"])[late, 0]
-print(f"MRAC PID, A_c = 2.5e-4, U = 14.1: beta RMS adaptive {rms(e):.3g} rad, non-adaptive {rms(eb):.3g}; "
-      f"mean error {e.mean():.2g} vs {eb.mean():.2g}")
-print(f"  mean |u_rec - u_des| {np.abs(tr['u_recalculated'] - tr['u_desired'])[late].mean():.3g}, "
-      f"mean |u - u_des| {np.abs(tr['u_exerted'] - tr['u_desired'])[late].mean():.3g} rad (Fig 6.8 / 6.12)")
-print("  plunge h, pitch alpha: largest |value| in the second half", np.abs(tr["state"][tr["t"] >= WDUR / 2, :2]).max(axis=0))
+print(
+    f"MRAC PID, A_c = 2.5e-4, U = 14.1: beta RMS adaptive {rms(e):.3g} rad, non-adaptive {rms(eb):.3g}; "
+    f"mean error {e.mean():.2g} vs {eb.mean():.2g}"
+)
+print(
+    f"  mean |u_rec - u_des| {np.abs(tr['u_recalculated'] - tr['u_desired'])[late].mean():.3g}, "
+    f"mean |u - u_des| {np.abs(tr['u_exerted'] - tr['u_desired'])[late].mean():.3g} rad (Fig 6.8 / 6.12)"
+)
+print(
+    "  plunge h, pitch alpha: largest |value| in the second half",
+    np.abs(tr["state"][tr["t"] >= WDUR / 2, :2]).max(axis=0),
+)
 
 # %%
 display(plot.regime_map(wing, "A_c", "U"))  # noqa: F821
 for j, U in enumerate(wing.axes["U"]):
-    print(f"U = {U:g}: regimes", [wing.codes[int(c)] for c in wing.fields["regime"][:, j]],
-          "\n   exponents [1/s]", wing.fields["lyapunov"][:, j], "\n   chatter index", wing.fields["chatter_index"][:, j])
+    print(
+        f"U = {U:g}: regimes",
+        [wing.codes[int(c)] for c in wing.fields["regime"][:, j]],
+        "\n   exponents [1/s]",
+        wing.fields["lyapunov"][:, j],
+        "\n   chatter index",
+        wing.fields["chatter_index"][:, j],
+    )
 tracking_plot(wing, "A_c", "U", "wing MRAC PID (dashed: non-adaptive)", "[rad]")
 
 # %% [markdown]
@@ -151,9 +174,11 @@ pts = {k: np.asarray(v) for k, v in jax.jit(jax.vmap(pi.problem().point))(P).ite
 for i, s in enumerate(sets):
     what = "MRAC PI" if s.get("I_b_ratio") else "plain PI"
     div, base = int(pts["diverged_at"][i]), pts["tracking_rms_baseline"][i, 0]
-    print(f"{what:8} {s}: {REGIME_NAMES[int(pts['regime'][i])]:>10}, adaptive "
-          + (f"diverged at t = {div * 1e-3:.2f} s" if div >= 0 else f"RMS {pts['tracking_rms'][i, 0]:.3g}")
-          + (f", non-adaptive RMS {base:.3g}" if np.isfinite(base) else ", non-adaptive diverged"))
+    print(
+        f"{what:8} {s}: {REGIME_NAMES[int(pts['regime'][i])]:>10}, adaptive "
+        + (f"diverged at t = {div * 1e-3:.2f} s" if div >= 0 else f"RMS {pts['tracking_rms'][i, 0]:.3g}")
+        + (f", non-adaptive RMS {base:.3g}" if np.isfinite(base) else ", non-adaptive diverged")
+    )
 
 # %% [markdown]
 # ## 2. Polynomial differentiator (6.3.1.3, C15)
@@ -165,7 +190,10 @@ for i, s in enumerate(sets):
 dt, w = 1e-3, 2.0
 d17 = PolynomialDifferentiator(order=4, half_width=8, at="center")
 t = np.arange(int(2 * np.pi / w / dt) + 40) * dt
-print("amplitudes of the estimates of sin(2t), derivatives 0..4:", np.abs(np.asarray(d17.apply(np.sin(w * t), dt))).max(axis=0))
+print(
+    "amplitudes of the estimates of sin(2t), derivatives 0..4:",
+    np.abs(np.asarray(d17.apply(np.sin(w * t), dt))).max(axis=0),
+)
 n = 2000 if TINY else 6000
 t = np.arange(n) * dt
 y = np.concatenate([[0.0], np.cumsum(dt * w * np.cos(w * t[:-1]))])  # Euler: y_i = y_{i-1} + dt y'(t_{i-1})
@@ -173,9 +201,11 @@ y = np.round(y / 1e-10) * 1e-10
 true4 = w**4 * np.sin(w * t)
 chained = np.asarray(chained_differences(y, dt, 4)[4])
 poly = np.asarray(d17.apply(y, dt))[:, 4]
-tp = t[d17.half_width: d17.half_width + len(poly)]
-print(f"4th derivative RMS error: chained differences {rms(chained - true4[4:]):.3g}, "
-      f"polynomial (17 points, centre) {rms(poly - true4[d17.half_width: d17.half_width + len(poly)]):.3g}")
+tp = t[d17.half_width : d17.half_width + len(poly)]
+print(
+    f"4th derivative RMS error: chained differences {rms(chained - true4[4:]):.3g}, "
+    f"polynomial (17 points, centre) {rms(poly - true4[d17.half_width : d17.half_width + len(poly)]):.3g}"
+)
 fig, ax = plt.subplots(figsize=(8, 3.2))
 ax.plot(t[4:], chained, lw=0.4, color="0.6", label="chained differences")
 ax.plot(tp, poly, lw=1, label="polynomial differentiator")
@@ -188,19 +218,26 @@ ax.legend(fontsize=7)
 
 # %%
 SDUR = 2.5 if TINY else 10.0
-s_cfg, s_file, spring = sweep("spring4.yaml", "spring4", f"simulation.duration={SDUR}",
-                              "grid={A_c: [1.0e-10, 5.6e-10], Lam: [10.0]}" if TINY else
-                              "grid={A_c: {logspace: [-11, -9, 9]}, Lam: [5.0, 10.0]}",
-                              "traces=[{A_c: 1.0e-10, Lam: 10.0}]")
+s_cfg, s_file, spring = sweep(
+    "spring4.yaml",
+    "spring4",
+    f"simulation.duration={SDUR}",
+    "grid={A_c: [1.0e-10, 5.6e-10], Lam: [10.0]}" if TINY else "grid={A_c: {logspace: [-11, -9, 9]}, Lam: [5.0, 10.0]}",
+    "traces=[{A_c: 1.0e-10, Lam: 10.0}]",
+)
 display(plot.trace(s_file, panels=("tracking error", "response", "force")))  # noqa: F821
 tr = read_trace(s_file)
 late = tr["t"] > 1.0
 i, j = int(np.argmin(np.abs(spring.axes["A_c"] - 1e-10))), int(np.argmin(np.abs(spring.axes["Lam"] - 10.0)))
-print(f"A_c = 1e-10, Lam = 10: RMS adaptive {spring.fields['tracking_rms'][i, j, 0]:.3g}, non-adaptive "
-      f"{spring.fields['tracking_rms_baseline'][i, j, 0]:.3g}; deformation slope {spring.fields['deformation_slope'][i, j]:.3f} "
-      f"(1 - 1e-10 1e9 3 = 0.7)")
-print(f"  mean |realized - desired| q'''' {np.abs(tr['f'] - tr['r_des'])[late].mean():.3g}, "
-      f"mean |deformed - desired| {np.abs(tr['r'] - tr['r_des'])[late].mean():.3g} (Fig 6.41)")
+print(
+    f"A_c = 1e-10, Lam = 10: RMS adaptive {spring.fields['tracking_rms'][i, j, 0]:.3g}, non-adaptive "
+    f"{spring.fields['tracking_rms_baseline'][i, j, 0]:.3g}; deformation slope {spring.fields['deformation_slope'][i, j]:.3f} "
+    f"(1 - 1e-10 1e9 3 = 0.7)"
+)
+print(
+    f"  mean |realized - desired| q'''' {np.abs(tr['f'] - tr['r_des'])[late].mean():.3g}, "
+    f"mean |deformed - desired| {np.abs(tr['r'] - tr['r_des'])[late].mean():.3g} (Fig 6.41)"
+)
 
 # %%
 display(plot.regime_map(spring, "A_c", "Lam"))  # noqa: F821
@@ -212,29 +249,47 @@ tracking_plot(spring, "A_c", "Lam", "spring4 (dashed: non-adaptive)", "[m]")
 
 # %%
 TDUR = 2.5 if TINY else 20.0
-t_cfg, t_file, two = sweep("twomass.yaml", "twomass", f"simulation.duration={TDUR}",
-                           f"simulation.transient={1.0 if TINY else 2.0}",
-                           "grid={A_c: [1.0e-7, 1.0e-6], Lam_y: [12.0]}" if TINY else
-                           "grid={A_c: {logspace: [-7, -5, 9]}, Lam_y: [12.0, 20.0]}",
-                           "traces=[{A_c: 1.0e-6, Lam_y: 12.0}]")
+t_cfg, t_file, two = sweep(
+    "twomass.yaml",
+    "twomass",
+    f"simulation.duration={TDUR}",
+    f"simulation.transient={1.0 if TINY else 2.0}",
+    "grid={A_c: [1.0e-7, 1.0e-6], Lam_y: [12.0]}"
+    if TINY
+    else "grid={A_c: {logspace: [-7, -5, 9]}, Lam_y: [12.0, 20.0]}",
+    "traces=[{A_c: 1.0e-6, Lam_y: 12.0}]",
+)
 display(plot.trace(t_file, panels=("tracking error", "force", "non-adaptive force")))  # noqa: F821
 tr = read_trace(t_file)
 late = tr["t"] >= t_cfg.cfg.simulation.transient
-print("A_c = 1e-6: RMS (x1, x2, x3) adaptive", rms((tr["y_nominal"] - tr["y"])[late]),
-      "m, non-adaptive", rms((tr["y_nominal"] - tr["y_baseline"])[late]))
+print(
+    "A_c = 1e-6: RMS (x1, x2, x3) adaptive",
+    rms((tr["y_nominal"] - tr["y"])[late]),
+    "m, non-adaptive",
+    rms((tr["y_nominal"] - tr["y_baseline"])[late]),
+)
 edges = np.linspace(t_cfg.cfg.simulation.transient, TDUR, 4)
 for a, b in zip(edges[:-1], edges[1:]):
     m = (tr["t"] >= a) & (tr["t"] < b)
-    print(f"  non-adaptive, t in [{a:g}, {b:g}) s: largest |error| {np.abs(tr['y_nominal'] - tr['y_baseline'])[m].max():.3g} m")
-print(f"force 2nd-difference RMS: adaptive {jump_rms(tr['u_exerted'][late]).max():.3g} N, "
-      f"non-adaptive {jump_rms(tr['u_exerted_baseline'][late]).max():.3g} N (force RMS {rms(tr['u_exerted'][late]).max():.3g} N)")
+    print(
+        f"  non-adaptive, t in [{a:g}, {b:g}) s: largest |error| {np.abs(tr['y_nominal'] - tr['y_baseline'])[m].max():.3g} m"
+    )
+print(
+    f"force 2nd-difference RMS: adaptive {jump_rms(tr['u_exerted'][late]).max():.3g} N, "
+    f"non-adaptive {jump_rms(tr['u_exerted_baseline'][late]).max():.3g} N (force RMS {rms(tr['u_exerted'][late]).max():.3g} N)"
+)
 
 # %%
 display(plot.regime_map(two, "A_c", "Lam_y"))  # noqa: F821
 plot.lyapunov_map(two, "A_c", "Lam_y")
 
 # %%
-print("deformation slope at Lam_y = 12:", two.fields["deformation_slope"][:, 0], "; exponents [1/s]:", two.fields["lyapunov"][:, 0])
+print(
+    "deformation slope at Lam_y = 12:",
+    two.fields["deformation_slope"][:, 0],
+    "; exponents [1/s]:",
+    two.fields["lyapunov"][:, 0],
+)
 
 # %% [markdown]
 # ## 5. WMR with DC motors, order reduction (6.2, C14)
@@ -243,11 +298,16 @@ print("deformation slope at Lam_y = 12:", two.fields["deformation_slope"][:, 0],
 
 # %%
 WMR = 6.0 if TINY else 25.0
-m_cfg, m_file, wmr = sweep("wmr_dc.yaml", "wmr_dc", f"simulation.duration={WMR}",
-                           f"simulation.transient={3.0 if TINY else 5.0}",
-                           "grid={A_c: [1.0e-9, 5.0e-9], Lam: [0.5, 1.0]}" if TINY else
-                           "grid={A_c: {logspace: [-10, -8, 9]}, Lam: [0.5, 1.0]}",
-                           "traces=[{A_c: 1.0e-9, Lam: 0.5}, {A_c: 1.0e-9, Lam: 1.0}]")
+m_cfg, m_file, wmr = sweep(
+    "wmr_dc.yaml",
+    "wmr_dc",
+    f"simulation.duration={WMR}",
+    f"simulation.transient={3.0 if TINY else 5.0}",
+    "grid={A_c: [1.0e-9, 5.0e-9], Lam: [0.5, 1.0]}"
+    if TINY
+    else "grid={A_c: {logspace: [-10, -8, 9]}, Lam: [0.5, 1.0]}",
+    "traces=[{A_c: 1.0e-9, Lam: 0.5}, {A_c: 1.0e-9, Lam: 1.0}]",
+)
 pl, p = m_cfg.plant, {k: jnp.asarray(v) for k, v in m_cfg.base.items()}
 s = jnp.array([0.3, -0.2, 0.7, 4.0, -2.0, 0.0, 0.0])
 X2 = jnp.array([0.4, -0.3, 0.2])
@@ -272,13 +332,18 @@ for j, lam in enumerate(wmr.axes["Lam"]):
 # %%
 for i in (0, 1):
     tr = read_trace(m_file, i)
-    print(f"trace {tr['point']}:", "diverged at t = %.2f s" % tr["t"][np.argmax(tr["frozen"])] if tr["frozen"].any() else "bounded")
+    print(
+        f"trace {tr['point']}:",
+        "diverged at t = %.2f s" % tr["t"][np.argmax(tr["frozen"])] if tr["frozen"].any() else "bounded",
+    )
     for a in np.arange(0.0, WMR, WMR / 5):
         m = (tr["t"] >= a) & (tr["t"] < a + WMR / 5) & ~tr["frozen"]
         if m.any():
-            print(f"  t in [{a:4.1f}, {a + WMR / 5:4.1f}): RMS error adaptive {rms((tr['y_nominal'] - tr['y'])[m])}, "
-                  f"non-adaptive {rms((tr['y_nominal'] - tr['y_baseline'])[m])}; voltage RMS {rms(tr['u_exerted'][m]).max():.3g} V "
-                  f"(non-adaptive {rms(tr['u_exerted_baseline'][m]).max():.3g} V)")
+            print(
+                f"  t in [{a:4.1f}, {a + WMR / 5:4.1f}): RMS error adaptive {rms((tr['y_nominal'] - tr['y'])[m])}, "
+                f"non-adaptive {rms((tr['y_nominal'] - tr['y_baseline'])[m])}; voltage RMS {rms(tr['u_exerted'][m]).max():.3g} V "
+                f"(non-adaptive {rms(tr['u_exerted_baseline'][m]).max():.3g} V)"
+            )
 plot.trace(m_file, {"A_c": 1.0e-9, "Lam": 0.5}, panels=("trajectory", "tracking error", "force"))
 
 # %% [markdown]
@@ -289,9 +354,15 @@ plot.trace(m_file, {"A_c": 1.0e-9, "Lam": 0.5}, panels=("trajectory", "tracking 
 # by more than an order of magnitude.
 
 # %%
-a_cfg, a_file, plane = sweep("aeroplane.yaml", "aeroplane",
-                             *(["simulation.duration=4.0", "simulation.transient=1.0",
-                                "grid={A_c: [1.0e-8, 1.0e-7, 1.0e-6], Lam: [12.0]}"] if TINY else []))
+a_cfg, a_file, plane = sweep(
+    "aeroplane.yaml",
+    "aeroplane",
+    *(
+        ["simulation.duration=4.0", "simulation.transient=1.0", "grid={A_c: [1.0e-8, 1.0e-7, 1.0e-6], Lam: [12.0]}"]
+        if TINY
+        else []
+    ),
+)
 pl, p = a_cfg.plant, {k: jnp.asarray(v) for k, v in a_cfg.base.items()}
 from rfpt_jax.plants.aeroplane import longitudinal_matrix  # noqa: E402
 
@@ -310,13 +381,28 @@ display(tracking_plot(plane, "A_c", "Lam", "aeroplane: u (dashed: non-adaptive)"
 # increasing speed; the grid crosses `A_c` with the coil inductance `L` (printed 0.5 H).
 
 # %%
-c_cfg, c_file, cart = sweep("caster_cart.yaml", "caster_cart",
-                            *(["simulation.duration=4.0", "simulation.transient=1.0",
-                               "grid={A_c: [1.0e-6, 1.0e-5], L: [0.1, 0.5]}", "traces=[]"] if TINY else []))
+c_cfg, c_file, cart = sweep(
+    "caster_cart.yaml",
+    "caster_cart",
+    *(
+        [
+            "simulation.duration=4.0",
+            "simulation.transient=1.0",
+            "grid={A_c: [1.0e-6, 1.0e-5], L: [0.1, 0.5]}",
+            "traces=[]",
+        ]
+        if TINY
+        else []
+    ),
+)
 for j, L in enumerate(cart.axes["L"]):
     print(f"L = {L:g} H: non-adaptive RMS (qv, R1, R2) {cart.fields['tracking_rms_baseline'][0, j]}")
-    for a, v, reg, u in zip(cart.axes["A_c"], cart.fields["tracking_rms"][:, j], cart.fields["regime"][:, j],
-                            cart.fields["control_rms"][:, j]):
+    for a, v, reg, u in zip(
+        cart.axes["A_c"],
+        cart.fields["tracking_rms"][:, j],
+        cart.fields["regime"][:, j],
+        cart.fields["control_rms"][:, j],
+    ):
         print(f"   A_c = {a:.2g}: {cart.codes[int(reg)]:10s} adaptive RMS {v}, voltage RMS {float(u):.3g} V")
 
 # %% [markdown]

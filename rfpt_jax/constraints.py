@@ -2,7 +2,7 @@
 
 Every parameter model sets ``allow_inf_nan=False`` (finite values only) and states its physical
 constraints as field annotations (``Field(gt=0)``, :data:`NonZero`, ...). Grid values are checked
-against the same model (:func:`rfpt_jax.config.parse_config` validates the model with each grid
+against the same model (:func:`rfpt_jax.config.schema.parse_config` validates the model with each grid
 value in place of the base value), so a new plant gets its grid checks for free by declaring its
 constraints on its ``Config`` fields.
 """

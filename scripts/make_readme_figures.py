@@ -1,6 +1,6 @@
 """Regenerate the README pictures in docs/img/ at full size (about a minute on 2 cores).
 
-    .venv/bin/python scripts/make_readme_figures.py
+.venv/bin/python scripts/make_readme_figures.py
 """
 
 from pathlib import Path
@@ -9,8 +9,8 @@ import numpy as np
 
 import rfpt_jax  # noqa: F401  (float64)
 from rfpt_jax import plot
-from rfpt_jax.config import load_config
-from rfpt_jax.sweep import Grid, configure_cpu_devices, sweep_to_arrays
+from rfpt_jax.config.schema import load_config
+from rfpt_jax.sweep.driver import Grid, configure_cpu_devices, sweep_to_arrays
 
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "docs" / "img"
@@ -31,7 +31,9 @@ def main():
     for g, style in ((0.0, "w--"), (-1.0, "k--")):
         fig.axes[0].plot((1 - g) / (1.9 * np.abs(4 + K)), K, style, lw=1.2, label=f"G'(r*) = {g:g}")
     fig.axes[0].legend(loc="lower left", fontsize=8)
-    fig.axes[0].set_title("thesis 4.1: regimes of (2.1) on f(r) = r + 1, r0 = -10, analytic boundaries dashed", fontsize=9)
+    fig.axes[0].set_title(
+        "thesis 4.1: regimes of (2.1) on f(r) = r + 1, r0 = -10, analytic boundaries dashed", fontsize=9
+    )
     fig.savefig(OUT / "affine_regimes.png", dpi=110)
 
     bif = run("affine.yaml", ["grid={A_c: {linspace: [0.05, 3.0, 1200]}}", "run.store_tail=true", "run.tail=300"])
@@ -42,7 +44,9 @@ def main():
     basins = run("affine_basins.yaml")
     fig = plot.regime_map(basins, "r0", "A_c")
     fig.axes[0].axvline(6.0, color="w", lw=1)
-    fig.axes[0].set_title("basins (truncated sigmoid, eps = 1): r0 > -K_c = 6 diverges; saturated starts lock on 6", fontsize=9)
+    fig.axes[0].set_title(
+        "basins (truncated sigmoid, eps = 1): r0 > -K_c = 6 diverges; saturated starts lock on 6", fontsize=9
+    )
     fig.savefig(OUT / "affine_basins.png", dpi=110)
     for p in sorted(OUT.glob("*.png")):
         print(p.relative_to(ROOT))

@@ -5,8 +5,8 @@ from pathlib import Path
 import jax
 import numpy as np
 
-from rfpt_jax.config import load_config
-from rfpt_jax.traces import compute_trace
+from rfpt_jax.config.schema import load_config
+from rfpt_jax.sweep.traces import compute_trace
 
 REPO = Path(__file__).resolve().parents[1]
 

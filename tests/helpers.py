@@ -2,8 +2,8 @@
 
 import numpy as np
 
-from rfpt_jax.config import parse_config
-from rfpt_jax.sweep import Grid, sweep_to_arrays
+from rfpt_jax.config.schema import parse_config
+from rfpt_jax.sweep.driver import Grid, sweep_to_arrays
 
 THESIS_41 = {
     "plant": {"name": "affine", "a": 1.0, "b": 1.0, "r_nom": 5.0, "r0": -10.0},

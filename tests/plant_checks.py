@@ -49,8 +49,13 @@ def check_perfect_model(problem, params, t_end=1.5, rel=0.03):
     cycles = int(round(t_end / problem.dt))
     cl = replace(problem, cycles=cycles, transient=0)
     t = np.arange(cycles) * cl.dt
-    ref = np.stack([prescribed_error(n, float(params["Lam"]), E0[i], t, rho)
-                    for i, (n, rho) in enumerate(zip(cl._ns(), cl._rhos()))], axis=1)
+    ref = np.stack(
+        [
+            prescribed_error(n, float(params["Lam"]), E0[i], t, rho)
+            for i, (n, rho) in enumerate(zip(cl._ns(), cl._rhos()))
+        ],
+        axis=1,
+    )
     worst = 0.0
     for adaptive in (False, True):
         tr = {k: np.asarray(v) for k, v in jax.jit(lambda q: cl.trace(q, adaptive))(params).items()}

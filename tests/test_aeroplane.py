@@ -7,7 +7,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from rfpt_jax.config import ConfigError
+from rfpt_jax.config.schema import ConfigError
 from rfpt_jax.plants import aeroplane
 from tests.cl_helpers import resolved, trace
 from tests.plant_checks import check_perfect_model
@@ -16,13 +16,16 @@ LONG, LAT = "configs/aeroplane.yaml", "configs/aeroplane_lat.yaml"
 NO_GRID = ("traces=[]", "grid={}")
 
 # catalog P12 reconstruction, entered independently of the module's reading
-CATALOG_A_LONG = np.array([
-    [-0.2197, 0.6002, -1.4882, -9.7967, -0.0001, 0.0108],
-    [-0.5820, -4.1204, 22.4024, -0.6461, 0.0009, 0.0000],
-    [0.4823, -4.5284, -4.7512, 0.0000, 0.0000, -0.0084],
-    [0, 0, 1.0000, 0, 0, 0],
-    [0.0658, -0.9978, 0, 22.9997, 0, 0],
-    [32.1012, 2.1170, 0, 0, -0.0295, -2.7813]])
+CATALOG_A_LONG = np.array(
+    [
+        [-0.2197, 0.6002, -1.4882, -9.7967, -0.0001, 0.0108],
+        [-0.5820, -4.1204, 22.4024, -0.6461, 0.0009, 0.0000],
+        [0.4823, -4.5284, -4.7512, 0.0000, 0.0000, -0.0084],
+        [0, 0, 1.0000, 0, 0, 0],
+        [0.0658, -0.9978, 0, 22.9997, 0, 0],
+        [32.1012, 2.1170, 0, 0, -0.0295, -2.7813],
+    ]
+)
 
 
 def _sorted(ev):
@@ -78,14 +81,24 @@ def test_model_slopes_and_realized_response_u20(long_short):
     assert float(dudt) == pytest.approx(float(jax.jit(realized)(jnp.array([0.1, -0.2]))[0]), rel=1e-9)
 
 
-@pytest.mark.parametrize("config,x0", [(LONG, "[0.3,-0.2,0.0,0.0,0.0,0.0]"),
-                                       pytest.param(LAT, "[0.2,0.0,-0.02,0.0,0.0]", marks=pytest.mark.slow)])
+@pytest.mark.parametrize(
+    "config,x0",
+    [(LONG, "[0.3,-0.2,0.0,0.0,0.0,0.0]"), pytest.param(LAT, "[0.2,0.0,-0.02,0.0,0.0]", marks=pytest.mark.slow)],
+)
 def test_perfect_model_realizes_the_mixed_order_prescription(config, x0):
     """Exact model, no disturbance: ``f = r`` and the errors follow (6.3) per output, ``u``:
     ``(Lam + d/dt)^3 Int e = 0``, ``w`` (``v``, ``r``): ``(Lam + d/dt)^2 Int e = 0``."""
-    r = resolved(config, "plant.A_ratio=1.0", "plant.B_ratio=1.0", "plant.d_gain=0.0", f"plant.x0={x0}",
-                 "tuning={rule: fixed}", "simulation.duration=1.0",
-                 "simulation.transient=0.5", *NO_GRID)
+    r = resolved(
+        config,
+        "plant.A_ratio=1.0",
+        "plant.B_ratio=1.0",
+        "plant.d_gain=0.0",
+        f"plant.x0={x0}",
+        "tuning={rule: fixed}",
+        "simulation.duration=1.0",
+        "simulation.transient=0.5",
+        *NO_GRID,
+    )
     prob = r.problem()
     assert prob._ns() == ((3, 2) if config == LONG else (2, 2))
     # A_c |K_c| = 1: the deadbeat deformation (r_n = r_Des_n), so the adaptive run follows (6.3) too
@@ -128,7 +141,7 @@ def test_lateral_precursor_oscillations_coincide_with_fast_decreases_of_A_c():
     episodes = [(s, e) for s, e in zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)) if s > 100]
     assert len(episodes) >= 2, episodes  # measured: at 22.5 s and 39.3 s
     for s, e in episodes:
-        assert alternating[max(s - 300, 0):s + 1].any() and e - s < 2500
+        assert alternating[max(s - 300, 0) : s + 1].any() and e - s < 2500
         assert A[s + 1] > 3.0e-5 and A[e] < 0.7 * A[s + 1]  # from ~3.2e-5 (G' ~ -1) down by > 30 %
     assert -dA.min() == pytest.approx(10 * dA.max(), rel=1e-6)
     late = tr["t"] > 2.0

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from rfpt_jax.classify import Regime
+from rfpt_jax.analysis.classify import Regime
 from tests.helpers import THESIS_41, deep_update, sweep
 
 
@@ -14,11 +14,14 @@ from tests.helpers import THESIS_41, deep_update, sweep
 def test_analytic_slope_predicts_regime(sigmoid, eps):
     """G'(r*) = 1 + (r* + K_c) B_c A_c s'(0) a (1 + Lam) (2.2 with the P-type h, catalog 5.2):
     monotone for 0 < G' < 1, precursor for -1 < G' < 0, away from the boundaries."""
-    raw = deep_update(THESIS_41, {
-        "controller": {"sigmoid": sigmoid, "eps": eps},
-        "plant": {"r0": 3.0},  # inside the unsaturated zone of every sigmoid (see next test)
-        "grid": {"A_c": {"logspace": [-2.5, 0.5, 61]}, "K_c": {"linspace": [-20, -7, 14]}},
-    })
+    raw = deep_update(
+        THESIS_41,
+        {
+            "controller": {"sigmoid": sigmoid, "eps": eps},
+            "plant": {"r0": 3.0},  # inside the unsaturated zone of every sigmoid (see next test)
+            "grid": {"A_c": {"logspace": [-2.5, 0.5, 61]}, "K_c": {"linspace": [-20, -7, 14]}},
+        },
+    )
     _, res = sweep(raw)
     A, K = np.meshgrid(np.logspace(-2.5, 0.5, 61), np.linspace(-20, -7, 14), indexing="ij")
     a, Lam, r_star, s0 = 1.0, 0.9, 4.0, (1 / eps if sigmoid == "truncated" else 1.0)
@@ -42,8 +45,9 @@ def test_truncated_saturation_locks_on_trivial_fixed_point():
     """With the truncated sigmoid (5.1) a saturated step sig = -1 gives G = (r + K_c)(1 - 1) - K_c
     = -K_c exactly, and the (repulsive) trivial point is then kept forever: a start far on the
     safe side with A_c |h(r0)| > eps is classified spurious even where G'(r*) predicts monotone."""
-    raw = deep_update(THESIS_41, {"controller": {"sigmoid": "truncated", "eps": 1.0, "A_c": 0.1},
-                                  "grid": {"r0": [3.0, -25.0]}})
+    raw = deep_update(
+        THESIS_41, {"controller": {"sigmoid": "truncated", "eps": 1.0, "A_c": 0.1}, "grid": {"r0": [3.0, -25.0]}}
+    )
     _, res = sweep(raw)  # G'(r*) = 1 - 0.38 = 0.62: monotone near r*
     assert list(res["regime"]) == [Regime.MONOTONE, Regime.SPURIOUS]
     assert res["r_final"][1] == 6.0
@@ -70,10 +74,13 @@ def test_thesis_41_divergence_beyond_trivial_fixed_point():
     assert np.all(np.isnan(res["lyapunov"]))
 
 
-BOUNDED_42 = deep_update(THESIS_41, {
-    "plant": {"r0": 0.0},
-    "controller": {"variant": "bounded_signed", "K_s": 10.0, "K_c": -1000.0, "B_c": 1.0},
-})
+BOUNDED_42 = deep_update(
+    THESIS_41,
+    {
+        "plant": {"r0": 0.0},
+        "controller": {"variant": "bounded_signed", "K_s": 10.0, "K_c": -1000.0, "B_c": 1.0},
+    },
+)
 
 
 @pytest.mark.parametrize("variant", ["bounded", "bounded_signed"])
@@ -90,10 +97,13 @@ def test_thesis_42_precursor_sequence(variant):
 @pytest.mark.parametrize("variant", ["bounded", "bounded_signed"])
 def test_thesis_42_dangerous_settings_not_convergent(variant):
     """4.2: B_c K_c > 0 with A_c = 1e-2 is 'dangerous' for df/dr > 0: never converges to r*."""
-    raw = deep_update(BOUNDED_42, {
-        "controller": {"variant": variant, "A_c": 1e-2},
-        "grid": {"K_c": [1000.0, -1000.0], "r0": [-30.0, 0.0, 30.0]},
-    })
+    raw = deep_update(
+        BOUNDED_42,
+        {
+            "controller": {"variant": variant, "A_c": 1e-2},
+            "grid": {"K_c": [1000.0, -1000.0], "r0": [-30.0, 0.0, 30.0]},
+        },
+    )
     raw["controller"].pop("K_c")
     _, res = sweep(deep_update(raw, {"grid": {"B_c": [1.0, -1.0]}}))
     reg = res["regime"]  # (K_c, r0, B_c)

@@ -12,7 +12,7 @@ sys.path.insert(0, str(REPO / "benchmarks"))
 import bench_springs  # noqa: E402
 from _closedloop import setup  # noqa: E402
 
-from rfpt_jax.sweep import Grid, sweep_to_arrays  # noqa: E402
+from rfpt_jax.sweep.driver import Grid, sweep_to_arrays  # noqa: E402
 
 A_THESIS = 10**-6.5
 
@@ -26,8 +26,14 @@ def both():
     tr, frozen = bench_springs.numpy_loop(base, flat_A, flat_L, table, lean.transient, vg, q0, bound)
     # the same sweep with every A_c one ulp larger: how far rounding alone moves a point
     ulp = sweep_to_arrays(lean, Grid({"A_c": np.nextafter(A, 1.0), "Lam": Lam}, grid.base), chunk=grid.size)
-    return flat_A, out["tracking_rms"].reshape(-1, 2), out["frozen"].reshape(-1), tr.T, frozen, \
-        ulp["tracking_rms"].reshape(-1, 2)
+    return (
+        flat_A,
+        out["tracking_rms"].reshape(-1, 2),
+        out["frozen"].reshape(-1),
+        tr.T,
+        frozen,
+        ulp["tracking_rms"].reshape(-1, 2),
+    )
 
 
 def test_numpy_reference_matches_engine(both):

@@ -1,14 +1,14 @@
-"""Continuation mode (rfpt_jax.bifurcation) and the basins of thesis 4.1 (r_ini << -K_c)."""
+"""Continuation mode (rfpt_jax.sweep.continuation) and the basins of thesis 4.1 (r_ini << -K_c)."""
 
 import h5py
 import numpy as np
 import pytest
 
-from rfpt_jax.bifurcation import continuation
-from rfpt_jax.classify import Regime
-from rfpt_jax.config import load_config, parse_config
-from rfpt_jax.runner import sweep_to_file
-from rfpt_jax.sweep import Grid, sweep_to_arrays
+from rfpt_jax.analysis.classify import Regime
+from rfpt_jax.config.schema import load_config, parse_config
+from rfpt_jax.sweep.continuation import continuation
+from rfpt_jax.sweep.driver import Grid, sweep_to_arrays
+from rfpt_jax.sweep.runner import sweep_to_file
 from tests.helpers import THESIS_41, deep_update
 
 REPO_CONFIGS = __import__("pathlib").Path(__file__).resolve().parents[1] / "configs"
@@ -32,7 +32,9 @@ def test_continuation_agrees_with_independent_where_attractor_is_unique():
         conv = ind["period"] == 1
         np.testing.assert_allclose(cont["r_final"][conv], ind["r_final"][conv], atol=1e-9)
         np.testing.assert_allclose(cont["lyapunov"], ind["lyapunov"], atol=1e-6)
-        np.testing.assert_allclose(cont["convergence_rate"], ind["convergence_rate"], atol=0.01)  # few steps above the floor when fast
+        np.testing.assert_allclose(
+            cont["convergence_rate"], ind["convergence_rate"], atol=0.01
+        )  # few steps above the floor when fast
     assert set(np.unique(ind["regime"])) == {Regime.MONOTONE, Regime.PRECURSOR, Regime.PERIODIC}
 
 
@@ -40,7 +42,9 @@ def test_continuation_carries_the_state():
     """Where the start matters, continuation differs from independent starts: with the truncated
     sigmoid an independent start at r0 = -10 saturates onto the wrong fixed point -K_c = 6,
     while the branch continued from a small A_c (unsaturated) stays on the solution r* = 4."""
-    raw = deep_update(THESIS_41, {"controller": {"sigmoid": "truncated", "eps": 1.0}, "run": {"steps": 1500, "tail": 300}})
+    raw = deep_update(
+        THESIS_41, {"controller": {"sigmoid": "truncated", "eps": 1.0}, "run": {"steps": 1500, "tail": 300}}
+    )
     resolved = parse_config(raw)
     A = np.array([0.01, 0.05, 0.1, 0.2])  # A_c |h(r0)| = 26.6 A_c: only 0.01 is unsaturated
     ind = sweep_to_arrays(resolved.problem(), Grid({"A_c": A}, resolved.base))
@@ -53,10 +57,13 @@ def test_continuation_carries_the_state():
 def test_continuation_config_writes_file_with_axis_last(tmp_path):
     """``run.continuation: A_c`` through the runner: A_c is stored as the last axis, and the
     regimes equal the independent sweep's (unique attractor r*, thesis 4.1)."""
-    raw = deep_update(THESIS_41, {
-        "run": {"steps": 600, "tail": 100, "chunk": 3},
-        "grid": {"A_c": {"linspace": [0.02, 0.08, 5]}, "K_c": [-10.0, -8.0, -6.0]},
-    })
+    raw = deep_update(
+        THESIS_41,
+        {
+            "run": {"steps": 600, "tail": 100, "chunk": 3},
+            "grid": {"A_c": {"linspace": [0.02, 0.08, 5]}, "K_c": [-10.0, -8.0, -6.0]},
+        },
+    )
     sweep_to_file(parse_config(raw), tmp_path / "i.h5")
     summary = sweep_to_file(parse_config(deep_update(raw, {"run": {"continuation": "A_c"}})), tmp_path / "c.h5")
     assert summary.points == 15 and summary.axes == ("K_c", "A_c")
@@ -79,10 +86,16 @@ def test_continuation_axis_must_be_grid_axis():
 def test_basins_r0_above_minus_K_c_diverges(sigmoid):
     """Thesis 4.1 "r_ini << -K_c" at K_c = -6, for several A_c (monotone, precursor, chaotic
     range): every start r0 > 6 diverges, every start r0 < 6 stays bounded."""
-    resolved = load_config(REPO_CONFIGS / "affine_basins.yaml", [
-        f"controller.sigmoid={sigmoid}", "grid.r0=[-30, -10, 0, 5.9, 6.1, 7, 15]",
-        "grid.A_c=[0.05, 0.2, 0.4, 1.0, 2.0]", "run.steps=800", "run.tail=200",
-    ])
+    resolved = load_config(
+        REPO_CONFIGS / "affine_basins.yaml",
+        [
+            f"controller.sigmoid={sigmoid}",
+            "grid.r0=[-30, -10, 0, 5.9, 6.1, 7, 15]",
+            "grid.A_c=[0.05, 0.2, 0.4, 1.0, 2.0]",
+            "run.steps=800",
+            "run.tail=200",
+        ],
+    )
     res = sweep_to_arrays(resolved.problem(), Grid(resolved.cfg.axes(), resolved.base))
     r0 = resolved.cfg.axes()["r0"]
     divergent = res["regime"] == Regime.DIVERGENT

@@ -1,13 +1,12 @@
 """Brusselators (thesis 3.2.3-3.2.8; catalog P5, P6, P7, C4, C5, C10, C11): perfect models, the
 truncated PID, the input-coupled inverse, the fractional kinematic block."""
 
-
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from rfpt_jax.kinematics import fractional_coefficients
+from rfpt_jax.controllers.kinematics import fractional_coefficients
 from tests.cl_helpers import resolved, trace
 from tests.plant_checks import check_perfect_model, points
 
@@ -15,8 +14,10 @@ PERFECT_K = ("plant.k1_model=1.0", "plant.k2_model=1.0", "plant.k3_model=1.0", "
 
 
 def nominal(H):
-    return (f"kinematics.nominal=[{{constant: 1.0, sines: [{{amplitude: {H}, omega: 3.0}}]}}, "
-            f"{{constant: 1.0, sines: [{{amplitude: {H}, omega: 3.0, phase: 1.5707963267948966}}]}}]")
+    return (
+        f"kinematics.nominal=[{{constant: 1.0, sines: [{{amplitude: {H}, omega: 3.0}}]}}, "
+        f"{{constant: 1.0, sines: [{{amplitude: {H}, omega: 3.0, phase: 1.5707963267948966}}]}}]"
+    )
 
 
 def test_voting_grids_c5():
@@ -26,8 +27,15 @@ def test_voting_grids_c5():
 
 
 def test_dosing_perfect_model_gives_pid_error_dynamics():
-    res = resolved("configs/brusselator.yaml", "grid={}", "traces=[]", "tuning.rule=fixed", "simulation.adapt_on=0.0",
-                   "plant.x0=[1.0,1.0,1.0,1.05]", *PERFECT_K)  # starts near the nominal: no truncated inflow
+    res = resolved(
+        "configs/brusselator.yaml",
+        "grid={}",
+        "traces=[]",
+        "tuning.rule=fixed",
+        "simulation.adapt_on=0.0",
+        "plant.x0=[1.0,1.0,1.0,1.05]",
+        *PERFECT_K,
+    )  # starts near the nominal: no truncated inflow
     check_perfect_model(res.problem(), dict(res.base, A_c=1.0 / 600.0), t_end=1.5, rel=0.08)  # ZOH 10 ms: O(Lam dt)
 
 
@@ -37,8 +45,12 @@ def test_truncated_pid_fails_large_amplitude_adaptive_improves_small_c11():
     err = np.sqrt(np.mean((big["y_nominal"] - big["y_baseline"])[on] ** 2, axis=0))
     assert np.all(err > 0.3), err  # measured ~1 mole/L: "completely unapplicable"
     assert np.all(np.mean(big["u_exerted_baseline"][on] <= 0, axis=0) > 0.5)  # long u = 0 sessions (97-100 %)
-    small = {k: v[0] for k, v in points(resolved("configs/brusselator.yaml", "grid={}", "traces=[]",
-                                                 "simulation.duration=10.0"), [{}]).items()}
+    small = {
+        k: v[0]
+        for k, v in points(
+            resolved("configs/brusselator.yaml", "grid={}", "traces=[]", "simulation.duration=10.0"), [{}]
+        ).items()
+    }
     base, ad = small["tracking_rms_baseline"], small["tracking_rms"]
     assert np.all(base < 3e-3), base  # the truncated PID works for H = 0.05 (measured 1e-3)
     assert np.all(ad < base / 3), (ad, base)  # adaptive from 5 s (measured ~13x on 15 s)
@@ -60,8 +72,17 @@ def test_cstr_coupling_affine_c10(cstr):
 
 
 def test_cstr_perfect_model_gives_pid_error_dynamics():
-    args = ("configs/brusselator_cstr.yaml", "grid={}", "traces=[]", "tuning.rule=fixed", "simulation.adapt_on=0.0",
-            "simulation.duration=6.0", "simulation.transient=0.0", "plant.x0=[0.5,0.1,0.45,0.22]", *PERFECT_K)
+    args = (
+        "configs/brusselator_cstr.yaml",
+        "grid={}",
+        "traces=[]",
+        "tuning.rule=fixed",
+        "simulation.adapt_on=0.0",
+        "simulation.duration=6.0",
+        "simulation.transient=0.0",
+        "plant.x0=[0.5,0.1,0.45,0.22]",
+        *PERFECT_K,
+    )
     W0 = trace(resolved(*args))["u_exerted"][0]  # hold the first inflows from before t = 0: no jump of X', Y'
     res = resolved(*args, f"plant.W0=[{W0[0]},{W0[1]}]")
     # 12 %: the kinematic block sees X', Y' with the previous cycle's inflows; every inflow change shifts
@@ -86,15 +107,22 @@ def test_cstr_real_nonnegative_inflows_and_adaptive_improvement(cstr):
 
 
 def test_fractional_coefficients_c4():
-    np.testing.assert_allclose(fractional_coefficients(0.8, 6), [1, -0.8, -0.08, -0.032, -0.0176, -0.011264],
-                               rtol=1e-12)
+    np.testing.assert_allclose(
+        fractional_coefficients(0.8, 6), [1, -0.8, -0.08, -0.032, -0.0176, -0.011264], rtol=1e-12
+    )
     np.testing.assert_allclose(fractional_coefficients(1.0, 3), [1, -1, 0], atol=1e-15)
 
 
 @pytest.mark.parametrize("dt", [0.08, pytest.param(0.05, marks=pytest.mark.slow)])
 def test_fractional_block_usable_at_both_sampling_times(dt):
-    res = resolved("configs/brusselator_fractional.yaml", "grid={}", "traces=[]", "simulation.duration=12.0",
-                   f"simulation.dt={dt}", f"simulation.substeps={int(round(dt / 1e-3))}")
+    res = resolved(
+        "configs/brusselator_fractional.yaml",
+        "grid={}",
+        "traces=[]",
+        "simulation.duration=12.0",
+        f"simulation.dt={dt}",
+        f"simulation.substeps={int(round(dt / 1e-3))}",
+    )
     out = {k: v[0] for k, v in points(res, [{}]).items()}
     assert out["diverged_at"] == -1
     assert np.all(out["tracking_rms"] < 0.01), out["tracking_rms"]  # see README: X ~5e-3, Y ~1e-3

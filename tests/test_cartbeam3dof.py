@@ -42,8 +42,11 @@ def test_precise_tracking_and_mrac_illusion_under_noise(res):
 
 
 def test_noise_keyed_by_seed_and_grid_index():
-    res = resolved("configs/cartbeam3dof.yaml", "simulation.duration=0.3", "simulation.transient=0.1", "grid={}",
-                   "traces=[]")
-    a, b, c, quiet = points(res, [dict(_index=3), dict(_index=3), dict(_index=4), dict(noise=0.0)])["response_error_rms"]
+    res = resolved(
+        "configs/cartbeam3dof.yaml", "simulation.duration=0.3", "simulation.transient=0.1", "grid={}", "traces=[]"
+    )
+    a, b, c, quiet = points(res, [dict(_index=3), dict(_index=3), dict(_index=4), dict(noise=0.0)])[
+        "response_error_rms"
+    ]
     assert a == b and a != c
     assert quiet < 0.2 * a  # the noise dominates the response error

@@ -55,8 +55,11 @@ def test_offset_mass_centre_dynamics_newton_euler_and_positive_inertia():
         assert np.linalg.eigvalsh(A).min() > 0
     # with the mass centre on the axle the cart reduces to (6.9) (the wmr_dc matrix, any yaw sign)
     p0 = dict(P, S1=jnp.asarray(0.0), S2=jnp.asarray(0.0))
-    np.testing.assert_allclose(PLANT.inertia(jnp.zeros(7), p0),
-                               wmr_dc.wheel_torque_matrix(P["M"], P["Th11"] + P["Th22"], P["r"], P["D"]), rtol=1e-12)
+    np.testing.assert_allclose(
+        PLANT.inertia(jnp.zeros(7), p0),
+        wmr_dc.wheel_torque_matrix(P["M"], P["Th11"] + P["Th22"], P["r"], P["D"]),
+        rtol=1e-12,
+    )
     # free coasting (U = 0): friction, back-EMF and the coils only dissipate
     J = np.asarray(jax.jit(jax.jacfwd(lambda x: PLANT.dynamics(x, jnp.zeros(2), P)))(jnp.zeros(7)))
     assert np.linalg.eigvals(J[3:, 3:]).real.max() < 0
@@ -98,10 +101,18 @@ def test_exact_order_reduced_model_realizes_the_desired_accelerations():
     np.testing.assert_allclose(PLANT.wheel_accelerations(s.at[5:7].set(Qe_ss), p), qdd, rtol=1e-9)
 
     over = [f"plant.{k}={float(v)}" for k, v in exact.items()]
-    res = resolved(CFG, *over, "plant.L=0.001", "simulation.substeps=4", "simulation.duration=2.0",
-                   "simulation.transient=0.5", "plant.pose0=[1.5707963267948966, 0.05, 0.0]",
-                   "kinematics.nominal=[{constant: 1.5707963267948966}, {constant: 0.0}, {constant: 0.0}]",
-                   "traces=[]", "grid={}")
+    res = resolved(
+        CFG,
+        *over,
+        "plant.L=0.001",
+        "simulation.substeps=4",
+        "simulation.duration=2.0",
+        "simulation.transient=0.5",
+        "plant.pose0=[1.5707963267948966, 0.05, 0.0]",
+        "kinematics.nominal=[{constant: 1.5707963267948966}, {constant: 0.0}, {constant: 0.0}]",
+        "traces=[]",
+        "grid={}",
+    )
     tr = {k: np.asarray(v) for k, v in jax.jit(lambda q: res.problem().trace(q, False))(res.base).items()}
     e = tr["y_nominal"] - tr["y"]
     ref = prescribed_error(2, 3.0, [-0.05, 0.0], tr["t"], rho=2)  # R1 starts 5 cm ahead along the heading

@@ -19,8 +19,14 @@ grid:
 
 
 def cli(*args, cwd, env=None):
-    return subprocess.run([sys.executable, "-m", "rfpt_jax.cli", *map(str, args)], cwd=cwd,
-                          capture_output=True, text=True, timeout=300, env=env)
+    return subprocess.run(
+        [sys.executable, "-m", "rfpt_jax.cli.sweep", *map(str, args)],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=env,
+    )
 
 
 def test_persistent_compilation_cache(tmp_path):
@@ -41,8 +47,12 @@ def test_persistent_compilation_cache(tmp_path):
     with h5py.File(tmp_path / "a.h5") as a, h5py.File(tmp_path / "b.h5") as b:
         for k in ("regime", "lyapunov", "r_final"):
             assert (a[k][()] == b[k][()]).all() or k == "lyapunov", k
-    assert cli(cfg, "-o", "c.h5", cwd=tmp_path, env=dict(env, RFPT_JAX_CACHE="off",
-                                                          XDG_CACHE_HOME=str(tmp_path / "xdg2"))).returncode == 0
+    assert (
+        cli(
+            cfg, "-o", "c.h5", cwd=tmp_path, env=dict(env, RFPT_JAX_CACHE="off", XDG_CACHE_HOME=str(tmp_path / "xdg2"))
+        ).returncode
+        == 0
+    )
     assert not (tmp_path / "xdg2").exists()
 
 
@@ -69,7 +79,7 @@ def test_out_option_and_config_output(tmp_path):
 
 
 def test_shipped_configs_validate():
-    from rfpt_jax.config import load_config
+    from rfpt_jax.config.schema import load_config
 
     for path in sorted((REPO / "configs").glob("*.yaml")):
         load_config(path)
@@ -87,7 +97,11 @@ BAD = [
     ("range", TINY.replace("{logspace: [-2, 1, 13]}", "{logspace: [-2, 1]}"), ["grid.A_c"]),
     ("range_n", TINY.replace("{logspace: [-2, 1, 13]}", "{linspace: [-2, 1, 0]}"), ["grid.A_c", "n must be >= 1"]),
     ("typo", TINY.replace("steps: 400", "stepz: 400"), ["run.stepz", "unknown key"]),
-    ("required", TINY.replace("K_c: -6.0, ", "").replace("  K_c: {linspace: [-20, -2, 4]}\n", ""), ["controller.K_c", "required"]),
+    (
+        "required",
+        TINY.replace("K_c: -6.0, ", "").replace("  K_c: {linspace: [-20, -2, 4]}\n", ""),
+        ["controller.K_c", "required"],
+    ),
 ]
 
 
@@ -121,7 +135,7 @@ def test_version():
 def test_compilation_cache_trim_deletes_oldest_first(tmp_path):
     import os
 
-    from rfpt_jax.sweep import _trim_cache
+    from rfpt_jax.sweep.driver import _trim_cache
 
     for i, name in enumerate(["old", "mid", "new"]):
         (tmp_path / name).write_bytes(b"x" * 1000)

@@ -8,11 +8,11 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from rfpt_jax.closedloop import ClosedLoop, euler, rk4
-from rfpt_jax.kinematics import Nominal, NominalSpec
+from rfpt_jax.controllers.kinematics import Nominal, NominalSpec
+from rfpt_jax.controllers.tuning import TUNING_DEFAULTS
+from rfpt_jax.engine.closedloop import ClosedLoop, euler, rk4
 from rfpt_jax.plants import tora, vanderpol
-from rfpt_jax.tuning import TUNING_DEFAULTS
-from rfpt_jax.traces import trace_run
+from rfpt_jax.sweep.traces import trace_run
 from tests.cl_helpers import REPO, point, resolved, trace
 
 TORA_P = dict(tora.Config().scalars())
@@ -68,8 +68,17 @@ def closed_form_error(form, Lam, e0, e1, t):
 @pytest.mark.parametrize("form,order", [("pd", 2), ("pid", 3)])
 def test_perfect_model_keeps_desired_response_and_linear_error_dynamics(form, order):
     plant = PerfectVdP(q0=(0.3,), qd0=(-0.2,))
-    p = dict(vanderpol.Config().scalars(), K_c=-2000.0, B_c=1.0, A_c=5e-4, K_s=1.0, eps=1.0, Lam=6.0, adapt_on=0.0,
-             **TUNING_DEFAULTS)  # A_c |K_c| df/dr = 1: the deadbeat setting
+    p = dict(
+        vanderpol.Config().scalars(),
+        K_c=-2000.0,
+        B_c=1.0,
+        A_c=5e-4,
+        K_s=1.0,
+        eps=1.0,
+        Lam=6.0,
+        adapt_on=0.0,
+        **TUNING_DEFAULTS,
+    )  # A_c |K_c| df/dr = 1: the deadbeat setting
     cl = ClosedLoop(plant, Nominal((NominalSpec.make(constant=0.0),)), variant="siso", order=order, cycles=2000)
     t = np.arange(2000) * 1e-3
     ref = closed_form_error(form, 6.0, -0.3, 0.2, t)
@@ -142,8 +151,15 @@ def test_carried_shared_terms_change_no_result(integrator, substeps):
     their tangent in the Lyapunov phase (``ClosedLoop.shared_terms``, a speed-up only): every
     result equals the inline evaluation, on converging, tuned, chattering and diverging (wrong
     sign) points, and the cache is really passed to the dynamics at the cycle start."""
-    res = resolved("configs/tora.yaml", "simulation.duration=2.5", "simulation.transient=2.0", "grid={}",
-                   "traces=[]", f"simulation.integrator={integrator}", f"simulation.substeps={substeps}")
+    res = resolved(
+        "configs/tora.yaml",
+        "simulation.duration=2.5",
+        "simulation.transient=2.0",
+        "grid={}",
+        "traces=[]",
+        f"simulation.integrator={integrator}",
+        f"simulation.substeps={substeps}",
+    )
     prob = res.problem()
     seen = []
 
@@ -156,8 +172,11 @@ def test_carried_shared_terms_change_no_result(integrator, substeps):
     spy = Spy(q0=prob.plant.q0, qd0=prob.plant.qd0, q1_limit=prob.plant.q1_limit)
     cached = ClosedLoop(**dict(prob.__dict__, plant=spy))
     inline = NoSharedTerms(**prob.__dict__)
-    pts = dict(A_c=np.array([1e-6, 1e-5, 1e-5, 1.78e-4, 1e-5]), v_plus=np.array([0.0, 0.0, 1e-4, 0.0, 0.0]),
-               K_c=np.array([-1e4, -1e4, -1e4, -1e4, 1e4]))
+    pts = dict(
+        A_c=np.array([1e-6, 1e-5, 1e-5, 1.78e-4, 1e-5]),
+        v_plus=np.array([0.0, 0.0, 1e-4, 0.0, 0.0]),
+        K_c=np.array([-1e4, -1e4, -1e4, -1e4, 1e4]),
+    )
     params = {k: np.broadcast_to(np.asarray(res.base.get(k, 0.0)), (5,)).copy() for k in res.base}
     params.update(pts)
     a = jax.jit(jax.vmap(cached.point))(params)
@@ -192,8 +211,14 @@ def test_vanderpol_fig_4_24_ordering_c12(vdp):
 def test_closed_loop_lyapunov_sign(vdp):
     smooth = point(vdp, A_c=1e-3, dA_c=0.0)
     assert int(smooth["regime"]) == 0 and float(smooth["lyapunov"]) < -1.0
-    res = resolved("configs/vanderpol.yaml", "simulation.duration=3.0", "simulation.transient=1.0", "grid={}",
-                   "traces=[]", "controller.variant=siso")
+    res = resolved(
+        "configs/vanderpol.yaml",
+        "simulation.duration=3.0",
+        "simulation.transient=1.0",
+        "grid={}",
+        "traces=[]",
+        "controller.variant=siso",
+    )
     chat = point(res, A_c=0.05, dA_c=0.0, K_s=1e9)
     assert float(chat["lyapunov"]) > 10.0 and int(chat["regime"]) == 3 and chat["chatter_index"] > 0.1
 
@@ -201,12 +226,18 @@ def test_closed_loop_lyapunov_sign(vdp):
 def test_run_diverging_before_the_transient_has_nan_averages():
     """A run that diverges before the evaluation window starts has no evaluated cycle: its
     averages are NaN (never a perfect-looking 0); a run evaluated until it diverges keeps them."""
-    from rfpt_jax.config import load_config
-    from rfpt_jax.sweep import Grid, sweep_to_arrays
+    from rfpt_jax.config.schema import load_config
+    from rfpt_jax.sweep.driver import Grid, sweep_to_arrays
 
-    res = load_config(REPO / "configs" / "tora.yaml", [
-        "simulation.duration=1.5", "simulation.transient=1.0", "traces=[]",
-        "grid={A_c: [1.0e-5], K_c: [-1.0e4, 1.0e4]}"])  # the right sign, and the wrong one (diverges)
+    res = load_config(
+        REPO / "configs" / "tora.yaml",
+        [
+            "simulation.duration=1.5",
+            "simulation.transient=1.0",
+            "traces=[]",
+            "grid={A_c: [1.0e-5], K_c: [-1.0e4, 1.0e4]}",
+        ],
+    )  # the right sign, and the wrong one (diverges)
     out = sweep_to_arrays(res.problem(), Grid(res.cfg.axes(), res.base))
     good, bad = 0, 1
     assert out["diverged_at"][0, bad] < 1000 and out["diverged_at"][0, good] == -1

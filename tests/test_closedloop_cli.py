@@ -7,17 +7,41 @@ import numpy as np
 import pytest
 
 from rfpt_jax import plot
-from tests.test_cli import cli
 from tests.cl_helpers import REPO
+from tests.test_cli import cli
 
-FIELDS = ["regime", "lyapunov", "deformation_slope", "tracking_rms", "tracking_max", "tracking_rms_baseline",
-          "response_error_rms", "control_rms", "chatter_index", "A_c_final", "A_c_min", "A_c_max", "diverged_at"]
+FIELDS = [
+    "regime",
+    "lyapunov",
+    "deformation_slope",
+    "tracking_rms",
+    "tracking_max",
+    "tracking_rms_baseline",
+    "response_error_rms",
+    "control_rms",
+    "chatter_index",
+    "A_c_final",
+    "A_c_min",
+    "A_c_max",
+    "diverged_at",
+]
 
 
 def test_tora_yaml_end_to_end(tmp_path):
-    p = cli(REPO / "configs/tora.yaml", "--out", "t.h5", "--set", "simulation.duration=1.5",
-            "--set", "grid.A_c={logspace: [-6, -3, 4]}", "--set", "grid.Lam=[10.0]",
-            "--set", "traces=[{A_c: 1.0e-5, v_plus: 1.0e-4, K_c: -1.0e4, B_c: 1.0}]", cwd=tmp_path)
+    p = cli(
+        REPO / "configs/tora.yaml",
+        "--out",
+        "t.h5",
+        "--set",
+        "simulation.duration=1.5",
+        "--set",
+        "grid.A_c={logspace: [-6, -3, 4]}",
+        "--set",
+        "grid.Lam=[10.0]",
+        "--set",
+        "traces=[{A_c: 1.0e-5, v_plus: 1.0e-4, K_c: -1.0e4, B_c: 1.0}]",
+        cwd=tmp_path,
+    )
     assert p.returncode == 0, p.stderr
     assert "32 points" in p.stdout and "1500 steps" in p.stdout
     with h5py.File(tmp_path / "t.h5") as f:
@@ -27,11 +51,26 @@ def test_tora_yaml_end_to_end(tmp_path):
         assert f["tracking_rms"].shape == (4, 2, 1, 2, 2, 2)
         assert f["tracking_rms"].dims[5][0].name == "/output"
         reg = f["regime"][()]
-        assert np.all(reg[:, :, :, 0, 0] == reg[:, :, :, 0, 0]) and np.all(reg[:, :, :, 0, 1] == 4)  # wrong sign diverges
+        assert np.all(reg[:, :, :, 0, 0] == reg[:, :, :, 0, 0]) and np.all(
+            reg[:, :, :, 0, 1] == 4
+        )  # wrong sign diverges
         tr = f["traces/0"]
         assert json.loads(tr.attrs["params"])["K_c"] == -1e4 and tr.attrs["A_c"] == pytest.approx(1e-5)
-        for k in ("t", "y_nominal", "y", "r_des", "r", "f", "u_exerted", "u_desired", "u_recalculated", "A_c",
-                  "F_hat", "y_baseline", "u_exerted_baseline"):
+        for k in (
+            "t",
+            "y_nominal",
+            "y",
+            "r_des",
+            "r",
+            "f",
+            "u_exerted",
+            "u_desired",
+            "u_recalculated",
+            "A_c",
+            "F_hat",
+            "y_baseline",
+            "u_exerted_baseline",
+        ):
             assert tr[k].shape[0] == 1500, k
         assert json.loads(f["traces"].attrs["outputs"]) == ["q2", "q3"]
         assert bool(f.attrs["complete"])
@@ -53,8 +92,16 @@ def test_tora_yaml_end_to_end(tmp_path):
 
 
 def test_duffing_example_through_cli(tmp_path):
-    p = cli(REPO / "examples/duffing.yaml", "--out", "d.h5", "--set", "simulation.duration=2.0",
-            "--set", "grid.A_c=[1.0e-4, 1.0e-3]", cwd=tmp_path)
+    p = cli(
+        REPO / "examples/duffing.yaml",
+        "--out",
+        "d.h5",
+        "--set",
+        "simulation.duration=2.0",
+        "--set",
+        "grid.A_c=[1.0e-4, 1.0e-3]",
+        cwd=tmp_path,
+    )
     assert p.returncode == 0, p.stderr
     with h5py.File(tmp_path / "d.h5") as f:
         assert f["regime"].shape == (2, 3)
@@ -63,19 +110,40 @@ def test_duffing_example_through_cli(tmp_path):
 
 
 BAD = [
-    ("affine_with_loop", "plant: {name: affine}\ncontroller: {K_c: -6, B_c: 1, A_c: 0.2, Lam: 0.9}\n"
-     "simulation: {duration: 1.0}\n", ["simulation: only for closed-loop plants"]),
-    ("no_kinematics", "plant: {name: vanderpol}\ncontroller: {variant: siso, K_c: -2000, B_c: 1, A_c: 1e-3, Lam: 6}\n"
-     "simulation: {duration: 1.0}\n", ["kinematics: required"]),
-    ("nominal_count", "plant: {name: tora}\ncontroller: {K_c: -1e4, B_c: 1, A_c: 1e-5, Lam: 10}\n"
-     "simulation: {duration: 1.0}\nkinematics: {nominal: [{constant: 0.1}]}\n", ["kinematics.nominal", "q2, q3"]),
-    ("negative_mass", "plant: {name: tora, m: -1.0}\ncontroller: {K_c: -1e4, B_c: 1, A_c: 1e-5, Lam: 10}\n"
-     "simulation: {duration: 1.0}\nkinematics: {nominal: [{constant: 0.1}, {constant: 0.0}]}\n", ["plant.m", "greater than 0"]),
-    ("missing_module", "plant: {module: ./nope.py}\ncontroller: {K_c: -1e4, B_c: 1, A_c: 1e-5, Lam: 10}\n",
-     ["plant.module", "not found"]),
-    ("trace_axis", "plant: {name: vanderpol}\ncontroller: {variant: siso, K_c: -2000, B_c: 1, A_c: 1e-3, Lam: 6}\n"
-     "simulation: {duration: 1.0}\nkinematics: {form: pd, nominal: [{constant: 0.1}]}\ntraces: [{A_x: 1.0}]\n",
-     ["traces.0.A_x", "not a grid axis"]),
+    (
+        "affine_with_loop",
+        "plant: {name: affine}\ncontroller: {K_c: -6, B_c: 1, A_c: 0.2, Lam: 0.9}\nsimulation: {duration: 1.0}\n",
+        ["simulation: only for closed-loop plants"],
+    ),
+    (
+        "no_kinematics",
+        "plant: {name: vanderpol}\ncontroller: {variant: siso, K_c: -2000, B_c: 1, A_c: 1e-3, Lam: 6}\n"
+        "simulation: {duration: 1.0}\n",
+        ["kinematics: required"],
+    ),
+    (
+        "nominal_count",
+        "plant: {name: tora}\ncontroller: {K_c: -1e4, B_c: 1, A_c: 1e-5, Lam: 10}\n"
+        "simulation: {duration: 1.0}\nkinematics: {nominal: [{constant: 0.1}]}\n",
+        ["kinematics.nominal", "q2, q3"],
+    ),
+    (
+        "negative_mass",
+        "plant: {name: tora, m: -1.0}\ncontroller: {K_c: -1e4, B_c: 1, A_c: 1e-5, Lam: 10}\n"
+        "simulation: {duration: 1.0}\nkinematics: {nominal: [{constant: 0.1}, {constant: 0.0}]}\n",
+        ["plant.m", "greater than 0"],
+    ),
+    (
+        "missing_module",
+        "plant: {module: ./nope.py}\ncontroller: {K_c: -1e4, B_c: 1, A_c: 1e-5, Lam: 10}\n",
+        ["plant.module", "not found"],
+    ),
+    (
+        "trace_axis",
+        "plant: {name: vanderpol}\ncontroller: {variant: siso, K_c: -2000, B_c: 1, A_c: 1e-3, Lam: 6}\n"
+        "simulation: {duration: 1.0}\nkinematics: {form: pd, nominal: [{constant: 0.1}]}\ntraces: [{A_x: 1.0}]\n",
+        ["traces.0.A_x", "not a grid axis"],
+    ),
 ]
 
 

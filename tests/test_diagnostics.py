@@ -1,12 +1,18 @@
-"""The extra fused diagnostics: 0-1 test, Lyapunov spectrum, convergence rate (rfpt_jax.diagnostics)."""
+"""The extra fused diagnostics: 0-1 test, Lyapunov spectrum, convergence rate (rfpt_jax.analysis.diagnostics)."""
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from rfpt_jax.diagnostics import ZeroOneState, ZeroOneTest, zero_one_phases, zero_one_samples, zero_one_statistic
-from rfpt_jax.orbit import rollout
+from rfpt_jax.analysis.diagnostics import (
+    ZeroOneState,
+    ZeroOneTest,
+    zero_one_phases,
+    zero_one_samples,
+    zero_one_statistic,
+)
+from rfpt_jax.engine.orbit import rollout
 from tests.helpers import THESIS_41, deep_update, sweep
 
 
@@ -36,7 +42,7 @@ def test_zero_one_regular_logistic(mu, period):
 
 def numpy_zero_one(phi, zo=ZeroOneTest()):
     """Plain NumPy 0-1 test (Gottwald & Melbourne 2009, correlation method, with the sampling and
-    exact mean removal documented in rfpt_jax.diagnostics), independent of the JAX code."""
+    exact mean removal documented in rfpt_jax.analysis.diagnostics), independent of the JAX code."""
     tail = len(phi)
     stride = max(1, tail // zo.samples)
     n_full = min(zo.samples, tail // stride)
@@ -52,7 +58,7 @@ def numpy_zero_one(phi, zo=ZeroOneTest()):
 
 
 def jax_zero_one(phi, zo=ZeroOneTest()):
-    """rfpt_jax.diagnostics on a given series: the accumulation and sampling of the rollout."""
+    """rfpt_jax.analysis.diagnostics on a given series: the accumulation and sampling of the rollout."""
     tail = len(phi)
     stride, n_full = zero_one_samples(zo, tail)
     phases = np.asarray(zero_one_phases(zo, tail, jnp.float64))
@@ -64,18 +70,24 @@ def jax_zero_one(phi, zo=ZeroOneTest()):
 
 def logistic_series(mu, n, x=0.3, skip=1000):
     out = []
-    for i in range(skip + n):
+    for _i in range(skip + n):
         x = mu * x * (1 - x)
         out.append(x)
     return np.array(out[skip:])
 
 
-@pytest.mark.parametrize("series,chaotic", [
-    (logistic_series(4.0, 5000), True), (logistic_series(3.7, 5000), True),
-    (logistic_series(3.2, 5000), False), (logistic_series(3.5, 5000), False),  # cycles 2, 4
-    (logistic_series(3.83, 5000), False),  # the period-3 window
-    (np.cos(0.5 * (np.sqrt(5) - 1) * 2 * np.pi * np.arange(5000)), False),  # quasi-periodic
-], ids=["mu4", "mu3.7", "p2", "p4", "p3", "quasi"])
+@pytest.mark.parametrize(
+    "series,chaotic",
+    [
+        (logistic_series(4.0, 5000), True),
+        (logistic_series(3.7, 5000), True),
+        (logistic_series(3.2, 5000), False),
+        (logistic_series(3.5, 5000), False),  # cycles 2, 4
+        (logistic_series(3.83, 5000), False),  # the period-3 window
+        (np.cos(0.5 * (np.sqrt(5) - 1) * 2 * np.pi * np.arange(5000)), False),  # quasi-periodic
+    ],
+    ids=["mu4", "mu3.7", "p2", "p4", "p3", "quasi"],
+)
 def test_zero_one_statistic_matches_numpy_and_theory(series, chaotic):
     """The statistic itself (computed here even on cycles) agrees with a plain NumPy
     implementation, and is near 1 on chaos, near 0 on cycles and quasi-periodic motion."""
@@ -94,10 +106,13 @@ def test_zero_one_quasi_periodic_rollout():
     assert abs(float(orbit.zero_one)) < 0.2
 
 
-@pytest.mark.parametrize("M", [
-    [[0.5, 0.2], [-0.1, 0.8]],  # real eigenvalues 0.7, 0.6 (non-normal)
-    [[0.6, -0.25, 0.0], [0.25, 0.6, 0.05], [0.0, 0.0, 0.15]],  # complex pair 0.6 +- 0.25 i and 0.15
-])
+@pytest.mark.parametrize(
+    "M",
+    [
+        [[0.5, 0.2], [-0.1, 0.8]],  # real eigenvalues 0.7, 0.6 (non-normal)
+        [[0.6, -0.25, 0.0], [0.25, 0.6, 0.05], [0.0, 0.0, 0.15]],  # complex pair 0.6 +- 0.25 i and 0.15
+    ],
+)
 def test_spectrum_of_linear_map_is_log_eigenvalue_moduli(M):
     """For x -> M x every Lyapunov exponent is a log-modulus of an eigenvalue of M."""
     M = jnp.asarray(M)
@@ -126,10 +141,13 @@ def test_convergence_rate_is_abs_slope_on_affine_map(A_c):
 def test_sweep_fields_for_vector_plant():
     """For vector r the spectrum has r_dim entries; chaotic points have K near 1, periodic near 0,
     and the convergence rate is NaN where the orbit does not converge."""
-    raw = deep_update(THESIS_41, {
-        "plant": {"M": [[1.0, 0.3], [0.0, 1.0]], "r0": [-10.0, -8.0]},
-        "grid": {"A_c": [0.1, 2.0]},
-    })
+    raw = deep_update(
+        THESIS_41,
+        {
+            "plant": {"M": [[1.0, 0.3], [0.0, 1.0]], "r0": [-10.0, -8.0]},
+            "grid": {"A_c": [0.1, 2.0]},
+        },
+    )
     _, res = sweep(raw)
     assert res["lyapunov_spectrum"].shape == (2, 2)
     np.testing.assert_allclose(res["lyapunov_spectrum"][:, 0], res["lyapunov"], atol=1e-3)  # frames differ at the start

@@ -4,7 +4,10 @@ omega^k, better than chained differences on an Euler-integrated signal; as a mea
 import numpy as np
 import pytest
 
-from rfpt_jax.differentiator import PolynomialDifferentiator, chained_differences
+from rfpt_jax.controllers.differentiator import (
+    PolynomialDifferentiator,
+    chained_differences,
+)
 
 
 @pytest.mark.parametrize("at", ["latest", "center"])

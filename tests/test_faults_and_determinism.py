@@ -3,9 +3,9 @@
 import jax
 import numpy as np
 
-from rfpt_jax.classify import Regime
-from rfpt_jax.config import parse_config
-from rfpt_jax.sweep import Grid, sweep_to_arrays
+from rfpt_jax.analysis.classify import Regime
+from rfpt_jax.config.schema import parse_config
+from rfpt_jax.sweep.driver import Grid, sweep_to_arrays
 from tests.helpers import THESIS_41, deep_update, sweep
 
 RUN = {"steps": 400, "tail": 100}
@@ -35,10 +35,14 @@ def test_nan_and_overflow_points_do_not_touch_their_neighbours():
         assert out[k][ok].tobytes() == ref[k].tobytes(), k
 
 
-NOISY = deep_update(THESIS_41, {
-    "plant": {"noise": 1e-4}, "run": dict(RUN, seed=7),
-    "grid": {"A_c": {"logspace": [-2, 0.3, 29]}, "noise": [0.0, 1e-6, 1e-3]},
-})
+NOISY = deep_update(
+    THESIS_41,
+    {
+        "plant": {"noise": 1e-4},
+        "run": dict(RUN, seed=7),
+        "grid": {"A_c": {"logspace": [-2, 0.3, 29]}, "noise": [0.0, 1e-6, 1e-3]},
+    },
+)
 
 
 def test_same_config_same_bits_and_chunk_size_independent_with_noise():
@@ -58,7 +62,9 @@ def test_noise_is_used_and_depends_on_seed_and_point():
     assert not np.array_equal(noisy, other_seed["tail"][:, 1:])
     assert np.array_equal(a["tail"][:, 0], other_seed["tail"][:, 0])  # noise 0: seed irrelevant
     # zero noise reproduces the noise-free problem exactly
-    _, clean = sweep(deep_update(THESIS_41, {"run": dict(RUN, store_tail=True), "grid": {"A_c": {"logspace": [-2, 0.3, 29]}}}))
+    _, clean = sweep(
+        deep_update(THESIS_41, {"run": dict(RUN, store_tail=True), "grid": {"A_c": {"logspace": [-2, 0.3, 29]}}})
+    )
     assert np.array_equal(a["tail"][:, 0], clean["tail"])
     # a converging point jitters by about the noise level (it no longer converges exactly)
     i = 10  # A_c ~ 0.066: monotone without noise

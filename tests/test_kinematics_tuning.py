@@ -7,8 +7,14 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from rfpt_jax import tuning
-from rfpt_jax.kinematics import NominalSpec, binomial_gains, desired_response, prescription_order, prescription_orders
+from rfpt_jax.controllers import tuning
+from rfpt_jax.controllers.kinematics import (
+    NominalSpec,
+    binomial_gains,
+    desired_response,
+    prescription_order,
+    prescription_orders,
+)
 
 
 def test_binomial_gains_match_thesis_prescriptions():
@@ -31,7 +37,9 @@ def test_desired_response_pid_formula():
 
 
 def test_nominal_derivatives_are_consistent():
-    spec = NominalSpec.make(constant=0.1, sines=[(0.5, 2.0, 0.3)], knots=[0, 1, 3, 4], values=[0, 1, -0.5, 0.2], tau=0.4)
+    spec = NominalSpec.make(
+        constant=0.1, sines=[(0.5, 2.0, 0.3)], knots=[0, 1, 3, 4], values=[0, 1, -0.5, 0.2], tau=0.4
+    )
     t = jnp.linspace(0.0013, 5.0, 500)  # away from the knots (the acceleration jumps at the end knot)
     vals = jax.vmap(lambda s: jnp.stack(spec.derivatives(s, 2)))(t)
     for k in range(2):  # each derivative is the time derivative of the previous one
@@ -83,8 +91,9 @@ def test_desired_response_per_output_orders():
     errs = jnp.array([[0.3, 0.2, -0.1], [0.05, -0.4, 123.0]])  # Int e, e, e' (e' of output 1: unused)
     L = 12.0
     got = desired_response(errs, jnp.array([1.5, -0.7]), L, (3, 2), (2, 1))
-    np.testing.assert_allclose(got, [1.5 + L**3 * 0.3 + 3 * L**2 * 0.2 + 3 * L * -0.1,
-                                     -0.7 + L**2 * 0.05 + 2 * L * -0.4])
+    np.testing.assert_allclose(
+        got, [1.5 + L**3 * 0.3 + 3 * L**2 * 0.2 + 3 * L * -0.1, -0.7 + L**2 * 0.05 + 2 * L * -0.4]
+    )
     assert prescription_orders("pid", (2, 1)) == (3, 2) and prescription_orders("pd", (2, 1)) == (2, 1)
     assert prescription_orders("pid", (2, 1), [3, 1]) == (3, 1)
     with pytest.raises(ValueError, match="1..2"):
@@ -130,8 +139,8 @@ class MixedChain:
 def test_per_output_orders_follow_their_closed_form_error_dynamics(order):
     """``(Lam + d/dt)^(n_i) e_i^(rho_i - n_i) = 0`` per output, e.g. (6.3): ``u`` third order on
     ``Int e``, ``w`` second order on ``Int e``; closed forms of the companion systems."""
-    from rfpt_jax.closedloop import ClosedLoop
-    from rfpt_jax.kinematics import Nominal
+    from rfpt_jax.controllers.kinematics import Nominal
+    from rfpt_jax.engine.closedloop import ClosedLoop
     from tests.plant_checks import check_perfect_model
 
     nominal = Nominal((NominalSpec.make(sines=[(0.1, 1.0, 0.0)]), NominalSpec.make(constant=0.05)))

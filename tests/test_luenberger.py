@@ -1,6 +1,5 @@
 """Nonlinear oscillator with a Luenberger observer (thesis 5.2; catalog P10, C13)."""
 
-
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -24,7 +23,9 @@ def test_gains_and_observer_poles_c13(res):
     K1, K2 = lam1**2 - float(p["k"]), -float(p["b"]) - 2 * lam1
     assert (K1, K2) == (44.0, 14.0)
     rng = np.random.default_rng(1)
-    ctrl = jax.jit(lambda x, t: (prob.desired(x, jnp.zeros(1), t, p)[1], pl.control(x, prob.desired(x, jnp.zeros(1), t, p)[2], p)))
+    ctrl = jax.jit(
+        lambda x, t: (prob.desired(x, jnp.zeros(1), t, p)[1], pl.control(x, prob.desired(x, jnp.zeros(1), t, p)[2], p))
+    )
     for _ in range(3):  # the non-adaptive control is exactly (5.6)/(5.7)
         x = jnp.asarray(rng.normal(size=4))
         YN, u = ctrl(x, jnp.asarray(rng.uniform(0, 5)))
@@ -40,8 +41,14 @@ def test_gains_and_observer_poles_c13(res):
 
 
 def test_perfect_model_gives_pd_error_dynamics():
-    r = resolved("configs/luenberger.yaml", *SHORT, "plant.c=0.0", "kinematics.feedforward=true", "plant.q0=[0.2]",
-                 "plant.xhat0=[0.2,0.0]")  # exact linear model, exact initial estimate
+    r = resolved(
+        "configs/luenberger.yaml",
+        *SHORT,
+        "plant.c=0.0",
+        "kinematics.feedforward=true",
+        "plant.q0=[0.2]",
+        "plant.xhat0=[0.2,0.0]",
+    )  # exact linear model, exact initial estimate
     check_perfect_model(r.problem(), dict(r.base, A_c=1e-6), t_end=1.0)
 
 

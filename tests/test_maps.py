@@ -5,8 +5,8 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from rfpt_jax.maps import MAPS, RFPTParams, get_map
-from rfpt_jax.sigmoids import SIGMOIDS, get_sigmoid
+from rfpt_jax.controllers.maps import MAPS, RFPTParams, get_map
+from rfpt_jax.controllers.sigmoids import SIGMOIDS, get_sigmoid
 
 P = RFPTParams(K_c=-1000.0, B_c=1.0, A_c=1e-3, K_s=10.0, eps=1.6)
 

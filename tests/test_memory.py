@@ -8,15 +8,20 @@ megabytes in the larger run. No timing is involved.
 
 import tracemalloc
 
-from rfpt_jax.config import parse_config
-from rfpt_jax.runner import sweep_to_file
-from rfpt_jax.sweep import Grid
+from rfpt_jax.config.schema import parse_config
+from rfpt_jax.sweep.driver import Grid
+from rfpt_jax.sweep.runner import sweep_to_file
 from tests.helpers import THESIS_41, deep_update
 
 
 def peak_bytes(tmp_path, n_k):
-    raw = deep_update(THESIS_41, {"run": {"steps": 12, "tail": 10, "chunk": 2**15},
-                                  "grid": {"A_c": {"logspace": [-2, 1, 1000]}, "K_c": {"linspace": [-20, -2, n_k]}}})
+    raw = deep_update(
+        THESIS_41,
+        {
+            "run": {"steps": 12, "tail": 10, "chunk": 2**15},
+            "grid": {"A_c": {"logspace": [-2, 1, 1000]}, "K_c": {"linspace": [-20, -2, n_k]}},
+        },
+    )
     resolved = parse_config(raw)
     sweep_to_file(resolved, tmp_path / "warm.h5", force=True)  # compile outside the traced run
     tracemalloc.start()

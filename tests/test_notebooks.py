@@ -21,12 +21,21 @@ def test_there_are_notebooks():
 @pytest.mark.parametrize("source", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
 def test_notebook_runs_tiny(source, tmp_path):
     nb = tmp_path / f"{source.stem}.ipynb"
-    subprocess.run([sys.executable, "-m", "jupytext", "--quiet", "--to", "ipynb", "-o", str(nb), str(source)],
-                   check=True, capture_output=True, timeout=120)
+    subprocess.run(
+        [sys.executable, "-m", "jupytext", "--quiet", "--to", "ipynb", "-o", str(nb), str(source)],
+        check=True,
+        capture_output=True,
+        timeout=120,
+    )
     # the tiny runs are dominated by XLA compile time; without its optimisation passes the
     # closed-loop notebooks compile 20-35 % faster (results are not asserted here)
     env = {**os.environ, "RFPT_TINY": "1", "MPLBACKEND": "Agg", "JAX_DISABLE_MOST_OPTIMIZATIONS": "1"}
-    p = subprocess.run([sys.executable, "-m", "pytest", "--nbmake", "-q", "-p", "no:cacheprovider",
-                        "--nbmake-timeout=600", str(nb)],
-                       cwd=tmp_path, env=env, capture_output=True, text=True, timeout=900)
+    p = subprocess.run(
+        [sys.executable, "-m", "pytest", "--nbmake", "-q", "-p", "no:cacheprovider", "--nbmake-timeout=600", str(nb)],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
     assert p.returncode == 0, p.stdout[-4000:] + p.stderr[-2000:]

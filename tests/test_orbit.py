@@ -5,7 +5,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from rfpt_jax.orbit import rollout
+from rfpt_jax.engine.orbit import rollout
 
 
 def logistic(mu):

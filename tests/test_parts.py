@@ -12,9 +12,9 @@ import h5py
 import numpy as np
 import pytest
 
-from rfpt_jax.cli import main
-from rfpt_jax.parts import parse_shard, part_path, shard_chunks
-from rfpt_jax.storage import file_status
+from rfpt_jax.cli.sweep import main
+from rfpt_jax.io.parts import parse_shard, part_path, shard_chunks
+from rfpt_jax.io.storage import file_status
 
 CFG = """\
 plant: {name: affine, a: 1.0, b: 1.0, r_nom: 5.0, r0: -10.0, noise: 1.0e-7}
@@ -29,8 +29,13 @@ N_CHUNKS = 9
 
 
 def cli(*args, cwd, timeout=300):
-    return subprocess.run([sys.executable, "-m", "rfpt_jax.cli", *map(str, args)], cwd=cwd,
-                          capture_output=True, text=True, timeout=timeout)
+    return subprocess.run(
+        [sys.executable, "-m", "rfpt_jax.cli.sweep", *map(str, args)],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
 
 
 def datasets(path):
@@ -90,12 +95,17 @@ def test_parts_are_small_complete_shares(sweeps):
 
 
 def test_unwritten_regions_take_no_space(tmp_path):
-    from rfpt_jax.config import parse_config
-    from rfpt_jax.runner import sweep_to_file
+    from rfpt_jax.config.schema import parse_config
+    from rfpt_jax.sweep.runner import sweep_to_file
     from tests.helpers import THESIS_41, deep_update
 
-    raw = deep_update(THESIS_41, {"run": {"steps": 10, "tail": 5, "chunk": 2**16},
-                                  "grid": {"A_c": {"logspace": [-2, 1, 400]}, "K_c": {"linspace": [-20, -2, 640]}}})
+    raw = deep_update(
+        THESIS_41,
+        {
+            "run": {"steps": 10, "tail": 5, "chunk": 2**16},
+            "grid": {"A_c": {"logspace": [-2, 1, 400]}, "K_c": {"linspace": [-20, -2, 640]}},
+        },
+    )
     resolved = parse_config(raw)  # 256,000 points, 4 chunks
     sweep_to_file(resolved, tmp_path / "full.h5")
     sweep_to_file(resolved, tmp_path / "p.h5", shard=(0, 4))
@@ -167,16 +177,33 @@ def test_spmd_two_processes_on_loopback(sweeps, tmp_path):
     """Two processes under jax.distributed (gloo on 127.0.0.1): each sweeps its shard, process 0 merges."""
     (tmp_path / "cfg.yaml").write_text(CFG)
     port = _free_port()
-    cmd = [sys.executable, "-m", "rfpt_jax.cli", "-q", "cfg.yaml", "--out", "spmd.h5", "--devices", "1",
-           "--coordinator", f"127.0.0.1:{port}", "--num-processes", "2"]
-    procs = [subprocess.Popen([*cmd, "--process-id", str(i)], cwd=tmp_path, stdout=subprocess.PIPE,
-                              stderr=subprocess.PIPE, text=True) for i in range(2)]
+    cmd = [
+        sys.executable,
+        "-m",
+        "rfpt_jax.cli.sweep",
+        "-q",
+        "cfg.yaml",
+        "--out",
+        "spmd.h5",
+        "--devices",
+        "1",
+        "--coordinator",
+        f"127.0.0.1:{port}",
+        "--num-processes",
+        "2",
+    ]
+    procs = [
+        subprocess.Popen(
+            [*cmd, "--process-id", str(i)], cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+        )
+        for i in range(2)
+    ]
     try:
         outs = [p.communicate(timeout=120) for p in procs]
     finally:
         for p in procs:
             p.kill()
-    for p, (out, err) in zip(procs, outs):
+    for p, (_out, err) in zip(procs, outs):
         assert p.returncode == 0, err[-2000:]
     assert "Merged 2 parts" in outs[0][0]
     assert_identical(tmp_path / "spmd.h5", sweeps / "ref.h5")

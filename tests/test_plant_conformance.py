@@ -10,8 +10,8 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from rfpt_jax.plants import PLANTS, is_closed_loop
-from rfpt_jax.sweep import Grid, sweep_to_arrays
+from rfpt_jax.plants.registry import PLANTS, is_closed_loop
+from rfpt_jax.sweep.driver import Grid, sweep_to_arrays
 from tests.cl_helpers import REPO, resolved
 
 CONFIGS = [f"configs/{n}.yaml" for n, m in PLANTS.items() if is_closed_loop(m.build(m.Config())[0])]
@@ -91,8 +91,9 @@ def test_shared_terms_are_what_dynamics_computes_itself(name):
     for _ in range(5):
         x = x0 + 0.3 * jnp.asarray(rng.standard_normal(pl.n_x))
         u = jnp.asarray(rng.standard_normal(pl.n_u)) * 10.0
-        np.testing.assert_allclose(pl.dynamics(x, u, p, shared=pl.shared(x, p)), pl.dynamics(x, u, p),
-                                   rtol=1e-14, atol=1e-14)
+        np.testing.assert_allclose(
+            pl.dynamics(x, u, p, shared=pl.shared(x, p)), pl.dynamics(x, u, p), rtol=1e-14, atol=1e-14
+        )
 
 
 def test_float32_close_to_float64(res):

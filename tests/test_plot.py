@@ -1,4 +1,4 @@
-"""rfpt-plot and rfpt_jax.plot: every plot kind on a small real sweep, and one-line errors."""
+"""rfpt-plot and rfpt_jax.plot.figures: every plot kind on a small real sweep, and one-line errors."""
 
 import subprocess
 import sys
@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from rfpt_jax import plot
-from rfpt_jax.config import parse_config
-from rfpt_jax.runner import sweep_to_file
+from rfpt_jax.config.schema import parse_config
+from rfpt_jax.sweep.runner import sweep_to_file
 from tests.helpers import THESIS_41, deep_update
 
 
@@ -17,15 +17,22 @@ from tests.helpers import THESIS_41, deep_update
 def result(tmp_path_factory):
     """A small thesis-4.1 sweep with tails, plus a 2-D vector-r sweep and a synthetic trace file."""
     d = tmp_path_factory.mktemp("plots")
-    raw = deep_update(THESIS_41, {
-        "run": {"steps": 600, "tail": 100, "store_tail": True},
-        "grid": {"A_c": {"logspace": [-2, 0.5, 24]}, "K_c": {"linspace": [-10, -4, 4]}, "Lam": [0.8, 0.9]},
-    })
+    raw = deep_update(
+        THESIS_41,
+        {
+            "run": {"steps": 600, "tail": 100, "store_tail": True},
+            "grid": {"A_c": {"logspace": [-2, 0.5, 24]}, "K_c": {"linspace": [-10, -4, 4]}, "Lam": [0.8, 0.9]},
+        },
+    )
     sweep_to_file(parse_config(raw), d / "s.h5")
-    vec = deep_update(THESIS_41, {
-        "plant": {"M": [[1.0, 0.3], [-0.2, 1.0]], "r0": [-10.0, -8.0]},
-        "run": {"steps": 600, "tail": 200, "store_tail": True}, "grid": {"A_c": [0.2, 2.0]},
-    })
+    vec = deep_update(
+        THESIS_41,
+        {
+            "plant": {"M": [[1.0, 0.3], [-0.2, 1.0]], "r0": [-10.0, -8.0]},
+            "run": {"steps": 600, "tail": 200, "store_tail": True},
+            "grid": {"A_c": [0.2, 2.0]},
+        },
+    )
     sweep_to_file(parse_config(vec), d / "v.h5")
     with h5py.File(d / "t.h5", "w") as f:  # the layout the closed-loop engine writes
         t = np.linspace(0, 10, 200)
@@ -41,22 +48,31 @@ def result(tmp_path_factory):
 
 
 def cli(*args, cwd):
-    return subprocess.run([sys.executable, "-m", "rfpt_jax.plot_cli", *map(str, args)], cwd=cwd,
-                          capture_output=True, text=True, timeout=300)
+    return subprocess.run(
+        [sys.executable, "-m", "rfpt_jax.cli.plot", *map(str, args)],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
 
 
 def is_png(path):
     return path.exists() and path.stat().st_size > 2000 and path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-@pytest.mark.parametrize("args", [
-    ["regime", "s.h5", "--x", "A_c", "--y", "K_c", "--select", "Lam=0.9"],
-    ["lyapunov", "s.h5", "--select", "Lam=0.9"],
-    ["bifurcation", "s.h5", "--x", "A_c", "--select", "K_c=-6,Lam=0.9"],
-    ["attractor", "s.h5", "--point", "A_c=2,K_c=-6,Lam=0.9"],
-    ["attractor", "v.h5", "--point", "A_c=2"],
-    ["trace", "t.h5", "--point", "A_c=2"],
-], ids=["regime", "lyapunov", "bifurcation", "attractor1d", "attractor2d", "trace"])
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["regime", "s.h5", "--x", "A_c", "--y", "K_c", "--select", "Lam=0.9"],
+        ["lyapunov", "s.h5", "--select", "Lam=0.9"],
+        ["bifurcation", "s.h5", "--x", "A_c", "--select", "K_c=-6,Lam=0.9"],
+        ["attractor", "s.h5", "--point", "A_c=2,K_c=-6,Lam=0.9"],
+        ["attractor", "v.h5", "--point", "A_c=2"],
+        ["trace", "t.h5", "--point", "A_c=2"],
+    ],
+    ids=["regime", "lyapunov", "bifurcation", "attractor1d", "attractor2d", "trace"],
+)
 def test_every_kind_writes_a_png(result, args):
     out = result / f"{args[0]}_{args[1]}.png"
     p = cli(*args, "-o", out, cwd=result)
@@ -116,13 +132,16 @@ def test_library_functions_return_figures(result):
 def test_trace_groups_the_closed_loop_datasets(tmp_path):
     """A real closed-loop trace (the names ClosedLoop.trace writes) is drawn in the thesis panels,
     with the derived tracking error y_nominal - y of both runs; ``panels`` picks and orders them."""
-    from rfpt_jax.config import load_config
-    from rfpt_jax.sweep import Grid
-    from rfpt_jax.traces import compute_trace, read_trace, write_traces
+    from rfpt_jax.config.schema import load_config
+    from rfpt_jax.io.traces import read_trace
+    from rfpt_jax.sweep.driver import Grid
+    from rfpt_jax.sweep.traces import compute_trace, write_traces
     from tests.cl_helpers import REPO
 
-    res = load_config(REPO / "configs/luenberger.yaml", ["simulation.duration=0.05", "simulation.transient=0.0",
-                                                         "grid={c: [3.0]}", "traces=[{c: 3.0}]"])
+    res = load_config(
+        REPO / "configs/luenberger.yaml",
+        ["simulation.duration=0.05", "simulation.transient=0.0", "grid={c: [3.0]}", "traces=[{c: 3.0}]"],
+    )
     path = tmp_path / "cl.h5"
     with h5py.File(path, "w") as f:
         write_traces(f, res.problem(), Grid(res.cfg.axes(), res.base), res.cfg.traces)
@@ -130,8 +149,15 @@ def test_trace_groups_the_closed_loop_datasets(tmp_path):
         err, err_b = (g["y_nominal"][()] - g[k][()] for k in ("y", "y_baseline"))
     fig = plot.trace(path)
     labels = [a.get_ylabel() for a in fig.axes]
-    assert labels[:7] == ["trajectory", "tracking error", "response", "force", "non-adaptive response",
-                          "non-adaptive force", "adaptive A_c"]
+    assert labels[:7] == [
+        "trajectory",
+        "tracking error",
+        "response",
+        "force",
+        "non-adaptive response",
+        "non-adaptive force",
+        "adaptive A_c",
+    ]
     assert not {"y", "y_nominal", "r_des", "u_exerted", "F_hat"} & set(labels)
     lines = {ln.get_label(): ln.get_ydata() for ln in fig.axes[1].get_lines()}
     np.testing.assert_array_equal(lines["error"], err[:, 0])

@@ -1,22 +1,20 @@
 """float32 agrees with float64 on the shipped thesis configs; outside the safe range it warns.
 
-The safe range is established in :mod:`rfpt_jax.precision` (siso map only: ``|K_c|`` limit from
+The safe range is established in :mod:`rfpt_jax.analysis.precision` (siso map only: ``|K_c|`` limit from
 the rounding of ``(r + K_c) - K_c``); ``test_float32_rule_experiment`` (slow) re-runs the
 experiment that found it.
 """
 
-import warnings
 from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
 
-from rfpt_jax.classify import Regime
-from rfpt_jax.config import load_config
-from rfpt_jax.precision import float32_limit, float32_warnings
-from rfpt_jax.runner import Float32RangeWarning, sweep_to_file
-from rfpt_jax.sweep import Grid, sweep_to_arrays
+from rfpt_jax.analysis.classify import Regime
+from rfpt_jax.analysis.precision import float32_limit, float32_warnings
+from rfpt_jax.config.schema import load_config
+from rfpt_jax.sweep.driver import Grid, sweep_to_arrays
+from rfpt_jax.sweep.runner import Float32RangeWarning, sweep_to_file
 from tests.helpers import THESIS_41, deep_update, sweep
 
 REPO = Path(__file__).resolve().parents[1]
@@ -54,14 +52,17 @@ def test_float32_agrees_on_thesis_42_config():
 
 def test_warns_outside_the_safe_range(tmp_path):
     raw = deep_update(THESIS_41, {"run": {"steps": 50, "tail": 10, "dtype": "float32"}, "grid": {"K_c": [-6.0, -5e3]}})
-    from rfpt_jax.config import parse_config
+    from rfpt_jax.config.schema import parse_config
 
     resolved = parse_config(raw)
     assert float32_limit(1e-4, 5.0) == pytest.approx(504, rel=0.01)
     with pytest.warns(Float32RangeWarning, match=r"max \|K_c\| = 5e\+03"):
         sweep_to_file(resolved, tmp_path / "a.h5")
-    for safe in (deep_update(raw, {"run": {"dtype": "float64"}}), deep_update(raw, {"grid": {"K_c": [-6.0, -400.0]}}),
-                 deep_update(raw, {"controller": {"variant": "mimo"}})):
+    for safe in (
+        deep_update(raw, {"run": {"dtype": "float64"}}),
+        deep_update(raw, {"grid": {"K_c": [-6.0, -400.0]}}),
+        deep_update(raw, {"controller": {"variant": "mimo"}}),
+    ):
         assert float32_warnings(parse_config(safe)) == []
 
 
@@ -77,7 +78,9 @@ def test_float32_rule_experiment():
         res = {}
         for dt in (np.float64, np.float32):
             resolved, _ = sweep(deep_update(raw, {"grid": {"K_c": [-6.0]}}))
-            problem = sweep(deep_update(raw, {"run": {"dtype": np.dtype(dt).name}, "grid": {"K_c": [-6.0]}}))[0].problem()
+            problem = sweep(deep_update(raw, {"run": {"dtype": np.dtype(dt).name}, "grid": {"K_c": [-6.0]}}))[
+                0
+            ].problem()
             params = Grid({}, resolved.base).params(0, 1, dt)
             out = []
             for k, a in zip(K, A):
@@ -90,5 +93,8 @@ def test_float32_rule_experiment():
     resolved = load_config(REPO / "configs" / "affine.yaml", ["run.dtype=float32", "plant.r0=3.0"])
     p = {n: np.float32(v) for n, v in resolved.base.items()}
     p.update(K_c=np.float32(-5e3), A_c=np.float32(-1.9 / ((4 - 5e3) * 1.9)))  # g = -0.9
-    assert int(resolved.problem().point(p)["regime"]) != int(load_config(
-        REPO / "configs" / "affine.yaml", ["plant.r0=3.0"]).problem().point({k: np.float64(v) for k, v in p.items()})["regime"])
+    assert int(resolved.problem().point(p)["regime"]) != int(
+        load_config(REPO / "configs" / "affine.yaml", ["plant.r0=3.0"])
+        .problem()
+        .point({k: np.float64(v) for k, v in p.items()})["regime"]
+    )

@@ -1,4 +1,4 @@
-"""Adaptive refinement of regime boundaries (``refine: {factor: k, levels: L}``, :mod:`rfpt_jax.refine`)."""
+"""Adaptive refinement of regime boundaries (``refine: {factor: k, levels: L}``, :mod:`rfpt_jax.sweep.refine`)."""
 
 import shutil
 
@@ -6,10 +6,18 @@ import h5py
 import numpy as np
 import pytest
 
-from rfpt_jax.config import parse_config
-from rfpt_jax.refine import LevelMaps, boundary, cells, fine_axis, fine_shape, refined_indices, regime_map
-from rfpt_jax.runner import sweep_to_file
-from rfpt_jax.sweep import Grid, sweep_to_arrays
+from rfpt_jax.analysis.refinement import (
+    LevelMaps,
+    boundary,
+    cells,
+    fine_axis,
+    fine_shape,
+    refined_indices,
+)
+from rfpt_jax.config.schema import parse_config
+from rfpt_jax.io.levels import level_regime_map as regime_map
+from rfpt_jax.sweep.driver import Grid, sweep_to_arrays
+from rfpt_jax.sweep.runner import sweep_to_file
 from tests.helpers import THESIS_41, deep_update
 
 CHUNK = 64  # every sweep below runs chunks of this size: one compiled program for the module
@@ -51,7 +59,9 @@ def test_level_maps_follow_a_straight_boundary():
         computed.append(len(F))
     fine = np.argwhere(np.ones(fine_shape(shape, 16), bool))
     assert np.array_equal(maps.value(2, fine), truth(fine, 16))
-    assert np.array_equal(maps.value(1, cells(np.array([[0, 0]]), shape, 4)), np.zeros(4, np.int8))  # corner cell (clipped)
+    assert np.array_equal(
+        maps.value(1, cells(np.array([[0, 0]]), shape, 4)), np.zeros(4, np.int8)
+    )  # corner cell (clipped)
     # each level refines a strip of about two cells along the line: ~ 2 k^l points per coarse row crossed
     assert computed[0] < 0.25 * np.prod(fine_shape(shape, 4)) and computed[1] < 0.07 * len(fine), computed
 
@@ -59,12 +69,15 @@ def test_level_maps_follow_a_straight_boundary():
 # Affine map of thesis 4.1 from r0 = 3 (unsaturated): G'(r*) = g = 1 + (r* + K_c) A_c (1 + Lam),
 # r* = 4 (catalog 5.2; tests/test_affine_thesis.py): monotone for 0 < g < 1, precursor for
 # -1 < g < 0, no convergence for g < -1. On this window both boundaries are smooth curves.
-AFFINE = deep_update(THESIS_41, {
-    "plant": {"r0": 3.0, "noise": 1.0e-13},  # per-point noise streams (far below the 1e-9 tolerance)
-    "run": {"steps": 400, "tail": 100, "chunk": CHUNK},
-    "grid": {"A_c": {"logspace": [-1.5, -0.7, 11]}, "K_c": {"linspace": [-10, -6, 6]}},
-    "refine": {"factor": 4, "levels": 2},
-})
+AFFINE = deep_update(
+    THESIS_41,
+    {
+        "plant": {"r0": 3.0, "noise": 1.0e-13},  # per-point noise streams (far below the 1e-9 tolerance)
+        "run": {"steps": 400, "tail": 100, "chunk": CHUNK},
+        "grid": {"A_c": {"logspace": [-1.5, -0.7, 11]}, "K_c": {"linspace": [-10, -6, 6]}},
+        "refine": {"factor": 4, "levels": 2},
+    },
+)
 
 
 @pytest.fixture(scope="module")
@@ -93,14 +106,20 @@ def test_refined_levels_equal_direct_fine_sweeps(affine):
             F = g["fine_index"][()]
             for k in FIELDS:
                 assert np.array_equal(direct[K][k][tuple(F.T)], g[k][()], equal_nan=True), (level, k)
-            assert np.array_equal(g["A_c"][()], fine[K]["A_c"][F[:, 0]]) and np.array_equal(g["K_c"][()], fine[K]["K_c"][F[:, 1]])
+            assert np.array_equal(g["A_c"][()], fine[K]["A_c"][F[:, 0]]) and np.array_equal(
+                g["K_c"][()], fine[K]["K_c"][F[:, 1]]
+            )
             rmap, fa = regime_map(path, level=level)
             assert rmap.shape == direct[K]["regime"].shape and np.array_equal(fa["A_c"], fine[K]["A_c"])
             assert np.array_equal(rmap[tuple(F.T)], direct[K]["regime"][tuple(F.T)])
     assert np.array_equal(regime_map(path)[0], rmap)  # default: the finest level
     sl, sa = regime_map(path, fixed={"K_c": 3})  # a slice at one coarse K_c value
     K_c = resolved.cfg.axes()["K_c"]
-    assert sl.shape == (len(fa["A_c"]), 1) and np.array_equal(sl[:, 0], rmap[:, 3 * 16]) and np.array_equal(sa["K_c"], K_c[3:4])
+    assert (
+        sl.shape == (len(fa["A_c"]), 1)
+        and np.array_equal(sl[:, 0], rmap[:, 3 * 16])
+        and np.array_equal(sa["K_c"], K_c[3:4])
+    )
 
 
 def test_two_levels_follow_the_analytic_boundaries_at_a_fraction_of_the_cost(affine):
@@ -151,7 +170,7 @@ def test_rfpt_plot_regime_draws_the_finest_map(affine, tmp_path):
     from typer.testing import CliRunner
 
     from rfpt_jax import plot
-    from rfpt_jax.plot_cli import app
+    from rfpt_jax.cli.plot import app
 
     _, path, _, fine, direct = affine
     data = plot.load(path)
@@ -170,10 +189,12 @@ def test_rfpt_plot_regime_draws_the_finest_map(affine, tmp_path):
 
 
 def test_too_fine_a_refinement_is_one_line_naming_refine():
-    from rfpt_jax.config import ConfigError
+    from rfpt_jax.config.schema import ConfigError
 
-    for refine, text in (({"factor": 1024, "levels": 8}, "refine: factor^levels = 1024^8"),
-                         ({"factor": 4, "levels": 17}, "refine.levels")):
+    for refine, text in (
+        ({"factor": 1024, "levels": 8}, "refine: factor^levels = 1024^8"),
+        ({"factor": 4, "levels": 17}, "refine.levels"),
+    ):
         with pytest.raises(ConfigError) as e:
             parse_config(deep_update(AFFINE, {"refine": refine}))
         assert len(str(e.value).splitlines()) == 1 and text in str(e.value), str(e.value)

@@ -18,10 +18,10 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from rfpt_jax.cli import app
-from rfpt_jax.config import parse_config
-from rfpt_jax.runner import TRACE_ENV, SweepRefused, sweep_to_file
-from rfpt_jax.storage import IncompleteResultWarning, file_status, load_result
+from rfpt_jax.cli.sweep import app
+from rfpt_jax.config.schema import parse_config
+from rfpt_jax.io.storage import IncompleteResultWarning, file_status, load_result
+from rfpt_jax.sweep.runner import TRACE_ENV, SweepRefused, sweep_to_file
 from tests.helpers import THESIS_41, deep_update
 
 # 20 chunks of 40 points x 10k noisy steps: each chunk takes a noticeable time, so a signal sent after
@@ -40,8 +40,14 @@ SMALL = LONG.replace("steps: 10000", "steps: 300").replace("tail: 1000", "tail: 
 
 
 def cli(*args, cwd, env=None):
-    return subprocess.run([sys.executable, "-m", "rfpt_jax.cli", "-q", *map(str, args)], cwd=cwd,
-                          capture_output=True, text=True, timeout=300, env=env)
+    return subprocess.run(
+        [sys.executable, "-m", "rfpt_jax.cli.sweep", "-q", *map(str, args)],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=env,
+    )
 
 
 def assert_same_results(a, b):
@@ -71,8 +77,14 @@ def start_and_signal(tmp_path, sig, after_chunks=2):
     cfg = tmp_path / "long.yaml"
     cfg.write_text(LONG)
     env = dict(os.environ, **{TRACE_ENV: "1"})
-    proc = subprocess.Popen([sys.executable, "-m", "rfpt_jax.cli", "-q", "long.yaml", "--out", "part.h5"],
-                            cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "rfpt_jax.cli.sweep", "-q", "long.yaml", "--out", "part.h5"],
+        cwd=tmp_path,
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     seen, lines = 0, []
     for line in proc.stderr:
         lines.append(line)
@@ -138,11 +150,16 @@ def test_existing_files_force_and_hash_mismatch(tmp_path):
 
 def test_api_refuses_and_resumes_after_write_failure(tmp_path, monkeypatch):
     """A write that fails (disk full) leaves an incomplete file; resume completes it identically."""
-    raw = deep_update(THESIS_41, {"run": {"steps": 200, "tail": 50, "chunk": 5},
-                                  "grid": {"A_c": {"logspace": [-2, 0.5, 9]}, "K_c": [-8.0, -6.0]}})
+    raw = deep_update(
+        THESIS_41,
+        {
+            "run": {"steps": 200, "tail": 50, "chunk": 5},
+            "grid": {"A_c": {"logspace": [-2, 0.5, 9]}, "K_c": [-8.0, -6.0]},
+        },
+    )
     resolved = parse_config(raw, name="w")
     sweep_to_file(resolved, tmp_path / "ref.h5")
-    from rfpt_jax import storage
+    from rfpt_jax.io import storage
 
     real, calls = storage.ResultFile.write, []
 
@@ -187,7 +204,7 @@ def one_error_line(result, *expect):
 
 def test_disk_full_is_one_line_and_debug_shows_traceback(tmp_path, monkeypatch):
     (tmp_path / "s.yaml").write_text(SMALL)
-    from rfpt_jax import storage
+    from rfpt_jax.io import storage
 
     def full(self, *a):
         raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(self.path))

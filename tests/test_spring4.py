@@ -5,7 +5,6 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from rfpt_jax.plants import spring4
 from tests.cl_helpers import point, resolved, trace
 
 SHORT = ("simulation.duration=2.5", "simulation.transient=1.0", "traces=[]", "grid={}")
@@ -41,8 +40,14 @@ def test_adaptive_beats_non_adaptive_with_estimated_derivatives_c18(res):
 
 
 def test_perfect_model_exact_sensor_realizes_the_kinematic_block():
-    r = resolved("configs/spring4.yaml", *SHORT, "plant.sensor=exact", "plant.m_hat=1.0", "plant.Omega_mod=1.0",
-                 "simulation.substeps=4")
+    r = resolved(
+        "configs/spring4.yaml",
+        *SHORT,
+        "plant.sensor=exact",
+        "plant.m_hat=1.0",
+        "plant.Omega_mod=1.0",
+        "simulation.substeps=4",
+    )
     tr = trace(r)
     np.testing.assert_allclose(tr["f"][:, 0], tr["r"][:, 0], rtol=1e-9, atol=1e-6)
     np.testing.assert_allclose(tr["u_recalculated"], tr["u_exerted"], rtol=1e-9, atol=1e-6)
@@ -54,11 +59,16 @@ def test_perfect_model_exact_sensor_realizes_the_kinematic_block():
 
 def test_result_file_with_traces_loads(tmp_path):
     """A closed-loop result (with its ``traces`` group) reads back with ``load_result``."""
-    from rfpt_jax.runner import sweep_to_file
-    from rfpt_jax.storage import load_result
+    from rfpt_jax.io.storage import load_result
+    from rfpt_jax.sweep.runner import sweep_to_file
 
-    r = resolved("configs/spring4.yaml", "simulation.duration=0.2", "simulation.transient=0.1",
-                 "grid={A_c: [1.0e-10, 2.0e-10]}", "traces=[{A_c: 1.0e-10}]")
+    r = resolved(
+        "configs/spring4.yaml",
+        "simulation.duration=0.2",
+        "simulation.transient=0.1",
+        "grid={A_c: [1.0e-10, 2.0e-10]}",
+        "traces=[{A_c: 1.0e-10}]",
+    )
     out = tmp_path / "s4.h5"
     sweep_to_file(r, out, force=True)
     res = load_result(out)

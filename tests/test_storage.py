@@ -9,9 +9,9 @@ import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from rfpt_jax.config import parse_config
-from rfpt_jax.runner import sweep_to_file
-from rfpt_jax.storage import flat_range_slices
+from rfpt_jax.config.schema import parse_config
+from rfpt_jax.io.storage import flat_range_slices
+from rfpt_jax.sweep.runner import sweep_to_file
 from tests.helpers import THESIS_41, deep_update
 
 
@@ -35,10 +35,13 @@ def test_flat_range_slices_cover_exactly(shape, data):
 
 
 def test_result_file_layout(tmp_path):
-    raw = deep_update(THESIS_41, {
-        "run": {"steps": 200, "tail": 50, "store_tail": True, "chunk": 10},
-        "grid": {"A_c": {"logspace": [-1, 0.3, 7]}, "K_c": [-8.0, -6.0], "Lam": [0.5, 0.9, 1.2]},
-    })
+    raw = deep_update(
+        THESIS_41,
+        {
+            "run": {"steps": 200, "tail": 50, "store_tail": True, "chunk": 10},
+            "grid": {"A_c": {"logspace": [-1, 0.3, 7]}, "K_c": [-8.0, -6.0], "Lam": [0.5, 0.9, 1.2]},
+        },
+    )
     resolved = parse_config(raw, name="layout")
     out = tmp_path / "layout.h5"
     summary = sweep_to_file(resolved, out)
@@ -52,7 +55,13 @@ def test_result_file_layout(tmp_path):
         assert f["regime"].dtype == np.int8 and f["lyapunov"].dtype == np.float64
         assert f["tail"].shape == (7, 2, 3, 50, 1) and f["tail"].dtype == np.float32
         assert json.loads(f["regime"].attrs["codes"]) == {
-            "0": "monotone", "1": "precursor", "2": "periodic", "3": "chaotic", "4": "divergent", "5": "spurious"}
+            "0": "monotone",
+            "1": "precursor",
+            "2": "periodic",
+            "3": "chaotic",
+            "4": "divergent",
+            "5": "spurious",
+        }
         cfg = yaml.safe_load(f.attrs["config"])
         assert cfg["controller"]["variant"] == "siso" and cfg["run"]["steps"] == 200
         assert bool(f.attrs["complete"]) and f.attrs["dtype"] == "float64"

@@ -3,9 +3,9 @@
 import jax
 import numpy as np
 
-from rfpt_jax.classify import Regime
-from rfpt_jax.config import parse_config
-from rfpt_jax.sweep import Grid, compiled_point_fn, sweep_to_arrays
+from rfpt_jax.analysis.classify import Regime
+from rfpt_jax.config.schema import parse_config
+from rfpt_jax.sweep.driver import Grid, compiled_point_fn, sweep_to_arrays
 from tests.helpers import THESIS_41, deep_update, sweep
 
 GRID = {"A_c": {"logspace": [-2, 0.5, 23]}, "K_c": [-12.0, -8.0, -6.0]}
@@ -83,8 +83,10 @@ def test_chunking_does_not_change_results():
 
 def test_early_exit_is_bit_identical_and_exits():
     """Early exit (issue 5) skips settled transients without changing any result."""
-    raw = deep_update(THESIS_41, {"grid": {"A_c": {"logspace": [-2, 1, 40]}, "K_c": [-12.0, -6.0], "r0": [-10.0, 7.0]},
-                                  "run": {"chunk": 16}})
+    raw = deep_update(
+        THESIS_41,
+        {"grid": {"A_c": {"logspace": [-2, 1, 40]}, "K_c": [-12.0, -6.0], "r0": [-10.0, 7.0]}, "run": {"chunk": 16}},
+    )
     _, on = sweep(raw)
     _, off = sweep(deep_update(raw, {"run": {"early_exit": False}}))
     for k in on:
@@ -94,7 +96,7 @@ def test_early_exit_is_bit_identical_and_exits():
 def test_early_exit_stops_settled_orbits():
     import jax.numpy as jnp
 
-    from rfpt_jax.orbit import rollout
+    from rfpt_jax.engine.orbit import rollout
 
     converging = rollout(lambda x: 0.5 * x + 1.0, jnp.array([0.0]), steps=4000, tail=100)
     assert int(converging.final.n) < 500  # settled after a few blocks, not 4000 steps

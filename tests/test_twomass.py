@@ -2,14 +2,20 @@
 
 import jax.numpy as jnp
 import numpy as np
-import pytest
 
 from rfpt_jax.plants import twomass
 from tests.cl_helpers import point, resolved, trace
 
 SHORT = ("simulation.duration=2.5", "simulation.transient=1.0", "traces=[]", "grid={}")
-EXACT = ("plant.b=0.0", "plant.b_hat=0.0", "plant.m_x_hat=3.0", "plant.m_y_hat=1.0", "plant.k_hat=100.0",
-         "plant.L0_hat=1.0", "plant.g_hat=9.81")
+EXACT = (
+    "plant.b=0.0",
+    "plant.b_hat=0.0",
+    "plant.m_x_hat=3.0",
+    "plant.m_y_hat=1.0",
+    "plant.k_hat=100.0",
+    "plant.L0_hat=1.0",
+    "plant.g_hat=9.81",
+)
 
 
 def test_static_equilibrium_and_action_reaction():

@@ -11,25 +11,35 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from rfpt_jax.config import ConfigError, load_config, parse_config
+from rfpt_jax.config.schema import ConfigError, load_config, parse_config
 from tests.test_cli import TINY, cli
 
 REPO = Path(__file__).resolve().parents[1]
 SHIPPED = {p.name: yaml.safe_load(p.read_text()) for p in sorted((REPO / "configs").glob("*.yaml"))}
 
 BAD = [
-    ("A_c_negative", TINY.replace("A_c: 0.2", "A_c: -0.2").replace("  A_c: {logspace: [-2, 1, 13]}\n", ""),
-     ["controller.A_c", "greater than or equal to 0", "-0.2", "line 2"]),
+    (
+        "A_c_negative",
+        TINY.replace("A_c: 0.2", "A_c: -0.2").replace("  A_c: {logspace: [-2, 1, 13]}\n", ""),
+        ["controller.A_c", "greater than or equal to 0", "-0.2", "line 2"],
+    ),
     ("B_c_zero", TINY.replace("B_c: 1.0", "B_c: 0"), ["controller.B_c", "nonzero"]),
     ("K_s_negative", TINY.replace("Lam: 0.9}", "Lam: 0.9, K_s: -1}"), ["controller.K_s", "greater than 0"]),
     ("nan", TINY.replace("K_c: -6.0", "K_c: .nan"), ["controller.K_c", "finite"]),
     ("inf_plant", TINY.replace("b: 1.0", "b: .inf"), ["plant.b", "finite"]),
     ("a_zero", TINY.replace("a: 1.0", "a: 0.0"), ["plant.a", "nonzero"]),
-    ("noise_negative", TINY.replace("r0: -10.0}", "r0: -10.0, noise: -0.1}"), ["plant.noise", "greater than or equal to 0"]),
+    (
+        "noise_negative",
+        TINY.replace("r0: -10.0}", "r0: -10.0, noise: -0.1}"),
+        ["plant.noise", "greater than or equal to 0"],
+    ),
     ("bound_inf", TINY.replace("tail: 100}", "tail: 100, bound: .inf}"), ["run.bound", "finite"]),
     ("seed", TINY.replace("tail: 100}", "tail: 100, seed: -1}"), ["run.seed"]),
-    ("grid_K_s", TINY.replace("Lam: 0.9}", "Lam: 0.9, K_s: 1}") + "  K_s: [1.0, -2.0]\n",
-     ["grid.K_s", "-2.0", "controller.K_s", "greater than 0", "line 7"]),
+    (
+        "grid_K_s",
+        TINY.replace("Lam: 0.9}", "Lam: 0.9, K_s: 1}") + "  K_s: [1.0, -2.0]\n",
+        ["grid.K_s", "-2.0", "controller.K_s", "greater than 0", "line 7"],
+    ),
     ("grid_B_c", TINY + "  B_c: {linspace: [-1, 1, 3]}\n", ["grid.B_c", "0.0", "nonzero"]),
     ("grid_A_c", TINY.replace("{logspace: [-2, 1, 13]}", "{linspace: [-1, 1, 13]}"), ["grid.A_c", "-1.0"]),
     ("grid_plant", TINY + "  a: [1.0, 0.0]\n", ["grid.a", "plant.a", "nonzero"]),
@@ -37,7 +47,11 @@ BAD = [
     ("log_overflow", TINY.replace("{logspace: [-2, 1, 13]}", "{logspace: [-2, 400, 13]}"), ["grid.A_c", "overflow"]),
     ("grid_nan", TINY + "  Lam: [0.5, .nan]\n", ["grid.Lam", "finite"]),
     ("grid_empty", TINY + "  Lam: []\n", ["grid.Lam", "at least 1 item"]),
-    ("grid_huge", TINY.replace("{logspace: [-2, 1, 13]}", "{linspace: [0, 1, 100000000000]}"), ["grid.A_c", "n must be <="]),
+    (
+        "grid_huge",
+        TINY.replace("{logspace: [-2, 1, 13]}", "{linspace: [0, 1, 100000000000]}"),
+        ["grid.A_c", "n must be <="],
+    ),
 ]
 
 
@@ -87,14 +101,48 @@ def test_grid_checks_come_from_the_plant_model():
 
 # ---- fuzzing -----------------------------------------------------------------------------------
 
-scalars = st.one_of(st.none(), st.booleans(), st.integers(-10**12, 10**12), st.floats(allow_nan=True),
-                    st.text(max_size=8))
-KEYS = ["plant", "controller", "run", "grid", "classify", "name", "output", "a", "b", "r0", "r_nom", "M",
-        "noise", "variant", "sigmoid", "K_c", "B_c", "A_c", "K_s", "eps", "Lam", "steps", "tail", "chunk",
-        "bound", "dtype", "seed", "store_tail", "devices", "linspace", "logspace", "tol", "max_period"]
+scalars = st.one_of(
+    st.none(), st.booleans(), st.integers(-(10**12), 10**12), st.floats(allow_nan=True), st.text(max_size=8)
+)
+KEYS = [
+    "plant",
+    "controller",
+    "run",
+    "grid",
+    "classify",
+    "name",
+    "output",
+    "a",
+    "b",
+    "r0",
+    "r_nom",
+    "M",
+    "noise",
+    "variant",
+    "sigmoid",
+    "K_c",
+    "B_c",
+    "A_c",
+    "K_s",
+    "eps",
+    "Lam",
+    "steps",
+    "tail",
+    "chunk",
+    "bound",
+    "dtype",
+    "seed",
+    "store_tail",
+    "devices",
+    "linspace",
+    "logspace",
+    "tol",
+    "max_period",
+]
 keys = st.one_of(st.sampled_from(KEYS), st.text(max_size=5), st.integers(-3, 3))
-nested = st.recursive(scalars, lambda c: st.one_of(st.lists(c, max_size=4), st.dictionaries(keys, c, max_size=5)),
-                      max_leaves=25)
+nested = st.recursive(
+    scalars, lambda c: st.one_of(st.lists(c, max_size=4), st.dictionaries(keys, c, max_size=5)), max_leaves=25
+)
 
 
 def accepts_or_config_error(raw):
@@ -126,7 +174,7 @@ def _mutate(draw, node, depth=0):
         return node
     if isinstance(node, list) and node:
         i = draw(st.integers(0, len(node) - 1))
-        return node[:i] + [draw(nested)] + node[i + 1:]
+        return node[:i] + [draw(nested)] + node[i + 1 :]
     return draw(nested)
 
 
@@ -139,13 +187,20 @@ def test_fuzz_mutated_shipped_configs(name, data):
     accepts_or_config_error(raw)
 
 
-@settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
-@given(st.one_of(
-    st.text(max_size=120),
-    st.sampled_from([(REPO / "configs" / n).read_text() for n in SHIPPED]).flatmap(
-        lambda t: st.tuples(st.integers(0, len(t)), st.integers(0, 20), st.text(max_size=10)).map(
-            lambda m: t[: m[0]] + m[2] + t[m[0] + m[1]:])),
-), st.lists(st.text(max_size=20), max_size=2))
+@settings(
+    max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture]
+)
+@given(
+    st.one_of(
+        st.text(max_size=120),
+        st.sampled_from([(REPO / "configs" / n).read_text() for n in SHIPPED]).flatmap(
+            lambda t: st.tuples(st.integers(0, len(t)), st.integers(0, 20), st.text(max_size=10)).map(
+                lambda m: t[: m[0]] + m[2] + t[m[0] + m[1] :]
+            )
+        ),
+    ),
+    st.lists(st.text(max_size=20), max_size=2),
+)
 def test_fuzz_yaml_texts_and_overrides(tmp_path, text, overrides):
     path = tmp_path / "fuzz.yaml"
     path.write_text(text, encoding="utf-8", errors="surrogatepass")

@@ -47,7 +47,6 @@ def test_least_squares_allocation_is_kappa_free_c14(kappa):
 
 
 def test_order_reduced_non_adaptive_controller_tracks_the_slalom():
-    r = resolved("configs/wmr_dc.yaml", "simulation.duration=6.0", "simulation.transient=3.0", "traces=[]",
-                 "grid={}")
+    r = resolved("configs/wmr_dc.yaml", "simulation.duration=6.0", "simulation.transient=3.0", "traces=[]", "grid={}")
     o = point(r)
     assert np.all(o["tracking_rms_baseline"] < 0.1), o["tracking_rms_baseline"]

@@ -1,36 +1,10 @@
-"""Plant registry: name -> module exposing ``Config`` (pydantic model) and ``build(config)``.
+"""Plants: the closed-loop plant interface (:mod:`~rfpt_jax.plants.base`), the thesis plants (one
+module each), parts they share (:mod:`~rfpt_jax.plants.components`), users' plant modules
+(:mod:`~rfpt_jax.plants.user`) and the registry (:mod:`~rfpt_jax.plants.registry`): name -> module
+exposing ``Config`` (pydantic model) and ``build(config)``.
 
-``affine`` is an open-loop response map (swept by :class:`rfpt_jax.iteration.MapIteration`); the
+``affine`` is an open-loop response map (swept by :class:`rfpt_jax.engine.iteration.MapIteration`); the
 others are closed-loop plants (interface in :mod:`rfpt_jax.plants.base`, swept by
-:class:`rfpt_jax.closedloop.ClosedLoop`). A config can also name a plant outside the package:
+:class:`rfpt_jax.engine.closedloop.ClosedLoop`). A config can also name a plant outside the package:
 ``plant: {module: ./my_plant.py, ...}`` (see :mod:`rfpt_jax.plants.user`).
 """
-
-from __future__ import annotations
-
-from types import ModuleType
-
-from rfpt_jax.plants import (
-    aeroplane, affine, brusselator, brusselator_cstr, cartbeam3dof, caster_cart, luenberger, spring4, springs2dof,
-    tora, twomass, vanderpol, wing, wmr_dc,
-)
-
-PLANTS: dict[str, ModuleType] = {
-    "affine": affine, "tora": tora, "vanderpol": vanderpol,
-    "springs2dof": springs2dof, "cartbeam3dof": cartbeam3dof, "brusselator": brusselator,  # issue 6
-    "brusselator_cstr": brusselator_cstr, "luenberger": luenberger,
-    "spring4": spring4, "wing": wing, "twomass": twomass, "wmr_dc": wmr_dc,  # issue 7
-    "aeroplane": aeroplane, "caster_cart": caster_cart,
-}
-
-
-def get_plant_module(name: str) -> ModuleType:
-    try:
-        return PLANTS[name]
-    except KeyError:
-        raise ValueError(f"unknown plant {name!r}; allowed: {', '.join(PLANTS)}") from None
-
-
-def is_closed_loop(plant) -> bool:
-    """A plant object with exact ``dynamics`` (closed loop) rather than a ``response`` map."""
-    return hasattr(plant, "dynamics") and hasattr(plant, "control")

@@ -44,18 +44,48 @@ import jax.numpy as jnp
 import numpy as np
 from pydantic import Field, model_validator
 
-from rfpt_jax.closedloop_config import NominalConfig
-from rfpt_jax.kinematics import NominalSpec
+from rfpt_jax.controllers.kinematics import NominalSpec
+from rfpt_jax.controllers.signal_config import NominalConfig
 from rfpt_jax.plants.base import PlantConfig
 
 #: ``A_long`` as printed (L1392-1398), row by row
 A_LONG_PRINTED = (
-    -0.2197, +0.6002, -1.4882, -9.7967, -0.5820, -4.1204,
-    22.4024, -0.6461, +0.4823, -4.5284, -4.7512, +0.0000,
-    +0.0000, +0.0000, +1.0000, +0.0000, +0.0658, -0.9978,
-    +0.0000, 22.9997, 32.1012, 2.1170, +0.0000, +0.0000,
-    -0.0001, +0.0009, +0.0000, +0.0000, +0.0000, -0.0295,
-    +0.0108, +0.0000, -0.0084, +0.0000, +0.0000, -2.7813,
+    -0.2197,
+    +0.6002,
+    -1.4882,
+    -9.7967,
+    -0.5820,
+    -4.1204,
+    22.4024,
+    -0.6461,
+    +0.4823,
+    -4.5284,
+    -4.7512,
+    +0.0000,
+    +0.0000,
+    +0.0000,
+    +1.0000,
+    +0.0000,
+    +0.0658,
+    -0.9978,
+    +0.0000,
+    22.9997,
+    32.1012,
+    2.1170,
+    +0.0000,
+    +0.0000,
+    -0.0001,
+    +0.0009,
+    +0.0000,
+    +0.0000,
+    +0.0000,
+    -0.0295,
+    +0.0108,
+    +0.0000,
+    -0.0084,
+    +0.0000,
+    +0.0000,
+    -2.7813,
 )
 B_LONG = ((0.3246, 0.0), (-2.1520, 0.0), (-29.8216, 0.0), (0.0, 0.0), (0.0, 0.0), (0.0, 448.5357))
 A_LAT = (

@@ -2,7 +2,7 @@
 
 A closed-loop plant is a frozen (hashable) object; parameter *values* arrive as the dict ``p``
 (traced, sweepable), structure (dimensions, initial state, which outputs are controlled) is
-static. The engine (:mod:`rfpt_jax.closedloop`) uses only:
+static. The engine (:mod:`rfpt_jax.engine.closedloop`) uses only:
 
 ``param_names``            scalar parameters that can be grid axes
 ``n_x, n_out, n_u, order`` state, controlled-output and input dimensions; ``order`` = ``rho``, the
@@ -138,7 +138,9 @@ class MechanicalPlant:
 
     def outputs(self, x, p):
         q, qd = self.split(x)
-        return jnp.stack([jnp.stack([q[i] for i in self.controlled]), jnp.stack([qd[i] for i in self.controlled])], axis=-1)
+        return jnp.stack(
+            [jnp.stack([q[i] for i in self.controlled]), jnp.stack([qd[i] for i in self.controlled])], axis=-1
+        )
 
     def response(self, x, xdot, p):
         return jnp.stack([xdot[self.n_q + i] for i in self.controlled])

@@ -109,8 +109,12 @@ class RateConstants(PlantConfig):
 class Config(RateConstants):
     """``plant: {name: brusselator, ...}``; defaults: thesis rate constants, our initial state."""
 
-    x0: list[float] = Field([1.0, 1.0, 1.0, 1.0], min_length=4, max_length=4,
-                            description="initial (A, B, X, Y) [mole/L] (n.g.; default: the equilibrium at u = (1, 1))")
+    x0: list[float] = Field(
+        [1.0, 1.0, 1.0, 1.0],
+        min_length=4,
+        max_length=4,
+        description="initial (A, B, X, Y) [mole/L] (n.g.; default: the equilibrium at u = (1, 1))",
+    )
 
 
 @dataclass(frozen=True)

@@ -71,8 +71,16 @@ class BrusselatorCSTR(ChemicalPlant):
         A, B, X, Y, WA, WB = x
         dA, dB, dX, dY = reaction_rates(A, B, X, Y, k)
         V, S = p["V"], WA + WB
-        return jnp.stack([dA + ((p["rho_A"] - A) * WA - A * WB) / V, dB + ((p["rho_B"] - B) * WB - B * WA) / V,
-                          dX - X * S / V, dY - Y * S / V, 0.0 * WA, 0.0 * WB])
+        return jnp.stack(
+            [
+                dA + ((p["rho_A"] - A) * WA - A * WB) / V,
+                dB + ((p["rho_B"] - B) * WB - B * WA) / V,
+                dX - X * S / V,
+                dY - Y * S / V,
+                0.0 * WA,
+                0.0 * WB,
+            ]
+        )
 
     def rates(self, x, p, k):
         return self._derivs(x, p, k)[2:4]
@@ -113,8 +121,11 @@ class BrusselatorCSTR(ChemicalPlant):
         q, pp, a2, a1, a0 = self._quadratic(x, r, p)
         disc = jnp.maximum(a1 * a1 - 4.0 * a2 * a0, 0.0)
         quad = jnp.abs(a2) > 1e-12 * (jnp.abs(a1) + 1.0)
-        WA = jnp.where(quad, (-a1 + jnp.sqrt(disc)) / (2.0 * jnp.where(quad, a2, 1.0)),
-                       -a0 / jnp.where(jnp.abs(a1) > _tiny(x), a1, _tiny(x)))
+        WA = jnp.where(
+            quad,
+            (-a1 + jnp.sqrt(disc)) / (2.0 * jnp.where(quad, a2, 1.0)),
+            -a0 / jnp.where(jnp.abs(a1) > _tiny(x), a1, _tiny(x)),
+        )
         WB = pp - q * WA
         return jnp.maximum(jnp.stack([WA, WB]), 0.0)
 

@@ -49,8 +49,9 @@ def _mass_and_bias(q, qd, M, m, L, Th, g):
     """Mass matrix and the velocity/gravity terms of (3.6)."""
     s, c = jnp.sin(q[0]), jnp.cos(q[0])
     mLc = m * L * c
-    Mq = jnp.stack([jnp.stack([m * L * L + Th, Th, mLc]), jnp.stack([Th, Th, 0.0 * c]),
-                    jnp.stack([mLc, 0.0 * c, m + M + 0.0 * c])])
+    Mq = jnp.stack(
+        [jnp.stack([m * L * L + Th, Th, mLc]), jnp.stack([Th, Th, 0.0 * c]), jnp.stack([mLc, 0.0 * c, m + M + 0.0 * c])]
+    )
     bias = jnp.stack([-m * L * g * s, 0.0 * s, -m * L * s * qd[0] * qd[0]])
     return Mq, bias
 

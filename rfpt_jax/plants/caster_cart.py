@@ -21,7 +21,7 @@ the axle (towards the right wheel) in the body frame, ``F = (T_r + T_l)/r``, ``t
 ``M_c = [[M, -M b], [-M b, I_c + M (a^2 + b^2)]]`` is positive definite (``det = M (I_c + M a^2)``).
 The offset ``(S1, S2)`` of 6.4.5 is given in the initial position (``qv = 0``: heading ``-x2``, axle
 ``+x1``), hence ``a = -S2``, ``b = S1``; ``I_c = Th11 + Th22`` (planar body, perpendicular axes;
-catalog GUESS). Motors: :mod:`rfpt_jax.plants.dc_drive` (as the 6.2 robot, load sign corrected).
+catalog GUESS). Motors: :mod:`rfpt_jax.plants.components.dc_drive` (as the 6.2 robot, load sign corrected).
 
 **Controller**: the kinematic block on ``xi`` gives ``xi''_Des`` (PID (6.43), PD (6.44) with
 ``Lam^2``, U24); (6.56)-(6.58) (with the ``r`` factor the printed (6.56) lacks, U24) give the
@@ -45,8 +45,8 @@ from dataclasses import dataclass
 import jax.numpy as jnp
 from pydantic import Field
 
-from rfpt_jax.plants import dc_drive
-from rfpt_jax.plants.dc_drive import CartConfig, DrivenCart, build_cart
+from rfpt_jax.plants.components import dc_drive
+from rfpt_jax.plants.components.dc_drive import CartConfig, DrivenCart, build_cart
 
 YAW = -1.0  # (6.31): qv' = -(r/D)(qr' - ql')/2
 
@@ -84,8 +84,20 @@ class CasterCart(DrivenCart):
     dynamic_weights: bool = False
 
     output_names = ("qv", "R1", "R2")
-    param_names = dc_drive.MOTOR_PARAMS + ("M", "Th11", "Th22", "S1", "S2", "M_hat", "Th11_hat", "Th22_hat",
-                                           "S1_hat", "S2_hat", "kappa2", "kappa3")
+    param_names = dc_drive.MOTOR_PARAMS + (
+        "M",
+        "Th11",
+        "Th22",
+        "S1",
+        "S2",
+        "M_hat",
+        "Th11_hat",
+        "Th22_hat",
+        "S1_hat",
+        "S2_hat",
+        "kappa2",
+        "kappa3",
+    )
 
     def _speeds(self, w, p):
         J = dc_drive.drive_jacobian(p["r"], p["D"], YAW)
@@ -100,8 +112,7 @@ class CasterCart(DrivenCart):
     def inertia(self, s, p, hat: str = ""):
         """``A = J^T M_c J`` (the velocity-free part of :meth:`torques`)."""
         J, _ = self._speeds(s[3:5], p)
-        M_c, _ = cart_matrices(p["M" + hat], p["Th11" + hat] + p["Th22" + hat], -p["S2" + hat], p["S1" + hat],
-                               0.0, 0.0)
+        M_c, _ = cart_matrices(p["M" + hat], p["Th11" + hat] + p["Th22" + hat], -p["S2" + hat], p["S1" + hat], 0.0, 0.0)
         return dc_drive.wheel_inertia(M_c, J)
 
     def wheel_accelerations(self, s, p):
@@ -113,8 +124,9 @@ class CasterCart(DrivenCart):
         qv, w, Qe = s[0], s[3:5], s[5:7]
         _, (v, om) = self._speeds(w, p)
         qdd = self.wheel_accelerations(s, p)
-        return jnp.concatenate([jnp.stack([om, v * jnp.sin(qv), -v * jnp.cos(qv)]), qdd,
-                                dc_drive.coil_rate(Qe, w, u, p)])
+        return jnp.concatenate(
+            [jnp.stack([om, v * jnp.sin(qv), -v * jnp.cos(qv)]), qdd, dc_drive.coil_rate(Qe, w, u, p)]
+        )
 
     def outputs(self, s, p):
         qv = s[0]

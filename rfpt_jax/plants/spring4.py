@@ -16,7 +16,7 @@ binomial pattern in ``Omega_mod = 2`` and ``m~ = 3``: ``df/dr = m~/m = 3`` (C18;
 ``K_c = -1e9``, ``A_c = 1e-10`` the map slope is ``G'(r*) ~ 1 - 1e-10 1e9 3 = 0.7``).
 
 **Measurement** (``sensor``): ``exact`` (the state itself) or ``polynomial``: only ``q`` is
-read, once per cycle, and the polynomial differentiator (:mod:`rfpt_jax.differentiator`, order
+read, once per cycle, and the polynomial differentiator (:mod:`rfpt_jax.controllers.differentiator`, order
 4, ``2 N_p + 1`` points, thesis 9 points: ``half_width = 4``) estimates ``q .. q''''``; the
 kinematic block (6.17) and the inverse model (6.15) then use the estimates, and with
 ``simulation.observe: sensor`` the RFPT map also sees the estimated ``q''''``. Where the
@@ -33,7 +33,7 @@ from typing import Literal, Optional
 import jax.numpy as jnp
 from pydantic import Field, model_validator
 
-from rfpt_jax.differentiator import PolynomialDifferentiator
+from rfpt_jax.controllers.differentiator import PolynomialDifferentiator
 from rfpt_jax.plants.base import PlantConfig
 
 
@@ -121,7 +121,10 @@ class Spring4:
 
 
 def build(cfg: Config):
-    plant = Spring4(x0=tuple(cfg.x0), sensor=cfg.sensor,
-                    diff=PolynomialDifferentiator(order=4, half_width=cfg.half_width, at=cfg.at))
+    plant = Spring4(
+        x0=tuple(cfg.x0),
+        sensor=cfg.sensor,
+        diff=PolynomialDifferentiator(order=4, half_width=cfg.half_width, at=cfg.at),
+    )
     base = cfg.scalars()
     return plant, {k: base[k] for k in Spring4.param_names}

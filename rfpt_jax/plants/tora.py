@@ -29,7 +29,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import jax
 import jax.numpy as jnp
 from pydantic import Field
 
@@ -68,15 +67,17 @@ class Tora(MechanicalPlant):
         m, L, Th = p["m"], p["L"], p["Theta"]
         c = jnp.cos(q[0])
         z = jnp.zeros_like(c)
-        return jnp.stack([
-            jnp.stack([m * L * L + Th + z, Th + z, m * L * c]),
-            jnp.stack([Th + z, Th + z, z]),
-            jnp.stack([m * L * c, z, m + p["M"] + z]),
-        ])
+        return jnp.stack(
+            [
+                jnp.stack([m * L * L + Th + z, Th + z, m * L * c]),
+                jnp.stack([Th + z, Th + z, z]),
+                jnp.stack([m * L * c, z, m + p["M"] + z]),
+            ]
+        )
 
     def shared(self, x, p):
         """``sin q1``, ``cos q1``: every acceleration needs them (the engine computes them once
-        per cycle, :meth:`rfpt_jax.closedloop.ClosedLoop.shared_terms`; the determinant's inverse
+        per cycle, :meth:`rfpt_jax.engine.closedloop.ClosedLoop.shared_terms`; the determinant's inverse
         is cheaper to recompute per acceleration than to re-evaluate ``sin`` for it)."""
         return jnp.sin(x[0]), jnp.cos(x[0])
 

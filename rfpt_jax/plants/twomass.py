@@ -16,7 +16,7 @@ deformed ``r``; then, with the model parameters:
 1. (6.21)-(6.23): ``c = r - g^``, ``y_N = x + alpha c`` with ``alpha = (m_x^ + k^ L0^/||c||)/k^``
    (the ``alpha > 0`` branch: stretched spring, ``y`` on the side the force needs; U23 - the
    ``alpha < 0`` branch would compress the spring and needs ``m_x^ < k^ L0^/||c||``);
-2. ``y_N'`` and ``y_N''`` from the polynomial differentiator (:mod:`rfpt_jax.differentiator`,
+2. ``y_N'`` and ``y_N''`` from the polynomial differentiator (:mod:`rfpt_jax.controllers.differentiator`,
    order 4, ``2 half_width + 1`` points, evaluated at the latest point) over the history of
    ``y_N`` - the history is the plant's sensor memory (``measure`` gets the last deformed ``r``),
    so the derivatives are one cycle old;
@@ -36,7 +36,7 @@ from dataclasses import dataclass, field
 import jax.numpy as jnp
 from pydantic import Field
 
-from rfpt_jax.differentiator import PolynomialDifferentiator
+from rfpt_jax.controllers.differentiator import PolynomialDifferentiator
 from rfpt_jax.plants.base import PlantConfig
 
 
@@ -92,8 +92,22 @@ class TwoMass:
     order = 2
     output_names = ("x1", "x2", "x3")
     input_names = ("F1", "F2", "F3")
-    param_names = ("m_x", "m_y", "b", "k", "L0", "g", "m_x_hat", "m_y_hat", "b_hat", "k_hat", "L0_hat", "g_hat",
-                   "Lam_y", "N_min")
+    param_names = (
+        "m_x",
+        "m_y",
+        "b",
+        "k",
+        "L0",
+        "g",
+        "m_x_hat",
+        "m_y_hat",
+        "b_hat",
+        "k_hat",
+        "L0_hat",
+        "g_hat",
+        "Lam_y",
+        "N_min",
+    )
 
     #: the start-up (model equilibrium != true one, y_N'' from the differentiator) has a largest
     #: Lyapunov exponent of +25 .. +170 /s over the first 0.4 s for A_c = 0.5 .. 2e-6; later ~ +1/s

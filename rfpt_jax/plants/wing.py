@@ -98,11 +98,13 @@ class Wing(MechanicalPlant):
         m22 = p["I_a"] + p["I_b"] + mb * rb * rb + 2.0 * xb * mb * rb
         m23 = p["I_b"] + xb * mb * rb
         z = 0.0 * q[0]
-        return jnp.stack([
-            jnp.stack([p["m_h"] + p["m_a"] + mb + z, m12 + z, m13 + z]),
-            jnp.stack([m12 + z, m22 + z, m23 + z]),
-            jnp.stack([m13 + z, m23 + z, p["I_b"] + z]),
-        ])
+        return jnp.stack(
+            [
+                jnp.stack([p["m_h"] + p["m_a"] + mb + z, m12 + z, m13 + z]),
+                jnp.stack([m12 + z, m22 + z, m23 + z]),
+                jnp.stack([m13 + z, m23 + z, p["I_b"] + z]),
+            ]
+        )
 
     def forces(self, q, qd, u, p):
         """``B u - C q' - K(alpha) q`` of (6.1)."""
@@ -112,10 +114,12 @@ class Wing(MechanicalPlant):
         ka = p["k_a0"] + p["k_a1"] * q[1] + p["k_a2"] * q[1] * q[1]
         c_lift = rbS * p["Cla"] * U
         c_mom = rbS * b * p["Cma"] * U
-        f1 = -((p["c_h"] + c_lift) * qd[0] + half_a * c_lift * qd[1]) \
-            - (p["k_h"] * q[0] + c_lift * U * q[1] + rbS * p["Clb"] * U * U * q[2])
-        f2 = -(-c_mom * qd[0] + (p["c_a"] - half_a * c_mom) * qd[1]) \
-            - ((ka - c_mom * U) * q[1] - rbS * b * p["Cmb"] * U * U * q[2])
+        f1 = -((p["c_h"] + c_lift) * qd[0] + half_a * c_lift * qd[1]) - (
+            p["k_h"] * q[0] + c_lift * U * q[1] + rbS * p["Clb"] * U * U * q[2]
+        )
+        f2 = -(-c_mom * qd[0] + (p["c_a"] - half_a * c_mom) * qd[1]) - (
+            (ka - c_mom * U) * q[1] - rbS * b * p["Cmb"] * U * U * q[2]
+        )
         f3 = p["k_bs"] * u[0] - p["c_bs"] * qd[2] - p["k_bs"] * q[2]
         return jnp.stack([f1, f2, f3])
 

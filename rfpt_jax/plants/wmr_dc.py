@@ -48,8 +48,8 @@ from dataclasses import dataclass
 import jax.numpy as jnp
 from pydantic import Field
 
-from rfpt_jax.plants import dc_drive
-from rfpt_jax.plants.dc_drive import CartConfig, DrivenCart, build_cart
+from rfpt_jax.plants.components import dc_drive
+from rfpt_jax.plants.components.dc_drive import CartConfig, DrivenCart, build_cart
 
 
 class Config(CartConfig):
@@ -122,7 +122,6 @@ class WmrDC(DrivenCart):
         """(6.9) with ``M^, I^``, the motor's mechanical equation, and (6.11)."""
         T = wheel_torque_matrix(p["M_hat"], p["I_hat"], p["r"], p["D"]) @ qdd
         return dc_drive.steady_voltage(T, qdd, s[3:5], p)
-
 
 
 def build(cfg: Config):

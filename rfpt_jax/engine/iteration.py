@@ -2,8 +2,8 @@
 
 This is the per-grid-point computation of the response-map sweeps: the RFPT map closed over a
 plant's response function and the P-type desired response (thesis 4.1, L738)
-``r_des = r_nom + Lam (r_nom - f_n)``, rolled by :func:`rfpt_jax.orbit.rollout` and classified by
-:func:`rfpt_jax.classify.classify`.
+``r_des = r_nom + Lam (r_nom - f_n)``, rolled by :func:`rfpt_jax.engine.orbit.rollout` and classified by
+:func:`rfpt_jax.analysis.classify.classify`.
 """
 
 from __future__ import annotations
@@ -14,11 +14,11 @@ from typing import Any, Optional
 import jax
 import jax.numpy as jnp
 
-from rfpt_jax.classify import classify
-from rfpt_jax.diagnostics import ZeroOneTest
-from rfpt_jax.maps import RFPTParams, get_map
-from rfpt_jax.orbit import rollout
-from rfpt_jax.sigmoids import get_sigmoid
+from rfpt_jax.analysis.classify import classify
+from rfpt_jax.analysis.diagnostics import ZeroOneTest
+from rfpt_jax.controllers.maps import RFPTParams, get_map
+from rfpt_jax.controllers.sigmoids import get_sigmoid
+from rfpt_jax.engine.orbit import rollout
 
 CONTROLLER_PARAMS = ("K_c", "B_c", "A_c", "K_s", "eps", "Lam")
 
@@ -39,8 +39,8 @@ class MapIteration:
 
     ``params`` (a dict of scalars) holds the controller parameters ``K_c, B_c, A_c, K_s, eps,
     Lam``, the plant's ``param_names`` and optionally ``_index``, the point's flat grid index
-    (see :meth:`rfpt_jax.sweep.Grid.params`; default 0). Thresholds are those of
-    :mod:`rfpt_jax.classify`.
+    (see :meth:`rfpt_jax.sweep.driver.Grid.params`; default 0). Thresholds are those of
+    :mod:`rfpt_jax.analysis.classify`.
 
     ``noisy``: the controller observes the plant's response through the plant's observation
     noise (affine: ``f + noise * N(0, 1)``); the noise of step ``n`` at grid point ``index`` is
@@ -61,11 +61,11 @@ class MapIteration:
     sol_tol: float = 1e-6
     lyap_tol: float = 0.01
     early_exit: int = 64
-    zero_one: bool = True  # the 0-1 test over the tail (rfpt_jax.diagnostics); off: NaN
+    zero_one: bool = True  # the 0-1 test over the tail (rfpt_jax.analysis.diagnostics); off: NaN
     convergence_rate: bool = True  # the step-size accumulator of the convergence rate; off: NaN
     noisy: bool = False
     seed: int = 0
-    micro_batch: Optional[int] = 4096  # CPU: points per pass through the step loop (rfpt_jax.sweep.micro_batch)
+    micro_batch: Optional[int] = 4096  # CPU: points per pass through the step loop (rfpt_jax.sweep.driver.micro_batch)
 
     def response_error(self, r, params):
         """``h = f(r) - r_des`` and ``r_des`` at input ``r``."""
@@ -98,8 +98,8 @@ class MapIteration:
 
     def point_from(self, params, r0=None) -> tuple[dict[str, jax.Array], jax.Array]:
         """Diagnostics of one grid point started from ``r0`` (default: the plant's initial input,
-        e.g. ``plant.r0``), and the final input (used by :mod:`rfpt_jax.bifurcation` to continue
-        an attractor). Fields: see :mod:`rfpt_jax.classify` and :mod:`rfpt_jax.diagnostics`;
+        e.g. ``plant.r0``), and the final input (used by :mod:`rfpt_jax.sweep.continuation` to continue
+        an attractor). Fields: see :mod:`rfpt_jax.analysis.classify` and :mod:`rfpt_jax.analysis.diagnostics`;
         ``convergence_rate`` is NaN unless the orbit converged (``period == 1``)."""
         dtype = jnp.asarray(params["A_c"]).dtype
         index = params.get("_index", 0)
@@ -109,9 +109,19 @@ class MapIteration:
         dim = r0.shape[0]
         key = noise_key(self.seed, index) if self.noisy else None
         orbit = rollout(
-            self.map_fn(params, key), r0, steps=self.steps, tail=self.tail, max_period=self.max_period,
-            tol=self.tol, bound=self.bound, store_tail=self.store_tail, indexed=True,
-            early_exit=self.early_exit, spectrum=dim > 1, zero_one=ZeroOneTest() if self.zero_one else None, rate=self.convergence_rate,
+            self.map_fn(params, key),
+            r0,
+            steps=self.steps,
+            tail=self.tail,
+            max_period=self.max_period,
+            tol=self.tol,
+            bound=self.bound,
+            store_tail=self.store_tail,
+            indexed=True,
+            early_exit=self.early_exit,
+            spectrum=dim > 1,
+            zero_one=ZeroOneTest() if self.zero_one else None,
+            rate=self.convergence_rate,
         )
         c = orbit.final
         h, r_des = self.response_error(c.x, params)

@@ -15,7 +15,7 @@ cancellation and agreed for ``|K_c|`` up to ``1e7`` and ``K_s`` up to ``1e7``.
 
 Near the deadbeat slope (``|G'| < 0.1``) float32 may call a ``precursor`` point ``monotone``: the
 approach is so fast that its differences drop below the alternation floor
-``sqrt(eps) (1 + |r|)`` (see :mod:`rfpt_jax.classify`) within a few steps. The agreement tests on
+``sqrt(eps) (1 + |r|)`` (see :mod:`rfpt_jax.analysis.classify`) within a few steps. The agreement tests on
 the shipped thesis configs therefore use converging points with ``0.1 < |G'(r*)| < 0.95``.
 
 Hence the warning threshold, with a margin of 10 for slopes up to ``|G'| = 0.9``::

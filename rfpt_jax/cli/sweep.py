@@ -1,7 +1,7 @@
 """``rfpt-sweep CONFIG [--out PATH] [--set KEY=VALUE ...] [--resume] [--force] [--shard I/N]``: run a parameter sweep.
 
 ``rfpt-sweep merge PARTS... -o FILE`` stitches the part files of a sharded sweep into one result
-file (:mod:`rfpt_jax.parts`). ``main`` dispatches on the first argument being ``merge``, so
+file (:mod:`rfpt_jax.io.parts`). ``main`` dispatches on the first argument being ``merge``, so
 ``rfpt-sweep CONFIG ...`` keeps working as a single command (a config file named ``merge`` is
 given as ``./merge``).
 
@@ -33,7 +33,7 @@ def fail(problems, prog: str = "rfpt-sweep") -> None:
 
 def _version(value: bool):
     if value:
-        from rfpt_jax.storage import package_version
+        from rfpt_jax.version import package_version
 
         typer.echo(f"rfpt-sweep {package_version()}")
         raise typer.Exit()
@@ -42,22 +42,40 @@ def _version(value: bool):
 @app.command()
 def sweep(
     config: Path = typer.Argument(..., help="YAML sweep config, e.g. configs/affine.yaml"),
-    out: Optional[Path] = typer.Option(None, "--out", "-o", help="result file (default: config's output, else sweeps/<name>.h5)"),
+    out: Optional[Path] = typer.Option(
+        None, "--out", "-o", help="result file (default: config's output, else sweeps/<name>.h5)"
+    ),
     set_: List[str] = typer.Option([], "--set", help="override a config value, e.g. --set controller.A_c=0.3"),
-    devices: Optional[int] = typer.Option(None, help="number of CPU devices (default: config run.devices, else one per core)"),
-    resume: bool = typer.Option(False, "--resume", help="continue an interrupted sweep in the same output file (same config)"),
+    devices: Optional[int] = typer.Option(
+        None, help="number of CPU devices (default: config run.devices, else one per core)"
+    ),
+    resume: bool = typer.Option(
+        False, "--resume", help="continue an interrupted sweep in the same output file (same config)"
+    ),
     force: bool = typer.Option(False, "--force", help="overwrite an existing output file"),
-    shard: Optional[str] = typer.Option(None, "--shard", help="compute only share I of N (I = 0..N-1) into OUT.part-I-of-N.h5; join with rfpt-sweep merge"),
-    coordinator: Optional[str] = typer.Option(None, "--coordinator", help="SPMD job: jax.distributed coordinator HOST:PORT ('auto': detect from the cluster environment); each process sweeps its shard, process 0 merges"),
-    num_processes: Optional[int] = typer.Option(None, "--num-processes", help="SPMD job: number of processes (with --coordinator)"),
-    process_id: Optional[int] = typer.Option(None, "--process-id", help="SPMD job: this process's id 0..N-1 (with --coordinator)"),
+    shard: Optional[str] = typer.Option(
+        None,
+        "--shard",
+        help="compute only share I of N (I = 0..N-1) into OUT.part-I-of-N.h5; join with rfpt-sweep merge",
+    ),
+    coordinator: Optional[str] = typer.Option(
+        None,
+        "--coordinator",
+        help="SPMD job: jax.distributed coordinator HOST:PORT ('auto': detect from the cluster environment); each process sweeps its shard, process 0 merges",
+    ),
+    num_processes: Optional[int] = typer.Option(
+        None, "--num-processes", help="SPMD job: number of processes (with --coordinator)"
+    ),
+    process_id: Optional[int] = typer.Option(
+        None, "--process-id", help="SPMD job: this process's id 0..N-1 (with --coordinator)"
+    ),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="no progress bar"),
     debug: bool = typer.Option(False, "--debug", help="show tracebacks"),
     version: bool = typer.Option(False, "--version", callback=_version, is_eager=True, help="print the version"),
 ):
     """Sweep the grid of CONFIG and write regimes, Lyapunov exponents and attractors to HDF5."""
-    from rfpt_jax.config import ConfigError
-    from rfpt_jax.runner import Interrupted, SweepRefused
+    from rfpt_jax.config.schema import ConfigError
+    from rfpt_jax.sweep.runner import Interrupted, SweepRefused
 
     try:
         with warnings.catch_warnings():
@@ -67,21 +85,24 @@ def sweep(
         where = ["--shard", shard, *(["--out", str(out)] if out else [])] if shard else ["--out", str(e.path)]
         again = shlex.join(["rfpt-sweep", str(config), *[f"--set={a}" for a in set_], *where, "--resume"])
         name = signal.Signals(e.signum).name
-        typer.echo(f"rfpt-sweep: interrupted by {name}: {e.done} of {e.total} chunks are saved in {e.path}; "
-                   f"continue with: {again}", err=True)
-        raise typer.Exit(128 + e.signum)
+        typer.echo(
+            f"rfpt-sweep: interrupted by {name}: {e.done} of {e.total} chunks are saved in {e.path}; "
+            f"continue with: {again}",
+            err=True,
+        )
+        raise typer.Exit(128 + e.signum) from None
     except KeyboardInterrupt:  # before the sweep started: nothing was written
         typer.echo("rfpt-sweep: interrupted before the sweep started; nothing was written", err=True)
-        raise typer.Exit(130)
+        raise typer.Exit(130) from None
     except (ConfigError, SweepRefused, OSError, Exception) as e:
         _fail_on(e, debug)
 
 
 def _fail_on(e: Exception, debug: bool):
     """One line and exit 2 for bad input and OS errors, exit 1 for internal errors."""
-    from rfpt_jax.config import ConfigError
-    from rfpt_jax.parts import MergeRefused
-    from rfpt_jax.runner import SweepRefused
+    from rfpt_jax.config.schema import ConfigError
+    from rfpt_jax.io.parts import MergeRefused
+    from rfpt_jax.sweep.runner import SweepRefused
 
     if debug:
         raise
@@ -91,16 +112,20 @@ def _fail_on(e: Exception, debug: bool):
         fail([str(e)])
     if isinstance(e, OSError):
         where = f"{e.filename}: " if e.filename else ""
-        fail([f"{where}{e.strerror or e}" + (" (the partial result can be continued with --resume)"
-                                              if e.errno == errno.ENOSPC else "")])
+        fail(
+            [
+                f"{where}{e.strerror or e}"
+                + (" (the partial result can be continued with --resume)" if e.errno == errno.ENOSPC else "")
+            ]
+        )
     typer.echo(f"rfpt-sweep: internal error: {type(e).__name__}: {e} (rerun with --debug for the traceback)", err=True)
     raise typer.Exit(1)
 
 
 def _sweep(config, out, set_, devices, resume, force, quiet, shard_text, spmd):
-    from rfpt_jax.config import ConfigError, load_config
-    from rfpt_jax.parts import parse_shard, part_path
-    from rfpt_jax.runner import SweepRefused
+    from rfpt_jax.config.schema import ConfigError, load_config
+    from rfpt_jax.io.parts import parse_shard, part_path
+    from rfpt_jax.sweep.runner import SweepRefused
 
     resolved = load_config(config, set_)
     coordinator, n_proc, proc_id = spmd
@@ -112,28 +137,29 @@ def _sweep(config, out, set_, devices, resume, force, quiet, shard_text, spmd):
         shard = parse_shard(shard_text) if shard_text is not None else None
     except ValueError as e:
         raise ConfigError([str(e)]) from None
-    from rfpt_jax.sweep import configure_cpu_devices, enable_compilation_cache
+    from rfpt_jax.sweep.driver import configure_cpu_devices, enable_compilation_cache
 
     configure_cpu_devices(devices or resolved.cfg.run.devices)
     enable_compilation_cache()
     if coordinator is not None:
         shard = _initialize_distributed(coordinator, n_proc, proc_id)
-    from rfpt_jax.runner import default_output, sweep_to_file
+    from rfpt_jax.sweep.runner import default_output, sweep_to_file
 
     final = out or default_output(resolved)
     path = part_path(final, shard) if shard else final
     problem = _check_writable(path)
     if problem:
         raise SweepRefused(problem)
-    summary = sweep_to_file(resolved, path, progress=None if quiet else _progress, resume=resume, force=force,
-                            shard=shard)
+    summary = sweep_to_file(
+        resolved, path, progress=None if quiet else _progress, resume=resume, force=force, shard=shard
+    )
     typer.echo(summary.text())
     if coordinator is not None:
         from jax.experimental import multihost_utils
 
         multihost_utils.sync_global_devices("rfpt-sweep parts written")  # every part is complete
         if shard[0] == 0:
-            from rfpt_jax.parts import merge_parts
+            from rfpt_jax.io.parts import merge_parts
 
             parts = [part_path(final, (k, shard[1])) for k in range(shard[1])]
             merge_parts(parts, final, force=force or resume)
@@ -144,7 +170,7 @@ def _initialize_distributed(coordinator: str, n_proc, proc_id) -> tuple[int, int
     """``jax.distributed.initialize``; returns this process's shard ``(process_index, process_count)``."""
     import jax
 
-    from rfpt_jax.config import ConfigError
+    from rfpt_jax.config.schema import ConfigError
 
     if coordinator == "auto":  # SLURM, Open MPI, ...: JAX reads the cluster environment
         jax.distributed.initialize()
@@ -152,8 +178,12 @@ def _initialize_distributed(coordinator: str, n_proc, proc_id) -> tuple[int, int
         if n_proc is None or proc_id is None or not (0 <= proc_id < n_proc):
             raise ConfigError(["--coordinator: needs --num-processes N and --process-id I with 0 <= I < N"])
         loopback = coordinator.rsplit(":", 1)[0] in ("127.0.0.1", "localhost")
-        jax.distributed.initialize(coordinator_address=coordinator, num_processes=n_proc, process_id=proc_id,
-                                   coordinator_bind_address=coordinator if loopback else None)
+        jax.distributed.initialize(
+            coordinator_address=coordinator,
+            num_processes=n_proc,
+            process_id=proc_id,
+            coordinator_bind_address=coordinator if loopback else None,
+        )
     return jax.process_index(), jax.process_count()
 
 
@@ -165,7 +195,7 @@ def merge(
     debug: bool = typer.Option(False, "--debug", help="show tracebacks"),
 ):
     """Stitch the part files of a sharded sweep into one result file (bit-identical to one run)."""
-    from rfpt_jax.parts import merge_parts
+    from rfpt_jax.io.parts import merge_parts
 
     try:
         merge_parts(parts, out, force=force)
@@ -195,7 +225,12 @@ def _check_writable(path: Path) -> Optional[str]:
 
 def _progress(total: int, n_chunks: int):
     from rich.console import Console
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeRemainingColumn
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TimeRemainingColumn,
+    )
 
     console = Console(stderr=True)
     if not console.is_terminal:

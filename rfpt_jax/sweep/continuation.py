@@ -27,8 +27,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from rfpt_jax.classify import Regime
-from rfpt_jax.sweep import Grid, sweep_to_arrays
+from rfpt_jax.analysis.classify import Regime
+from rfpt_jax.sweep.driver import Grid, sweep_to_arrays
 
 
 @dataclass(frozen=True)
@@ -37,7 +37,7 @@ class Continuation:
     carrying the final input; outputs gain a leading ``len(values)`` dimension (in the order of
     ``values`` also when ``reverse``)."""
 
-    problem: Any  # an rfpt_jax.iteration.MapIteration
+    problem: Any  # an rfpt_jax.engine.iteration.MapIteration
     axis: str
     values: tuple[float, ...]
     reverse: bool = False
@@ -67,8 +67,9 @@ class Continuation:
         return outs
 
 
-def continuation(problem, base: dict, axis: str, values, others: Optional[dict] = None, *,
-                 reverse: bool = False, **sweep_kw) -> dict[str, np.ndarray]:
+def continuation(
+    problem, base: dict, axis: str, values, others: Optional[dict] = None, *, reverse: bool = False, **sweep_kw
+) -> dict[str, np.ndarray]:
     """Continuation along ``axis`` over ``values`` (ascending, or descending with ``reverse``),
     vmapped over the grid of ``others`` (axes dict, may be empty).
 

@@ -35,13 +35,13 @@ from pydantic import (
     model_validator,
 )
 
-from rfpt_jax import closedloop_config as clc
+from rfpt_jax.config import closedloop as clc
 from rfpt_jax.constraints import NonZero, strict
-from rfpt_jax.iteration import CONTROLLER_PARAMS
-from rfpt_jax.maps import MAPS, NEEDS_K_S
-from rfpt_jax.plants import PLANTS, is_closed_loop
+from rfpt_jax.controllers.maps import MAPS, NEEDS_K_S
+from rfpt_jax.controllers.sigmoids import SIGMOIDS
+from rfpt_jax.engine.iteration import CONTROLLER_PARAMS
+from rfpt_jax.plants.registry import PLANTS, is_closed_loop
 from rfpt_jax.plants.user import load_plant_module
-from rfpt_jax.sigmoids import SIGMOIDS
 
 
 class ConfigError(ValueError):
@@ -86,7 +86,9 @@ class RunConfig(BaseModel):
     early_exit: bool = Field(True, description="stop a chunk's transient once every point is settled")
     zero_one: bool = Field(True, description="0-1 test for chaos over the tail (open-loop maps); false stores NaN")
     convergence_rate: bool = Field(True, description="convergence-rate accumulator (open-loop maps); false stores NaN")
-    continuation: Optional[str] = Field(None, description="grid axis to follow an attractor along (rfpt_jax.bifurcation)")
+    continuation: Optional[str] = Field(
+        None, description="grid axis to follow an attractor along (rfpt_jax.sweep.continuation)"
+    )
     continuation_reverse: bool = False
 
     @model_validator(mode="after")
@@ -97,7 +99,7 @@ class RunConfig(BaseModel):
 
 
 class ClassifyConfig(BaseModel):
-    """Thresholds of :mod:`rfpt_jax.classify`; ``None`` picks the dtype default."""
+    """Thresholds of :mod:`rfpt_jax.analysis.classify`; ``None`` picks the dtype default."""
 
     model_config = _strict()
     tol: Optional[float] = Field(None, gt=0)
@@ -108,7 +110,7 @@ class ClassifyConfig(BaseModel):
 
 class RefineConfig(BaseModel):
     """``refine:``: re-sweep the cells of regime-boundary points at ``factor`` times the resolution,
-    ``levels`` times, each level around the boundaries of the previous one (:mod:`rfpt_jax.refine`)."""
+    ``levels`` times, each level around the boundaries of the previous one (:mod:`rfpt_jax.sweep.refine`)."""
 
     model_config = _strict()
     factor: int = Field(gt=1, le=1024)
@@ -162,7 +164,7 @@ class SweepConfig(BaseModel):
     classify: ClassifyConfig = ClassifyConfig()
     grid: dict[str, GridValue] = {}
     output: Optional[str] = None
-    # closed-loop plants only (rfpt_jax.closedloop_config)
+    # closed-loop plants only (rfpt_jax.config.closedloop)
     simulation: Optional[clc.SimulationConfig] = None
     kinematics: Optional[clc.KinematicsConfig] = None
     tuning: Optional[clc.TuningConfig] = None
@@ -202,7 +204,7 @@ class SweepConfig(BaseModel):
     def hash(self) -> str:
         """SHA-256 of the resolved config without ``run.chunk``, ``run.devices``, ``run.early_exit``.
 
-        Those only change how the work is split or skipped, never a result (see :mod:`rfpt_jax.sweep`),
+        Those only change how the work is split or skipped, never a result (see :mod:`rfpt_jax.sweep.driver`),
         so a sweep can be resumed with another chunk size or device count; every other key,
         including ``--set`` overrides, changes the hash.
         """
@@ -250,6 +252,7 @@ def _line_for(lines, loc) -> str:
 
 def _fmt_loc(loc) -> str:
     """``a.b.c``; keys that are not plain printable words are shown quoted (one line always)."""
+
     def part(x):
         x = str(x)
         return x if x and x.isprintable() and not any(ch.isspace() for ch in x) else repr(x)
@@ -275,7 +278,7 @@ def _pydantic_problems(err: ValidationError, prefix: tuple, lines) -> list[str]:
         for kind in ("linspace", "logspace"):
             if kind in loc:  # a malformed range: report the range, not its element
                 loc = loc[: loc.index(kind) + 1]
-                msg = f"expected [start, stop, n] with numbers and an integer n"
+                msg = "expected [start, stop, n] with numbers and an integer n"
                 got = None
         if e["type"] == "extra_forbidden":
             msg, got = "unknown key", None
@@ -315,8 +318,10 @@ def _grid_value_problems(model: BaseModel, section: str, axis: str, values, line
             type(model).model_validate({**base, axis: float(v)})
         except ValidationError as e:
             msg = e.errors()[0]["msg"].removeprefix("Value error, ")
-            return [f"grid.{axis}: value {float(v)!r} is not allowed for {section}.{axis}: {msg}"
-                    f"{_line_for(lines, ('grid', axis))}"]
+            return [
+                f"grid.{axis}: value {float(v)!r} is not allowed for {section}.{axis}: {msg}"
+                f"{_line_for(lines, ('grid', axis))}"
+            ]
     return []
 
 
@@ -345,7 +350,9 @@ def parse_config(raw: Any, *, name: str = "sweep", text: str = "", base_dir: Opt
     """Validate a raw config mapping and resolve defaults; raises :class:`ConfigError`."""
     lines = _line_map(text) if text else {}
     if not isinstance(raw, dict):
-        raise ConfigError([f"<config>: expected a mapping with plant, controller, run, grid (got {type(raw).__name__})"])
+        raise ConfigError(
+            [f"<config>: expected a mapping with plant, controller, run, grid (got {type(raw).__name__})"]
+        )
     raw = copy.deepcopy(raw)
     raw.setdefault("name", name)
     problems: list[str] = []
@@ -392,11 +399,15 @@ def parse_config(raw: Any, *, name: str = "sweep", text: str = "", base_dir: Opt
         else:
             for k in clc.SECTIONS:
                 if getattr(cfg, k):
-                    problems.append(f"{k}: only for closed-loop plants (plant {plant_raw.get('name')!r} is an "
-                                    f"open-loop response map){_line_for(lines, (k,))}")
+                    problems.append(
+                        f"{k}: only for closed-loop plants (plant {plant_raw.get('name')!r} is an "
+                        f"open-loop response map){_line_for(lines, (k,))}"
+                    )
         for axis in cfg.grid:
             if axis not in allowed:
-                problems.append(f"grid.{axis}: unknown grid axis; allowed: {', '.join(allowed)}{_line_for(lines, ('grid', axis))}")
+                problems.append(
+                    f"grid.{axis}: unknown grid axis; allowed: {', '.join(allowed)}{_line_for(lines, ('grid', axis))}"
+                )
             elif axis in plant.param_names and isinstance(getattr(plant_cfg, axis, None), list):
                 problems.append(f"grid.{axis}: plant.{axis} is a vector; only scalar parameters can be grid axes")
             else:
@@ -404,18 +415,24 @@ def parse_config(raw: Any, *, name: str = "sweep", text: str = "", base_dir: Opt
                 problems += _grid_value_problems(model, section, axis, cfg.axes()[axis], lines)
         cont = cfg.run.continuation
         if cont is not None and closed:
-            problems.append(f"run.continuation: only for open-loop response maps (plant {plant_raw.get('name') or plant_raw.get('module')!r} "
-                            f"is a closed-loop plant){_line_for(lines, ('run', 'continuation'))}")
+            problems.append(
+                f"run.continuation: only for open-loop response maps (plant {plant_raw.get('name') or plant_raw.get('module')!r} "
+                f"is a closed-loop plant){_line_for(lines, ('run', 'continuation'))}"
+            )
         elif cont is not None and (cont not in cfg.grid or cont == "r0"):
-            problems.append(f"run.continuation: got {cont!r}; must be a grid axis other than r0 "
-                            f"(grid axes: {', '.join(cfg.grid) or 'none'}){_line_for(lines, ('run', 'continuation'))}")
+            problems.append(
+                f"run.continuation: got {cont!r}; must be a grid axis other than r0 "
+                f"(grid axes: {', '.join(cfg.grid) or 'none'}){_line_for(lines, ('run', 'continuation'))}"
+            )
         if cfg.refine is not None:  # flat indices of the finest grid must fit in int64
             K = cfg.refine.factor**cfg.refine.levels
             fine = math.prod((len(v) - 1) * K + 1 for v in cfg.axes().values())
             if fine >= 2**62:
-                problems.append(f"refine: factor^levels = {cfg.refine.factor}^{cfg.refine.levels} makes a finest grid of "
-                                f"{float(fine):.3g} points; at most 2^62 (fewer levels or a smaller factor)"
-                                f"{_line_for(lines, ('refine',))}")
+                problems.append(
+                    f"refine: factor^levels = {cfg.refine.factor}^{cfg.refine.levels} makes a finest grid of "
+                    f"{float(fine):.3g} points; at most 2^62 (fewer levels or a smaller factor)"
+                    f"{_line_for(lines, ('refine',))}"
+                )
         ctrl = cfg.controller
         needed = ["K_c", "B_c", "A_c", "Lam"]
         if ctrl.variant in NEEDS_K_S:
@@ -425,7 +442,9 @@ def parse_config(raw: Any, *, name: str = "sweep", text: str = "", base_dir: Opt
         for k in needed:
             if getattr(ctrl, k) is None and k not in cfg.grid:
                 why = {"K_s": f" for variant {ctrl.variant}", "eps": " for sigmoid truncated"}.get(k, "")
-                problems.append(f"controller.{k}: required{why} (set it here or make it a grid axis){_line_for(lines, ('controller',))}")
+                problems.append(
+                    f"controller.{k}: required{why} (set it here or make it a grid axis){_line_for(lines, ('controller',))}"
+                )
     if problems:
         raise ConfigError(problems)
     base = {k: getattr(cfg.controller, k) for k in CONTROLLER_PARAMS}
@@ -446,16 +465,27 @@ class ResolvedConfig:
     def problem(self):
         if is_closed_loop(self.plant):
             return clc.build_problem(self.cfg, self.plant)
-        from rfpt_jax.iteration import MapIteration
+        from rfpt_jax.engine.iteration import MapIteration
 
         c, r = self.cfg.controller, self.cfg.run
         tol, sol_tol = self.cfg.tolerances()
         noisy = "noise" in self.plant.param_names and (self.base.get("noise", 0.0) > 0 or "noise" in self.cfg.grid)
         return MapIteration(
-            plant=self.plant, variant=c.variant, sigmoid=c.sigmoid, steps=r.steps, tail=r.tail,
-            store_tail=r.store_tail, bound=r.bound, max_period=self.cfg.classify.max_period,
-            tol=tol, sol_tol=sol_tol, lyap_tol=self.cfg.classify.lyap_tol, noisy=noisy, seed=r.seed,
-            early_exit=64 if r.early_exit else 0, zero_one=r.zero_one,
+            plant=self.plant,
+            variant=c.variant,
+            sigmoid=c.sigmoid,
+            steps=r.steps,
+            tail=r.tail,
+            store_tail=r.store_tail,
+            bound=r.bound,
+            max_period=self.cfg.classify.max_period,
+            tol=tol,
+            sol_tol=sol_tol,
+            lyap_tol=self.cfg.classify.lyap_tol,
+            noisy=noisy,
+            seed=r.seed,
+            early_exit=64 if r.early_exit else 0,
+            zero_one=r.zero_one,
             convergence_rate=r.convergence_rate,
         )
 

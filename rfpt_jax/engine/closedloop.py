@@ -1,6 +1,6 @@
 """Closed-loop RFPT control of a plant, swept like the open-loop maps.
 
-:class:`ClosedLoop` is a *problem* for the sweep driver (:mod:`rfpt_jax.sweep`): a frozen,
+:class:`ClosedLoop` is a *problem* for the sweep driver (:mod:`rfpt_jax.sweep.driver`): a frozen,
 hashable description of the structure, with ``point(params) -> dict`` (one grid point's
 diagnostics, vmapped over the grid) and ``trace(params) -> dict`` (full time series of one
 parameter set, for the ``traces/`` group of the result file and for notebooks).
@@ -8,7 +8,7 @@ parameter set, for the ``traces/`` group of the result file and for notebooks).
 **One control cycle** (catalog section 0; thesis 1 ms) is the pure function :meth:`ClosedLoop.cycle`:
 
 1. at ``t_n = n dt`` read the state ``x_n`` and the error integral; the kinematic block
-   (:mod:`rfpt_jax.kinematics`) gives the desired response ``r_Des_n``;
+   (:mod:`rfpt_jax.controllers.kinematics`) gives the desired response ``r_Des_n``;
 2. if adaptivity is on (``t_n >= adapt_on`` and not the baseline run) deform it with the RFPT map
    ``r_n = G(r_{n-1}, f_{n-1}, r_Des_n)`` (index convention (3.25): previous input and response,
    new desired value; ``A_c`` from the tuning state); otherwise ``r_n = r_Des_n``. At the switch
@@ -22,8 +22,8 @@ parameter set, for the ``traces/`` group of the result file and for notebooks).
    sensor`` feeds the map the plant's measurement model's estimate of ``y^(rho)`` read at the
    start of the next cycle (see :meth:`ClosedLoop.measure`: a plant may replace the exact
    outputs seen by the kinematic block and the state used by ``control`` by estimates, e.g.
-   the polynomial differentiator of :mod:`rfpt_jax.differentiator`);
-6. update the tuning rule (:mod:`rfpt_jax.tuning`) and the error integral
+   the polynomial differentiator of :mod:`rfpt_jax.controllers.differentiator`);
+6. update the tuning rule (:mod:`rfpt_jax.controllers.tuning`) and the error integral
    ``Int e += dt (y_N - y)`` (old values).
 
 **Optional plant hooks** (generic; a plant defines them only where needed):
@@ -37,7 +37,7 @@ whose output derivatives depend on the input, e.g. dilution by inflows). Input l
 non-negative inflows) belong to the plant's ``control``.
 
 **Voting** (``tuning.rule: voting``): the deformation is the weighted vote of the proposals of
-an ``A_c`` grid (:func:`rfpt_jax.tuning.vote`); ``A_c`` is then the weighted mean of the grid
+an ``A_c`` grid (:func:`rfpt_jax.controllers.tuning.vote`); ``A_c`` is then the weighted mean of the grid
 (also used for ``deformation_slope``) and the traces add ``weights``.
 
 **Deformation space** (``space``; the thesis does not say, catalog 1.7/U15): ``response`` deforms
@@ -61,7 +61,7 @@ point), ``response_error_rms`` (``|f_n - r_Des_n|``), ``control_rms`` (``|u|``),
 observer of (4.5), differences below the rounding floor ignored), ``A_c_final``, ``A_c_min``,
 ``A_c_max`` (whole run), ``diverged_at`` (cycle, -1 if none).
 
-**Regimes** (codes of :mod:`rfpt_jax.classify`), in this order:
+**Regimes** (codes of :mod:`rfpt_jax.analysis.classify`), in this order:
 
 * 4 ``divergent``: a state or control became non-finite, exceeded ``bound``, or left the plant's
   valid region; the point is frozen at that cycle (``diverged_at``);
@@ -85,11 +85,15 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from rfpt_jax import tuning
-from rfpt_jax.classify import Regime
-from rfpt_jax.kinematics import Nominal, desired_response, fractional_coefficients
-from rfpt_jax.maps import RFPTParams, get_map
-from rfpt_jax.sigmoids import get_sigmoid
+from rfpt_jax.analysis.classify import Regime
+from rfpt_jax.controllers import tuning
+from rfpt_jax.controllers.kinematics import (
+    Nominal,
+    desired_response,
+    fractional_coefficients,
+)
+from rfpt_jax.controllers.maps import RFPTParams, get_map
+from rfpt_jax.controllers.sigmoids import get_sigmoid
 
 #: closed-loop parameters besides controller, plant and tuning parameters
 LOOP_PARAMS = ("adapt_on",)
@@ -169,7 +173,7 @@ class ClosedLoop:
     """Static structure of a closed-loop sweep; parameter values come as ``params``.
 
     ``params`` holds the controller parameters ``K_c, B_c, A_c, K_s, eps, Lam``, the plant's
-    ``param_names``, the tuning parameters (:data:`rfpt_jax.tuning.TUNING_PARAMS`) and
+    ``param_names``, the tuning parameters (:data:`rfpt_jax.controllers.tuning.TUNING_PARAMS`) and
     ``adapt_on`` [s].
     """
 
@@ -192,7 +196,7 @@ class ClosedLoop:
     chatter_lo: float = 0.01
     chatter_hi: float = 0.25
     spurious_ratio: float = 2.0
-    micro_batch: Optional[int] = 1024  # CPU: points per pass through the cycle loop (rfpt_jax.sweep.micro_batch)
+    micro_batch: Optional[int] = 1024  # CPU: points per pass through the cycle loop (rfpt_jax.sweep.driver.micro_batch)
     feedforward: bool = True
     frac_alpha: float = 0.8  # order of the fractional D term (kinematics.form: fractional)
     frac_terms: int = 0  # its number of terms; 0: the integer-order prescription  # kinematics.feedforward: include y^(rho)_N in r_Des
@@ -261,9 +265,17 @@ class ClosedLoop:
         obs_dim = pl.n_u if tuning.OBSERVED[self.tuning] == "control" else self._n_d()
         x0 = pl.initial_state(p, dtype)
         sensor = pl.sensor_init(x0, p, dtype) if hasattr(pl, "measure") else z(0)
-        return LoopState(x0, z(pl.n_out), z(self._n_d()), z(self._n_d()), z(pl.n_u),
-                         z(pl.n_u), tuning.init(p, obs_dim, dtype, len(self.vote_grid), self._n_d()), sensor,
-                         jnp.zeros((pl.n_out, self.frac_terms - 1), dtype) if self.frac_terms else ())
+        return LoopState(
+            x0,
+            z(pl.n_out),
+            z(self._n_d()),
+            z(self._n_d()),
+            z(pl.n_u),
+            z(pl.n_u),
+            tuning.init(p, obs_dim, dtype, len(self.vote_grid), self._n_d()),
+            sensor,
+            jnp.zeros((pl.n_out, self.frac_terms - 1), dtype) if self.frac_terms else (),
+        )
 
     def _rfpt(self, p, A_c) -> RFPTParams:
         return RFPTParams(p["K_c"], p["B_c"], A_c, p["K_s"], p["eps"])
@@ -359,8 +371,24 @@ class ClosedLoop:
         if self.frac_terms:
             e_hist = jnp.concatenate([(YN[:, 0] - Y[:, 0])[:, None], s.e_hist[:, :-1]], axis=1)
         new = LoopState(x_new, e_int, r, f_d, u, du, tune, sensor, e_hist)
-        obs = dict(t=t, y=Y_true[:, 0], y_nominal=YN[:, 0], r_des=r_des, r=r, f=f, u=u, target=target, F_u=F_u,
-                   du=du, du_prev=s.du_prev, F=F_tune, A_c=s.tune.A_c, F_hat=tune.F_hat, on=on, x_ctrl=xc)
+        obs = dict(
+            t=t,
+            y=Y_true[:, 0],
+            y_nominal=YN[:, 0],
+            r_des=r_des,
+            r=r,
+            f=f,
+            u=u,
+            target=target,
+            F_u=F_u,
+            du=du,
+            du_prev=s.du_prev,
+            F=F_tune,
+            A_c=s.tune.A_c,
+            F_hat=tune.F_hat,
+            on=on,
+            x_ctrl=xc,
+        )
         if self.vote_grid:
             obs["weights"] = tune.vote.w
         return new, obs
@@ -373,8 +401,9 @@ class ClosedLoop:
         x = pl.hold(x, u, p) if hasattr(pl, "hold") else x  # zero-order-hold memory in the plant state
         project = (lambda x_: pl.project(x_, p)) if hasattr(pl, "project") else _identity
         f_start = None if shared is None else (lambda x_: self._xdot(x_, u, p, shared))
-        x_new, xdot0 = INTEGRATORS[self.integrator](lambda x_: pl.dynamics(x_, u, p), x, h, self.substeps, project,
-                                                    f_start)
+        x_new, xdot0 = INTEGRATORS[self.integrator](
+            lambda x_: pl.dynamics(x_, u, p), x, h, self.substeps, project, f_start
+        )
         if self.observe in ("start", "sensor"):  # "sensor": f is recorded exact, G sees the estimate
             f = pl.response(x, xdot0, p)
         else:  # the change of y^(rho_i - 1) over the cycle
@@ -447,9 +476,13 @@ class ClosedLoop:
         chat = (obs["F_u"] < -floor) & ev
         A = obs["A_c"]
         return Acc(
-            frozen=frozen, diverged_at=diverged_at, n_eval=acc.n_eval + ev.astype(jnp.int32),
-            sq_track=acc.sq_track + w * err * err, max_track=jnp.where(ev, jnp.maximum(acc.max_track, err), acc.max_track),
-            sq_resp=acc.sq_resp + w * jnp.dot(resp, resp), sq_u=acc.sq_u + w * jnp.dot(u, u),
+            frozen=frozen,
+            diverged_at=diverged_at,
+            n_eval=acc.n_eval + ev.astype(jnp.int32),
+            sq_track=acc.sq_track + w * err * err,
+            max_track=jnp.where(ev, jnp.maximum(acc.max_track, err), acc.max_track),
+            sq_resp=acc.sq_resp + w * jnp.dot(resp, resp),
+            sq_u=acc.sq_u + w * jnp.dot(u, u),
             sq_fluct=acc.sq_fluct + w * jnp.sum((obs["du"] - obs["du_prev"]) ** 2),
             n_chatter=acc.n_chatter + chat.astype(jnp.int32),
             A_min=jnp.where(frozen, acc.A_min, jnp.minimum(acc.A_min, A)),
@@ -459,8 +492,19 @@ class ClosedLoop:
     def _init_acc(self, dtype, A0) -> Acc:
         z = jnp.zeros((), dtype)
         n_out = self.plant.n_out
-        return Acc(jnp.asarray(False), jnp.asarray(-1, jnp.int32), jnp.asarray(0, jnp.int32), jnp.zeros(n_out, dtype),
-                   jnp.zeros(n_out, dtype), z, z, z, jnp.asarray(0, jnp.int32), A0, A0)
+        return Acc(
+            jnp.asarray(False),
+            jnp.asarray(-1, jnp.int32),
+            jnp.asarray(0, jnp.int32),
+            jnp.zeros(n_out, dtype),
+            jnp.zeros(n_out, dtype),
+            z,
+            z,
+            z,
+            jnp.asarray(0, jnp.int32),
+            A0,
+            A0,
+        )
 
     def _rollout(self, p, dtype, adaptive: bool, tangent: bool):
         """Roll all cycles; over the evaluation window (if ``tangent``) also propagate a tangent of
@@ -478,8 +522,9 @@ class ClosedLoop:
             s, acc, v, lg, w, wlg, walt, cache = carry
             if with_tangent:  # cache: the shared terms of s.x and their tangent along v.x (or None)
                 shared, shared_dot = cache if cache is not None else (None, None)
-                s_new, v_new, obs = jax.jvp(lambda s_, sh: self.cycle(s_, n, p, adaptive, sh), (s, shared),
-                                            (v, shared_dot), has_aux=True)
+                s_new, v_new, obs = jax.jvp(
+                    lambda s_, sh: self.cycle(s_, n, p, adaptive, sh), (s, shared), (v, shared_dot), has_aux=True
+                )
             else:  # cache: the shared terms of s.x (or None)
                 shared = cache
                 s_new, obs = self.cycle(s, n, p, adaptive, shared)
@@ -547,12 +592,22 @@ class ClosedLoop:
         worse = resp > self.spurious_ratio * jnp.where(base.frozen, jnp.inf, resp_b)
         spurious = worse & (chatter <= self.chatter_lo)
         code = jnp.where(
-            frozen, Regime.DIVERGENT,
-            jnp.where(~stable, Regime.CHAOTIC,
-                      jnp.where((chatter > self.chatter_hi) | (jnp.abs(slope) >= 1.0), Regime.PERIODIC,
-                                jnp.where(spurious, Regime.SPURIOUS,
-                                          jnp.where((slope < 0) | (chatter > self.chatter_lo), Regime.PRECURSOR,
-                                                    Regime.MONOTONE)))))
+            frozen,
+            Regime.DIVERGENT,
+            jnp.where(
+                ~stable,
+                Regime.CHAOTIC,
+                jnp.where(
+                    (chatter > self.chatter_hi) | (jnp.abs(slope) >= 1.0),
+                    Regime.PERIODIC,
+                    jnp.where(
+                        spurious,
+                        Regime.SPURIOUS,
+                        jnp.where((slope < 0) | (chatter > self.chatter_lo), Regime.PRECURSOR, Regime.MONOTONE),
+                    ),
+                ),
+            ),
+        )
         # averages over the evaluated cycles (those before a divergence); NaN without any (the
         # run diverged before the transient ended), never a misleading 0
         none = acc.n_eval == 0
@@ -595,9 +650,19 @@ class ClosedLoop:
             s_new = jax.tree_util.tree_map(lambda a, b: jnp.where(frozen, a, b), s, s_new)
             x = s.x
             out = dict(
-                t=obs["t"], y_nominal=obs["y_nominal"], y=obs["y"], state=x, r_des=obs["r_des"], r=obs["r"],
-                f=obs["f"], u_exerted=obs["u"], u_desired=pl.control(obs["x_ctrl"], obs["r_des"], p),
-                u_recalculated=pl.control(obs["x_ctrl"], obs["f"], p), A_c=obs["A_c"], F_hat=obs["F_hat"], F=obs["F"],
+                t=obs["t"],
+                y_nominal=obs["y_nominal"],
+                y=obs["y"],
+                state=x,
+                r_des=obs["r_des"],
+                r=obs["r"],
+                f=obs["f"],
+                u_exerted=obs["u"],
+                u_desired=pl.control(obs["x_ctrl"], obs["r_des"], p),
+                u_recalculated=pl.control(obs["x_ctrl"], obs["f"], p),
+                A_c=obs["A_c"],
+                F_hat=obs["F_hat"],
+                F=obs["F"],
                 frozen=frozen,
             )
             if "weights" in obs:

@@ -67,7 +67,9 @@ def prescription_order(form: str, rho: int, order: Optional[int] = None) -> int:
     return {"pid": rho + 1, "pd": rho, "p": 1, "fractional": rho + 1}[form]
 
 
-def prescription_orders(form: str, rhos: Sequence[int], order: Union[int, Sequence[int], None] = None) -> tuple[int, ...]:
+def prescription_orders(
+    form: str, rhos: Sequence[int], order: Union[int, Sequence[int], None] = None
+) -> tuple[int, ...]:
     """Per-output ``n_i`` (see :func:`prescription_order`) for response orders ``rhos``; ``order``:
     one ``n`` for every output, or a list with one entry per output."""
     if order is None or isinstance(order, int):
@@ -156,8 +158,13 @@ class NominalSpec:
     @classmethod
     def make(cls, constant=0.0, sines=(), knots=(), values=(), tau=None) -> "NominalSpec":
         spline = clamped_cubic_spline(knots, values) if len(knots) else ()
-        return cls(float(constant), tuple(tuple(map(float, s)) for s in sines), tuple(map(float, knots)), spline,
-                   None if tau is None else float(tau))
+        return cls(
+            float(constant),
+            tuple(tuple(map(float, s)) for s in sines),
+            tuple(map(float, knots)),
+            spline,
+            None if tau is None else float(tau),
+        )
 
     def derivatives(self, t, count: int):
         """``[y_N, y_N', ..., y_N^(count)]`` at time ``t`` (a list of scalars)."""

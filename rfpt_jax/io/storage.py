@@ -14,7 +14,7 @@ after chunk ``i``'s data is flushed, and ``complete`` is set last. The superbloc
 format (``libver=("earliest", "v114")``), which has no "open for write" flag: a file whose writer
 was killed (even with SIGKILL) opens again, read-only or for ``--resume``.
 
-A *part file* of a sharded sweep (``sparse=True``, :mod:`rfpt_jax.parts`) allocates HDF5 chunks
+A *part file* of a sharded sweep (``sparse=True``, :mod:`rfpt_jax.io.parts`) allocates HDF5 chunks
 only when they are written, so the regions of other shards take no space; it stays resumable
 (a killed writer loses at most the chunk being written, which is not marked done).
 
@@ -31,13 +31,12 @@ import datetime as _dt
 import json
 import warnings
 from dataclasses import dataclass, field
-from importlib import metadata
 from pathlib import Path
 
 import h5py
 import numpy as np
 
-from rfpt_jax.classify import CODES_JSON
+from rfpt_jax.analysis.classify import CODES_JSON
 
 FILL = {"i": -1, "u": 0, "f": np.nan}
 LIBVER = ("earliest", "v114")  # no superblock status flags: files survive a killed writer
@@ -104,7 +103,7 @@ def storage_chunks(shape: tuple[int, ...], target: int = STORAGE_CHUNK) -> tuple
 
 def read_flat(ds, start: int, stop: int, grid_shape: tuple[int, ...]) -> np.ndarray:
     """Flat grid range ``[start, stop)`` of dataset ``ds`` (grid shape + trailing), flattened to points."""
-    trailing = ds.shape[len(grid_shape):]
+    trailing = ds.shape[len(grid_shape) :]
     out = np.empty((stop - start, *trailing), ds.dtype)
     for idx, off, blk in flat_range_slices(start, stop, grid_shape):
         n = int(np.prod(blk, dtype=np.int64))
@@ -121,18 +120,20 @@ class FieldSpec:
     trailing_dims: tuple[str, ...] = ()
 
 
-def package_version() -> str:
-    try:
-        return metadata.version("rfpt-jax")
-    except metadata.PackageNotFoundError:
-        return "unknown"
-
-
 class ResultFile:
     """Writer for one sweep result file."""
 
-    def __init__(self, path, axes: dict[str, np.ndarray], fields: dict[str, FieldSpec], *,
-                 n_chunks: int, chunk_size: int, attrs: dict, sparse: bool = False):
+    def __init__(
+        self,
+        path,
+        axes: dict[str, np.ndarray],
+        fields: dict[str, FieldSpec],
+        *,
+        n_chunks: int,
+        chunk_size: int,
+        attrs: dict,
+        sparse: bool = False,
+    ):
         """``sparse``: allocate HDF5 chunks when written (part files), not all at creation."""
         self.path = Path(path)
         self.shape = tuple(len(v) for v in axes.values())
@@ -149,16 +150,21 @@ class ResultFile:
         for d, n in extra_dims.items():
             f.create_dataset(d, data=np.arange(n, dtype=np.int32)).make_scale(d)
         f.create_dataset("chunk", data=np.arange(n_chunks, dtype=np.int32)).make_scale("chunk")
-        done = f.create_dataset("chunks_done", shape=(n_chunks,), dtype="u1", fillvalue=0, dcpl=_early())
+        done = f.create_dataset("chunks_done", shape=(n_chunks,), dtype="u1", fillvalue=0, dcpl=early_allocation())
         done.dims[0].attach_scale(f["chunk"])
         done.attrs["chunk_size"] = chunk_size
         dims = list(axes)
         for name, spec in fields.items():
             dt = np.dtype(spec.dtype)
             shape = self.shape + spec.trailing
-            ds = f.create_dataset(name, shape=shape, dtype=dt, fillvalue=FILL[dt.kind],
-                                  chunks=storage_chunks(shape) if shape else None,
-                                  dcpl=None if sparse and shape else _early())
+            ds = f.create_dataset(
+                name,
+                shape=shape,
+                dtype=dt,
+                fillvalue=FILL[dt.kind],
+                chunks=storage_chunks(shape) if shape else None,
+                dcpl=None if sparse and shape else early_allocation(),
+            )
             for i, d in enumerate(dims + list(spec.trailing_dims)):
                 ds.dims[i].attach_scale(f[d])
         f["regime"].attrs["codes"] = CODES_JSON
@@ -201,7 +207,7 @@ class ResultFile:
             self.f.close()
 
 
-def _early():
+def early_allocation():
     """Dataset creation property list with early allocation (see the module docstring)."""
     dcpl = h5py.h5p.create(h5py.h5p.DATASET_CREATE)
     dcpl.set_alloc_time(h5py.h5d.ALLOC_TIME_EARLY)
@@ -216,7 +222,7 @@ class FileStatus:
     config_hash: str
     chunk_size: int
     chunks_done: np.ndarray  # uint8 per chunk
-    shard: str = ""  # "i/n" for the part file of a sharded sweep (rfpt_jax.parts)
+    shard: str = ""  # "i/n" for the part file of a sharded sweep (rfpt_jax.io.parts)
 
     @property
     def n_done(self) -> int:
@@ -231,8 +237,13 @@ def file_status(path) -> FileStatus:
     with h5py.File(path, "r") as f:
         try:
             done = f["chunks_done"]
-            return FileStatus(bool(f.attrs["complete"]), str(f.attrs["config_hash"]),
-                              int(done.attrs["chunk_size"]), done[()], str(f.attrs.get("shard", "")))
+            return FileStatus(
+                bool(f.attrs["complete"]),
+                str(f.attrs["config_hash"]),
+                int(done.attrs["chunk_size"]),
+                done[()],
+                str(f.attrs.get("shard", "")),
+            )
         except KeyError as e:
             raise ValueError(f"{str(path)!r} is not an rfpt-sweep result file (no {e.args[0]})") from None
 
@@ -266,7 +277,7 @@ def load_result(path, fields=None) -> Result:
 
     Example::
 
-        from rfpt_jax.storage import load_result
+        from rfpt_jax.io.storage import load_result
         res = load_result("sweeps/affine.h5")
         res.data["regime"].shape       # (301, 19), axes res.axes["A_c"], res.axes["K_c"]
     """
@@ -286,7 +297,8 @@ def load_result(path, fields=None) -> Result:
         warnings.warn(
             f"{path}: incomplete result ({status.n_done} of {len(status.chunks_done)} chunks); "
             "missing points hold fill values (regime -1); resume with rfpt-sweep CONFIG --resume",
-            IncompleteResultWarning, stacklevel=2,
+            IncompleteResultWarning,
+            stacklevel=2,
         )
     return Result(axes, data, attrs, yaml.safe_load(attrs["config"]), status.complete, status.chunks_done, codes)
 

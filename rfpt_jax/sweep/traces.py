@@ -1,9 +1,9 @@
-"""Time series of selected grid points (``traces:`` in a closed-loop config) in the result file.
+"""Computing and writing the time series of selected grid points (``traces:`` in a closed-loop config) in the result file.
 
 Layout: group ``traces``, one subgroup per entry (``traces/0``, ``traces/1``, ...) with attributes
 ``params`` (JSON of every parameter value of that point), ``grid_index`` (flat index) and the
 axis values (nearest grid values), and one dataset per series of
-:meth:`rfpt_jax.closedloop.ClosedLoop.trace` (first axis ``cycle``); the baseline (non-adaptive)
+:meth:`rfpt_jax.engine.closedloop.ClosedLoop.trace` (first axis ``cycle``); the baseline (non-adaptive)
 run of the same point adds ``y_baseline``, ``r_des_baseline``, ``f_baseline``, ``u_exerted_baseline`` and
 ``frozen_baseline`` (after a divergence a run is frozen: its series hold the last valid state).
 """
@@ -14,8 +14,6 @@ import json
 
 import jax
 import numpy as np
-
-from rfpt_jax.closedloop_config import trace_points
 
 BASELINE_KEYS = ("y", "r_des", "f", "u_exerted", "frozen")
 
@@ -46,17 +44,15 @@ def _jit_trace(problem, adaptive):
     return _CACHE[key]
 
 
-def read_trace(path, index: int = 0) -> dict[str, np.ndarray]:
-    """The series of ``traces/<index>`` of a result file (the adaptive run and ``*_baseline``),
-    with its axis values (group attributes) under ``"point"``."""
-    import h5py
-
-    with h5py.File(path, "r") as f:
-        if f"traces/{index}" not in f:
-            raise KeyError(f"{path} has no trace {index} (traces: {', '.join(f.get('traces', {})) or 'none'})")
-        g = f[f"traces/{index}"]
-        out = {k: v[()] for k, v in g.items()}
-        out["point"] = {k: float(v) for k, v in g.attrs.items() if k not in ("params", "grid_index")}
+def trace_points(traces, axes: dict[str, np.ndarray]) -> list[tuple[int, dict[str, float]]]:
+    """Flat grid index and axis values of each ``traces:`` entry (nearest grid value per named
+    axis, the first value of unnamed axes)."""
+    shape = tuple(len(v) for v in axes.values())
+    out = []
+    for tr in traces:
+        idx = [int(np.argmin(np.abs(np.asarray(v) - tr[k]))) if k in tr else 0 for k, v in axes.items()]
+        flat = int(np.ravel_multi_index(idx, shape)) if shape else 0
+        out.append((flat, {k: float(v[i]) for (k, v), i in zip(axes.items(), idx)}))
     return out
 
 

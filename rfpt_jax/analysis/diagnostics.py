@@ -1,4 +1,4 @@
-"""Extra orbit diagnostics accumulated inside the fused rollout of :mod:`rfpt_jax.orbit`.
+"""Extra orbit diagnostics accumulated inside the fused rollout of :mod:`rfpt_jax.engine.orbit`.
 
 All three are running accumulations carried through ``lax.scan``; none records a trajectory, so
 memory per point is bounded and independent of ``steps`` and ``tail``.
@@ -41,7 +41,6 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 import numpy as np
-
 
 
 @dataclass(frozen=True)
@@ -101,9 +100,11 @@ def zero_one_phases(zo: ZeroOneTest, tail: int, dtype) -> jax.Array:
 def update_rate(s: RateState, step_size, floor, ok) -> RateState:
     """Keep the last pair of consecutive step sizes that both exceed the rounding ``floor``."""
     significant = ok & (step_size > floor) & (s.step_prev > floor)
-    return RateState(step_prev=jnp.where(ok, step_size, s.step_prev),
-                     num=jnp.where(significant, step_size, s.num),
-                     den=jnp.where(significant, s.step_prev, s.den))
+    return RateState(
+        step_prev=jnp.where(ok, step_size, s.step_prev),
+        num=jnp.where(significant, step_size, s.num),
+        den=jnp.where(significant, s.step_prev, s.den),
+    )
 
 
 def update_spectrum(s: SpectrumState, lin, ok) -> SpectrumState:
@@ -112,8 +113,9 @@ def update_spectrum(s: SpectrumState, lin, ok) -> SpectrumState:
     diag = jnp.abs(jnp.diagonal(r))
     ok = ok & jnp.all(jnp.isfinite(diag)) & jnp.all(diag > 0)
     tiny = jnp.finfo(diag.dtype).tiny
-    return SpectrumState(Q=jnp.where(ok, q, s.Q),
-                         log_r=jnp.where(ok, s.log_r + jnp.log(jnp.maximum(diag, tiny)), s.log_r))
+    return SpectrumState(
+        Q=jnp.where(ok, q, s.Q), log_r=jnp.where(ok, s.log_r + jnp.log(jnp.maximum(diag, tiny)), s.log_r)
+    )
 
 
 def update_zero_one(s: ZeroOneState, phase, phi, ok) -> ZeroOneState:
@@ -125,7 +127,7 @@ def update_zero_one(s: ZeroOneState, phase, phi, ok) -> ZeroOneState:
 def _ordered_sum(x):
     """Sum over the last axis in a fixed order. ``jnp.sum`` inside ``vmap`` may be vectorised
     differently for different batch sizes, which changes the last bits; results must not depend
-    on the chunk size (rfpt_jax.sweep), so the 0-1 statistic sums this way: trees of elementwise
+    on the chunk size (rfpt_jax.sweep.driver), so the 0-1 statistic sums this way: trees of elementwise
     adds of contiguous halves over power-of-two pieces (static slices only, no reduction op, no
     concatenation, no loop: XLA fuses it with the terms' computation)."""
     n = x.shape[-1]

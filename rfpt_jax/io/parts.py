@@ -23,7 +23,7 @@ from typing import Sequence
 import h5py
 import numpy as np
 
-from rfpt_jax.storage import FieldSpec, ResultFile, file_status, read_flat
+from rfpt_jax.io.storage import FieldSpec, ResultFile, file_status, read_flat
 
 SHARD_ATTR = "shard"
 _SHARD_RE = re.compile(r"^\s*(\d+)\s*/\s*(\d+)\s*$")
@@ -88,21 +88,25 @@ def check_parts(parts: Sequence[Path]):
     first = statuses[0]
     for p, s in zip(parts, statuses):
         if s.config_hash != first.config_hash:
-            raise MergeRefused(f"{p} was written with another config than {parts[0]} (config_hash "
-                               f"{s.config_hash[:12]} != {first.config_hash[:12]})")
+            raise MergeRefused(
+                f"{p} was written with another config than {parts[0]} (config_hash "
+                f"{s.config_hash[:12]} != {first.config_hash[:12]})"
+            )
         if s.chunk_size != first.chunk_size or len(s.chunks_done) != len(first.chunks_done):
             raise MergeRefused(f"{p} has another chunk layout than {parts[0]}")
         if not s.complete:
-            raise MergeRefused(f"{p} is incomplete ({s.n_done} chunks done); finish it with rfpt-sweep CONFIG "
-                               "--shard I/N --resume")
+            raise MergeRefused(
+                f"{p} is incomplete ({s.n_done} chunks done); finish it with rfpt-sweep CONFIG --shard I/N --resume"
+            )
     cover = np.sum([s.chunks_done.astype(np.int64) for s in statuses], axis=0)
     if np.any(cover > 1):
         dup = np.flatnonzero(cover > 1)
         who = [str(p) for p, s in zip(parts, statuses) if s.chunks_done[dup[0]]]
         raise MergeRefused(f"chunks {_ranges(dup)} are in more than one part ({', '.join(who)})")
     if np.any(cover == 0):
-        raise MergeRefused(f"chunks {_ranges(np.flatnonzero(cover == 0))} of {len(cover)} are in no part "
-                           "(a shard is missing)")
+        raise MergeRefused(
+            f"chunks {_ranges(np.flatnonzero(cover == 0))} of {len(cover)} are in no part (a shard is missing)"
+        )
     return statuses
 
 

@@ -20,15 +20,13 @@ from __future__ import annotations
 import functools
 import math
 import os
-import time
 from typing import Callable, Iterable, Optional
 
 import jax
-import jax.numpy as jnp
 import numpy as np
 from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
-from rfpt_jax.storage import FieldSpec
+from rfpt_jax.io.storage import FieldSpec
 
 
 def configure_cpu_devices(n: Optional[int] = None) -> None:
@@ -91,7 +89,7 @@ def local_devices() -> list:
 
     A sweep runs on every local device by default, on any backend (CPU devices from
     :func:`configure_cpu_devices`, or every GPU of a CUDA machine); each process of a
-    multi-process job computes its own shard on its own devices (:mod:`rfpt_jax.parts`).
+    multi-process job computes its own shard on its own devices (:mod:`rfpt_jax.io.parts`).
     """
     return jax.local_devices()
 
@@ -150,6 +148,7 @@ def compiled_point_fn(problem, n_devices: int, micro: Optional[int] = None) -> C
     sharding = NamedSharding(mesh, PartitionSpec("batch"))
     point = jax.vmap(problem.point)
     if micro:
+
         def split(x):  # (batch, ...) -> (devices, micro-batches, micro, ...); the device axis is sharded
             return x.reshape(n_devices, -1, micro, *x.shape[1:])
 
@@ -161,8 +160,12 @@ def compiled_point_fn(problem, n_devices: int, micro: Optional[int] = None) -> C
             return jax.tree_util.tree_map(merge, out)
     else:
         batched = point
-    fn = jax.jit(batched, in_shardings=(sharding,), out_shardings=sharding,
-                 compiler_options=compiler_options(devices[0].platform))
+    fn = jax.jit(
+        batched,
+        in_shardings=(sharding,),
+        out_shardings=sharding,
+        compiler_options=compiler_options(devices[0].platform),
+    )
     return fn, sharding
 
 
@@ -216,9 +219,17 @@ def chunk_layout(size: int, chunk: int) -> tuple[int, int]:
     return chunk, int(math.ceil(size / chunk))
 
 
-def run_chunks(problem, grid: Grid, *, chunk: int, dtype, n_devices: int,
-               on_chunk: Callable[[int, int, int, dict], None], todo: Optional[Iterable[int]] = None,
-               progress: Optional[Callable[[int], None]] = None):
+def run_chunks(
+    problem,
+    grid: Grid,
+    *,
+    chunk: int,
+    dtype,
+    n_devices: int,
+    on_chunk: Callable[[int, int, int, dict], None],
+    todo: Optional[Iterable[int]] = None,
+    progress: Optional[Callable[[int], None]] = None,
+):
     """Compute every chunk in ``todo`` (default: all) and hand each result to ``on_chunk``.
 
     ``on_chunk(i, start, stop, results)`` receives NumPy arrays trimmed to the real points.
@@ -253,8 +264,9 @@ def _deliver(pending, chunk, size, on_chunk, progress):
         progress(stop - start)
 
 
-def sweep_to_arrays(problem, grid: Grid, *, chunk: int = 65536, dtype=np.float64,
-                    n_devices: Optional[int] = None) -> dict[str, np.ndarray]:
+def sweep_to_arrays(
+    problem, grid: Grid, *, chunk: int = 65536, dtype=np.float64, n_devices: Optional[int] = None
+) -> dict[str, np.ndarray]:
     """Run a sweep in memory and return grid-shaped arrays (for notebooks and tests)."""
     n_devices = n_devices or len(local_devices())
     specs = field_specs(problem, grid.base, dtype)

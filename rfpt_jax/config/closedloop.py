@@ -1,7 +1,7 @@
 """Config sections of closed-loop sweeps (``simulation``, ``kinematics``, ``tuning``, ``traces``)
-and the construction of :class:`rfpt_jax.closedloop.ClosedLoop` from a validated config.
+and the construction of :class:`rfpt_jax.engine.closedloop.ClosedLoop` from a validated config.
 
-Used by :mod:`rfpt_jax.config` only when the plant is a closed-loop plant; with the open-loop
+Used by :mod:`rfpt_jax.config.schema` only when the plant is a closed-loop plant; with the open-loop
 ``affine`` plant these sections are rejected.
 """
 
@@ -13,9 +13,19 @@ from typing import Literal, Optional, Union
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from rfpt_jax.closedloop import INTEGRATORS, LOOP_PARAMS, ClosedLoop, plant_orders
-from rfpt_jax.kinematics import FORMS, Nominal, NominalSpec, prescription_orders
-from rfpt_jax.tuning import RULES, TUNING_DEFAULTS, TUNING_PARAMS
+from rfpt_jax.controllers.kinematics import (
+    FORMS,
+    Nominal,
+    prescription_orders,
+)
+from rfpt_jax.controllers.signal_config import NominalConfig, Sine, Spline  # noqa: F401  (config sections)
+from rfpt_jax.controllers.tuning import RULES, TUNING_DEFAULTS, TUNING_PARAMS
+from rfpt_jax.engine.closedloop import (
+    INTEGRATORS,
+    LOOP_PARAMS,
+    ClosedLoop,
+    plant_orders,
+)
 
 SECTIONS = ("simulation", "kinematics", "tuning", "traces")
 
@@ -53,51 +63,19 @@ class SimulationConfig(BaseModel):
         return max(1, int(round(self.duration / self.dt)))
 
 
-class Sine(BaseModel):
-    model_config = _strict()
-    amplitude: float
-    omega: float
-    phase: float = 0.0
-
-
-class Spline(BaseModel):
-    model_config = _strict()
-    t: list[float]
-    y: list[float]
-
-    @model_validator(mode="after")
-    def _knots(self):
-        if len(self.t) < 2 or len(self.t) != len(self.y):
-            raise ValueError("spline needs t and y of equal length >= 2")
-        if not all(b > a for a, b in zip(self.t, self.t[1:])):
-            raise ValueError("spline knots t must be strictly increasing")
-        return self
-
-
-class NominalConfig(BaseModel):
-    """Nominal of one output: ``constant + sum of sines + spline``, times the smooth start if ``tau``."""
-
-    model_config = _strict()
-    constant: float = 0.0
-    sines: list[Sine] = []
-    spline: Optional[Spline] = None
-    tau: Optional[float] = Field(None, gt=0, description="smooth start time constant [s]")
-
-    def spec(self) -> NominalSpec:
-        sp = self.spline
-        return NominalSpec.make(self.constant, [(s.amplitude, s.omega, s.phase) for s in self.sines],
-                                sp.t if sp else (), sp.y if sp else (), self.tau)
-
-
 class KinematicsConfig(BaseModel):
     """``kinematics:`` the prescription form (``Lam`` is ``controller.Lam``) and the nominal motion."""
 
     model_config = _strict()
     form: Literal[FORMS] = "pid"  # type: ignore[valid-type]
     order: Optional[Union[int, list[int]]] = Field(
-        None, description="n of (Lam + d/dt)^n e^(rho - n) = 0: one value, or one per controlled output")
-    gains: Optional[list[float]] = Field(None, description="explicit gains of [Int e, e, e', ..., e^(rho-1)] "
-                                         "(e.g. the wing's P = 1000, I = 200, D = 0: [200, 1000, 0]); replaces Lam")
+        None, description="n of (Lam + d/dt)^n e^(rho - n) = 0: one value, or one per controlled output"
+    )
+    gains: Optional[list[float]] = Field(
+        None,
+        description="explicit gains of [Int e, e, e', ..., e^(rho-1)] "
+        "(e.g. the wing's P = 1000, I = 200, D = 0: [200, 1000, 0]); replaces Lam",
+    )
     alpha: float = Field(0.8, gt=0, lt=2, description="fractional form: order of the D term (3.26)")
     terms: int = Field(6, ge=2, le=64, description="fractional form: terms of the truncated series")
     feedforward: bool = Field(True, description="include the nominal y^(rho)_N in the desired response")
@@ -105,7 +83,7 @@ class KinematicsConfig(BaseModel):
 
 
 class TuningConfig(BaseModel):
-    """``tuning:`` the A_c rule and its constants (defaults: thesis values, :mod:`rfpt_jax.tuning`)."""
+    """``tuning:`` the A_c rule and its constants (defaults: thesis values, :mod:`rfpt_jax.controllers.tuning`)."""
 
     model_config = _strict()
     rule: Literal[RULES] = "fixed"  # type: ignore[valid-type]
@@ -154,17 +132,23 @@ def check(cfg, plant, lines_for) -> list[str]:
     else:
         n = len(cfg.kinematics.nominal)
         if n != plant.n_out:
-            problems.append(f"kinematics.nominal: {n} entries but the plant controls {plant.n_out} outputs "
-                            f"({', '.join(plant.output_names)}){lines_for(('kinematics', 'nominal'))}")
+            problems.append(
+                f"kinematics.nominal: {n} entries but the plant controls {plant.n_out} outputs "
+                f"({', '.join(plant.output_names)}){lines_for(('kinematics', 'nominal'))}"
+            )
         g = cfg.kinematics.gains
         if g is not None and len(g) != plant.order + 1:
-            problems.append(f"kinematics.gains: {len(g)} values but the plant needs {plant.order + 1} "
-                            f"(Int e, e, ..., e^({plant.order - 1})){lines_for(('kinematics', 'gains'))}")
+            problems.append(
+                f"kinematics.gains: {len(g)} values but the plant needs {plant.order + 1} "
+                f"(Int e, e, ..., e^({plant.order - 1})){lines_for(('kinematics', 'gains'))}"
+            )
         rhos = plant_orders(plant)
         mixed = len(set(rhos)) > 1
         if g is not None and mixed:
-            problems.append(f"kinematics.gains: the plant's outputs have different response orders {list(rhos)}; "
-                            f"use form/order{lines_for(('kinematics', 'gains'))}")
+            problems.append(
+                f"kinematics.gains: the plant's outputs have different response orders {list(rhos)}; "
+                f"use form/order{lines_for(('kinematics', 'gains'))}"
+            )
         try:
             prescription_orders(cfg.kinematics.form, rhos, cfg.kinematics.order)
         except ValueError as e:
@@ -179,8 +163,10 @@ def check(cfg, plant, lines_for) -> list[str]:
     for i, tr in enumerate(cfg.traces):
         for k in tr:
             if k not in cfg.grid:
-                problems.append(f"traces.{i}.{k}: not a grid axis; allowed: {', '.join(cfg.grid) or '(no axes)'}"
-                                f"{lines_for(('traces', i, k))}")
+                problems.append(
+                    f"traces.{i}.{k}: not a grid axis; allowed: {', '.join(cfg.grid) or '(no axes)'}"
+                    f"{lines_for(('traces', i, k))}"
+                )
     return problems
 
 
@@ -197,27 +183,31 @@ def build_problem(cfg, plant) -> ClosedLoop:
         plant = plant.with_cycle(sim.dt)
     ns = prescription_orders(kin.form, plant_orders(plant), kin.order)
     return ClosedLoop(
-        plant=plant, nominal=Nominal(tuple(n.spec() for n in kin.nominal)), variant=c.variant, sigmoid=c.sigmoid,
-        order=ns[0] if len(set(ns)) == 1 else ns, tuning=tun.rule, dt=sim.dt,
+        plant=plant,
+        nominal=Nominal(tuple(n.spec() for n in kin.nominal)),
+        variant=c.variant,
+        sigmoid=c.sigmoid,
+        order=ns[0] if len(set(ns)) == 1 else ns,
+        tuning=tun.rule,
+        dt=sim.dt,
         gains=None if kin.gains is None else tuple(float(g) for g in kin.gains),
-        cycles=sim.cycles(), transient=min(int(round(sim.transient / sim.dt)), sim.cycles() - 1),
-        substeps=sim.substeps, integrator=sim.integrator, space=sim.space, observe=sim.observe, bound=sim.bound,
-        lyap_tol=cfg.classify.lyap_tol, chatter_lo=sim.chatter_lo, chatter_hi=sim.chatter_hi,
-        spurious_ratio=sim.spurious_ratio, feedforward=kin.feedforward,
-        frac_alpha=kin.alpha, frac_terms=kin.terms if kin.form == "fractional" else 0, vote_grid=tun.vote_grid(), seed=cfg.run.seed,
+        cycles=sim.cycles(),
+        transient=min(int(round(sim.transient / sim.dt)), sim.cycles() - 1),
+        substeps=sim.substeps,
+        integrator=sim.integrator,
+        space=sim.space,
+        observe=sim.observe,
+        bound=sim.bound,
+        lyap_tol=cfg.classify.lyap_tol,
+        chatter_lo=sim.chatter_lo,
+        chatter_hi=sim.chatter_hi,
+        spurious_ratio=sim.spurious_ratio,
+        feedforward=kin.feedforward,
+        frac_alpha=kin.alpha,
+        frac_terms=kin.terms if kin.form == "fractional" else 0,
+        vote_grid=tun.vote_grid(),
+        seed=cfg.run.seed,
     )
-
-
-def trace_points(traces, axes: dict[str, np.ndarray]) -> list[tuple[int, dict[str, float]]]:
-    """Flat grid index and axis values of each ``traces:`` entry (nearest grid value per named
-    axis, the first value of unnamed axes)."""
-    shape = tuple(len(v) for v in axes.values())
-    out = []
-    for tr in traces:
-        idx = [int(np.argmin(np.abs(np.asarray(v) - tr[k]))) if k in tr else 0 for k, v in axes.items()]
-        flat = int(np.ravel_multi_index(idx, shape)) if shape else 0
-        out.append((flat, {k: float(v[i]) for (k, v), i in zip(axes.items(), idx)}))
-    return out
 
 
 def finite(x) -> bool:

@@ -35,8 +35,8 @@ from matplotlib.colors import BoundaryNorm, ListedColormap, TwoSlopeNorm
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
-from rfpt_jax.classify import REGIME_NAMES
-from rfpt_jax.refine import level_count
+from rfpt_jax.analysis.classify import REGIME_NAMES
+from rfpt_jax.io.levels import level_count
 
 REGIME_COLORS = {
     "monotone": "#2c7fb8",
@@ -48,7 +48,7 @@ REGIME_COLORS = {
 }
 
 #: panels of :func:`trace` (title, datasets): the generic names and those the closed-loop engine
-#: writes (:meth:`rfpt_jax.closedloop.ClosedLoop.trace`, :mod:`rfpt_jax.traces`); datasets not
+#: writes (:meth:`rfpt_jax.engine.closedloop.ClosedLoop.trace`, :mod:`rfpt_jax.sweep.traces`); datasets not
 #: listed get a panel each
 TRACE_PANELS = (
     ("trajectory", ("nominal", "desired", "realized", "y_nominal", "y", "y_baseline")),
@@ -76,7 +76,7 @@ class SweepData:
     fields: dict[str, np.ndarray]
     codes: dict[int, str] = field(default_factory=lambda: dict(REGIME_NAMES))
     source: str = "sweep"
-    refined: int = 0  # complete refinement levels in the file ``source`` (rfpt_jax.refine)
+    refined: int = 0  # complete refinement levels in the file ``source`` (rfpt_jax.sweep.refine)
 
     def need(self, name: str, hint: str = "") -> np.ndarray:
         if name not in self.fields:
@@ -114,8 +114,11 @@ def load(path) -> SweepData:
         reg = f["regime"]
         names = [reg.dims[i].keys()[0] if reg.dims[i].keys() else f"dim{i}" for i in range(reg.ndim)]
         axes = {n: f[n][()].astype(float) for n in names}
-        fields = {k: f[k][()] for k, v in f.items()
-                  if hasattr(v, "shape") and v.shape[: reg.ndim] == reg.shape and k not in axes}
+        fields = {
+            k: f[k][()]
+            for k, v in f.items()
+            if hasattr(v, "shape") and v.shape[: reg.ndim] == reg.shape and k not in axes
+        }
         codes = {int(k): v for k, v in json.loads(reg.attrs.get("codes", "{}")).items()} or dict(REGIME_NAMES)
         refined = level_count(f)
     return SweepData(axes, fields, codes, source=str(path), refined=refined)
@@ -205,7 +208,7 @@ def _edges(v: np.ndarray, log: bool) -> np.ndarray:
     return np.exp(e) if log else e
 
 
-def _map_axes(data: SweepData, x: Optional[str], y: Optional[str]) -> tuple[str, Optional[str]]:
+def map_axes(data: SweepData, x: Optional[str], y: Optional[str]) -> tuple[str, Optional[str]]:
     names = list(data.axes)
     if not names:
         raise PlotError(f"{data.source} has no grid axes to plot against")
@@ -228,7 +231,7 @@ def _grid_image(data: SweepData, values: np.ndarray, x, y, idx):
 
 
 def _draw_map(data, field_values, x, y, select, draw):
-    x, y = _map_axes(data, x, y)
+    x, y = map_axes(data, x, y)
     idx, _ = select_indices(data, [x] + ([y] if y else []), select)
     xv, yv, z = _grid_image(data, field_values, x, y, idx)
     fig = Figure(figsize=(7, 4.8), layout="constrained")
@@ -245,13 +248,18 @@ def _draw_map(data, field_values, x, y, select, draw):
     return fig, ax, mesh
 
 
-def regime_map(data: Data, x: Optional[str] = None, y: Optional[str] = None, select: Optional[dict] = None,
-               level: Optional[int] = None):
+def regime_map(
+    data: Data,
+    x: Optional[str] = None,
+    y: Optional[str] = None,
+    select: Optional[dict] = None,
+    level: Optional[int] = None,
+):
     """Regime codes over axes ``x`` and ``y`` (default: the first two grid axes).
 
     For a file with adaptive refinement (``refine:``) the map of refinement level ``level``
     (default: the finest complete one; 0: the coarse grid) over the plotted axes, the other axes
-    held at their selected coarse values (:func:`rfpt_jax.refine.regime_map`).
+    held at their selected coarse values (:func:`rfpt_jax.io.levels.level_regime_map`).
     """
     data = _data(data)
     names = [data.codes.get(i, str(i)) for i in range(len(REGIME_NAMES))]
@@ -277,9 +285,9 @@ def regime_map(data: Data, x: Optional[str] = None, y: Optional[str] = None, sel
 
 def _refined_regimes(data: SweepData, x, y, select, level: int) -> tuple[SweepData, str]:
     """The level-``level`` regime map over the plotted axes (others: length 1) and its title."""
-    from rfpt_jax.refine import regime_map as rasterise
+    from rfpt_jax.io.levels import level_regime_map as rasterise
 
-    x, y = _map_axes(data, x, y)
+    x, y = map_axes(data, x, y)
     idx, _ = select_indices(data, [x] + ([y] if y else []), select)
     reg, axes = rasterise(data.source, level, fixed=idx)
     with _open(data.source) as f:
@@ -311,8 +319,9 @@ def _regime_colors(codes: np.ndarray, names: dict) -> list:
     return [REGIME_COLORS.get(names.get(int(c), ""), "#cccccc") for c in codes]
 
 
-def bifurcation_diagram(data: Data, x: Optional[str] = None, select: Optional[dict] = None,
-                        component: int = 0, lyapunov: bool = True):
+def bifurcation_diagram(
+    data: Data, x: Optional[str] = None, select: Optional[dict] = None, component: int = 0, lyapunov: bool = True
+):
     """Tail iterates of ``r[component]`` against axis ``x``, coloured by regime (thesis 4.1),
     with the largest Lyapunov exponent underneath. Divergent points are left out."""
     data = _data(data)
@@ -328,8 +337,9 @@ def bifurcation_diagram(data: Data, x: Optional[str] = None, select: Optional[di
     reg = _slice(data, data.need("regime"), [x], idx)
     show_lyap = lyapunov and "lyapunov" in data.fields
     fig = Figure(figsize=(7, 6 if show_lyap else 4), layout="constrained")
-    axes = fig.subplots(2 if show_lyap else 1, 1, sharex=True, squeeze=False,
-                        height_ratios=[3, 1] if show_lyap else [1])
+    axes = fig.subplots(
+        2 if show_lyap else 1, 1, sharex=True, squeeze=False, height_ratios=[3, 1] if show_lyap else [1]
+    )
     ax = axes[0, 0]
     keep = reg != 4
     xs = np.repeat(xv[keep], it.shape[1])
@@ -337,8 +347,14 @@ def bifurcation_diagram(data: Data, x: Optional[str] = None, select: Optional[di
     ax.scatter(xs, it[keep].ravel(), s=0.3, c=list(cols), linewidths=0, rasterized=True)
     ax.set_ylabel(f"r[{component}]" if tail.shape[-1] > 1 else "r (tail iterates)")
     present = sorted({int(c) for c in reg})
-    ax.legend(handles=[Patch(color=REGIME_COLORS.get(data.codes.get(c, ""), "#ccc"), label=data.codes.get(c, str(c)))
-                       for c in present], fontsize=8, loc="best")
+    ax.legend(
+        handles=[
+            Patch(color=REGIME_COLORS.get(data.codes.get(c, ""), "#ccc"), label=data.codes.get(c, str(c)))
+            for c in present
+        ],
+        fontsize=8,
+        loc="best",
+    )
     ax.set_title(_title(data, idx), fontsize=9)
     if is_log_spaced(xv):
         ax.set_xscale("log")
@@ -402,8 +418,9 @@ def _trace_group(f, source: str, name: Optional[str], point: Optional[dict]):
     return min(names, key=distance), []
 
 
-def load_trace(data: Union[str, Path], point: Optional[dict] = None,
-               name: Optional[str] = None) -> tuple[str, dict[str, np.ndarray], dict]:
+def load_trace(
+    data: Union[str, Path], point: Optional[dict] = None, name: Optional[str] = None
+) -> tuple[str, dict[str, np.ndarray], dict]:
     """The trace ``traces/<name>/`` nearest to ``point`` (as :func:`trace` picks it): its name,
     every dataset as a float array, and the group attributes (parameter values)."""
     with _open(data) as f:
@@ -414,8 +431,13 @@ def load_trace(data: Union[str, Path], point: Optional[dict] = None,
     return chosen, series, attrs
 
 
-def trace(data: Union[str, Path], point: Optional[dict] = None, name: Optional[str] = None,
-          panels: Optional[tuple] = None, datasets: Optional[Sequence[str]] = None):
+def trace(
+    data: Union[str, Path],
+    point: Optional[dict] = None,
+    name: Optional[str] = None,
+    panels: Optional[tuple] = None,
+    datasets: Optional[Sequence[str]] = None,
+):
     """Time-series panels (thesis style: trajectories, tracking error, responses, forces, A_c,
     forgetting integral) of the trace ``traces/<name>/`` nearest to ``point`` (group attributes
     hold its parameter values). Datasets that are missing are skipped; unknown ones get a panel
@@ -427,7 +449,9 @@ def trace(data: Union[str, Path], point: Optional[dict] = None, name: Optional[s
     if datasets is not None:
         unknown = [d for d in datasets if d not in series]
         if unknown:
-            raise PlotError(f"trace {chosen!r} has no dataset(s) {', '.join(unknown)}; has: {', '.join(sorted(series))}")
+            raise PlotError(
+                f"trace {chosen!r} has no dataset(s) {', '.join(unknown)}; has: {', '.join(sorted(series))}"
+            )
         series = {k: v for k, v in series.items() if k in datasets or k == "t"}
     n = max((len(v) for v in series.values() if v.ndim >= 1), default=0)
     t = series.pop("t", np.arange(n, dtype=float))

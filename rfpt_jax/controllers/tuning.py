@@ -96,8 +96,15 @@ def init(p, dim: int, dtype, n_vote: int = 0, d_vote: int = 0) -> TuneState:
     zero = jnp.zeros((), dtype)
     vote = ()
     if n_vote:
-        vote = VoteState(jnp.full(n_vote, 1.0 / n_vote, dtype), jnp.ones(n_vote, dtype), jnp.zeros((n_vote, d_vote), dtype),
-                         zero, zero, jnp.zeros(d_vote, dtype), jnp.zeros(d_vote, dtype))
+        vote = VoteState(
+            jnp.full(n_vote, 1.0 / n_vote, dtype),
+            jnp.ones(n_vote, dtype),
+            jnp.zeros((n_vote, d_vote), dtype),
+            zero,
+            zero,
+            jnp.zeros(d_vote, dtype),
+            jnp.zeros(d_vote, dtype),
+        )
     return TuneState(jnp.asarray(p["A_c"], dtype), zero, jnp.zeros(dim, dtype), jnp.zeros(dim, dtype), vote)
 
 

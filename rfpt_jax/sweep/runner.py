@@ -25,12 +25,13 @@ from typing import Callable, Optional
 import jax
 import numpy as np
 
-from rfpt_jax.classify import REGIME_NAMES
-from rfpt_jax.config import ResolvedConfig
-from rfpt_jax.precision import float32_warnings
-from rfpt_jax.parts import SHARD_ATTR, shard_chunks
-from rfpt_jax.storage import FileStatus, ResultFile, file_status, package_version, read_flat
-from rfpt_jax.sweep import chunk_layout, field_specs, local_devices, run_chunks
+from rfpt_jax.analysis.classify import REGIME_NAMES
+from rfpt_jax.analysis.precision import float32_warnings
+from rfpt_jax.config.schema import ResolvedConfig
+from rfpt_jax.io.parts import SHARD_ATTR, shard_chunks
+from rfpt_jax.io.storage import FileStatus, ResultFile, file_status, read_flat
+from rfpt_jax.sweep.driver import chunk_layout, field_specs, local_devices, run_chunks
+from rfpt_jax.version import package_version
 
 #: set to 1 to print ``rfpt-sweep: chunk I of N written`` on stderr after each chunk (tests)
 TRACE_ENV = "RFPT_SWEEP_TRACE_CHUNKS"
@@ -75,9 +76,12 @@ class SweepSummary:
             return f"{self.path} is already complete ({share}{self.points} points, {grid}); nothing to do."
         rate = self.points / self.seconds if self.seconds > 0 else float("inf")
         counts = ", ".join(f"{k} {v}" for k, v in self.counts.items())
-        refined = (f" Refined {self.refined_points} points at the regime boundaries." if self.refined_points else "")
-        resumed = (f" Resumed: computed the {self.chunks_computed} missing of {self.chunks_total} chunks."
-                   if self.chunks_computed < self.chunks_total else "")
+        refined = f" Refined {self.refined_points} points at the regime boundaries." if self.refined_points else ""
+        resumed = (
+            f" Resumed: computed the {self.chunks_computed} missing of {self.chunks_total} chunks."
+            if self.chunks_computed < self.chunks_total
+            else ""
+        )
         return (
             f"Swept {share}{self.points} points ({grid}) x {self.steps} steps in {self.seconds:.2f} s "
             f"({rate:,.0f} points/s, {rate * self.steps:.3g} steps/s) on {self.devices} "
@@ -104,41 +108,54 @@ def check_existing(out: Path, config_hash: str, *, resume: bool, force: bool) ->
     try:
         status = file_status(out)
     except (OSError, ValueError) as e:
-        raise SweepRefused(f"{out} exists and is not a readable result file ({e}); use --force to overwrite it")
+        raise SweepRefused(
+            f"{out} exists and is not a readable result file ({e}); use --force to overwrite it"
+        ) from None
     if resume and status.config_hash != config_hash:
         raise SweepRefused(
             f"cannot resume {out}: it was written with a different config (config_hash "
             f"{status.config_hash[:12]} != {config_hash[:12]}); use the same config and --set "
-            "options, another --out, or --force to start over")
+            "options, another --out, or --force to start over"
+        )
     if resume:
         return status
     if status.complete:
-        raise SweepRefused(f"{out} already holds a complete sweep; use --force to overwrite it or --out for another file")
+        raise SweepRefused(
+            f"{out} already holds a complete sweep; use --force to overwrite it or --out for another file"
+        )
     raise SweepRefused(
         f"{out} holds an incomplete sweep ({status.n_done} of {len(status.chunks_done)} chunks); "
-        "continue it with --resume or start over with --force")
+        "continue it with --resume or start over with --force"
+    )
 
 
-def sweep_to_file(resolved: ResolvedConfig, out: Path, *, n_devices: Optional[int] = None,
-                  progress: Optional[Callable[[int, int], Callable[[int], None]]] = None,
-                  resume: bool = False, force: bool = False, shard: Optional[tuple[int, int]] = None) -> SweepSummary:
+def sweep_to_file(
+    resolved: ResolvedConfig,
+    out: Path,
+    *,
+    n_devices: Optional[int] = None,
+    progress: Optional[Callable[[int, int], Callable[[int], None]]] = None,
+    resume: bool = False,
+    force: bool = False,
+    shard: Optional[tuple[int, int]] = None,
+) -> SweepSummary:
     """Sweep the config's grid and write the result file chunk by chunk.
 
     ``resume``: continue an incomplete file written with the same config (only its missing
     chunks are computed); ``force``: overwrite an existing file. Without either, an existing
     file raises :class:`SweepRefused`. Warns with :class:`Float32RangeWarning` for float32 runs
-    outside the safe range (:mod:`rfpt_jax.precision`). SIGINT/SIGTERM raise
+    outside the safe range (:mod:`rfpt_jax.analysis.precision`). SIGINT/SIGTERM raise
     :class:`Interrupted` after closing the file cleanly (when called from the main thread).
 
     ``shard = (i, n)``: compute only the ``i``-th of ``n`` contiguous blocks of chunks
-    (:func:`rfpt_jax.parts.shard_chunks`) into ``out``, a part file (HDF5 chunks allocated when
-    written; attribute ``shard``) that :func:`rfpt_jax.parts.merge_parts` stitches with the others.
+    (:func:`rfpt_jax.io.parts.shard_chunks`) into ``out``, a part file (HDF5 chunks allocated when
+    written; attribute ``shard``) that :func:`rfpt_jax.io.parts.merge_parts` stitches with the others.
     Memory does not depend on the grid size: one chunk in flight, regimes counted per chunk.
     """
     out = Path(out)
     cfg = resolved.cfg
     dtype = np.dtype(cfg.run.dtype)
-    from rfpt_jax.bifurcation import plan
+    from rfpt_jax.sweep.continuation import plan
 
     # independent points, or continuation along run.continuation: then every computed point is a
     # whole line of ``per`` file points along that axis (stored last)
@@ -154,9 +171,16 @@ def sweep_to_file(resolved: ResolvedConfig, out: Path, *, n_devices: Optional[in
     if per > 1 and cfg.refine is not None:
         raise SweepRefused("refine: not with run.continuation; sweep without one of them")
     file_shape = tuple(len(v) for v in sp.file_axes.values())
-    summary = SweepSummary(path=out, points=grid.size * per, shard=shard, shape=file_shape,
-                           axes=tuple(sp.file_axes), seconds=0.0,
-                           steps=getattr(problem, "steps", cfg.run.steps), devices=n_devices)
+    summary = SweepSummary(
+        path=out,
+        points=grid.size * per,
+        shard=shard,
+        shape=file_shape,
+        axes=tuple(sp.file_axes),
+        seconds=0.0,
+        steps=getattr(problem, "steps", cfg.run.steps),
+        devices=n_devices,
+    )
     if status is not None and status.complete:
         summary.already_complete = True
         return summary
@@ -169,16 +193,24 @@ def sweep_to_file(resolved: ResolvedConfig, out: Path, *, n_devices: Optional[in
         share = shard_chunks(n_chunks, shard) if shard else range(n_chunks)
         todo = list(share)
         out.parent.mkdir(parents=True, exist_ok=True)
-        rf = ResultFile(out, sp.file_axes, specs, n_chunks=n_chunks, chunk_size=chunk * per, sparse=bool(shard), attrs={
-            "config": cfg.to_yaml(),
-            "config_hash": cfg.hash(),
-            "rfpt_jax_version": package_version(),
-            "jax_version": jax.__version__,
-            "dtype": cfg.run.dtype,
-            "device_kind": local_devices()[0].device_kind,
-            "device_count": n_devices,
-            **({SHARD_ATTR: shard_text} if shard else {}),
-        })
+        rf = ResultFile(
+            out,
+            sp.file_axes,
+            specs,
+            n_chunks=n_chunks,
+            chunk_size=chunk * per,
+            sparse=bool(shard),
+            attrs={
+                "config": cfg.to_yaml(),
+                "config_hash": cfg.hash(),
+                "rfpt_jax_version": package_version(),
+                "jax_version": jax.__version__,
+                "dtype": cfg.run.dtype,
+                "device_kind": local_devices()[0].device_kind,
+                "device_count": n_devices,
+                **({SHARD_ATTR: shard_text} if shard else {}),
+            },
+        )
     else:  # the file's own layout: the same chunk boundaries whatever the device count now
         chunk, n_chunks = status.chunk_size // per, len(status.chunks_done)
         if chunk_layout(grid.size, chunk) != (chunk, n_chunks):
@@ -208,12 +240,22 @@ def sweep_to_file(resolved: ResolvedConfig, out: Path, *, n_devices: Optional[in
                 if trace:
                     print(f"rfpt-sweep: chunk {i} of {n_chunks} written", file=sys.stderr, flush=True)
 
-            run_chunks(problem, grid, chunk=chunk, dtype=dtype, n_devices=n_devices, on_chunk=on_chunk,
-                       todo=todo, progress=tick)
-            if cfg.refine is not None:  # regime boundaries at factor x the resolution (rfpt_jax.refine)
+            run_chunks(
+                problem,
+                grid,
+                chunk=chunk,
+                dtype=dtype,
+                n_devices=n_devices,
+                on_chunk=on_chunk,
+                todo=todo,
+                progress=tick,
+            )
+            if cfg.refine is not None:  # regime boundaries at factor x the resolution (rfpt_jax.sweep.refine)
                 summary.refined_points = _refine(rf.f, problem, grid, cfg, dtype, n_devices, stop)
-            if cfg.traces and (shard is None or shard[0] == 0):  # closed loop: full time series of a few grid points (rfpt_jax.traces)
-                from rfpt_jax.traces import write_traces
+            if cfg.traces and (
+                shard is None or shard[0] == 0
+            ):  # closed loop: full time series of a few grid points (rfpt_jax.sweep.traces)
+                from rfpt_jax.sweep.traces import write_traces
 
                 with stop.deferred():
                     write_traces(rf.f, problem, grid, cfg.traces, dtype)
@@ -235,15 +277,27 @@ def sweep_to_file(resolved: ResolvedConfig, out: Path, *, n_devices: Optional[in
 
 
 def _refine(h5, problem, grid, cfg, dtype, n_devices, stop) -> int:
-    """Sweep (or finish) the refinement levels of the boundary points (:mod:`rfpt_jax.refine`)."""
-    from rfpt_jax.refine import sweep_levels
+    """Sweep (or finish) the refinement levels of the boundary points (:mod:`rfpt_jax.sweep.refine`)."""
+    from rfpt_jax.sweep.refine import sweep_levels
 
-    return sweep_levels(h5, problem, grid, factor=cfg.refine.factor, levels=cfg.refine.levels, log=cfg.log_axes(),
-                        chunk=cfg.run.chunk, dtype=dtype, n_devices=n_devices, deferred=stop.deferred)
+    return sweep_levels(
+        h5,
+        problem,
+        grid,
+        factor=cfg.refine.factor,
+        levels=cfg.refine.levels,
+        log=cfg.log_axes(),
+        chunk=cfg.run.chunk,
+        dtype=dtype,
+        n_devices=n_devices,
+        deferred=stop.deferred,
+    )
 
 
 def _share(shard_text: str) -> str:
-    return f"shard {shard_text} of a sharded sweep (--shard {shard_text})" if shard_text else "a whole sweep (no --shard)"
+    return (
+        f"shard {shard_text} of a sharded sweep (--shard {shard_text})" if shard_text else "a whole sweep (no --shard)"
+    )
 
 
 class _Signals:

@@ -2,7 +2,7 @@
 
 Every map takes the previous (deformed) input ``r`` (shape ``(d,)``), the observed response
 ``f = f(r)`` and the new desired response ``r_des`` (same shape), the parameters
-:class:`RFPTParams` and a :class:`~rfpt_jax.sigmoids.Sigmoid`, and returns the next input. The
+:class:`RFPTParams` and a :class:`~rfpt_jax.controllers.sigmoids.Sigmoid`, and returns the next input. The
 response error is ``h = f - r_des`` (index convention of (3.25): the response to the previous
 input is compared with the new desired value). The solution ``r*`` (``f(r*) = r_des``) is a
 fixed point of every map.
@@ -31,7 +31,7 @@ from typing import Callable, NamedTuple
 
 import jax.numpy as jnp
 
-from rfpt_jax.sigmoids import Sigmoid
+from rfpt_jax.controllers.sigmoids import Sigmoid
 
 
 class RFPTParams(NamedTuple):

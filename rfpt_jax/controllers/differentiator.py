@@ -62,8 +62,9 @@ class PolynomialDifferentiator:
         rows = []
         for k in range(self.order + 1):
             # g^(k)(z0) = sum_{s >= k} c_s s!/(s-k)! z0^(s-k)
-            d = np.array([factorial(s) / factorial(s - k) * z0 ** (s - k) if s >= k else 0.0
-                          for s in range(self.order + 1)])
+            d = np.array(
+                [factorial(s) / factorial(s - k) * z0 ** (s - k) if s >= k else 0.0 for s in range(self.order + 1)]
+            )
             rows.append(d @ coef)
         return np.array(rows)
 

@@ -10,7 +10,7 @@ tangent reverses direction (``v_{n+1} . v_n < 0``) tells whether the motion alte
 stable fixed point this is the sign of the dominant eigenvalue of the Jacobian (``G'(r*) < 0`` in
 1-D), i.e. whether the final approach oscillates. Nothing but the map and the divergence check
 runs during the transient besides the step sizes of the convergence rate. The same pass
-accumulates the diagnostics of :mod:`rfpt_jax.diagnostics` (0-1 test statistic, optional
+accumulates the diagnostics of :mod:`rfpt_jax.analysis.diagnostics` (0-1 test statistic, optional
 Lyapunov spectrum, convergence rate) with bounded memory. A point whose ``|x|`` exceeds
 ``bound`` or becomes non-finite is frozen from then on (masked), so nothing downstream sees
 NaN: a NaN or Inf produced by the map is data (``frozen``, ``diverged_at``), it never raises and,
@@ -24,8 +24,13 @@ from typing import Callable, NamedTuple, Optional
 import jax
 import jax.numpy as jnp
 
-from rfpt_jax import diagnostics as dg
-from rfpt_jax.diagnostics import RateState, SpectrumState, ZeroOneState, ZeroOneTest
+from rfpt_jax.analysis import diagnostics as dg
+from rfpt_jax.analysis.diagnostics import (
+    RateState,
+    SpectrumState,
+    ZeroOneState,
+    ZeroOneTest,
+)
 
 
 class Tangent(NamedTuple):
@@ -64,7 +69,7 @@ class Orbit(NamedTuple):
     alternating: jax.Array  # bool: the tangent reversed direction on more than half of the tail steps
     zero_one: jax.Array  # 0-1 test statistic K over the tail (NaN if diverged or disabled)
     spectrum: jax.Array  # Lyapunov spectrum, descending, (k,) with k = d if requested else 0
-    rate: jax.Array  # fitted contraction factor of |x_{n+1} - x_n| (see rfpt_jax.diagnostics)
+    rate: jax.Array  # fitted contraction factor of |x_{n+1} - x_n| (see rfpt_jax.analysis.diagnostics)
 
 
 class _Opts(NamedTuple):
@@ -262,6 +267,7 @@ def _where_needed(need, compute, operands, otherwise):
     converged, periodic or divergent points skip it (a plain ``where`` would evaluate it always).
     The operands go through an optimisation barrier together with the loop state, so that XLA
     can neither hoist ``compute`` out of the loop nor has to carry them through it."""
+
     def body(state):
         flag, _ = state
         ops, flag = jax.lax.optimization_barrier((operands, flag))
@@ -270,10 +276,22 @@ def _where_needed(need, compute, operands, otherwise):
     return jax.lax.while_loop(lambda s: s[0], body, (need, otherwise))[1]
 
 
-def rollout(step: Callable, x0, *, steps: int, tail: int, max_period: int = 64, tol: float = 1e-9,
-            bound: float = 1e12, store_tail: bool = False, early_exit: int = 64,
-            indexed: bool = False, spectrum: bool = False,
-            zero_one: Optional[ZeroOneTest] = ZeroOneTest(), rate: bool = True) -> Orbit:
+def rollout(
+    step: Callable,
+    x0,
+    *,
+    steps: int,
+    tail: int,
+    max_period: int = 64,
+    tol: float = 1e-9,
+    bound: float = 1e12,
+    store_tail: bool = False,
+    early_exit: int = 64,
+    indexed: bool = False,
+    spectrum: bool = False,
+    zero_one: Optional[ZeroOneTest] = ZeroOneTest(),
+    rate: bool = True,
+) -> Orbit:
     """Iterate ``step`` ``steps`` times from ``x0`` (shape ``(d,)``) and diagnose the tail.
 
     ``early_exit``: block length (even) of the settled-orbit check in the transient, 0 = off;
@@ -299,11 +317,26 @@ def rollout(step: Callable, x0, *, steps: int, tail: int, max_period: int = 64, 
     lyapunov = jnp.where(c.frozen, jnp.nan, c.tan.log_growth / tail)
     alternating = 2 * c.tan.flips > tail
     nan = jnp.full((), jnp.nan, x0.dtype)
-    zero_one_k = nan if zero_one is None else _where_needed(
-        ~c.frozen & (period == 0),
-        lambda state, samples: dg.zero_one_statistic(state, samples, zero_one, tail, x0.dtype),
-        (c.tan.zero_one, samples),
-        jnp.where(c.frozen, jnp.nan, 0.0).astype(x0.dtype))  # a cycle is regular: K = 0
+    zero_one_k = (
+        nan
+        if zero_one is None
+        else _where_needed(
+            ~c.frozen & (period == 0),
+            lambda state, samples: dg.zero_one_statistic(state, samples, zero_one, tail, x0.dtype),
+            (c.tan.zero_one, samples),
+            jnp.where(c.frozen, jnp.nan, 0.0).astype(x0.dtype),
+        )
+    )  # a cycle is regular: K = 0
     spec = jnp.where(c.frozen, jnp.nan, dg.spectrum(c.tan.spectrum, tail, x0.dtype))
-    return Orbit(c, win, xs if store_tail else None, lyapunov, period, step_error, alternating,
-                 zero_one_k, spec, dg.convergence_rate(c.rate) if rate else nan)
+    return Orbit(
+        c,
+        win,
+        xs if store_tail else None,
+        lyapunov,
+        period,
+        step_error,
+        alternating,
+        zero_one_k,
+        spec,
+        dg.convergence_rate(c.rate) if rate else nan,
+    )

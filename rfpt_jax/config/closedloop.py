@@ -11,8 +11,9 @@ import math
 from typing import Literal, Optional, Union
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, Field, model_validator
 
+from rfpt_jax.constraints import strict
 from rfpt_jax.controllers.kinematics import (
     FORMS,
     Nominal,
@@ -28,10 +29,11 @@ from rfpt_jax.engine.closedloop import (
 )
 
 SECTIONS = ("simulation", "kinematics", "tuning", "traces")
+MAX_CYCLES = 2**31 - 1  #: control cycles per run (the engine counts them in int32)
 
 
 def _strict():
-    return ConfigDict(extra="forbid")
+    return strict()
 
 
 class SimulationConfig(BaseModel):
@@ -57,6 +59,8 @@ class SimulationConfig(BaseModel):
             raise ValueError(f"transient ({self.transient}) must be < duration ({self.duration})")
         if self.chatter_lo > self.chatter_hi:
             raise ValueError("chatter_lo must be <= chatter_hi")
+        if self.duration / self.dt > MAX_CYCLES:
+            raise ValueError(f"duration / dt = {self.duration / self.dt:.3g} cycles; at most {MAX_CYCLES}")
         return self
 
     def cycles(self) -> int:

@@ -7,13 +7,14 @@ from __future__ import annotations
 
 from typing import Optional
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, Field, model_validator
 
+from rfpt_jax.constraints import strict
 from rfpt_jax.controllers.kinematics import NominalSpec
 
 
 def _strict():
-    return ConfigDict(extra="forbid")
+    return strict()
 
 
 class Sine(BaseModel):

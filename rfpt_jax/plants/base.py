@@ -62,13 +62,15 @@ from __future__ import annotations
 from typing import ClassVar, Optional
 
 import jax.numpy as jnp
-from pydantic import BaseModel, ConfigDict, model_validator
+from pydantic import BaseModel, model_validator
+
+from rfpt_jax.constraints import strict
 
 
 class PlantConfig(BaseModel):
     """Base of every plant's ``plant:`` section: ``name`` (registered) or ``module`` (your own)."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = strict()
     name: Optional[str] = None
     module: Optional[str] = None
 

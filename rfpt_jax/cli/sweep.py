@@ -101,14 +101,16 @@ def sweep(
 def _fail_on(e: Exception, debug: bool):
     """One line and exit 2 for bad input and OS errors, exit 1 for internal errors."""
     from rfpt_jax.config.schema import ConfigError
+    from rfpt_jax.io.lock import OutputError
     from rfpt_jax.io.parts import MergeRefused
+    from rfpt_jax.io.storage import ResultFileError
     from rfpt_jax.sweep.runner import SweepRefused
 
     if debug:
         raise
     if isinstance(e, ConfigError):
         fail(e.problems)
-    if isinstance(e, (SweepRefused, MergeRefused)):
+    if isinstance(e, (SweepRefused, MergeRefused, OutputError, ResultFileError)):
         fail([str(e)])
     if isinstance(e, OSError):
         where = f"{e.filename}: " if e.filename else ""
@@ -198,7 +200,12 @@ def merge(
     from rfpt_jax.io.parts import merge_parts
 
     try:
-        merge_parts(parts, out, force=force)
+        with warnings.catch_warnings():
+            warnings.showwarning = _show_warning
+            merge_parts(parts, out, force=force)
+    except KeyboardInterrupt:
+        typer.echo(f"rfpt-sweep merge: interrupted; {out} was not written", err=True)
+        raise typer.Exit(130) from None
     except Exception as e:
         _fail_on(e, debug)
     typer.echo(f"Merged {len(parts)} parts into {out}")

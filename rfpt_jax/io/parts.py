@@ -10,7 +10,8 @@ A part file is resumable like any result file and is ``complete`` once its share
 ``rfpt-sweep merge PARTS... -o FILE`` (:func:`merge_parts`) copies the parts, chunk by chunk, into
 one standard result file, bit-identical to a single-process run, after checking that they come
 from the same config (``config_hash``) and chunk layout, are complete, and cover every chunk
-exactly once. Memory stays bounded by one chunk.
+exactly once. Memory stays bounded by one chunk. The merge holds the lock of its output
+(:mod:`rfpt_jax.io.lock`): a second merge into the same file is refused and leaves it untouched.
 """
 
 from __future__ import annotations
@@ -23,7 +24,8 @@ from typing import Sequence
 import h5py
 import numpy as np
 
-from rfpt_jax.io.storage import FieldSpec, ResultFile, file_status, read_flat
+from rfpt_jax.io.lock import locks_output
+from rfpt_jax.io.storage import FieldSpec, ResultFile, ResultFileError, file_status, open_result, read_flat
 
 SHARD_ATTR = "shard"
 _SHARD_RE = re.compile(r"^\s*(\d+)\s*/\s*(\d+)\s*$")
@@ -110,8 +112,10 @@ def check_parts(parts: Sequence[Path]):
     return statuses
 
 
+@locks_output("out")
 def merge_parts(parts: Sequence[Path], out: Path, *, force: bool = False) -> Path:
-    """Stitch complete part files into the standard result file ``out`` (a copy)."""
+    """Stitch complete part files into the standard result file ``out`` (a copy), holding the
+    lock of ``out`` (:mod:`rfpt_jax.io.lock`); a part that cannot be read is :class:`MergeRefused`."""
     parts, out = [Path(p) for p in parts], Path(out)
     if any(out.resolve() == p.resolve() for p in parts if p.exists()):
         raise MergeRefused(f"the output {out} is one of the parts")
@@ -119,7 +123,7 @@ def merge_parts(parts: Sequence[Path], out: Path, *, force: bool = False) -> Pat
     if out.exists() and not force:
         raise MergeRefused(f"{out} exists; use --force to overwrite it")
     chunk, n_chunks = statuses[0].chunk_size, len(statuses[0].chunks_done)
-    with h5py.File(parts[0], "r") as f0:
+    with open_result(parts[0]) as f0:
         shape = f0["regime"].shape
         axes = {name: f0[name][()] for name in (d.label or next(iter(d.keys())) for d in f0["regime"].dims)}
         fields = _fields(f0)
@@ -130,7 +134,7 @@ def merge_parts(parts: Sequence[Path], out: Path, *, force: bool = False) -> Pat
     try:
         wall = 0.0
         for p, s in zip(parts, statuses):
-            with h5py.File(p, "r") as f:
+            with open_result(p) as f:
                 for i in np.flatnonzero(s.chunks_done):
                     start, stop = int(i) * chunk, min((int(i) + 1) * chunk, size)
                     rf.write(start, stop, {k: read_flat(f[k], start, stop, shape) for k in fields}, int(i))
@@ -139,6 +143,10 @@ def merge_parts(parts: Sequence[Path], out: Path, *, force: bool = False) -> Pat
                 wall += float(f.attrs.get("wall_time_s", np.nan))
         rf.f.attrs["merged_from"] = json.dumps([p.name for p in parts])
         rf.finish(wall_time_s=wall)
+    except ResultFileError as e:  # a part was damaged after it was checked
+        rf.close()
+        out.unlink(missing_ok=True)
+        raise MergeRefused(str(e)) from None
     except BaseException:
         rf.close()
         out.unlink(missing_ok=True)

@@ -8,18 +8,34 @@ after that chunk's data is flushed); root attributes ``config`` (resolved YAML),
 
 Storage: grid datasets are chunked (HDF5 chunks of about :data:`STORAGE_CHUNK` elements covering
 consecutive rows of the flattened grid, :func:`storage_chunks`). Crash safety: in a full result
-file every dataset is allocated (and filled) when the file is created, so writing a
+file every HDF5 chunk is allocated (and filled) when the file is created, so writing a
 chunk only overwrites raw data and never changes the file's metadata; ``chunks_done[i]`` is set
 after chunk ``i``'s data is flushed, and ``complete`` is set last. The superblock is the oldest
 format (``libver=("earliest", "v114")``), which has no "open for write" flag: a file whose writer
 was killed (even with SIGKILL) opens again, read-only or for ``--resume``.
+
+Creation: a new file is built and allocated as ``OUT.creating`` and renamed to ``OUT`` only when
+it is whole, so ``OUT`` is never a half-created file; an ``OUT`` being replaced (``--force``) is
+removed first. Allocation writes the fill values chunk by chunk from Python, so SIGINT stops it
+at once (the partial ``OUT.creating`` is removed); a creation killed outright leaves
+``OUT.creating`` and no ``OUT``: readers say so in one line, and the next run (plain,
+``--resume`` or ``--force``) creates the file anew. Writers hold :func:`rfpt_jax.io.lock.output_lock`.
+
+Size: :func:`estimate_size` predicts the file's size from the grid, the fields and the HDF5
+chunks (``run.store_tail`` dominates: ``tail`` values per point); refinement levels and
+closed-loop traces come on top and are not counted. Before the first byte, :func:`check_space`
+refuses (:class:`NoSpace`, one line: needed size and free space of the target file system) a
+file that does not fit, and warns (:class:`LargeFileWarning`) above :data:`LARGE_FILE_BYTES` or
+above :data:`WARN_FREE_FRACTION` of the free space.
 
 A *part file* of a sharded sweep (``sparse=True``, :mod:`rfpt_jax.io.parts`) allocates HDF5 chunks
 only when they are written, so the regions of other shards take no space; it stays resumable
 (a killed writer loses at most the chunk being written, which is not marked done).
 
 Reading: :func:`load_result` (the reader API for scripts and ``rfpt-plot``) returns plain NumPy
-arrays and warns with :class:`IncompleteResultWarning` when the file is not complete.
+arrays and warns with :class:`IncompleteResultWarning` when the file is not complete. Every
+reader opens through :func:`open_result`: a missing, half-created, foreign, truncated or damaged
+file is a :class:`ResultFileError` with one line saying what it is and what to do.
 
 Results arrive as flat ranges ``[start, stop)`` of the C-ordered flattened grid and are written
 as at most ``2 * ndim`` rectangular hyperslabs (:func:`flat_range_slices`).
@@ -27,8 +43,12 @@ as at most ``2 * ndim`` rectangular hyperslabs (:func:`flat_range_slices`).
 
 from __future__ import annotations
 
+import contextlib
 import datetime as _dt
+import itertools
 import json
+import os
+import shutil
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -37,14 +57,38 @@ import h5py
 import numpy as np
 
 from rfpt_jax.analysis.classify import CODES_JSON
+from rfpt_jax.io.lock import OutputError, holder_alive, lock_holder
 
 FILL = {"i": -1, "u": 0, "f": np.nan}
 LIBVER = ("earliest", "v114")  # no superblock status flags: files survive a killed writer
 STORAGE_CHUNK = 8192  #: target elements per HDF5 chunk of a grid dataset (small: little waste at shard edges)
+CREATING_SUFFIX = ".creating"  #: a result file is built under this name, then renamed
+LARGE_FILE_BYTES = 50 * 2**30  #: warn when a result file will be larger than this (50 GiB) ...
+WARN_FREE_FRACTION = 0.5  #: ... or take more than this fraction of the free space
+CHUNK_INDEX_BYTES = 64  #: HDF5 chunk index (B-tree) bytes per allocated chunk, about
+FILE_OVERHEAD_BYTES = 256 * 2**10  #: superblock, attributes (config), axes, dimension scales, about
 
 
 class IncompleteResultWarning(UserWarning):
     """A result file was read whose sweep has not finished (``complete`` is false)."""
+
+
+class ResultFileError(ValueError):
+    """A file is not a readable result file (missing, half-created, foreign, truncated, damaged); one line."""
+
+
+class NoSpace(OutputError):
+    """The result file would not fit on its file system."""
+
+
+class LargeFileWarning(UserWarning):
+    """The result file will be large (see :data:`LARGE_FILE_BYTES`, :data:`WARN_FREE_FRACTION`)."""
+
+
+def creating_path(path) -> Path:
+    """``sweeps/x.h5`` -> ``sweeps/x.h5.creating``: the file while it is created and allocated."""
+    path = Path(path)
+    return path.with_name(path.name + CREATING_SUFFIX)
 
 
 def flat_range_slices(start: int, stop: int, shape: tuple[int, ...]):
@@ -120,8 +164,59 @@ class FieldSpec:
     trailing_dims: tuple[str, ...] = ()
 
 
+def _n_chunks(shape: tuple[int, ...], chunks: tuple[int, ...]) -> int:
+    return int(np.prod([-(-n // c) for n, c in zip(shape, chunks)], dtype=np.int64))
+
+
+def estimate_size(grid_shape: tuple[int, ...], fields: dict[str, FieldSpec], share: float = 1.0) -> int:
+    """Bytes of a result file of ``grid_shape`` with ``fields`` (see the module docstring).
+
+    Every HDF5 chunk takes its full size (edge chunks too) plus its index entry. ``share``: the
+    fraction of the grid a sparse part file holds (its chunks at the share's two edges counted whole).
+    """
+    total = FILE_OVERHEAD_BYTES + 8 * sum(grid_shape)
+    for spec in fields.values():
+        shape = tuple(grid_shape) + spec.trailing
+        if not shape:
+            total += np.dtype(spec.dtype).itemsize
+            continue
+        chunks = storage_chunks(shape)
+        n = _n_chunks(shape, chunks)
+        held = n if share >= 1 else min(n, int(np.ceil(n * share)) + 2)
+        total += held * (int(np.prod(chunks, dtype=np.int64)) * np.dtype(spec.dtype).itemsize + CHUNK_INDEX_BYTES)
+    return int(total)
+
+
+def format_bytes(n: float) -> str:
+    for unit in ("bytes", "kB", "MB", "GB", "TB"):
+        if abs(n) < 1000 or unit == "TB":
+            return f"{n:.0f} {unit}" if unit == "bytes" else f"{n:.1f} {unit}"
+        n /= 1000
+    return f"{n:.1f} PB"  # pragma: no cover
+
+
+def check_space(path, needed: int, reclaimed: int = 0) -> None:
+    """Refuse (:class:`NoSpace`) a file of ``needed`` bytes that does not fit in the free space of
+    ``path``'s file system (plus ``reclaimed``: the size of the file it replaces); warn
+    (:class:`LargeFileWarning`) for a large one."""
+    path = Path(path)
+    parent = path.parent if str(path.parent) else Path(".")
+    free = shutil.disk_usage(parent).free + reclaimed
+    if needed > free:
+        raise NoSpace(
+            f"{path} would need {format_bytes(needed)} but its file system has {format_bytes(free)} free; "
+            "use a smaller grid, run.store_tail: false, --shard I/N on several disks, or another --out"
+        )
+    if needed > LARGE_FILE_BYTES or needed > WARN_FREE_FRACTION * free:
+        warnings.warn(
+            f"{path} will take {format_bytes(needed)} of the {format_bytes(free)} free on its file system",
+            LargeFileWarning,
+            stacklevel=3,
+        )
+
+
 class ResultFile:
-    """Writer for one sweep result file."""
+    """Writer for one sweep result file (creation: see the module docstring)."""
 
     def __init__(
         self,
@@ -133,13 +228,31 @@ class ResultFile:
         chunk_size: int,
         attrs: dict,
         sparse: bool = False,
+        share: float = 1.0,
     ):
-        """``sparse``: allocate HDF5 chunks when written (part files), not all at creation."""
+        """``sparse``: allocate HDF5 chunks when written (part files), not all at creation;
+        ``share``: the fraction of the grid's chunks a sparse file will hold (for the size check).
+        Replaces an existing ``path``; raises :class:`NoSpace` before writing if it cannot fit."""
         self.path = Path(path)
         self.shape = tuple(len(v) for v in axes.values())
         self.fields = fields
-        self.f = h5py.File(self.path, "w", libver=LIBVER)
-        f = self.f
+        replaced = self.path.stat().st_size if self.path.is_file() else 0
+        check_space(self.path, estimate_size(self.shape, fields, share if sparse else 1.0), replaced)
+        self.path.unlink(missing_ok=True)
+        tmp = creating_path(self.path)
+        self.f = h5py.File(tmp, "w", libver=LIBVER)
+        try:
+            self._create(axes, n_chunks, chunk_size, attrs, sparse)
+            self.f.close()
+            os.replace(tmp, self.path)
+        except BaseException:  # SIGINT while allocating, disk full, ...: no half-created file stays
+            self.close()
+            tmp.unlink(missing_ok=True)
+            raise
+        self.f = h5py.File(self.path, "r+")
+
+    def _create(self, axes, n_chunks, chunk_size, attrs, sparse):
+        f, fields = self.f, self.fields
         for name, values in axes.items():
             ds = f.create_dataset(name, data=np.asarray(values, np.float64))
             ds.make_scale(name)
@@ -163,7 +276,7 @@ class ResultFile:
                 dtype=dt,
                 fillvalue=FILL[dt.kind],
                 chunks=storage_chunks(shape) if shape else None,
-                dcpl=None if sparse and shape else early_allocation(),
+                dcpl=None if shape else early_allocation(),
             )
             for i, d in enumerate(dims + list(spec.trailing_dims)):
                 ds.dims[i].attach_scale(f[d])
@@ -173,6 +286,10 @@ class ResultFile:
         f.attrs["complete"] = False
         f.attrs["created"] = _dt.datetime.now(_dt.timezone.utc).isoformat()
         f.attrs["wall_time_s"] = np.nan  # created now so that finishing only rewrites values
+        if not sparse:
+            for name in fields:
+                if f[name].chunks:
+                    allocate(f[name])
         f.flush()
 
     @classmethod
@@ -207,6 +324,17 @@ class ResultFile:
             self.f.close()
 
 
+def allocate(ds) -> None:
+    """Allocate every HDF5 chunk of the chunked dataset ``ds``, filled with its fill value.
+
+    Raw chunk writes from Python (faster than HDF5's early allocation, and a signal handler runs
+    between two chunks, so Ctrl-C stops a long allocation at once)."""
+    chunks = ds.chunks
+    raw = np.full(chunks, ds.fillvalue, ds.dtype).tobytes()
+    for offset in itertools.product(*(range(0, n, c) for n, c in zip(ds.shape, chunks))):
+        ds.id.write_direct_chunk(offset, raw)
+
+
 def early_allocation():
     """Dataset creation property list with early allocation (see the module docstring)."""
     dcpl = h5py.h5p.create(h5py.h5p.DATASET_CREATE)
@@ -229,23 +357,84 @@ class FileStatus:
         return int(np.count_nonzero(self.chunks_done))
 
 
+def _missing(path: Path) -> str:
+    tmp = creating_path(path)
+    if not tmp.exists():
+        return f"result file {str(path)!r} does not exist"
+    if holder_alive(path):
+        return f"{path} is still being created by {lock_holder(path)} ({tmp.name} is its partial file); wait for it"
+    return (
+        f"{path} does not exist: its creation was interrupted (the incomplete {tmp.name} holds no results); "
+        "run the sweep again (with or without --resume or --force) to create it"
+    )
+
+
+def _open_error(path: Path, e: OSError) -> str:
+    text = str(e)
+    if "truncated file" in text:
+        sizes = text.split("truncated file:", 1)[1].split(";")[0].strip().rstrip(")")
+        return (
+            f"{path} is truncated ({sizes}: its writer or a copy was cut short, or the disk filled up); "
+            "recompute it with rfpt-sweep CONFIG --force"
+        )
+    if "signature not found" in text or "not an HDF5 file" in text:
+        return f"{path} is not an HDF5 file (foreign or damaged); replace it with rfpt-sweep CONFIG --force"
+    if isinstance(e, PermissionError) or "ermission denied" in text:
+        return f"{path} cannot be read: permission denied"
+    return f"{path} cannot be opened as HDF5 (damaged?): {text.splitlines()[0] if text else type(e).__name__}"
+
+
+@contextlib.contextmanager
+def open_result(path):
+    """Open a result file read-only, as ``h5py.File``. Every failure of the open or of a read in
+    the ``with`` block (missing, half-created, foreign, truncated or damaged file, a dataset or
+    attribute of the layout missing) raises :class:`ResultFileError` with one line."""
+    path = Path(path)
+    if not path.exists():
+        raise ResultFileError(_missing(path))
+    if path.is_dir():
+        raise ResultFileError(f"result file {str(path)!r} is a directory")
+    try:
+        f = h5py.File(path, "r")
+    except OSError as e:
+        raise ResultFileError(_open_error(path, e)) from None
+    try:
+        with f:
+            yield f
+    except KeyError as e:
+        what = e.args[0] if e.args else "?"
+        raise ResultFileError(
+            f"{path} is not an rfpt-sweep result file, or a damaged one ({what!s:.80}); "
+            "recompute it with rfpt-sweep CONFIG --force"
+        ) from None
+    except OSError as e:
+        line = str(e).splitlines()[0] if str(e) else type(e).__name__
+        raise ResultFileError(
+            f"{path} is damaged (a read failed: {line}); recompute it with rfpt-sweep CONFIG --force"
+        ) from None
+
+
 def file_status(path) -> FileStatus:
     """Completion, config hash and chunk layout of a result file.
 
-    Raises ``OSError`` if the file cannot be opened and ``ValueError`` if it is not a result file.
+    Raises :class:`ResultFileError` (a ``ValueError``) with one line if the file is missing,
+    half-created, not a result file, truncated or damaged.
     """
-    with h5py.File(path, "r") as f:
-        try:
-            done = f["chunks_done"]
-            return FileStatus(
-                bool(f.attrs["complete"]),
-                str(f.attrs["config_hash"]),
-                int(done.attrs["chunk_size"]),
-                done[()],
-                str(f.attrs.get("shard", "")),
-            )
-        except KeyError as e:
-            raise ValueError(f"{str(path)!r} is not an rfpt-sweep result file (no {e.args[0]})") from None
+    with open_result(path) as f:
+        for name in ("chunks_done", "regime"):
+            if name not in f:
+                raise ResultFileError(f"{str(path)!r} is not an rfpt-sweep result file (no {name})")
+        for name in ("complete", "config_hash", "config"):
+            if name not in f.attrs:
+                raise ResultFileError(f"{str(path)!r} is not an rfpt-sweep result file (no attribute {name})")
+        done = f["chunks_done"]
+        return FileStatus(
+            bool(f.attrs["complete"]),
+            str(f.attrs["config_hash"]),
+            int(done.attrs["chunk_size"]),
+            done[()],
+            str(f.attrs.get("shard", "")),
+        )
 
 
 @dataclass(frozen=True)
@@ -273,7 +462,8 @@ def load_result(path, fields=None) -> Result:
 
     ``fields``: names of the result datasets to read (default: all). Warns with
     :class:`IncompleteResultWarning` when the sweep did not finish (interrupted or still
-    running); resume it with ``rfpt-sweep CONFIG --resume``.
+    running); resume it with ``rfpt-sweep CONFIG --resume``. Raises :class:`ResultFileError`
+    (one line) for a file that is not a readable result file.
 
     Example::
 
@@ -283,16 +473,20 @@ def load_result(path, fields=None) -> Result:
     """
     import yaml
 
-    with h5py.File(path, "r") as f:
-        status = file_status(path)
+    status = file_status(path)
+    with open_result(path) as f:
         dims = [d.label or list(d.keys())[0] for d in f["regime"].dims]
         axes = {name: f[name][()] for name in dims}
         if fields is None:
             # datasets only: a closed-loop result also holds the ``traces`` group
             fields = [k for k in f if k != "chunks_done" and isinstance(f[k], h5py.Dataset) and not f[k].is_scale]
+        absent = [k for k in fields if k not in f]
+        if absent:
+            raise ResultFileError(f"{path} has no dataset {absent[0]!r}")
         data = {k: f[k][()] for k in fields}
         attrs = dict(f.attrs)
         codes = {int(k): v for k, v in json.loads(f["regime"].attrs["codes"]).items()}
+        config = yaml.safe_load(attrs["config"])
     if not status.complete:
         warnings.warn(
             f"{path}: incomplete result ({status.n_done} of {len(status.chunks_done)} chunks); "
@@ -300,7 +494,7 @@ def load_result(path, fields=None) -> Result:
             IncompleteResultWarning,
             stacklevel=2,
         )
-    return Result(axes, data, attrs, yaml.safe_load(attrs["config"]), status.complete, status.chunks_done, codes)
+    return Result(axes, data, attrs, config, status.complete, status.chunks_done, codes)
 
 
 def read_summary(path) -> dict:

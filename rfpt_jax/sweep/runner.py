@@ -28,6 +28,7 @@ import numpy as np
 from rfpt_jax.analysis.classify import REGIME_NAMES
 from rfpt_jax.analysis.precision import float32_warnings
 from rfpt_jax.config.schema import ResolvedConfig
+from rfpt_jax.io.lock import locks_output
 from rfpt_jax.io.parts import SHARD_ATTR, shard_chunks
 from rfpt_jax.io.storage import FileStatus, ResultFile, file_status, read_flat
 from rfpt_jax.sweep.driver import chunk_layout, field_specs, local_devices, run_chunks
@@ -129,6 +130,7 @@ def check_existing(out: Path, config_hash: str, *, resume: bool, force: bool) ->
     )
 
 
+@locks_output("out")  # one writer per output file (rfpt_jax.io.lock), before it is read or replaced
 def sweep_to_file(
     resolved: ResolvedConfig,
     out: Path,
@@ -146,6 +148,8 @@ def sweep_to_file(
     file raises :class:`SweepRefused`. Warns with :class:`Float32RangeWarning` for float32 runs
     outside the safe range (:mod:`rfpt_jax.analysis.precision`). SIGINT/SIGTERM raise
     :class:`Interrupted` after closing the file cleanly (when called from the main thread).
+    Holds the output's lock throughout (:class:`rfpt_jax.io.lock.OutputLocked` if another process
+    writes it); a new file that cannot fit on its disk raises :class:`rfpt_jax.io.storage.NoSpace`.
 
     ``shard = (i, n)``: compute only the ``i``-th of ``n`` contiguous blocks of chunks
     (:func:`rfpt_jax.io.parts.shard_chunks`) into ``out``, a part file (HDF5 chunks allocated when
@@ -200,6 +204,7 @@ def sweep_to_file(
             n_chunks=n_chunks,
             chunk_size=chunk * per,
             sparse=bool(shard),
+            share=len(share) / n_chunks,
             attrs={
                 "config": cfg.to_yaml(),
                 "config_hash": cfg.hash(),

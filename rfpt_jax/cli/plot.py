@@ -139,7 +139,14 @@ def trace(
     _run("trace", file, out, dpi, lambda d, s: draw(d, s, name), None, point)
 
 
+def _show_warning(message, category, filename, lineno, file=None, line=None):
+    typer.echo(f"{PROG}: warning: {message}", err=True)
+
+
 def main():
+    import warnings
+
+    warnings.showwarning = _show_warning  # one line per warning (e.g. an incomplete result file)
     app(prog_name=PROG)
 
 

@@ -1,4 +1,5 @@
-"""Result files (HDF5): the layout and its writer (:mod:`~rfpt_jax.io.storage`), shards and
-merging (:mod:`~rfpt_jax.io.parts`), refinement levels (:mod:`~rfpt_jax.io.levels`) and traces
-(:mod:`~rfpt_jax.io.traces`). NumPy and h5py only: reading a file never imports JAX.
+"""Result files (HDF5): the layout, its writer and one-line readers (:mod:`~rfpt_jax.io.storage`),
+one writer per output (:mod:`~rfpt_jax.io.lock`), shards and merging (:mod:`~rfpt_jax.io.parts`),
+refinement levels (:mod:`~rfpt_jax.io.levels`) and traces (:mod:`~rfpt_jax.io.traces`). NumPy and
+h5py only: reading a file never imports JAX.
 """

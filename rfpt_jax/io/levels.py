@@ -51,12 +51,10 @@ def level_regime_map(path, level: Optional[int] = None, fixed: Optional[dict[str
     so a 2-D slice of a many-axis grid costs only its own points. Without a ``refined`` group:
     the coarse map (``level`` must then be 0 or None).
     """
-    import h5py
-
-    from rfpt_jax.io.storage import load_result
+    from rfpt_jax.io.storage import load_result, open_result
 
     res = load_result(path, fields=["regime"])
-    with h5py.File(path, "r") as f:
+    with open_result(path) as f:
         k, found = read_levels(f)
         log = set(json.loads(f[GROUP].attrs["log_axes"])) if GROUP in f else set()
     level = len(found) if level is None else int(level)

@@ -66,7 +66,7 @@ CREATING_SUFFIX = ".creating"  #: a result file is built under this name, then r
 LARGE_FILE_BYTES = 50 * 2**30  #: warn when a result file will be larger than this (50 GiB) ...
 WARN_FREE_FRACTION = 0.5  #: ... or take more than this fraction of the free space
 CHUNK_INDEX_BYTES = 64  #: HDF5 chunk index (B-tree) bytes per allocated chunk, about
-FILE_OVERHEAD_BYTES = 256 * 2**10  #: superblock, attributes (config), axes, dimension scales, about
+FILE_OVERHEAD_BYTES = 40 * 2**10  #: superblock, attributes (config), dimension scales, object headers, about
 
 
 class IncompleteResultWarning(UserWarning):

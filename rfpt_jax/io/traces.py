@@ -8,13 +8,17 @@ import numpy as np
 
 def read_trace(path, index: int = 0) -> dict[str, np.ndarray]:
     """The series of ``traces/<index>`` of a result file (the adaptive run and ``*_baseline``),
-    with its axis values (group attributes) under ``"point"``."""
-    import h5py
+    with its axis values (group attributes) under ``"point"``. ``KeyError`` if there is no such
+    trace; :class:`rfpt_jax.io.storage.ResultFileError` (one line) for an unreadable file."""
+    from rfpt_jax.io.storage import open_result
 
-    with h5py.File(path, "r") as f:
+    with open_result(path) as f:
         if f"traces/{index}" not in f:
-            raise KeyError(f"{path} has no trace {index} (traces: {', '.join(f.get('traces', {})) or 'none'})")
-        g = f[f"traces/{index}"]
-        out = {k: v[()] for k, v in g.items()}
-        out["point"] = {k: float(v) for k, v in g.attrs.items() if k not in ("params", "grid_index")}
+            missing = f"{path} has no trace {index} (traces: {', '.join(f.get('traces', {})) or 'none'})"
+        else:
+            missing, g = "", f[f"traces/{index}"]
+            out = {k: v[()] for k, v in g.items()}
+            out["point"] = {k: float(v) for k, v in g.attrs.items() if k not in ("params", "grid_index")}
+    if missing:
+        raise KeyError(missing)
     return out

@@ -24,7 +24,9 @@ Figures are plain :class:`matplotlib.figure.Figure` objects (no pyplot state, no
 
 from __future__ import annotations
 
+import contextlib
 import json
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Optional, Sequence, Union
@@ -92,18 +94,17 @@ def from_arrays(axes: dict, results: dict, source: str = "sweep") -> SweepData:
     return SweepData({k: np.asarray(v, float) for k, v in axes.items()}, dict(results), source=source)
 
 
-def _open(path) -> "h5py.File":  # noqa: F821
-    import h5py
+@contextlib.contextmanager
+def _open(path):
+    """The result file, read-only; an unreadable one (missing, half-created, foreign, truncated,
+    damaged) is a one-line :class:`PlotError` (:func:`rfpt_jax.io.storage.open_result`)."""
+    from rfpt_jax.io.storage import ResultFileError, open_result
 
-    path = Path(path)
-    if not path.exists():
-        raise PlotError(f"result file {str(path)!r} does not exist")
-    if path.is_dir():
-        raise PlotError(f"result file {str(path)!r} is a directory")
     try:
-        return h5py.File(path, "r")
-    except OSError as e:
-        raise PlotError(f"{str(path)!r} is not an HDF5 file ({e})") from None
+        with open_result(path) as f:
+            yield f
+    except ResultFileError as e:
+        raise PlotError(str(e)) from None
 
 
 def load(path) -> SweepData:
@@ -121,6 +122,15 @@ def load(path) -> SweepData:
         }
         codes = {int(k): v for k, v in json.loads(reg.attrs.get("codes", "{}")).items()} or dict(REGIME_NAMES)
         refined = level_count(f)
+        if not bool(f.attrs.get("complete", True)):
+            from rfpt_jax.io.storage import IncompleteResultWarning
+
+            warnings.warn(
+                f"{path} is incomplete: the sweep was interrupted or is still running; points not yet "
+                "computed are blank (regime -1); finish it with rfpt-sweep CONFIG --resume",
+                IncompleteResultWarning,
+                stacklevel=2,
+            )
     return SweepData(axes, fields, codes, source=str(path), refined=refined)
 
 

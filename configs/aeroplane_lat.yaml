@@ -1,10 +1,10 @@
-# Thesis 6.1.2 (catalog P12, U20, C16): small aeroplane, linearised lateral subsystem
+# Thesis 6.1.2: small aeroplane, linearised lateral subsystem
 # x = (v, p, r, phi, psi), inputs aileron and rudder (A_lat as printed: eigenvalues -19.7,
 # -1.32 +- 5.60i, +0.061, 0). Controlled v, r (responses v', r'), (6.3): (Lam + d/dt)^2 Int e = 0,
 # Lam = 12/s. Case 1 (6.1.2.3): model 0.8 A, 0.8 B, MIMO RFPT (2.3) with B_c = 1, K_c = -5e4 and A_c
 # tuned; "the smaller components multiplied by 50": the map deforms (v', 50 r') (plant.scale).
 # Tuning: the precursor rule (4.5) on the exerted (aileron, rudder); the thesis gives neither the rule
-# nor its constants here (U20). Ours: A_c_ini = 1e-5, v_plus = 1e-6 /s, c_v = 10 (fast decrease),
+# nor its constants here. Ours: A_c_ini = 1e-5, v_plus = 1e-6 /s, c_v = 10 (fast decrease),
 # F_thr = 0 (increase while the control does not alternate), beta = 0.995 (a 0.2 s memory),
 # A_c in [0.1, 10] A_c_ini. With df/dr = 1.25 the deformation alternates beyond
 # A_c = 1/(1.25 |K_c|) = 1.6e-5 and diverges beyond 3.2e-5: A_c climbs, precursor oscillations

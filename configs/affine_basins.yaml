@@ -1,4 +1,4 @@
-# Basins of the thesis 4.1 iteration (catalog P1): which initial inputs r0 reach the solution
+# Basins of the thesis 4.1 iteration: which initial inputs r0 reach the solution
 # r* = 4, lock onto a wrong fixed point, or go to infinity. Thesis 4.1 asks for "r_ini << -K_c":
 # for r0 > -K_c = 6 the factor (r + K_c) is positive and grows (divergent); for r0 < 6 it stays
 # negative and the orbit is bounded. The truncated sigmoid (5.1) adds the wrong fixed point: a

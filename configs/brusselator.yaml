@@ -1,9 +1,9 @@
-# Thesis 3.2.3 (catalog P5, U12, C11): Brusselator with decoupled dosing (3.8), exact k = 1, model
+# Thesis 3.2.3: Brusselator with decoupled dosing (3.8), exact k = 1, model
 # k~ = (0.8, 0.9, 0.7, 0.6); 2nd-order control of (X, Y) through the dosing rates u_A, u_B >= 0 (truncated);
 # PID kinematics (3.4 form) with Lam = 6/s; controller cycle 10 ms, Euler 1 ms (substeps 10); bounded RFPT
-# (3.25) with K_c = 600, K_s = 5, B_c = -1 and the six A_c values (1/K_c) 10^{-2..0.5} (C5), voted
+# (3.25) with K_c = 600, K_s = 5, B_c = -1 and the six A_c values (1/K_c) 10^{-2..0.5}, voted
 # (tuning.rule: voting, our design, rfpt_jax.controllers.tuning); adaptivity from t = 5 s.
-# Choices for what the thesis leaves open (U12): nominal X_N = 1 + H sin(3t), Y_N = 1 + H cos(3t) with
+# Choices for what the thesis leaves open: nominal X_N = 1 + H sin(3t), Y_N = 1 + H cos(3t) with
 # H = 0.05 mole/L (grid axis H: 0.5 is the "large amplitude" case); start at the equilibrium A = B = X = Y = 1
 # (u = (1, 1)); 15 s; evaluation from 6 s.
 plant: {name: brusselator}

@@ -1,10 +1,10 @@
-# Thesis 3.2.4-3.2.6 (catalog P6, U13, C10): Brusselator with input coupling (dilution) in a CSTR (3.16),
-# constant volume (egress W = W_A + W_B); exact k = 1, model k~ = (0.8, 0.9, 0.7, 0.6); inverse model of
-# catalog P6 (quadratic in W_A, + root) in place of the garbled (3.17)-(3.23); inflows cut below 0.
-# PID kinematics with Lam = 1/s (the D term as (3.4), U1); controller cycle 25 ms, Euler 1 ms;
-# bounded RFPT (3.25), K_c = 225, K_s = 10, B_c = -1, the six A_c (1/225) 10^{-2..0.5} (C5), voted
+# Thesis 3.2.4-3.2.6: Brusselator with input coupling (dilution) in a CSTR (3.16),
+# constant volume (egress W = W_A + W_B); exact k = 1, model k~ = (0.8, 0.9, 0.7, 0.6); inverse model
+# derived again (quadratic in W_A, + root) in place of the garbled (3.17)-(3.23); inflows cut below 0.
+# PID kinematics with Lam = 1/s (the D term as (3.4)); controller cycle 25 ms, Euler 1 ms;
+# bounded RFPT (3.25), K_c = 225, K_s = 10, B_c = -1, the six A_c (1/225) 10^{-2..0.5}, voted
 # (tuning.rule: voting, our design); adaptivity from t = 2.5 s; A(0) = B(0) = 0, X(0) = 0.5, Y(0) = 0.2.
-# Choices for what the thesis leaves open (U13): V = 1 L, rho_A = rho_B = 10 mole/L; "slowly varying"
+# Choices for what the thesis leaves open: V = 1 L, rho_A = rho_B = 10 mole/L; "slowly varying"
 # nominal X_N = 0.5 + 0.1 sin(0.5 t), Y_N = 0.2 + 0.05 sin(0.4 t); 30 s; evaluation from 5 s.
 plant: {name: brusselator_cstr, V: 1.0, rho_A: 10.0, rho_B: 10.0}
 controller: {variant: bounded, sigmoid: rational, K_c: 225.0, B_c: -1.0, A_c: 7.9032e-4, K_s: 10.0, Lam: 1.0}

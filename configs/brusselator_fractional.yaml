@@ -1,10 +1,10 @@
-# Thesis 3.2.7-3.2.8 (catalog P7, U8, U14, C4): the input-coupled Brusselator of brusselator_cstr.yaml with
+# Thesis 3.2.7-3.2.8: the input-coupled Brusselator of brusselator_cstr.yaml with
 # the fractional-order kinematic block (3.26): 3 lambda^1.2 D^0.8 e in place of 3 Lam e', D^0.8 the
 # 6-term truncated series of (1 - z^-1)^0.8 over the errors of the last cycles (kinematics.alpha/terms).
-# Controller K = 150, B = -1; six A values A_i = 10^(-2.954 + 0.5 (i - 2.5)) (U8: -2.954 read as the log10
+# Controller K = 150, B = -1; six A values A_i = 10^(-2.954 + 0.5 (i - 2.5)) (-2.954 read as the log10
 # centre; A_c below is the geometric centre 10^-2.954), voted (tuning.rule: voting, our design).
 # Sampling time 0.08 s (this file) or 0.05 s (simulation.dt=0.05, substeps=50), Euler 1 ms.
-# Choices for what the thesis leaves open (U14): lambda = 1/s (as 3.2.4); K_s = 10 (as 3.2.4); plant,
+# Choices for what the thesis leaves open: lambda = 1/s (as 3.2.4); K_s = 10 (as 3.2.4); plant,
 # V, rho, initial state and nominal as brusselator_cstr.yaml; dt in (3.26) = the sampling time;
 # adaptivity from t = 2.5 s; 30 s.
 plant: {name: brusselator_cstr, V: 1.0, rho_A: 10.0, rho_B: 10.0}

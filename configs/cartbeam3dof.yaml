@@ -1,7 +1,7 @@
-# Thesis 3.1.3-3.1.4 (catalog P4, U11): 3-DoF cart + beam + hamper (3.6), fully actuated, RFPT-based MRAC:
+# Thesis 3.1.3-3.1.4: 3-DoF cart + beam + hamper (3.6), fully actuated, RFPT-based MRAC:
 # the reference model (M^ = 60, m^ = 20, L^ = 2.5, Th^ = 50, g^ = 8) is the inverse model; bounded RFPT (3.5)
 # with K_s = 600, K_c = 7000, B_c = -1; the response q'' is observed with zero-mean Gaussian noise.
-# Choices for what the thesis leaves open (U11): fixed A_c = 3e-5 (linear convergence needs
+# Choices for what the thesis leaves open: fixed A_c = 3e-5 (linear convergence needs
 # A_c < 2/(7000 * 3.23) = 8.8e-5; "tuned in case of necessity" is not specified); noise std 0.1 rad/s^2 or
 # m/s^2 per component and cycle, seeded by run.seed; Lam = 6/s PID; dt = 1 ms Euler; sines as nominal;
 # start at rest at 0; adaptivity from 10 cycles; deformation in acceleration space; 10 s.

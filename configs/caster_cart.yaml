@@ -1,9 +1,9 @@
-# Thesis 6.4 (catalog P16, U24): caster-supported cart with two DC-motor-driven wheels and a mass
+# Thesis 6.4: caster-supported cart with two DC-motor-driven wheels and a mass
 # centre offset from the tracked axle midpoint (S1 = 0.3, S2 = 0.4 m); kinematics (6.31)/(6.41),
-# the catalog's offset-CoM dynamics ((6.39) is garbled), motors (6.36) (load sign corrected as for
-# wmr_dc, U21), exact parameters of 6.4.5.0.1, model of 6.4.5.0.2 (mass centre on the axle midpoint,
+# a first-principles offset-CoM model ((6.39) is garbled), motors (6.36) (load sign corrected as for
+# wmr_dc), exact parameters of 6.4.5.0.1, model of 6.4.5.0.2 (mass centre on the axle midpoint,
 # Th11^ = 7, Th22^ = 8, M^ = 2.5, b^ = 0.05, R^ = 1.5, K^ = 0.02). Order reduced from 3 to 2: PD
-# (6.44) on xi = (qv, R1, R2) with Lam = 3/s (Lam^2, U24; the thesis finds the integral term makes the
+# (6.44) on xi = (qv, R1, R2) with Lam = 3/s (Lam^2; the thesis finds the integral term makes the
 # error larger, Fig 6.56, and so do we), least-squares wheel accelerations (6.56)-(6.58), static
 # isotropic weights kappa2 = kappa3 = 1, MIMO RFPT (2.3) on the wheel accelerations with B_c = -1,
 # K_c = 1e4, voltages from the steady state (6.37); 1 ms cycle, Euler.

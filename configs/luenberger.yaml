@@ -1,8 +1,8 @@
-# Thesis 5.2 (catalog P10, U18, C13): nonlinear oscillator (5.3) q'' = -k q - b q' - c q'^2 + u, k = 100,
+# Thesis 5.2: nonlinear oscillator (5.3) q'' = -k q - b q' - c q'^2 + u, k = 100,
 # b = 10; only q measured; Luenberger observer (5.10) with L = 24 inside the plant state; linear state
 # feedback (5.6)/(5.7) with lambda_1 = -12 (K1 = 44, K2 = 14) = PD kinematics with Lam = 12 on the estimate
 # without nominal feed-forward; MIMO RFPT K_c = 1e6, B_c = -1, A_c = 1e-6 fixed (df/dr = 1: deadbeat).
-# Choices for what the thesis leaves open (U18): the observer is driven by the applied u; dt = 1 ms Euler;
+# Choices for what the thesis leaves open: the observer is driven by the applied u; dt = 1 ms Euler;
 # nominal: clamped cubic spline (the "third order spline") times a smooth start, tau = 0.3 s; 10 s; start
 # at rest at 0 with a zero estimate; adaptivity from 10 cycles. Grid: (c, A_c); the baseline fields are
 # the non-adaptive controller.

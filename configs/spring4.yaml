@@ -1,10 +1,10 @@
-# Thesis 6.3.1 (catalog P14, U22, C18): 4th-order SISO system driven through a spring, exact (6.14)
+# Thesis 6.3.1: 4th-order SISO system driven through a spring, exact (6.14)
 # (Omega = 1, m = 1), approximate inverse (6.15) (Omega_mod = 2, m~ = 3: df/dr = 3), kinematic block
 # (6.17) (Lam + d/dt)^5 Int e = 0 with Lam = 10/s, bounded RFPT B_c = 1, K_c = -1e9, K_s = 3e4,
 # A_c = 1e-10 (G'(r*) ~ 0.7), cycle 1 ms. Only q is measured: the polynomial differentiator of 6.3.1.3
 # (order 4, 9 points) estimates q .. q'''' for the kinematic block, the inverse model and the map.
-# Choices for what the thesis leaves open (U22): the bounded form is the literal (3.5) (variant
-# bounded, reading B1); the estimate is taken at the latest point of the window (set
+# Choices for what the thesis leaves open: the bounded form is the literal (3.5) (variant
+# bounded, the literal 1-D reading); the estimate is taken at the latest point of the window (set
 # plant.at=center for the delayed centre estimate); the kinematic block and the inverse model use the
 # estimates, the map sees the realized q'''' (observe: start, the "simulated" q'''' of Fig 6.41).
 # With simulation.observe=sensor the map sees the differentiator's q'''' instead: that estimate is a

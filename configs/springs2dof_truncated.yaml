@@ -1,13 +1,13 @@
-# Thesis 5.1.2 (catalog P3, U17): springs2dof_bounded.yaml (K_s = 15) with the truncated linear sigmoid (5.1),
-# eps in {1, 1.6, 2.4} (sig'(0) = 1/eps: the effective A_c is A_c/eps, U17; compare along the A_c axis too).
-# Thesis 3.1.1 (catalog P3): 2-DoF vertically coupled nonlinear springs, exact (3.2) with cubic springs,
-# rough model (3.3) with 5th powers (df/dr = diag(2, 4/3), C6). MIMO RFPT (2.3), B = -1, K = 1e6, the
-# three A_c values 10^-7.5, 10^-6.5, 10^-5.5 combined by the voting rule (tuning.rule: voting; catalog 2.5
-# option (b), our design: rfpt_jax.controllers.tuning). controller.A_c is the geometric centre of the grid; a grid
+# Thesis 5.1.2: springs2dof_bounded.yaml (K_s = 15) with the truncated linear sigmoid (5.1),
+# eps in {1, 1.6, 2.4} (sig'(0) = 1/eps: the effective A_c is A_c/eps; compare along the A_c axis too).
+# Thesis 3.1.1: 2-DoF vertically coupled nonlinear springs, exact (3.2) with cubic springs,
+# rough model (3.3) with 5th powers (df/dr = diag(2, 4/3)). MIMO RFPT (2.3), B = -1, K = 1e6, the
+# three A_c values 10^-7.5, 10^-6.5, 10^-5.5 combined by the voting rule (tuning.rule: voting,
+# our design: rfpt_jax.controllers.tuning). controller.A_c is the geometric centre of the grid; a grid
 # axis A_c shifts the whole grid rigidly. 10^4 cycles as the strange-attractor plots.
-# Choices for what the thesis leaves open (U10): dt = 1 ms Euler; PID kinematics with Lam = 6/s; nominal
+# Choices for what the thesis leaves open: dt = 1 ms Euler; PID kinematics with Lam = 6/s; nominal
 # = sines about the static equilibrium (q1 = 2.0, q2 = 3.94 m) of the exact plant; start at rest there;
-# adaptivity from 10 cycles (as [EXT]); beta_v = 0.5.
+# adaptivity from 10 cycles (our choice); beta_v = 0.5.
 plant: {name: springs2dof, q0: [2.0, 3.94]}
 controller: {variant: bounded, sigmoid: truncated, K_c: 1.0e6, B_c: -1.0, A_c: 3.1622776601683794e-07, K_s: 15.0, eps: 1.0, Lam: 6.0}
 simulation: {dt: 0.001, duration: 10.0, adapt_on: 0.01, transient: 1.0}

@@ -1,12 +1,12 @@
-# Thesis 4.1.1 / 5.1.3 (catalog P8): TORA-like 2-DoF underactuated plant, RFPT-based MRAC with the
+# Thesis 4.1.1 / 5.1.3: TORA-like 2-DoF underactuated plant, RFPT-based MRAC with the
 # reference model (4.4) as the inverse model, MIMO RFPT (2.3), PID kinematic block with Lam = 10/s,
 # dt = 1 ms, A_c tuned by the precursor rule (4.5) with the thesis constants.
-# Choices for what the thesis leaves open (catalog U6, U15):
+# Choices for what the thesis leaves open:
 # * g = 9.81; the exact plant is the full (4.1) with Q3 = 0; Euler, one step per 1 ms cycle.
 # * deformation in acceleration space (simulation.space: response); adaptivity on at t = 0.2 s (5.1.3).
 # * nominal: "converging from zero to a third order spline": clamped cubic splines through the knots
 #   below (q2 [rad], q3 [m]; |q3| < 0.4 keeps |sin q1| = 1.25 |q3| < 0.5), times a smooth start, tau = 0.5 s.
-# * U6: A_c' is a rate (A_c += dt A_c' per cycle); the increase branch is bounded by A_c_max.
+# * (4.5): A_c' is a rate (A_c += dt A_c' per cycle); the increase branch is bounded by A_c_max.
 #   The printed A_c_max = 10 A_c_ini = 1e-6 leaves the deformation far too slow (A_c |K_c| df/dr ~ 0.01
 #   per cycle): the loop then diverges within ~3 s. We raise the cap (A_c_max_ratio = 1e4) so that (4.5)
 #   itself finds the edge of precursor oscillations (A_c ~ 1.4e-4), which is the behaviour the thesis

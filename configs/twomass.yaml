@@ -1,6 +1,6 @@
-# Thesis 6.3.2 (catalog P15, U23, C19): two point masses coupled by a directional spring (6.18)/(6.19),
+# Thesis 6.3.2: two point masses coupled by a directional spring (6.18)/(6.19),
 # exact m_x = 3, m_y = 1, b = 0.1, k = 100, L0 = 1, g = 9.81; model 2, 1.5, 0.1, 120, 1.2, 10.
-# PID (6.20) for x with Lam = 6/s, (6.21)-(6.23) for y_N (alpha > 0 branch, U23), y_N', y_N'' from the
+# PID (6.20) for x with Lam = 6/s, (6.21)-(6.23) for y_N (alpha > 0 branch), y_N', y_N'' from the
 # 4th-order polynomial differentiator (9 points, latest point; settings n.g.), PID (6.24) for y with
 # Lam_y = 12/s, F from (6.18) with the model (H neglected). MIMO RFPT (6.25) = (2.3) with
 # K = -1e5, B = 1, A = 1e-6, no tuning; the response is the realized x''(t_n); Euler, 1 ms.

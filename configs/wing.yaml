@@ -1,11 +1,11 @@
-# Thesis 6.1.1 (catalog P11, U19, C17): aeroelastic wing section (plunge h, pitch alpha, flap beta),
+# Thesis 6.1.1: aeroelastic wing section (plunge h, pitch alpha, flap beta),
 # exact (6.1) with the corrected parameters (k_a = 25.55 - 103.19 alpha + 543.24 alpha^2,
 # I_b = 1e-5, c_bs = 4.182e-4: the printed values give a servo with a 3e-4 rad/s eigenfrequency),
 # U = 14.1 m/s (the linearised open loop flutters there). Only beta, beta', beta'' are used: the
 # controller model is the flap row of (6.2).
 # This config: RFPT-based MRAC with the reference model I_ref = 2 I_b, c_ref = 1.1 c_bs, k_ref = k_bs,
 # PID kinematic block (d/dt + Lam)^3 Int e = 0 with Lam = 15/s ("tau = 15 [1/s]"), B = 1, K = 1e3,
-# A = 2.5e-4 (printed 2.5e4: A K ~ 1e7 saturates the sigmoid at once, U19). With df/dr = 2
+# A = 2.5e-4 (printed 2.5e4: A K ~ 1e7 saturates the sigmoid at once). With df/dr = 2
 # (reference inertia twice the true one) B = 1, K = +1e3 is repulsive (2.2): we flip K_c to -1e3
 # (G'(r*) ~ 1 - 2.5e-4 1e3 2 = 0.5). configs/wing_pi.yaml: the plain RFPT and the PI blocks.
 # Choices for what the thesis leaves open: map (2.1) (siso), 1 ms Euler, adaptivity from 10 ms, the

@@ -1,7 +1,7 @@
-# Thesis 6.1.1 (catalog P11, U19): aeroelastic wing, plain RFPT (adaptive case) with the model
+# Thesis 6.1.1: aeroelastic wing, plain RFPT (adaptive case) with the model
 # I~ = 0.8 I_b, c~ = 0.8 c_bs, k~ = k_bs and the PI kinematic block beta''_Des = beta''_N + P e + I Int e
-# + D e' with P = 1000/s^2, I = 200/s^3, D = 0 (kinematics.gains = [I, P, D]; the gain form is the
-# catalog's reading). B = 1, K = 1e6, A = 1.25e-6 (printed 1.25e6, U19); df/dr = 0.8 makes B K > 0
+# + D e' with P = 1000/s^2, I = 200/s^3, D = 0 (kinematics.gains = [I, P, D]; the gain form is our
+# reading). B = 1, K = 1e6, A = 1.25e-6 (printed 1.25e6); df/dr = 0.8 makes B K > 0
 # repulsive: K_c = -1e6 (G'(r*) = 1 - 1.25e-6 1e6 0.8 = 0: deadbeat). Grid: the PI and the P-type
 # (I = 0) blocks are two configs; here P only through an override (kinematics.gains=[0,1000,0]).
 # Note: s^3 + P s + I has no s^2 term, so the PI prescription alone is not asymptotically stable

@@ -1,9 +1,9 @@
-# Thesis 6.2 (catalog P13, 1.5, U21, C14): wheeled mobile robot driven by two DC motors, order-reduced
+# Thesis 6.2: wheeled mobile robot driven by two DC motors, order-reduced
 # RFPT: kinematics (6.4)/(6.5), least-squares allocation (6.7) (kappa-free), cart dynamics (6.9) with
-# M = 20, I = 10 (model M^ = 25, I^ = 15), motors (6.10) with the load sign corrected (U21), voltage from
+# M = 20, I = 10 (model M^ = 25, I^ = 15), motors (6.10) with the load sign corrected, voltage from
 # (6.11); MIMO map (6.12) on the wheel accelerations with B_c = -1, K_c = 1e8, A_c = 5e-9 (A K = 0.5),
 # no tuning; PID (6.6) with Lam = 1/s (grid: 0.5 and 1); dt = 1 ms, Euler with 1 ms steps (thesis:
-# LSodar with the step limited to 1e-2 s, U25).
+# LSodar with the step limited to 1e-2 s).
 # Choices for what the thesis leaves open: the slalom nominal x = v (t - tau (1 - e^(-t/tau))),
 # y = A sin(w t) (1 - e^(-t/tau))^3 (v = 0.5 m/s, A = 1 m, w = 0.6 rad/s, tau = 1 s: starts at rest,
 # turns of up to 50 deg) with theta_N the tangent direction atan2(y', x'), all three given as clamped

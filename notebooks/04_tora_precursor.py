@@ -18,16 +18,16 @@
 # PID kinematics with `Lam = 10/s`, `dt = 1 ms`, adaptivity on at `t = 0.2 s`, `A_c_ini = 1e-7`
 # tuned by the asymmetric rule (4.5) (`v_plus = 1e-4`, `c_v = 3`, `F_thr = 1e-4`, `beta = 0.1`)
 # for the two sign settings `{K_c = -1e4, B_c = 1}` (4.1.1.2) and `{K_c = 1e4, B_c = -1}`
-# (4.1.1.3, 5.1.3). Everything comes from `configs/tora.yaml` (catalog P8; its comments list our
-# choices for what the thesis leaves open: `g = 9.81`, the spline nominal, and the U6 resolution
+# (4.1.1.3, 5.1.3). Everything comes from `configs/tora.yaml` (its comments list our
+# choices for what the thesis leaves open: `g = 9.81`, the spline nominal, and the reading
 # of (4.5): `A_c' ` is a rate and the cap is raised to `A_c_max = 1e4 A_c_ini`, because the
 # printed `10 A_c_ini = 1e-6` diverges), swept through `rfpt_jax.sweep.runner.sweep_to_file` exactly
 # as `rfpt-sweep configs/tora.yaml` does, with our own list of stored traces.
 #
 # Analogues of Figs 4.5-4.12 (trajectories, tracking errors, desired / exerted / recalculated
 # forces, excerpts, `A_c(t)` and the forgetting integral, both sign settings) and 5.22-5.35
-# (non-adaptive vs adaptive, the switch-on at 0.2 s, `c_v = 6`, the truncated sigmoid S2 against
-# S1), the adaptive vs non-adaptive tracking over the grid, a too large fixed `A_c`, and the
+# (non-adaptive vs adaptive, the switch-on at 0.2 s, `c_v = 6`, the truncated sigmoid (5.1) against
+# `x/(1+|x|)`), the adaptive vs non-adaptive tracking over the grid, a too large fixed `A_c`, and the
 # regime map over `(A_c, Lam)`. `RFPT_TINY=1` runs 3 s instead of 15 s on a small grid.
 
 # %%
@@ -357,16 +357,16 @@ print(
 )
 
 # %% [markdown]
-# ## S1 against the truncated sigmoid S2, c_v = 6 (5.1.3, Figs 5.26-5.35)
-# 5.1.3 runs `K_c = 1e4, B_c = -1`, `c_v = 6` with S2 (`eps` not given; we take `eps = 1`, the
-# slope of S1 at 0) and compares it with S1.
+# ## x/(1+|x|) against the truncated sigmoid (5.1), c_v = 6 (5.1.3, Figs 5.26-5.35)
+# 5.1.3 runs `K_c = 1e4, B_c = -1`, `c_v = 6` with the truncated sigmoid (`eps` not given; we take `eps = 1`, the
+# slope of `x/(1+|x|)` at 0) and compares it with `x/(1+|x|)`.
 
 # %%
 res_s2 = load_config(CONFIG, overrides + ["controller.sigmoid=truncated", "controller.eps=1.0", "grid={}", "traces=[]"])
 p56 = dict(params0, K_c=1.0e4, B_c=-1.0, c_v=6.0)
 runs = {
-    "S1 x/(1+|x|)": trace_run(problem, p56),
-    "S2 eps = 1": trace_run(res_s2.problem(), dict(p56, eps=res_s2.base["eps"])),
+    "x/(1+|x|)": trace_run(problem, p56),
+    "truncated, eps = 1": trace_run(res_s2.problem(), dict(p56, eps=res_s2.base["eps"])),
 }
 fig, ax = plt.subplots(1, 2, figsize=(13, 3.4))
 for lab, tr in runs.items():
@@ -391,7 +391,7 @@ for a in ax:
 # Numbers of the full run (`RFPT_TINY` unset: 15 s, the whole `tora.yaml` grid of 1056 points;
 # the tiny run's printed numbers differ: 3 s is mostly the switch-on transient).
 #
-# * **Adaptive beats non-adaptive, both sign settings** (Figs 4.6, 4.10, 5.23 vs 5.26, C9):
+# * **Adaptive beats non-adaptive, both sign settings** (Figs 4.6, 4.10, 5.23 vs 5.26):
 #   with `A_c_ini = 1e-7` tuned by (4.5) the tracking RMS over `t >= 1 s` is
 #   `(1.95e-4 rad, 5.1e-5 m)` against `(4.5e-4, 2.1e-3)` non-adaptive: 2.3x (`q2`), 41x (`q3`),
 #   10.7x for the norm; after `t = 3 s`, once `A_c` has climbed to the precursor edge,
@@ -400,14 +400,14 @@ for a in ax:
 #   switch-on below). `{K_c = 1e4, B_c = -1}` gives the same numbers to three
 #   digits as `{K_c = -1e4, B_c = 1}` (4.1.1.3: "similar"). Over the grid (`Lam = 10`) (4.5) is
 #   10-107x better than the non-adaptive loop for every `A_c_ini` from 1e-7 to 5.6e-4.
-# * **MRAC illusion** (Figs 4.7, 4.12, 5.24, 5.27, C8): without adaptation exerted = desired bit
+# * **MRAC illusion** (Figs 4.7, 4.12, 5.24, 5.27): without adaptation exerted = desired bit
 #   for bit (Fig 5.24) and the recalculated `Q1` is 52 N m (mean) away from the desired one: the
 #   reference model is wrong. Adaptive: recalculated 4.5 N m from desired, exerted 53 N m (`Q1`):
 #   reproduced for `Q1`. For `Q2` the three forces stay close (5.2 vs 6.8 N m; `Theta_ref = 16` vs
 #   `Theta = 20` is a mild mismatch), so "both differ considerably from the exerted" holds for `Q1`
 #   only. "Of the same order, the adaptive ones smaller" (5.1.3): same order yes (RMS `Q1` 74 vs
 #   74 N m), smaller **no**: `Q2` is 17.5-28.6 N m RMS adaptive against 7.7, inflated by the bursts.
-# * **Precursor episodes** (Figs 4.8, 4.9, 4.11, 5.28, 5.30, 5.32, C9): `A_c` climbs from 1e-7
+# * **Precursor episodes** (Figs 4.8, 4.9, 4.11, 5.28, 5.30, 5.32): `A_c` climbs from 1e-7
 #   to 1.6e-4 in about 2 s and then saw-tooths between ~1.2e-4 and 1.6e-4 (the edge: the linear
 #   onset `1/(1.43 |K_c|) = 7e-5`, the fixed-`A_c` precursor band 1.3e-4); each time the exerted
 #   torques start alternating the forgetting integral goes negative (30 episodes, 20 % of the
@@ -416,7 +416,7 @@ for a in ax:
 #   itself is structural (`F_hat` *is* the filtered alternation of the exerted torque). Not
 #   reproduced: the fluctuations are not "little": the cycle-to-cycle torque change is 11 N m
 #   (median) and up to 965 N m in an episode (bursts of +-600 N m at 2.84 s) against 0.09 N m
-#   outside. This needs our reading of U6: with the printed cap `A_c_max = 10 A_c_ini = 1e-6`
+#   outside. This needs our reading of (4.5): with the printed cap `A_c_max = 10 A_c_ini = 1e-6`
 #   every fixed `A_c <= 2.4e-6` diverges at `Lam = 10` (map below), and so does the tuned loop.
 # * **Switch-on** (Fig 5.29): at 0.2 s desired and exerted split, as described; but (4.5) first
 #   *lowers* `A_c` to our floor `0.1 A_c_ini` (the torques barely change, `F_hat < F_thr`), the
@@ -439,7 +439,7 @@ for a in ax:
 #   below it), the upper one does not. Tuned: precursor from every `A_c_ini` up to ~4e-4, then
 #   periodic and divergent ((4.5) comes down at `c_v v_plus = 3e-4/s`: too slow from 1e-3).
 #   `K_c B_c > 0` diverges at all 528 points (r* repulsive).
-# * **S1 vs S2** (5.1.3, Figs 5.33-5.35, `c_v = 6`, `eps = 1`): tracking `(1.962e-4, 5.19e-5)` vs
+# * **`x/(1+|x|)` vs truncated** (5.1.3, Figs 5.33-5.35, `c_v = 6`, `eps = 1`): tracking `(1.962e-4, 5.19e-5)` vs
 #   `(1.956e-4, 5.14e-5)`, `A_c` max 1.64e-4 both: "no significant differences" is reproduced,
 #   but trivially: the sigmoid's argument `A_c |h|` never exceeds 1.1e-4 (median 2.6e-7), where
 #   both sigmoids are the identity. Only an `eps` of order 1e-4 or less (not given) would matter.

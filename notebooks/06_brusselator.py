@@ -13,20 +13,20 @@
 # %% [markdown]
 # # 06 The Brusselator plants (thesis sections 3.2.3 - 3.2.8)
 #
-# Three closed-loop settings, each a shipped config (catalog P5 - P7; claims C4, C5, C10, C11):
+# Three closed-loop settings, each a shipped config :
 #
 # * **decoupled dosing** (3.2.3, Figs 3.26 - 3.28, `configs/brusselator.yaml`): (3.8) with exact
 #   `k = 1` and model `k~ = (0.8, 0.9, 0.7, 0.6)`, 2nd-order control of `(X, Y)` through the dosing
 #   rates `u_A, u_B >= 0` (the model inverse is truncated at 0), PID `Lam = 6/s`, 10 ms cycle with
-#   1 ms Euler, bounded RFPT `K_c = 600, K_s = 5, B_c = -1`, the six voted `A_c` of C5, adaptivity
-#   from 5 s; nominal `1 + H sin 3t`, `1 + H cos 3t` (ours, U12);
+#   1 ms Euler, bounded RFPT `K_c = 600, K_s = 5, B_c = -1`, the six voted `A_c` of appendix A.3, adaptivity
+#   from 5 s; nominal `1 + H sin 3t`, `1 + H cos 3t` (ours);
 # * **input coupling in a CSTR** (3.2.4 - 3.2.6, Figs 3.29 - 3.33, `configs/brusselator_cstr.yaml`):
-#   (3.16) with dilution, the inverse quadratic in `W_A` (catalog P6 in place of the garbled
+#   (3.16) with dilution, the inverse quadratic in `W_A` (derived again in place of the garbled
 #   (3.17) - (3.23)), `Lam = 1/s`, 25 ms cycle, `K_c = 225, K_s = 10`, adaptivity from 2.5 s; `V = 1`,
-#   `rho = 10` and the slow nominal are ours (U13);
+#   `rho = 10` and the slow nominal are ours;
 # * **fractional kinematic block** (3.2.7 - 3.2.8, Figs 3.36 - 3.47, `configs/brusselator_fractional.yaml`):
 #   (3.26), `3 Lam^1.2 D^0.8 e` from the 6-term series of `(1 - z^-1)^0.8`, `K = 150`, sampling
-#   0.08 s and 0.05 s; `Lam = 1/s` is ours (U14).
+#   0.08 s and 0.05 s; `Lam = 1/s` is ours.
 #
 # With voting (`tuning.rule: voting`, our design: the thesis's weighting rule of [42] is not in
 # it) the grid axis `A_c` shifts the whole six-value grid; its shipped value is the grid's
@@ -89,7 +89,7 @@ def nominal_xy(H):
 
 
 # %% [markdown]
-# ## 1. Decoupled dosing, large amplitude H = 0.5 mole/L: the truncated PID fails (C11)
+# ## 1. Decoupled dosing, large amplitude H = 0.5 mole/L: the truncated PID fails
 # The thesis: the PID tracks "nicely" only with physically impossible `u < 0`; with the
 # truncation the decreasing phases run "without active control with long `u = 0` sessions".
 
@@ -184,7 +184,7 @@ for j, lam in enumerate(dos.axes["Lam"]):
 print("largest exponent [1/s] at Lam = 6:", dos.fields["lyapunov"][:, k[1]])
 
 # %% [markdown]
-# ## 3. Input coupling in a CSTR (C10, Figs 3.29 - 3.33)
+# ## 3. Input coupling in a CSTR (Figs 3.29 - 3.33)
 # `Y X'' - X Y''` is affine in the inflows `(W_A, W_B)`; the `W_A` quadratic (3.22) must keep
 # real roots; "desired" and "realized" second derivatives close, both far from "required".
 
@@ -273,14 +273,14 @@ print(
 print("   largest exponent [1/s]", cstr.fields["lyapunov"][:, j])
 
 # %% [markdown]
-# ## 4. Fractional kinematic block (3.26), sampling 0.08 s and 0.05 s (C4, Figs 3.36 - 3.47)
+# ## 4. Fractional kinematic block (3.26), sampling 0.08 s and 0.05 s (Figs 3.36 - 3.47)
 
 # %% [markdown]
 # Traces only (no sweep): the sampling time is part of the compiled structure, `Lam` (not given
 # in the thesis) is a parameter; each sampling time writes its three `Lam` traces into a file.
 
 # %%
-print("(1 - z^-1)^0.8 coefficients (C4):", fractional_coefficients(0.8, 6))
+print("(1 - z^-1)^0.8 coefficients:", fractional_coefficients(0.8, 6))
 LAMS = (0.5, 1.0, 2.0)
 frac_files = {}
 for dt in (0.08,) if TINY else (0.08, 0.05, 0.025):
@@ -318,7 +318,7 @@ for dt, path in frac_files.items():
 #
 # Numbers from the full-size run (`RFPT_TINY` unset); the cells above print them.
 #
-# * **C11 reproduced.** With `H = 0.5` the truncated PID is useless: RMS errors 1.06 / 0.87
+# * **3.2.3 reproduced.** With `H = 0.5` the truncated PID is useless: RMS errors 1.06 / 0.87
 #   mole/L, `u = 0` in 97 % / 100 % of the cycles after 6 s; the adaptive controller cannot help
 #   (the same inputs are cut at 0). With `H = 0.05` the PID works (RMS 1e-3) and the adaptive
 #   controller switched on at 5 s is **14x more precise** (7.4e-5 / 6.5e-5 mole/L at `Lam = 6`).
@@ -329,7 +329,7 @@ for dt, path in frac_files.items():
 #   lagging integrator in the kinematic loop (as for TORA). The voted loop is mostly `precursor`
 #   (negative deformation slope) with isolated chaotic points (e.g. `A_c = 3e-3`, exponent
 #   +9.5 /s) that still track at the 1e-4 level.
-# * **C10 reproduced.** `Y X'' - X Y''` is affine in `W` (second differences 1e-17), the
+# * **3.2.4 reproduced.** `Y X'' - X Y''` is affine in `W` (second differences 1e-17), the
 #   discriminant of (3.22) stays >= 2.4 along the run, inflows are never cut. Adaptive improves
 #   the CSTR tracking modestly (RMS X 7.4e-3 vs 8.8e-3, Y 1.4e-3 vs 2.3e-3) while the switch-on
 #   transient raises the largest `X` error (0.035 vs 0.022, the "transients" of Figs 3.31/3.32);

@@ -13,15 +13,15 @@
 # %% [markdown]
 # # 07 Nonlinear oscillator with a Luenberger observer (thesis section 5.2)
 #
-# `configs/luenberger.yaml` (catalog P10, U18, claim C13): exact plant (5.3)
+# `configs/luenberger.yaml`: exact plant (5.3)
 # `q'' = -k q - b q' - c q'^2 + u` (`k = 100`, `b = 10`), the linear model (5.4)/(5.5), only `q`
 # measured, the Luenberger observer (5.10) with scalar `L = 24` inside the plant state, linear
 # state feedback (5.6)/(5.7) with `lambda_1 = -12` on the *estimate* (= PD kinematics with
 # `Lam = 12` and no nominal feed-forward), MIMO RFPT `K_c = 1e6`, `B_c = -1`, `A_c = 1e-6` fixed
 # (`df/dr = 1`: `G'(r*) = 1 - 1e6 A_c`, deadbeat at the thesis value). The adaptive controller
-# deforms "the response of the approximate linear model" (L1232). Thesis figures: 5.36 (`c = 0`),
+# deforms "the response of the approximate linear model". Thesis figures: 5.36 (`c = 0`),
 # "6.56" (really 5.37, non-adaptive `c = 3`), 5.38 (adaptive `c = 3`), 5.39 (adaptive `c = 6`),
-# 5.40/5.41 (control signals). Ours (U18): the observer is driven by the *applied* input `u`,
+# 5.40/5.41 (control signals). Ours: the observer is driven by the *applied* input `u`,
 # 1 ms Euler, a clamped cubic spline nominal with a smooth start, 10 s.
 # `RFPT_TINY=1` runs a short simulation on a tiny grid (CI).
 
@@ -54,7 +54,7 @@ def rms(a, axis=0):
 
 
 # %% [markdown]
-# ## C13: feedback gains and observer poles
+# ## Feedback gains and observer poles (5.8), (5.12)
 # `K1 = lambda_1^2 - k`, `K2 = -b - 2 lambda_1` (5.8); the estimation error obeys
 # `e' = (A - L I) e` (5.11) for `c = 0`, poles from (5.12) `mu^2 + (b + 2L) mu + L(b + L) + k = 0`.
 
@@ -159,7 +159,7 @@ for ax in axes:
 
 # %% [markdown]
 # ### Why the estimate cannot improve here, and what the printed (5.10) would do
-# With the observer driven by the applied `u` (our U18 choice), `e = x - x^` obeys
+# With the observer driven by the applied `u` (our choice), `e = x - x^` obeys
 # `e' = (A - L I) e - [0, c q'^2]`: `u` cancels, the controller can change the estimation error
 # only through the trajectory `q'(t)`. The printed (5.10) drives the observer with the *linear*
 # control `u_lin = u^N + K (x^N - x^)` (the un-deformed one, `u_desired` in the trace); then
@@ -200,9 +200,9 @@ for name, tr in (("adaptive", ad3), ("non-adaptive", bs3)):
 #
 # Numbers from the full-size run (`RFPT_TINY` unset); the cells above print them.
 #
-# * **C13 gains and poles reproduced**: `K = (44, 14)`, observer poles `-29 +- 8.66i` from (5.12)
+# * **Gains and poles reproduced**: `K = (44, 14)`, observer poles `-29 +- 8.66i` from (5.12)
 #   and from the plant's own error dynamics (the printed "L(b+l)" typo aside).
-# * **Working regions: tracking part of C13 reproduced, the boundaries are wider.** The
+# * **Working regions: tracking part of 5.2 reproduced, the boundaries are wider.** The
 #   non-adaptive controller works for `c <= 4` (RMS 0.062 at `c = 3`) and diverges from `c = 5`
 #   (at 2.1 s for `c = 6`; the thesis: "for higher values of c"). Adaptive at the thesis's
 #   `A_c = 1e-6` tracks better at `c = 3` (RMS 0.0375 vs 0.062) and works up to `c = 9` (the

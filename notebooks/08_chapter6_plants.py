@@ -15,26 +15,26 @@
 #
 # Four shipped closed-loop configs (1 ms cycle, explicit Euler, evaluation after the transient):
 #
-# * **aeroelastic wing** (6.1.1, Figs 6.2 - 6.12; catalog P11, U19, C17): (6.1) with the corrected
+# * **aeroelastic wing** (6.1.1, Figs 6.2 - 6.12): (6.1) with the corrected
 #   `k_a`, `I_b = 1e-5`, `c_bs = 4.182e-4`, `U = 14.1 m/s`, only the flap `beta` controlled through
 #   the flap row of (6.2). `configs/wing.yaml`: RFPT-based MRAC (reference `I = 2 I_b`, `c = 1.1 c_bs`),
 #   PID `Lam = 15/s`, `K_c = -1e3` (sign flipped, see the config), `A_c = 2.5e-4` (printed 2.5e4);
 #   `configs/wing_pi.yaml`: plain RFPT (`0.8 I_b`, `0.8 c_bs`) with the PI block `[I, P, D] = [200, 1000, 0]`,
 #   `K_c = -1e6`, `A_c = 1.25e-6`; the MRAC PI variant `A_c = 5e-7`;
-# * **polynomial differentiator** (6.3.1.3, Figs 6.35 - 6.39; C15) and the **4th-order SISO plant
-#   driven through a spring** (6.3.1, Figs 6.40/6.41; P14, U22, C18, `configs/spring4.yaml`): (6.14)
+# * **polynomial differentiator** (6.3.1.3, Figs 6.35 - 6.39) and the **4th-order SISO plant
+#   driven through a spring** (6.3.1, Figs 6.40/6.41, `configs/spring4.yaml`): (6.14)
 #   `(s + 1)^4`, model (6.15) `Omega_mod = 2`, `m~ = 3` (`df/dr = 3`), kinematic block (6.17)
 #   `Lam = 10/s`, bounded RFPT `K_c = -1e9`, `K_s = 3e4`, `A_c = 1e-10`; only `q` measured, `q'..q''''`
 #   from the 9-point polynomial differentiator;
-# * **two point masses and a directional spring** (6.3.2, Figs 6.42 - 6.47; P15, U23, C19,
+# * **two point masses and a directional spring** (6.3.2, Figs 6.42 - 6.47,
 #   `configs/twomass.yaml`): the (6.21) - (6.24) cascade with the model, MIMO RFPT (6.25)
 #   `K = -1e5`, `B = 1`, `A = 1e-6`, tilted-ellipse nominal (ours);
-# * **WMR with DC motors** (6.2, Figs 6.28 - 6.34; P13, U21, C14, `configs/wmr_dc.yaml`): order-reduced
+# * **WMR with DC motors** (6.2, Figs 6.28 - 6.34, `configs/wmr_dc.yaml`): order-reduced
 #   control, least-squares allocation (6.7) onto the wheel accelerations, `B_c = -1`, `K_c = 1e8`,
 #   `A_c = 5e-9`, `Lam = 0.5` and `1/s`, a slalom nominal (ours).
 #
-# Sections 6 and 7: the small aeroplane (6.1.2; P12, U20, C16, `configs/aeroplane.yaml`) and the
-# caster-supported cart (6.4; P16, U24, `configs/caster_cart.yaml`).
+# Sections 6 and 7: the small aeroplane (6.1.2, `configs/aeroplane.yaml`) and the
+# caster-supported cart (6.4, `configs/caster_cart.yaml`).
 # `RFPT_TINY=1` runs short simulations on tiny grids (CI).
 
 # %%
@@ -97,7 +97,7 @@ def tracking_plot(data, x, curve, title, unit=""):
 
 # %% [markdown]
 # ## 1. Aeroelastic wing (6.1.1)
-# C17: with the corrected parameters the open loop is stable at 10 m/s and flutters at 14.1 m/s;
+# With the corrected parameters the open loop is stable at 10 m/s and flutters at 14.1 m/s;
 # `df/dr = [M^-1]_33 I~ = 0.8` for the plain-RFPT model.
 
 # %%
@@ -181,7 +181,7 @@ for i, s in enumerate(sets):
     )
 
 # %% [markdown]
-# ## 2. Polynomial differentiator (6.3.1.3, C15)
+# ## 2. Polynomial differentiator (6.3.1.3)
 # Degree 4 over 17 points at 1 ms (the figures' test) on `sin 2t`: amplitudes `2^k`. Then an
 # Euler-integrated sine read with a resolution of 1e-10, differentiated four times by chained
 # differences (Figs 6.36/6.37) and by the polynomial fit (Figs 6.38/6.39).
@@ -214,7 +214,7 @@ ax.set(ylim=(-400, 400), xlabel="t [s]", title="4th derivative of an Euler-integ
 ax.legend(fontsize=7)
 
 # %% [markdown]
-# ## 3. 4th-order SISO plant through a spring (6.3.1, C18)
+# ## 3. 4th-order SISO plant through a spring (6.3.1)
 
 # %%
 SDUR = 2.5 if TINY else 10.0
@@ -245,7 +245,7 @@ print("spring4 regimes at Lam = 10:", [spring.codes[int(c)] for c in spring.fiel
 tracking_plot(spring, "A_c", "Lam", "spring4 (dashed: non-adaptive)", "[m]")
 
 # %% [markdown]
-# ## 4. Two point masses and a directional spring (6.3.2, C19)
+# ## 4. Two point masses and a directional spring (6.3.2)
 
 # %%
 TDUR = 2.5 if TINY else 20.0
@@ -292,8 +292,8 @@ print(
 )
 
 # %% [markdown]
-# ## 5. WMR with DC motors, order reduction (6.2, C14)
-# C14: the least-squares wheel accelerations of (6.7) do not depend on `kappa`; checked against a
+# ## 5. WMR with DC motors, order reduction (6.2)
+# The least-squares wheel accelerations of (6.7) do not depend on `kappa`; checked against a
 # direct weighted least-squares solve. Then the adaptive claim (Figs 6.28 - 6.34).
 
 # %%
@@ -347,8 +347,8 @@ for i in (0, 1):
 plot.trace(m_file, {"A_c": 1.0e-9, "Lam": 0.5}, panels=("trajectory", "tracking error", "force"))
 
 # %% [markdown]
-# ## 6. Small aeroplane, longitudinal (6.1.2, C16)
-# `configs/aeroplane.yaml`: the column-block `A_long` (open-loop eigenvalues as C16 states), model
+# ## 6. Small aeroplane, longitudinal (6.1.2)
+# `configs/aeroplane.yaml`: the column-block `A_long` (open-loop eigenvalues about -4.43 +- 10.1i, -0.055 +- 0.57i, -2.90 and ~0), model
 # matrices 0.8x, `u` of response order 2 (3rd-order PID block) and `w` of order 1 (2nd order),
 # `Lam = 12/s`, a throttle disturbance. The claim: adaptivity cuts the longitudinal tracking error
 # by more than an order of magnitude.
@@ -412,7 +412,7 @@ for j, L in enumerate(cart.axes["L"]):
 #
 # **Wing (6.1.1)**
 #
-# * **C17 reproduced** with the corrected parameters: largest open-loop real part -0.72 /s at
+# * **6.1.1 reproduced** with the corrected parameters: largest open-loop real part -0.72 /s at
 #   5 m/s, -0.03 /s at 10 m/s, +0.99 /s at 14.1 m/s (flutter); `df/dr = 0.800` for the plain
 #   model, 2.000 in the MRAC reference's acceleration space.
 # * **MRAC PID (Figs 6.10 - 6.12) reproduced**: beta RMS 2.7e-3 rad adaptive vs 3.3e-2
@@ -431,17 +431,17 @@ for j, L in enumerate(cart.axes["L"]):
 # * **MRAC PI (Fig 6.7) reproduced**: the non-adaptive run diverges, the adaptive one tracks
 #   (RMS 0.021).
 #
-# **Polynomial differentiator (C15) reproduced**: amplitudes 1, 2, 4, 8, 16 on `sin 2t`; on the
+# **Polynomial differentiator reproduced**: amplitudes 1, 2, 4, 8, 16 on `sin 2t`; on the
 # Euler-integrated, quantised sine the 4th-derivative RMS error is 0.44 against 240 for chained
 # differences (Figs 6.36 - 6.39).
 #
-# **4th-order SISO (C18) reproduced**: RMS 2.1e-4 adaptive vs 2.9e-3 non-adaptive (14x) with
+# **4th-order SISO reproduced**: RMS 2.1e-4 adaptive vs 2.9e-3 non-adaptive (14x) with
 # `q'..q''''` estimated from `q` alone; deformation slope 0.700 = `1 - 1e-10 1e9 3`; realized
 # `q''''` close to the desired one (mean gap 5.1) while the deformed one differs (88), Fig 6.41.
 # The map stays monotone up to `A_c = 3.2e-10`, precursor at 5.6e-10 (the most precise, 5e-5),
 # periodic chattering at 1e-9.
 #
-# **Two masses (C19)**: the tracking part is **reproduced** (RMS (1.8, 1.1, 1.4)e-5 m adaptive vs
+# **Two masses**: the tracking part is **reproduced** (RMS (1.8, 1.1, 1.4)e-5 m adaptive vs
 # (6.9, 4.1, 5.4)e-4 m, about 40x). **Not reproduced**: the non-adaptive run does not diverge
 # (its largest error settles at 9e-4 m in the last two thirds) and neither run shows hectic force
 # fluctuations (second-difference RMS 1.5e-6 N in both, forces of 39 N). The regime is `periodic`
@@ -453,7 +453,7 @@ for j, L in enumerate(cart.axes["L"]):
 #
 # **WMR with DC motors**
 #
-# * **C14 reproduced**: the allocation equals the weighted least-squares solution for every `kappa`.
+# * **Allocation checked**: the allocation equals the weighted least-squares solution for every `kappa`.
 #   The non-adaptive order-reduced controller tracks, tighter with the larger `Lam` (RMS
 #   (0.12, 0.13, 0.14) at 0.5, (0.062, 0.047, 0.055) at 1; Figs 6.28/6.29).
 # * **Adaptive: not reproduced at the printed settings.** At `Lam = 1` every `A_c` from 1e-10 to
@@ -468,7 +468,7 @@ for j, L in enumerate(cart.axes["L"]):
 #   labelled `spurious` because its wheel-acceleration response error exceeds twice the
 #   non-adaptive one. The window is narrow: 3.2e-9 is still bounded at 25 s but its error grows.
 #
-# **Small aeroplane, longitudinal (6.1.2)**: the column-block `A_long` has the C16 eigenvalues
+# **Small aeroplane, longitudinal (6.1.2)**: the column-block `A_long` has the eigenvalues
 # (-4.43 +- 10.1i, -2.90, -0.055 +- 0.57i, ~0). **Reproduced**: at the config's `A_c = 1e-7`
 # (`Lam = 12/s`, model 0.8x, throttle disturbance) the RMS errors of `(u, w)` are
 # (4.3e-6, 2.6e-6) against (3.2e-4, 1.1e-4) non-adaptive: 75x and 41x, more than the order of

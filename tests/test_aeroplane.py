@@ -1,4 +1,4 @@
-"""Small aeroplane, linearised (thesis 6.1.2, catalog P12, U20, C16): the column-block reading of
+"""Small aeroplane, linearised (thesis 6.1.2): the column-block reading of
 A_long, exact inverse = prescribed error dynamics for the mixed orders of (6.3), the adaptive
 longitudinal error an order of magnitude smaller, precursor episodes of the lateral A_c tuning."""
 
@@ -15,7 +15,7 @@ from tests.plant_checks import check_perfect_model
 LONG, LAT = "configs/aeroplane.yaml", "configs/aeroplane_lat.yaml"
 NO_GRID = ("traces=[]", "grid={}")
 
-# catalog P12 reconstruction, entered independently of the module's reading
+# the column-block reading of the printed matrix, entered independently of the module's reading
 CATALOG_A_LONG = np.array(
     [
         [-0.2197, 0.6002, -1.4882, -9.7967, -0.0001, 0.0108],
@@ -32,14 +32,14 @@ def _sorted(ev):
     return np.array(sorted(ev, key=lambda z: (round(z.real, 3), z.imag)))
 
 
-def test_column_block_reading_and_open_loop_modes_c16():
+def test_column_block_reading_and_open_loop_modes():
     A = aeroplane.longitudinal_matrix()
     np.testing.assert_allclose(A, CATALOG_A_LONG, atol=0)
     ev = np.linalg.eigvals(A)
     want = [-4.43 - 10.1j, -4.43 + 10.1j, -2.90, -0.055 - 0.57j, -0.055 + 0.57j, 0.0]
     np.testing.assert_allclose(_sorted(ev), _sorted(np.array(want)), atol=0.01)
     assert np.linalg.eigvals(np.reshape(aeroplane.A_LONG_PRINTED, (6, 6))).real.max() > 8.0  # literal: unstable
-    # structure (catalog evidence): theta' = q, h' = sin u - cos w + Va theta, g ~ 9.82, throttle on Omega' only
+    # structure: theta' = q, h' = sin u - cos w + Va theta, g ~ 9.82, throttle on Omega' only
     assert A[3].tolist() == [0, 0, 1, 0, 0, 0]
     assert np.hypot(A[4, 0], A[4, 1]) == pytest.approx(1.0, abs=1e-3) and A[4, 3] == pytest.approx(23.0, abs=0.01)
     assert np.hypot(A[0, 3], A[1, 3]) == pytest.approx(9.818, abs=0.01)
@@ -55,7 +55,7 @@ def long_short():
     return resolved(LONG, "simulation.duration=8.0", "simulation.transient=2.0", *NO_GRID)
 
 
-def test_model_slopes_and_realized_response_u20(long_short):
+def test_model_slopes_and_realized_response(long_short):
     """With ``A^ = 0.8 A``, ``B^ = 0.8 B``: ``df_w/dr_w = 1.25``, ``df_u/dr_u = 1/0.64`` (the throttle
     enters through ``A_16 B_62``); the realized ``u''`` is the change of ``u'`` over the cycle."""
     prob = long_short.problem()

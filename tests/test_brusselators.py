@@ -1,4 +1,4 @@
-"""Brusselators (thesis 3.2.3-3.2.8; catalog P5, P6, P7, C4, C5, C10, C11): perfect models, the
+"""Brusselators (thesis 3.2.3-3.2.8): perfect models, the
 truncated PID, the input-coupled inverse, the fractional kinematic block."""
 
 import jax
@@ -20,7 +20,7 @@ def nominal(H):
     )
 
 
-def test_voting_grids_c5():
+def test_voting_grids():
     for cfg, K in (("configs/brusselator.yaml", 600.0), ("configs/brusselator_cstr.yaml", 225.0)):
         A = resolved(cfg, "grid={}", "traces=[]").cfg.tuning.A_grid
         np.testing.assert_allclose(np.asarray(A) * K, 10 ** np.arange(-2, 1, 0.5), rtol=2e-4)
@@ -39,7 +39,7 @@ def test_dosing_perfect_model_gives_pid_error_dynamics():
     check_perfect_model(res.problem(), dict(res.base, A_c=1.0 / 600.0), t_end=1.5, rel=0.08)  # ZOH 10 ms: O(Lam dt)
 
 
-def test_truncated_pid_fails_large_amplitude_adaptive_improves_small_c11():
+def test_truncated_pid_fails_large_amplitude_adaptive_improves_small():
     big = trace(resolved("configs/brusselator.yaml", "grid={}", "traces=[]", "simulation.duration=8.0", nominal(0.5)))
     on = big["t"] >= 6.0
     err = np.sqrt(np.mean((big["y_nominal"] - big["y_baseline"])[on] ** 2, axis=0))
@@ -61,7 +61,7 @@ def cstr():
     return resolved("configs/brusselator_cstr.yaml", "grid={}", "traces=[]")
 
 
-def test_cstr_coupling_affine_c10(cstr):
+def test_cstr_coupling_affine(cstr):
     pl, p = cstr.plant, {k: jnp.asarray(v) for k, v in cstr.base.items()}
     x = jnp.array([0.6, 0.1, 0.5, 0.2, 0.0, 0.0])
     f = lambda W: pl.model_response(x, W, p)  # noqa: E731
@@ -106,7 +106,7 @@ def test_cstr_real_nonnegative_inflows_and_adaptive_improvement(cstr):
     assert np.all(des_real < 0.1 * des_req)  # Fig 3.33: desired ~ realized, both far from required
 
 
-def test_fractional_coefficients_c4():
+def test_fractional_coefficients():
     np.testing.assert_allclose(
         fractional_coefficients(0.8, 6), [1, -0.8, -0.08, -0.032, -0.0176, -0.011264], rtol=1e-12
     )

@@ -1,4 +1,4 @@
-"""Closed-loop engine: TORA physics, perfect-model closed forms, thesis claims (C8, C9, C12),
+"""Closed-loop engine: TORA physics, perfect-model closed forms, thesis claims (MRAC forces, precursor episodes, Fig 4.24),
 Lyapunov signs, tuning against chattering."""
 
 from dataclasses import dataclass
@@ -108,7 +108,7 @@ def test_tora_adaptive_beats_non_adaptive_on_thesis_settings(tora_thesis, K_c, B
     assert out["A_c_final"] > 1e-5  # (4.5) raised A_c from 1e-7 to the precursor edge
 
 
-def test_tora_mrac_illusion_c8(tora_thesis):
+def test_tora_mrac_illusion(tora_thesis):
     tr = trace(tora_thesis)
     on = tr["t"] >= 1.0
     rec = np.abs(tr["u_recalculated"] - tr["u_desired"])[on].mean(axis=0)
@@ -196,7 +196,7 @@ def vdp():
     return resolved("configs/vanderpol.yaml", "simulation.duration=10.0", "grid={}", "traces=[]")
 
 
-def test_vanderpol_fig_4_24_ordering_c12(vdp):
+def test_vanderpol_fig_4_24_ordering(vdp):
     no_ks = point(vdp, K_s=1e9, dA_c=0.0)
     ks = point(vdp, K_s=100.0, dA_c=0.0)
     ks_tuned = point(vdp, K_s=100.0, dA_c=1e-6)

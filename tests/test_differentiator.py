@@ -1,4 +1,4 @@
-"""Polynomial differentiator of thesis 6.3.1.3 (C15): exact on polynomials, sine amplitudes
+"""Polynomial differentiator of thesis 6.3.1.3: exact on polynomials, sine amplitudes
 omega^k, better than chained differences on an Euler-integrated signal; as a measurement model."""
 
 import numpy as np
@@ -24,7 +24,7 @@ def test_exact_on_degree_4_polynomials(at):
         np.testing.assert_allclose(est[k], ref[k], rtol=1e-6, atol=1e-14 / dt**k * 10)
 
 
-def test_sine_amplitudes_2_4_8_16_c15():
+def test_sine_amplitudes_2_4_8_16():
     """Amplitude 1, omega = 2/s, 17 points at 1 ms (Figs 6.35/6.38): amplitudes omega^k."""
     d = PolynomialDifferentiator(order=4, half_width=8, at="center")
     dt, w = 1e-3, 2.0

@@ -1,4 +1,4 @@
-"""Nonlinear oscillator with a Luenberger observer (thesis 5.2; catalog P10, C13)."""
+"""Nonlinear oscillator with a Luenberger observer (thesis 5.2)."""
 
 import jax
 import jax.numpy as jnp
@@ -16,7 +16,7 @@ def res():
     return resolved("configs/luenberger.yaml", *SHORT)
 
 
-def test_gains_and_observer_poles_c13(res):
+def test_gains_and_observer_poles(res):
     pl, p = res.plant, {k: jnp.asarray(v) for k, v in res.base.items()}
     prob = res.problem()
     lam1 = -float(p["Lam"])
@@ -58,7 +58,7 @@ def _errors(tr, key="y"):
     return track
 
 
-def test_working_regions_c13(res):
+def test_working_regions(res):
     out = {}
     for c in (3.0, 6.0):
         tr = trace(res, c=c)

@@ -67,7 +67,7 @@ def test_level_maps_follow_a_straight_boundary():
 
 
 # Affine map of thesis 4.1 from r0 = 3 (unsaturated): G'(r*) = g = 1 + (r* + K_c) A_c (1 + Lam),
-# r* = 4 (catalog 5.2; tests/test_affine_thesis.py): monotone for 0 < g < 1, precursor for
+# r* = 4 (thesis 4.1; tests/test_affine_thesis.py): monotone for 0 < g < 1, precursor for
 # -1 < g < 0, no convergence for g < -1. On this window both boundaries are smooth curves.
 AFFINE = deep_update(
     THESIS_41,

@@ -1,4 +1,4 @@
-"""4th-order SISO plant through a spring (thesis 6.3.1, C18) with the polynomial differentiator."""
+"""4th-order SISO plant through a spring (thesis 6.3.1) with the polynomial differentiator."""
 
 import jax
 import jax.numpy as jnp
@@ -15,7 +15,7 @@ def res():
     return resolved("configs/spring4.yaml", *SHORT)
 
 
-def test_open_loop_poles_and_df_dr_c18(res):
+def test_open_loop_poles_and_df_dr(res):
     plant, p = res.plant, {k: jnp.asarray(v) for k, v in res.base.items()}
     J = np.asarray(jax.jacfwd(lambda x: plant.dynamics(x, jnp.zeros(1), p))(jnp.zeros(4)))
     np.testing.assert_allclose(np.linalg.eigvals(J).real, -1.0, atol=2e-3)  # (s + Omega)^4, stable
@@ -25,7 +25,7 @@ def test_open_loop_poles_and_df_dr_c18(res):
     assert 1 - 1e-10 * 1e9 * float(dfdr) == pytest.approx(0.7)
 
 
-def test_adaptive_beats_non_adaptive_with_estimated_derivatives_c18(res):
+def test_adaptive_beats_non_adaptive_with_estimated_derivatives(res):
     assert res.plant.sensor == "polynomial"
     o = point(res)
     assert o["regime"] in (0, 1) and o["diverged_at"] == -1

@@ -82,7 +82,7 @@ def test_chunking_does_not_change_results():
 
 
 def test_early_exit_is_bit_identical_and_exits():
-    """Early exit (issue 5) skips settled transients without changing any result."""
+    """Early exit skips settled transients without changing any result."""
     raw = deep_update(
         THESIS_41,
         {"grid": {"A_c": {"logspace": [-2, 1, 40]}, "K_c": [-12.0, -6.0], "r0": [-10.0, 7.0]}, "run": {"chunk": 16}},

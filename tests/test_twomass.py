@@ -1,4 +1,4 @@
-"""Two point masses and a directional spring (thesis 6.3.2, C19)."""
+"""Two point masses and a directional spring (thesis 6.3.2)."""
 
 import jax.numpy as jnp
 import numpy as np
@@ -30,7 +30,7 @@ def test_static_equilibrium_and_action_reaction():
     np.testing.assert_allclose(total, jnp.array([1.0, 2.0, 3.0 - (p["m_x"] + p["m_y"]) * p["g"]]), atol=1e-12)
 
 
-def test_adaptive_tracks_better_c19():
+def test_adaptive_tracks_better():
     r = resolved("configs/twomass.yaml", *SHORT)
     o = point(r)
     assert o["diverged_at"] == -1

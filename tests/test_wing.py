@@ -1,4 +1,4 @@
-"""Aeroelastic wing section (thesis 6.1.1, C17): physical sanity of the corrected parameters,
+"""Aeroelastic wing section (thesis 6.1.1): physical sanity of the corrected parameters,
 MRAC illusion and damping of the flap swinging."""
 
 from dataclasses import dataclass
@@ -21,7 +21,7 @@ def linear_max_real(U):
     return float(np.linalg.eigvals(np.asarray(J)).real.max())
 
 
-def test_corrected_parameters_are_physical_c17():
+def test_corrected_parameters_are_physical():
     plant, p = wing.build(wing.Config())
     for alpha in (-0.5, 0.0, 0.5):
         M = np.asarray(plant.mass_matrix(jnp.array([0.0, alpha, 0.1]), p))

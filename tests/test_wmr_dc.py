@@ -1,4 +1,4 @@
-"""Wheeled mobile robot with DC motors (thesis 6.2, C14): physics with the corrected load sign,
+"""Wheeled mobile robot with DC motors (thesis 6.2): physics with the corrected load sign,
 kappa-free least-squares allocation, order-reduced non-adaptive tracking."""
 
 import jax
@@ -13,7 +13,7 @@ P = {k: jnp.asarray(v) for k, v in wmr_dc.build(wmr_dc.Config())[1].items()}
 PLANT = wmr_dc.build(wmr_dc.Config())[0]
 
 
-def test_effective_inertia_positive_only_with_corrected_load_sign_u21():
+def test_effective_inertia_positive_only_with_corrected_load_sign():
     J = np.asarray(PLANT.effective_inertia(P))
     assert np.linalg.eigvalsh(J).min() > 0
     A = np.asarray(wmr_dc.wheel_torque_matrix(P["M"], P["I"], P["r"], P["D"]))
@@ -26,7 +26,7 @@ def test_effective_inertia_positive_only_with_corrected_load_sign_u21():
 
 
 @pytest.mark.parametrize("kappa", [0.1, 1.0, 10.0])
-def test_least_squares_allocation_is_kappa_free_c14(kappa):
+def test_least_squares_allocation_is_kappa_free(kappa):
     rng = np.random.default_rng(0)
     for _ in range(5):
         s = jnp.asarray(np.concatenate([rng.normal(size=3), rng.normal(size=2) * 5, np.zeros(2)]))

@@ -4,7 +4,7 @@ Every function takes a result file path or a :class:`SweepData` (``load(path)`` 
 ``from_arrays(axes, results)`` for in-memory sweeps in notebooks):
 
 * :func:`regime_map`: regimes over two axes, categorical colours, a legend naming all six regimes
-  (thesis 4.1/4.2 regime pictures; catalog section 5).
+  (thesis 4.1/4.2 regime pictures).
 * :func:`lyapunov_map`: largest exponent over two axes, diverging colour map centred on 0.
 * :func:`bifurcation_diagram`: tail iterates against one axis coloured by regime, with the
   Lyapunov exponent underneath (the thesis section 4.1 picture; needs ``run.store_tail``).

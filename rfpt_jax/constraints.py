@@ -26,4 +26,4 @@ NonZero = Annotated[float, AfterValidator(_nonzero)]
 
 def strict(**kw) -> ConfigDict:
     """Model config of every config section: unknown keys and NaN/Inf are errors."""
-    return ConfigDict(extra="forbid", allow_inf_nan=False, **kw)
+    return ConfigDict(extra="forbid", allow_inf_nan=False, **kw)  # type: ignore[typeddict-item]

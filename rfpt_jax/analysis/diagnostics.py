@@ -165,7 +165,7 @@ def zero_one_statistic(s: ZeroOneState | None, samples, zo: ZeroOneTest | None, 
     times = (np.arange(1, n_full + 1) * stride)[None, :]
     sum_cos = (np.sin((times + 0.5) * c) - np.sin(c / 2)) / (2 * np.sin(c / 2))  # sum_{j<=n} cos(j c)
     sum_sin = (np.cos(c / 2) - np.cos((times + 0.5) * c)) / (2 * np.sin(c / 2))
-    mean = s.phi / tail
+    mean = s.phi / tail  # type: ignore[union-attr]
     # (n_c, n_full): the sample axis last and contiguous
     P = samples[:, 0].T - mean * jnp.asarray(sum_cos, dt)
     Qs = samples[:, 1].T - mean * jnp.asarray(sum_sin, dt)

@@ -41,7 +41,7 @@ def _run(kind: str, file: Path, out: Optional[Path], dpi: int, draw, plotted=Non
             for n in notes:
                 typer.echo(f"{PROG}: note: {n}", err=True)
         else:
-            data = file
+            data = file  # type: ignore[assignment]
         fig = draw(data, sel)
     except plot.PlotError as e:
         fail([str(e)], PROG)

@@ -160,7 +160,7 @@ class NominalSpec:
         spline = clamped_cubic_spline(knots, values) if len(knots) else ()
         return cls(
             float(constant),
-            tuple(tuple(map(float, s)) for s in sines),
+            tuple(tuple(map(float, s)) for s in sines),  # type: ignore[misc]
             tuple(map(float, knots)),
             spline,
             None if tau is None else float(tau),

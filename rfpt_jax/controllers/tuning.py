@@ -96,7 +96,7 @@ def init(p, dim: int, dtype, n_vote: int = 0, d_vote: int = 0) -> TuneState:
     zero = jnp.zeros((), dtype)
     vote = ()
     if n_vote:
-        vote = VoteState(
+        vote = VoteState(  # type: ignore[assignment]
             jnp.full(n_vote, 1.0 / n_vote, dtype),
             jnp.ones(n_vote, dtype),
             jnp.zeros((n_vote, d_vote), dtype),

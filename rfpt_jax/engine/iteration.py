@@ -139,5 +139,5 @@ class MapIteration:
             "diverged_at": c.diverged_at,
         }
         if self.store_tail:
-            out["tail"] = orbit.recorded.astype(jnp.float32)
+            out["tail"] = orbit.recorded.astype(jnp.float32)  # type: ignore[union-attr]
         return out, c.x

@@ -151,7 +151,7 @@ def _roll_blocks(step, c: Carry, phases, record: bool, opts: _Opts):
     the iterates."""
     d = c.x.shape[0]
     if phases.shape[0] == 0:
-        return c, c.tan.zero_one.pq[None][:0], (jnp.zeros((0, d), c.x.dtype) if record else None)
+        return c, c.tan.zero_one.pq[None][:0], (jnp.zeros((0, d), c.x.dtype) if record else None)  # type: ignore[union-attr]
 
     def body(c, block_phases):
         c, xs = _roll(step, c, block_phases.shape[0], record, opts, block_phases)

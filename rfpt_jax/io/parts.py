@@ -65,7 +65,7 @@ def _fields(f: h5py.File) -> dict[str, FieldSpec]:
 
 
 def _ranges(idx: np.ndarray) -> str:
-    idx = list(map(int, idx))
+    idx = list(map(int, idx))  # type: ignore[assignment]
     spans, first = [], 0
     for k in range(1, len(idx) + 1):
         if k == len(idx) or idx[k] != idx[k - 1] + 1:

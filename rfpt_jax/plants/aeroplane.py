@@ -256,7 +256,7 @@ class Lateral(_Linear):
 def build(cfg: Config):
     base = cfg.scalars()
     if cfg.subsystem == "longitudinal":
-        plant = Longitudinal(x0=tuple(cfg.x0), scale=tuple(cfg.scale), disturbance=cfg.disturbance.spec())
+        plant = Longitudinal(x0=tuple(cfg.x0), scale=tuple(cfg.scale), disturbance=cfg.disturbance.spec())  # type: ignore[arg-type]
     else:
-        plant = Lateral(x0=tuple(cfg.x0), scale=tuple(cfg.scale))
+        plant = Lateral(x0=tuple(cfg.x0), scale=tuple(cfg.scale))  # type: ignore[assignment, arg-type]
     return plant, {k: base[k] for k in _Linear.param_names}

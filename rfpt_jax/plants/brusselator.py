@@ -50,11 +50,11 @@ class ChemicalPlant:
 
     @property
     def n_out(self) -> int:
-        return len(self.output_names)
+        return len(self.output_names)  # type: ignore[attr-defined]
 
     @property
     def n_u(self) -> int:
-        return len(self.input_names)
+        return len(self.input_names)  # type: ignore[attr-defined]
 
     def initial_state(self, p, dtype):
         return jnp.asarray(self.x0, dtype)

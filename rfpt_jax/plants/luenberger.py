@@ -83,5 +83,5 @@ class LuenbergerOscillator:
 
 def build(cfg: Config):
     base = cfg.scalars()
-    plant = LuenbergerOscillator(q0=tuple(cfg.q0), qd0=tuple(cfg.qd0), xhat0=tuple(cfg.xhat0))
+    plant = LuenbergerOscillator(q0=tuple(cfg.q0), qd0=tuple(cfg.qd0), xhat0=tuple(cfg.xhat0))  # type: ignore[arg-type]
     return plant, {k: base[k] for k in LuenbergerOscillator.param_names}

@@ -122,7 +122,7 @@ class Spring4:
 
 def build(cfg: Config):
     plant = Spring4(
-        x0=tuple(cfg.x0),
+        x0=tuple(cfg.x0),  # type: ignore[arg-type]
         sensor=cfg.sensor,
         diff=PolynomialDifferentiator(order=4, half_width=cfg.half_width, at=cfg.at),
     )

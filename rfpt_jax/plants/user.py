@@ -30,10 +30,10 @@ def load_plant_module(spec: str, base_dir: Optional[Path] = None) -> ModuleType:
         if key not in _LOADED:
             name = f"rfpt_user_plant_{path.stem}_{abs(hash(key)) % 10**8}"
             mod_spec = importlib.util.spec_from_file_location(name, path)
-            module = importlib.util.module_from_spec(mod_spec)
+            module = importlib.util.module_from_spec(mod_spec)  # type: ignore[arg-type]
             sys.modules[name] = module
             try:
-                mod_spec.loader.exec_module(module)
+                mod_spec.loader.exec_module(module)  # type: ignore[union-attr]
             except Exception as e:  # any error in user code is a config problem
                 del sys.modules[name]
                 raise ValueError(f"plant module {spec!r} failed to load: {type(e).__name__}: {e}") from None

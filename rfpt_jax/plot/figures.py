@@ -92,7 +92,7 @@ def from_arrays(axes: dict, results: dict, source: str = "sweep") -> SweepData:
     return SweepData({k: np.asarray(v, float) for k, v in axes.items()}, dict(results), source=source)
 
 
-def _open(path) -> "h5py.File":  # noqa: F821
+def _open(path) -> "h5py.File":  # type: ignore[name-defined]  # noqa: F821
     import h5py
 
     path = Path(path)
@@ -470,7 +470,7 @@ def trace(
         if missing:
             raise PlotError(f"trace {chosen!r} has no panel {missing[0]!r}; panels: {', '.join(by_title)}")
         found = [(p, by_title[p]) for p in panels]
-    panels = found
+    panels = found  # type: ignore[assignment]
     if not panels:
         raise PlotError(f"trace {chosen!r} has no time series to plot")
     fig = Figure(figsize=(8, 1.9 * len(panels) + 0.6), layout="constrained")

@@ -20,7 +20,7 @@ from __future__ import annotations
 import functools
 import math
 import os
-from typing import Callable, Iterable, Optional
+from typing import Any, Callable, Iterable, Optional
 
 import jax
 import numpy as np
@@ -72,7 +72,7 @@ def enable_compilation_cache(max_mb: float = 512) -> Optional[str]:
     return path
 
 
-def _trim_cache(path: str, max_bytes: int) -> None:
+def _trim_cache(path: str, max_bytes: float) -> None:
     """Delete the least recently modified files of ``path`` until the rest fit in ``max_bytes``."""
     files = [e for e in os.scandir(path) if e.is_file()]
     files.sort(key=lambda e: e.stat().st_mtime)
@@ -141,7 +141,7 @@ def compiler_options(platform: str) -> dict:
 
 
 @functools.lru_cache(maxsize=32)
-def compiled_point_fn(problem, n_devices: int, micro: Optional[int] = None) -> Callable:
+def compiled_point_fn(problem, n_devices: int, micro: Optional[int] = None) -> tuple[Callable, Any]:
     """``jit(vmap(problem.point))`` with inputs and outputs sharded over the first local devices."""
     devices = np.array(local_devices()[:n_devices])
     mesh = Mesh(devices, ("batch",))

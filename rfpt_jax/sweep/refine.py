@@ -112,7 +112,7 @@ def sweep_levels(
 
             todo = np.flatnonzero(done[()] == 0).tolist()
             if todo:
-                run_chunks(problem, points, chunk=size, dtype=dtype, n_devices=n_devices, on_chunk=write, todo=todo)
+                run_chunks(problem, points, chunk=size, dtype=dtype, n_devices=n_devices, on_chunk=write, todo=todo)  # type: ignore[arg-type]
             with deferred():
                 g.attrs["complete"] = True
                 h5.flush()

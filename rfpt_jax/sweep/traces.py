@@ -72,6 +72,6 @@ def write_traces(h5file, problem, grid, traces, dtype=np.float64) -> None:
         g.attrs["grid_index"] = flat
         for k, v in values.items():
             g.attrs[k] = v
-        for k, v in series.items():
-            g.create_dataset(k, data=v, compression="lzf" if v.size > 4096 else None)
+        for k, v in series.items():  # type: ignore[assignment]
+            g.create_dataset(k, data=v, compression="lzf" if v.size > 4096 else None)  # type: ignore[attr-defined]
     h5file.flush()

@@ -94,10 +94,15 @@ def _cell(text: str) -> str:
     return " ".join(str(text).split()).replace("|", "\\|")
 
 
+PLANT_COMMON = ("name", "module", "q0", "qd0", "x0", "pose0")  #: plant keys described once for every plant
+
+
 def _model_table(model, section: str, notes: dict, required_descriptions: bool) -> list[str]:
     rows = ["| key | type | default | constraint | description |", "|---|---|---|---|---|"]
     for key, field in model.model_fields.items():
         description = field.description or notes.get(f"{section}.{key}", "")
+        if not description and section.startswith("plant.") and key in PLANT_COMMON:
+            description = notes.get(f"plant.{key}", "")
         if not description and required_descriptions:
             log.warning(f"config reference: {section}.{key} has no description (add it to {KEYS_FILE.name})")
         rows.append(
@@ -108,7 +113,7 @@ def _model_table(model, section: str, notes: dict, required_descriptions: bool) 
 
 
 def _doc(model) -> str:
-    return " ".join((model.__doc__ or "").split())
+    return " ".join((model.__doc__ or "").split()).replace("``", "`")
 
 
 def config_reference() -> str:
@@ -132,11 +137,13 @@ def config_reference() -> str:
     }
     known = {f"{s}.{k}" for s, m in core.items() for k in [*m.model_fields, "__doc__"]}
     known |= {f"top.{k}" for k in schema.SweepConfig.model_fields}
-    known |= {f"plant.{k}" for m in PLANTS.values() for k in m.Config.model_fields}
+    known |= {f"plant.{k}" for k in PLANT_COMMON}
+    known |= {f"plant.{n}.{k}" for n, m in PLANTS.items() for k in m.Config.model_fields}
     for key in notes:
         if key not in known:
             log.warning(f"config reference: {KEYS_FILE.name} describes {key!r}, which no model has")
 
+    _ANCHORS.update({model.__name__: _anchor(section) for section, model in core.items()})
     out = [
         "# Configuration reference",
         "",
@@ -164,10 +171,11 @@ def config_reference() -> str:
         "Sine": "Sine terms",
         "Spline": "Spline terms",
     }
-    _ANCHORS.update({model.__name__: _anchor(section) for section, model in core.items()})
     for section, model in core.items():
         title = titles.get(section, section)
         doc = _doc(model) or notes.get(f"{section}.__doc__", "")
+        if not doc:
+            log.warning(f"config reference: section {section} has no docstring (add {section}.__doc__ to {KEYS_FILE.name})")
         out += [f"## {title} {{#{_anchor(section)}}}", "", doc, "", *_model_table(model, section, notes, True), ""]
     out += [
         "## `plant:`",
@@ -184,7 +192,7 @@ def config_reference() -> str:
             "",
             _doc(model) + f" See [the {name} page](../plants/{name}.md).",
             "",
-            *_model_table(model, "plant", notes, False),
+            *_model_table(model, f"plant.{name}", notes, True),
             "",
         ]
     return "\n".join(out)

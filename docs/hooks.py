@@ -175,7 +175,9 @@ def config_reference() -> str:
         title = titles.get(section, section)
         doc = _doc(model) or notes.get(f"{section}.__doc__", "")
         if not doc:
-            log.warning(f"config reference: section {section} has no docstring (add {section}.__doc__ to {KEYS_FILE.name})")
+            log.warning(
+                f"config reference: section {section} has no docstring (add {section}.__doc__ to {KEYS_FILE.name})"
+            )
         out += [f"## {title} {{#{_anchor(section)}}}", "", doc, "", *_model_table(model, section, notes, True), ""]
     out += [
         "## `plant:`",

@@ -4,7 +4,7 @@ Every function takes a result file path or a :class:`SweepData` (``load(path)`` 
 ``from_arrays(axes, results)`` for in-memory sweeps in notebooks):
 
 * :func:`regime_map`: regimes over two axes, categorical colours, a legend naming all six regimes
-  (thesis 4.1/4.2 regime pictures; catalog section 5).
+  (thesis 4.1/4.2 regime pictures).
 * :func:`lyapunov_map`: largest exponent over two axes, diverging colour map centred on 0.
 * :func:`bifurcation_diagram`: tail iterates against one axis coloured by regime, with the
   Lyapunov exponent underneath (the thesis section 4.1 picture; needs ``run.store_tail``).
@@ -480,7 +480,7 @@ def trace(
         if missing:
             raise PlotError(f"trace {chosen!r} has no panel {missing[0]!r}; panels: {', '.join(by_title)}")
         found = [(p, by_title[p]) for p in panels]
-    panels = found
+    panels = found  # type: ignore[assignment]
     if not panels:
         raise PlotError(f"trace {chosen!r} has no time series to plot")
     fig = Figure(figsize=(8, 1.9 * len(panels) + 0.6), layout="constrained")

@@ -73,7 +73,7 @@ def setup(config: str, cycles: int, A, Lam, overrides=(), transient: float = 0.5
             f"simulation.transient={min(transient, cycles * 0.5e-3)}",
         ],
     )
-    lean = Lean(**res.problem().__dict__)
+    lean = Lean(**res.problem.__dict__)
     grid = Grid({"A_c": A, "Lam": Lam}, res.base)
     flat_A, flat_L = np.repeat(A, len(Lam)), np.tile(Lam, len(A))
     return res, lean, grid, nominal_table(lean, cycles), flat_A, flat_L

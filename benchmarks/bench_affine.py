@@ -109,7 +109,7 @@ def run_jax(args):
         },
     }
     resolved = parse_config(raw)
-    problem = resolved.problem()
+    problem = resolved.problem
     n_dev = len(jax.devices())
     grid = Grid(grid_axes(args.points), resolved.base)
     chunk, n_chunks = chunk_layout(grid.size, args.chunk)

@@ -41,8 +41,8 @@ def run(grid, **run_opts):
     """Sweep ``grid`` over BASE; returns (resolved config, SweepData for rfpt_jax.plot.figures)."""
     raw = {**BASE, "run": {**BASE["run"], **run_opts}, "grid": grid}
     resolved = parse_config(raw)
-    axes = resolved.cfg.axes()
-    return resolved, plot.from_arrays(axes, sweep_to_arrays(resolved.problem(), Grid(axes, resolved.base)))
+    axes = resolved.axes
+    return resolved, plot.from_arrays(axes, sweep_to_arrays(resolved.problem, Grid(axes, resolved.base)))
 
 
 # %% [markdown]
@@ -50,7 +50,7 @@ def run(grid, **run_opts):
 
 # %%
 resolved, _ = run({"A_c": [0.2]})
-problem = resolved.problem()
+problem = resolved.problem
 fig, ax = plt.subplots(figsize=(8, 3.5))
 for A in (0.2, 0.4, 2.0):
     step = problem.map_fn({**resolved.base, "A_c": A})
@@ -90,7 +90,7 @@ from dataclasses import replace  # noqa: E402
 
 from rfpt_jax.sweep.continuation import continuation  # noqa: E402
 
-res_up = continuation(replace(resolved.problem(), store_tail=True), resolved.base, "A_c", bif.axes["A_c"])
+res_up = continuation(replace(resolved.problem, store_tail=True), resolved.base, "A_c", bif.axes["A_c"])
 same = np.mean(bif.fields["regime"] == res_up["regime"])
 print(f"continuation vs independent: same regime at {100 * same:.0f}% of the A_c values")
 plot.bifurcation_diagram(plot.from_arrays({"A_c": bif.axes["A_c"]}, res_up, "continuation"), "A_c")

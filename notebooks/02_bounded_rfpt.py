@@ -58,7 +58,7 @@ def config(variant, grid, **ctrl):
 def G_of_r(variant, r, **ctrl):
     """The one-step map G(r) (response f(r) = r + 1, P-type r_des) evaluated on an array of r."""
     resolved = config(variant, {}, **ctrl)
-    step = resolved.problem().map_fn({**resolved.base, **ctrl})
+    step = resolved.problem.map_fn({**resolved.base, **ctrl})
     return np.asarray(jax.vmap(lambda x: step(x[None])[0])(jnp.asarray(r)))
 
 
@@ -89,8 +89,8 @@ axes[1].legend(fontsize=7)
 # %%
 for variant in VARIANTS:
     resolved = config(variant, {"A_c": {"logspace": [-5, -1.5, N_A]}, "K_c": [-1000.0, 1000.0], "B_c": [-1.0, 1.0]})
-    axes_ = resolved.cfg.axes()
-    data = plot.from_arrays(axes_, sweep_to_arrays(resolved.problem(), Grid(axes_, resolved.base)), variant)
+    axes_ = resolved.axes
+    data = plot.from_arrays(axes_, sweep_to_arrays(resolved.problem, Grid(axes_, resolved.base)), variant)
     for B in (-1.0, 1.0):
         fig = plot.regime_map(data, "A_c", "K_c", {"B_c": B})
         fig.axes[0].set_title(f"{variant}, B_c = {B:g}")
@@ -111,8 +111,8 @@ for variant in VARIANTS:
 fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
 for variant in VARIANTS:
     resolved = config(variant, {"A_c": {"logspace": [-5, -1.5, N_A]}, "K_s": {"logspace": [0, 2.5, N_KS]}})
-    axes_ = resolved.cfg.axes()
-    data = plot.from_arrays(axes_, sweep_to_arrays(resolved.problem(), Grid(axes_, resolved.base)), variant)
+    axes_ = resolved.axes
+    data = plot.from_arrays(axes_, sweep_to_arrays(resolved.problem, Grid(axes_, resolved.base)), variant)
     fig = plot.regime_map(data, "A_c", "K_s")
     fig.axes[0].set_title(f"{variant}: regimes over (A_c, K_s)")
     display(fig)  # noqa: F821

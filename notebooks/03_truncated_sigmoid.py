@@ -40,8 +40,8 @@ def run(grid, **plant):
         "grid": grid,
     }
     resolved = parse_config(raw)
-    axes = resolved.cfg.axes()
-    return plot.from_arrays(axes, sweep_to_arrays(resolved.problem(), Grid(axes, resolved.base)))
+    axes = resolved.axes
+    return plot.from_arrays(axes, sweep_to_arrays(resolved.problem, Grid(axes, resolved.base)))
 
 
 GRID = {"A_c": {"logspace": [-2, 1, N]}, "eps": {"logspace": [-1, 1, N]}}

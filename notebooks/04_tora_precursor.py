@@ -64,7 +64,7 @@ resolved = load_config(CONFIG, overrides)
 PATH = OUT / "tora.h5"
 print(sweep_to_file(resolved, PATH, force=True).text())
 data = plot.load(PATH)
-problem, T_EVAL = resolved.problem(), resolved.cfg.simulation.transient
+problem, T_EVAL = resolved.problem, resolved.config.simulation.transient
 print("axes:", {k: len(v) for k, v in data.axes.items()}, "; evaluation window t >=", T_EVAL, "s")
 
 
@@ -366,7 +366,7 @@ res_s2 = load_config(CONFIG, overrides + ["controller.sigmoid=truncated", "contr
 p56 = dict(params0, K_c=1.0e4, B_c=-1.0, c_v=6.0)
 runs = {
     "S1 x/(1+|x|)": trace_run(problem, p56),
-    "S2 eps = 1": trace_run(res_s2.problem(), dict(p56, eps=res_s2.base["eps"])),
+    "S2 eps = 1": trace_run(res_s2.problem, dict(p56, eps=res_s2.base["eps"])),
 }
 fig, ax = plt.subplots(1, 2, figsize=(13, 3.4))
 for lab, tr in runs.items():

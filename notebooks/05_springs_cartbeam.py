@@ -86,7 +86,7 @@ L15 = float(np.log10(15.0))
 KS = {"logspace": [L15, L15 + 8, 3]} if TINY else {"logspace": [L15 - 1, L15 + 8, 10]}
 SPR_TRACES = [dict(A_c=A_THESIS, K_s=1.5e9), dict(A_c=A_THESIS, K_s=15.0), dict(A_c=A_SHIFT, K_s=15.0)]
 res_s, spr, spr_path, spr_tr = run("springs2dof_bounded.yaml", "springs", {"A_c": A_AXIS, "K_s": KS}, SPR_TRACES)
-T_EVAL = res_s.cfg.simulation.transient
+T_EVAL = res_s.config.simulation.transient
 (unb, p_unb, r_unb), (bnd, _, r_bnd), (shf, _, r_shf) = spr_tr
 t = unb["t"]
 ev = t >= T_EVAL
@@ -98,7 +98,7 @@ for lab, (tr, _, r) in zip(("unbounded, thesis grid", "K_s = 15, thesis grid", "
     )
 # where the bound acts: |B~ K| = K sig(A_i |h|) against K_s, for the largest grid value A_3 = 10^-5.5
 h = np.linalg.norm(unb["f"][:-1] - unb["r_des"][1:], axis=1)  # h of the map at cycle n: f_{n-1} - r_Des_n
-grid = np.asarray(res_s.cfg.tuning.A_grid)
+grid = np.asarray(res_s.config.tuning.A_grid)
 A_3 = p_unb["A_c"] * grid[-1] / np.exp(np.mean(np.log(grid)))  # the rigid grid around the point's A_c
 y = abs(p_unb["K_c"]) * A_3 * h
 y_ev = y[t[1:] >= T_EVAL]
@@ -235,7 +235,7 @@ for j, k in enumerate(Ks):
 EPS = [1.0, 1.6, 2.4]
 res_t = load_config(CONFIGS / "springs2dof_truncated.yaml", SHORT + ["grid={}", "traces=[]"])
 p_t = dict(res_t.base, A_c=A_THESIS, K_s=15.0)  # as the stored K_s = 15 trace of the thesis grid
-trc_tr = [(trace_run(res_t.problem(), dict(p_t, eps=e)), None, None) for e in EPS]  # one compilation
+trc_tr = [(trace_run(res_t.problem, dict(p_t, eps=e)), None, None) for e in EPS]  # one compilation
 fig, ax = plt.subplots(1, 3, figsize=(15, 3.4), layout="constrained")
 rows = [("S1 (rational)", bnd)] + [(f"S2 eps = {e:g}", tr) for e, (tr, _, _) in zip(EPS, trc_tr)]
 for lab, tr in rows:
@@ -269,7 +269,7 @@ res_c, cb, _, cb_tr = run(
     "cartbeam3dof.yaml", "cartbeam", CB_GRID, [dict(A_c=3e-5, noise=0.1), dict(A_c=3e-5, noise=0.0)]
 )
 (cbt, _, r_cb), (cbq, _, r_q) = cb_tr
-tc, evc = cbt["t"], cbt["t"] >= res_c.cfg.simulation.transient
+tc, evc = cbt["t"], cbt["t"] >= res_c.config.simulation.transient
 print(
     f"A_c = {cbt['A_c'][0]:.2g}, noise 0.1: regime {cb.codes[int(r_cb['regime'])]} (chatter index {r_cb['chatter_index']:.2f}; "
     f"noise 0: {cb.codes[int(r_q['regime'])]}, {r_q['chatter_index']:.2f}), exponent {r_cb['lyapunov']:.1f}/s, tracking RMS "

@@ -98,7 +98,7 @@ DUR = 8.0 if TINY else 15.0
 big_cfg = load_config(
     CONFIGS / "brusselator.yaml", ["grid={}", "traces=[]", f"simulation.duration={DUR}", nominal_xy(0.5)]
 )
-big = compute_trace(big_cfg.problem(), big_cfg.base)
+big = compute_trace(big_cfg.problem, big_cfg.base)
 on = big["t"] >= 6.0
 print(
     "H = 0.5, t >= 6 s: RMS error (X, Y) non-adaptive",
@@ -296,7 +296,7 @@ for dt in (0.08,) if TINY else (0.08, 0.05, 0.025):
     )
     frac_files[dt] = OUT / f"fractional_{dt}.h5"
     with h5py.File(frac_files[dt], "w") as f:
-        write_traces(f, c.problem(), Grid(c.cfg.axes(), c.base), c.cfg.traces)
+        write_traces(f, c.problem, Grid(c.axes, c.base), c.traces)
     for i, lam in enumerate(LAMS):
         t = read_trace(frac_files[dt], i)
         print(f"dt = {dt}, Lam = {lam}: " + "; ".join(summary(t, run, 5.0) for run in ("adaptive", "non-adaptive")))

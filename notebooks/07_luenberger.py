@@ -127,7 +127,7 @@ plot.trace(out, {"c": 6.0}, panels=("tracking error", "force", "diverged (frozen
 # state comes from `ClosedLoop.trace(params, adaptive=False)`.
 
 # %%
-problem = res.problem()
+problem = res.problem
 run_trace = {
     name: jax.jit(lambda q, a=adaptive: problem.trace(q, a))
     for name, adaptive in (("adaptive", True), ("non-adaptive", False))

@@ -170,7 +170,7 @@ pi = load_config(CONFIGS / "wing_pi.yaml", [f"simulation.duration={WDUR}", "grid
 sets = [dict(A_c=a) for a in ((1.0e-6, 1.25e-6, 1.8e-6) if TINY else (3.2e-7, 5.6e-7, 1.0e-6, 1.25e-6, 1.8e-6, 3.2e-6))]
 sets += [dict(A_c=1.25e-6, U=10.0), dict(A_c=5.0e-7, I_b_ratio=2.0, c_ratio=1.1)]
 P = {k: np.array([s.get(k, v) for s in sets], float) for k, v in pi.base.items()}
-pts = {k: np.asarray(v) for k, v in jax.jit(jax.vmap(pi.problem().point))(P).items()}
+pts = {k: np.asarray(v) for k, v in jax.jit(jax.vmap(pi.problem.point))(P).items()}
 for i, s in enumerate(sets):
     what = "MRAC PI" if s.get("I_b_ratio") else "plain PI"
     div, base = int(pts["diverged_at"][i]), pts["tracking_rms_baseline"][i, 0]
@@ -261,14 +261,14 @@ t_cfg, t_file, two = sweep(
 )
 display(plot.trace(t_file, panels=("tracking error", "force", "non-adaptive force")))  # noqa: F821
 tr = read_trace(t_file)
-late = tr["t"] >= t_cfg.cfg.simulation.transient
+late = tr["t"] >= t_cfg.config.simulation.transient
 print(
     "A_c = 1e-6: RMS (x1, x2, x3) adaptive",
     rms((tr["y_nominal"] - tr["y"])[late]),
     "m, non-adaptive",
     rms((tr["y_nominal"] - tr["y_baseline"])[late]),
 )
-edges = np.linspace(t_cfg.cfg.simulation.transient, TDUR, 4)
+edges = np.linspace(t_cfg.config.simulation.transient, TDUR, 4)
 for a, b in zip(edges[:-1], edges[1:]):
     m = (tr["t"] >= a) & (tr["t"] < b)
     print(

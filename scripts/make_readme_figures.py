@@ -18,8 +18,8 @@ OUT = ROOT / "docs" / "img"
 
 def run(config, overrides=()):
     resolved = load_config(ROOT / "configs" / config, list(overrides))
-    axes = resolved.cfg.axes()
-    return plot.from_arrays(axes, sweep_to_arrays(resolved.problem(), Grid(axes, resolved.base)), config)
+    axes = resolved.axes
+    return plot.from_arrays(axes, sweep_to_arrays(resolved.problem, Grid(axes, resolved.base)), config)
 
 
 def main():

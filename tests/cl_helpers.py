@@ -18,9 +18,9 @@ def resolved(config: str, *overrides: str):
 def point(res, **params):
     """Diagnostics of one parameter set (base values updated by ``params``) as floats/arrays."""
     p = dict(res.base, **params)
-    out = jax.jit(res.problem().point)(p)
+    out = jax.jit(res.problem.point)(p)
     return {k: np.asarray(v) for k, v in out.items()}
 
 
 def trace(res, **params):
-    return compute_trace(res.problem(), dict(res.base, **params))
+    return compute_trace(res.problem, dict(res.base, **params))

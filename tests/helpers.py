@@ -25,5 +25,5 @@ def deep_update(base, upd):
 def sweep(raw, dtype=np.float64, **kw):
     """Resolve a raw config dict and sweep it in memory; returns (resolved, arrays)."""
     resolved = parse_config(raw)
-    grid = Grid(resolved.cfg.axes(), resolved.base)
-    return resolved, sweep_to_arrays(resolved.problem(), grid, dtype=dtype, **kw)
+    grid = Grid(resolved.axes, resolved.base)
+    return resolved, sweep_to_arrays(resolved.problem, grid, dtype=dtype, **kw)

@@ -76,7 +76,7 @@ _POINTS: dict = {}
 def points(res, overrides: list[dict]) -> dict[str, np.ndarray]:
     """Diagnostics of several parameter sets (base values updated by each dict), one compiled
     ``vmap`` per problem structure."""
-    prob = res.problem()
+    prob = res.problem
     if prob not in _POINTS:
         _POINTS[prob] = jax.jit(jax.vmap(prob.point))
     keys = set(res.base) | {k for o in overrides for k in o}

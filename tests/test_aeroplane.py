@@ -58,7 +58,7 @@ def long_short():
 def test_model_slopes_and_realized_response_u20(long_short):
     """With ``A^ = 0.8 A``, ``B^ = 0.8 B``: ``df_w/dr_w = 1.25``, ``df_u/dr_u = 1/0.64`` (the throttle
     enters through ``A_16 B_62``); the realized ``u''`` is the change of ``u'`` over the cycle."""
-    prob = long_short.problem()
+    prob = long_short.problem
     pl, p = prob.plant, {k: jnp.asarray(v) for k, v in long_short.base.items()}
     x = jnp.asarray([0.3, -0.2, 0.05, 0.02, 1.0, 5.0, 0.01, 0.02, 0.0])
 
@@ -99,7 +99,7 @@ def test_perfect_model_realizes_the_mixed_order_prescription(config, x0):
         "simulation.transient=0.5",
         *NO_GRID,
     )
-    prob = r.problem()
+    prob = r.problem
     assert prob._ns() == ((3, 2) if config == LONG else (2, 2))
     # A_c |K_c| = 1: the deadbeat deformation (r_n = r_Des_n), so the adaptive run follows (6.3) too
     check_perfect_model(prob, dict(r.base, A_c=1.0 / abs(r.base["K_c"])), t_end=1.0, rel=0.02)
@@ -153,6 +153,6 @@ def test_per_output_order_validation_names_the_field():
     with pytest.raises(ConfigError, match=r"kinematics\.order: .*1\.\.2"):
         resolved(LONG, "kinematics.order=[3, 3]", *NO_GRID)
     r = resolved(LONG, "kinematics.order=[3, 2]", *NO_GRID)
-    assert r.problem()._ns() == (3, 2)
+    assert r.problem._ns() == (3, 2)
     with pytest.raises(ConfigError, match=r"kinematics\.gains"):
         resolved(LONG, "kinematics.gains=[1.0, 2.0, 3.0]", *NO_GRID)

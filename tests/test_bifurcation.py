@@ -20,7 +20,7 @@ def test_continuation_agrees_with_independent_where_attractor_is_unique():
     directions) gives the same regimes, exponents and periods as independent starts from
     r0 = -10, and the same r_final where the orbit converges."""
     resolved = parse_config(deep_update(THESIS_41, {"run": {"steps": 1500, "tail": 300}}))
-    problem, base = resolved.problem(), resolved.base
+    problem, base = resolved.problem, resolved.base
     A = np.linspace(0.01, 0.5, 25)
     others = {"K_c": np.array([-8.0, -6.0])}
     ind = sweep_to_arrays(problem, Grid({**others, "A_c": A}, base))
@@ -47,8 +47,8 @@ def test_continuation_carries_the_state():
     )
     resolved = parse_config(raw)
     A = np.array([0.01, 0.05, 0.1, 0.2])  # A_c |h(r0)| = 26.6 A_c: only 0.01 is unsaturated
-    ind = sweep_to_arrays(resolved.problem(), Grid({"A_c": A}, resolved.base))
-    cont = continuation(resolved.problem(), resolved.base, "A_c", A)
+    ind = sweep_to_arrays(resolved.problem, Grid({"A_c": A}, resolved.base))
+    cont = continuation(resolved.problem, resolved.base, "A_c", A)
     assert ind["regime"][0] == Regime.MONOTONE and np.all(ind["regime"][1:] == Regime.SPURIOUS)
     assert np.all(cont["regime"] == Regime.MONOTONE)
     np.testing.assert_allclose(cont["r_final"], 4.0, atol=1e-9)
@@ -96,8 +96,8 @@ def test_basins_r0_above_minus_K_c_diverges(sigmoid):
             "run.tail=200",
         ],
     )
-    res = sweep_to_arrays(resolved.problem(), Grid(resolved.cfg.axes(), resolved.base))
-    r0 = resolved.cfg.axes()["r0"]
+    res = sweep_to_arrays(resolved.problem, Grid(resolved.axes, resolved.base))
+    r0 = resolved.axes["r0"]
     divergent = res["regime"] == Regime.DIVERGENT
     assert np.all(divergent[r0 > 6]) and not np.any(divergent[r0 < 6])
     if sigmoid == "truncated":  # saturated starts lock onto the wrong fixed point -K_c

@@ -22,7 +22,7 @@ def nominal(H):
 
 def test_voting_grids_c5():
     for cfg, K in (("configs/brusselator.yaml", 600.0), ("configs/brusselator_cstr.yaml", 225.0)):
-        A = resolved(cfg, "grid={}", "traces=[]").cfg.tuning.A_grid
+        A = resolved(cfg, "grid={}", "traces=[]").config.tuning.A_grid
         np.testing.assert_allclose(np.asarray(A) * K, 10 ** np.arange(-2, 1, 0.5), rtol=2e-4)
 
 
@@ -36,7 +36,7 @@ def test_dosing_perfect_model_gives_pid_error_dynamics():
         "plant.x0=[1.0,1.0,1.0,1.05]",
         *PERFECT_K,
     )  # starts near the nominal: no truncated inflow
-    check_perfect_model(res.problem(), dict(res.base, A_c=1.0 / 600.0), t_end=1.5, rel=0.08)  # ZOH 10 ms: O(Lam dt)
+    check_perfect_model(res.problem, dict(res.base, A_c=1.0 / 600.0), t_end=1.5, rel=0.08)  # ZOH 10 ms: O(Lam dt)
 
 
 def test_truncated_pid_fails_large_amplitude_adaptive_improves_small_c11():
@@ -87,7 +87,7 @@ def test_cstr_perfect_model_gives_pid_error_dynamics():
     res = resolved(*args, f"plant.W0=[{W0[0]},{W0[1]}]")
     # 12 %: the kinematic block sees X', Y' with the previous cycle's inflows; every inflow change shifts
     # the error derivative by X dS/V (measured 9.5 %; 24 % with the jump from W = 0 at t = 0)
-    check_perfect_model(res.problem(), dict(res.base, A_c=1.0 / 225.0), t_end=6.0, rel=0.12)
+    check_perfect_model(res.problem, dict(res.base, A_c=1.0 / 225.0), t_end=6.0, rel=0.12)
 
 
 def test_cstr_real_nonnegative_inflows_and_adaptive_improvement(cstr):

@@ -19,7 +19,7 @@ def res():
 
 def test_perfect_model_gives_pid_error_dynamics(res):
     r0 = resolved("configs/cartbeam3dof.yaml", *SHORT, "plant.q0=[0.1,-0.2,0.05]", "plant.noise=0.0")
-    prob = replace(r0.problem(), plant=Perfect(r0.plant))
+    prob = replace(r0.problem, plant=Perfect(r0.plant))
     check_perfect_model(prob, dict(r0.base, A_c=1.0 / 7000.0), t_end=1.0)
 
 

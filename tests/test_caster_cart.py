@@ -113,7 +113,7 @@ def test_exact_order_reduced_model_realizes_the_desired_accelerations():
         "traces=[]",
         "grid={}",
     )
-    tr = {k: np.asarray(v) for k, v in jax.jit(lambda q: res.problem().trace(q, False))(res.base).items()}
+    tr = {k: np.asarray(v) for k, v in jax.jit(lambda q: res.problem.trace(q, False))(res.base).items()}
     e = tr["y_nominal"] - tr["y"]
     ref = prescribed_error(2, 3.0, [-0.05, 0.0], tr["t"], rho=2)  # R1 starts 5 cm ahead along the heading
     assert np.max(np.abs(e[:, 1] - ref)) < 0.02 * 0.05

@@ -117,7 +117,7 @@ def test_tora_mrac_illusion_c8(tora_thesis):
     assert rec[0] < 0.2 * exe[0]  # Q1: measured 3.8 vs 67 N m
     # non-adaptive: desired = exerted exactly (5.1.3, Fig 5.24), and without the deformation the
     # reference model's recalculated force is far from the desired one (no MRAC illusion)
-    base = trace_run(tora_thesis.problem(), tora_thesis.base, adaptive=False)
+    base = trace_run(tora_thesis.problem, tora_thesis.base, adaptive=False)
     np.testing.assert_array_equal(base["u_exerted"], base["u_desired"])
     np.testing.assert_array_equal(base["y"], tr["y_baseline"])
     rec_base = np.abs(base["u_recalculated"] - base["u_desired"])[on].mean(axis=0)
@@ -160,7 +160,7 @@ def test_carried_shared_terms_change_no_result(integrator, substeps):
         f"simulation.integrator={integrator}",
         f"simulation.substeps={substeps}",
     )
-    prob = res.problem()
+    prob = res.problem
     seen = []
 
     @dataclass(frozen=True)
@@ -238,7 +238,7 @@ def test_run_diverging_before_the_transient_has_nan_averages():
             "grid={A_c: [1.0e-5], K_c: [-1.0e4, 1.0e4]}",
         ],
     )  # the right sign, and the wrong one (diverges)
-    out = sweep_to_arrays(res.problem(), Grid(res.cfg.axes(), res.base))
+    out = sweep_to_arrays(res.problem, Grid(res.axes, res.base))
     good, bad = 0, 1
     assert out["diverged_at"][0, bad] < 1000 and out["diverged_at"][0, good] == -1
     for k in ("tracking_rms", "tracking_max", "response_error_rms", "control_rms", "fluctuation_rms", "chatter_index"):

@@ -24,7 +24,7 @@ def test_nan_and_overflow_points_do_not_touch_their_neighbours():
     for k in res:
         assert res[k][~bad].tobytes() == clean[k].tobytes(), k
 
-    problem = resolved.problem()
+    problem = resolved.problem
     A = np.array([0.1, np.nan, 0.2, np.inf, 0.3, 0.4], np.float64)
     grid = Grid({"A_c": A}, resolved.base)
     out = sweep_to_arrays(problem, grid, chunk=4)
@@ -56,7 +56,7 @@ def test_same_config_same_bits_and_chunk_size_independent_with_noise():
 
 def test_noise_is_used_and_depends_on_seed_and_point():
     resolved, a = sweep(deep_update(NOISY, {"run": {"store_tail": True}}))
-    assert resolved.problem().noisy
+    assert resolved.problem.noisy
     _, other_seed = sweep(deep_update(NOISY, {"run": {"store_tail": True, "seed": 8}}))
     noisy = a["tail"][:, 1:]
     assert not np.array_equal(noisy, other_seed["tail"][:, 1:])
@@ -75,7 +75,7 @@ def test_noise_is_used_and_depends_on_seed_and_point():
 
 def test_point_without_index_equals_index_zero():
     resolved = parse_config(NOISY)
-    point = jax.jit(resolved.problem().point)
+    point = jax.jit(resolved.problem.point)
     p = dict(resolved.base, A_c=0.1, noise=1e-3)
     a, b = point(p), point(dict(p, _index=np.int64(0)))
     c = point(dict(p, _index=np.int64(5)))

@@ -18,7 +18,7 @@ def res():
 
 def test_gains_and_observer_poles_c13(res):
     pl, p = res.plant, {k: jnp.asarray(v) for k, v in res.base.items()}
-    prob = res.problem()
+    prob = res.problem
     lam1 = -float(p["Lam"])
     K1, K2 = lam1**2 - float(p["k"]), -float(p["b"]) - 2 * lam1
     assert (K1, K2) == (44.0, 14.0)
@@ -49,7 +49,7 @@ def test_perfect_model_gives_pd_error_dynamics():
         "plant.q0=[0.2]",
         "plant.xhat0=[0.2,0.0]",
     )  # exact linear model, exact initial estimate
-    check_perfect_model(r.problem(), dict(r.base, A_c=1e-6), t_end=1.0)
+    check_perfect_model(r.problem, dict(r.base, A_c=1e-6), t_end=1.0)
 
 
 def _errors(tr, key="y"):

@@ -43,13 +43,13 @@ def test_interface_shapes_and_finiteness(res):
     assert xd.shape == (pl.n_x,) and np.all(np.isfinite(xd))
     assert pl.response(x, xd, p).shape == (pl.n_out,)
     assert bool(pl.is_valid(x, p))
-    tr = res.problem().trace(res.base)
+    tr = res.problem.trace(res.base)
     assert all(np.all(np.isfinite(np.asarray(v))) for v in tr.values())
-    assert tr["u_exerted"].shape == (res.problem().cycles, pl.n_u)
+    assert tr["u_exerted"].shape == (res.problem.cycles, pl.n_u)
 
 
 def test_vmap_equals_loop_and_jit_equals_eager(res):
-    prob = res.problem()
+    prob = res.problem
     A = res.base["A_c"] * np.array([0.5, 1.0, 2.0])
     grid = Grid({"A_c": A}, res.base)
     swept = sweep_to_arrays(prob, grid, chunk=4)
@@ -97,7 +97,7 @@ def test_shared_terms_are_what_dynamics_computes_itself(name):
 
 
 def test_float32_close_to_float64(res):
-    prob = res.problem()
+    prob = res.problem
     why = getattr(res.plant, "float64_only", None) or getattr(res.plant, "chaotic_startup", None)
     if why:  # e.g. 4th derivatives from 1 ms samples (eps32 / dt^4), or chaotic short runs
         pytest.skip(why)

@@ -144,7 +144,7 @@ def test_trace_groups_the_closed_loop_datasets(tmp_path):
     )
     path = tmp_path / "cl.h5"
     with h5py.File(path, "w") as f:
-        write_traces(f, res.problem(), Grid(res.cfg.axes(), res.base), res.cfg.traces)
+        write_traces(f, res.problem, Grid(res.axes, res.base), res.traces)
         g = f["traces/0"]
         err, err_b = (g["y_nominal"][()] - g[k][()] for k in ("y", "y_baseline"))
     fig = plot.trace(path)
@@ -168,7 +168,7 @@ def test_trace_groups_the_closed_loop_datasets(tmp_path):
     with pytest.raises(plot.PlotError, match="no panel 'nope'"):
         plot.trace(path, panels=("nope",))
     # read back for notebooks: the same series as computing the trace of that point directly
-    back, direct = read_trace(path), compute_trace(res.problem(), dict(res.base, c=3.0))
+    back, direct = read_trace(path), compute_trace(res.problem, dict(res.base, c=3.0))
     assert back.pop("point") == {"c": 3.0} and set(back) == set(direct)
     for k, v in direct.items():
         np.testing.assert_array_equal(back[k], v)

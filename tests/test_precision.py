@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from rfpt_jax.analysis.classify import Regime
-from rfpt_jax.analysis.precision import float32_limit, float32_warnings
+from rfpt_jax.analysis.precision import float32_limit
 from rfpt_jax.config.schema import load_config
 from rfpt_jax.sweep.driver import Grid, sweep_to_arrays
 from rfpt_jax.sweep.runner import Float32RangeWarning, sweep_to_file
@@ -24,8 +24,8 @@ def run_both(path, overrides):
     out = {}
     for dt in ("float64", "float32"):
         r = load_config(REPO / "configs" / path, [*overrides, f"run.dtype={dt}"])
-        assert not float32_warnings(r)
-        out[dt] = sweep_to_arrays(r.problem(), Grid(r.cfg.axes(), r.base), dtype=np.dtype(dt))
+        assert not r.warnings
+        out[dt] = sweep_to_arrays(r.problem, Grid(r.axes, r.base), dtype=np.dtype(dt))
     return r, out["float64"], out["float32"]
 
 
@@ -38,14 +38,14 @@ def assert_converging_agree(r64, r32, away, min_points):
 
 def test_float32_agrees_on_thesis_41_config():
     r, r64, r32 = run_both("affine.yaml", ["grid.A_c={logspace: [-2, 1, 61]}", "grid.K_c={linspace: [-20, -2, 10]}"])
-    A, K = np.meshgrid(*r.cfg.axes().values(), indexing="ij")
+    A, K = np.meshgrid(*r.axes.values(), indexing="ij")
     g = 1 + (4 + K) * A * 1.9  # G'(r*) (thesis 4.1): stay away from g = 0 and |g| = 1
     assert_converging_agree(r64, r32, (np.abs(g) > 0.1) & (np.abs(g) < 0.95), 150)
 
 
 def test_float32_agrees_on_thesis_42_config():
     r, r64, r32 = run_both("affine_bounded.yaml", ["grid.A_c={logspace: [-5, -1.5, 36]}"])
-    A, K, B = np.meshgrid(*r.cfg.axes().values(), indexing="ij")
+    A, K, B = np.meshgrid(*r.axes.values(), indexing="ij")
     g = 1 + (4 + K) * B * A * 1.9
     assert_converging_agree(r64, r32, (np.abs(g) > 0.1) & (np.abs(g) < 0.95), 30)
 
@@ -63,7 +63,7 @@ def test_warns_outside_the_safe_range(tmp_path):
         deep_update(raw, {"grid": {"K_c": [-6.0, -400.0]}}),
         deep_update(raw, {"controller": {"variant": "mimo"}}),
     ):
-        assert float32_warnings(parse_config(safe)) == []
+        assert parse_config(safe).warnings == ()
 
 
 @pytest.mark.slow
@@ -80,7 +80,7 @@ def test_float32_rule_experiment():
             resolved, _ = sweep(deep_update(raw, {"grid": {"K_c": [-6.0]}}))
             problem = sweep(deep_update(raw, {"run": {"dtype": np.dtype(dt).name}, "grid": {"K_c": [-6.0]}}))[
                 0
-            ].problem()
+            ].problem
             params = Grid({}, resolved.base).params(0, 1, dt)
             out = []
             for k, a in zip(K, A):
@@ -93,8 +93,8 @@ def test_float32_rule_experiment():
     resolved = load_config(REPO / "configs" / "affine.yaml", ["run.dtype=float32", "plant.r0=3.0"])
     p = {n: np.float32(v) for n, v in resolved.base.items()}
     p.update(K_c=np.float32(-5e3), A_c=np.float32(-1.9 / ((4 - 5e3) * 1.9)))  # g = -0.9
-    assert int(resolved.problem().point(p)["regime"]) != int(
+    assert int(resolved.problem.point(p)["regime"]) != int(
         load_config(REPO / "configs" / "affine.yaml", ["plant.r0=3.0"])
-        .problem()
+        .problem
         .point({k: np.float64(v) for k, v in p.items()})["regime"]
     )

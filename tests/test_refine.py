@@ -88,8 +88,8 @@ def affine(tmp_path_factory):
     summary = sweep_to_file(resolved, path)
     fine, direct = {}, {}
     for K in (4, 16):
-        fine[K] = {k: fine_axis(v, K, k == "A_c") for k, v in resolved.cfg.axes().items()}
-        direct[K] = sweep_to_arrays(resolved.problem(), Grid(fine[K], resolved.base), chunk=CHUNK)
+        fine[K] = {k: fine_axis(v, K, k == "A_c") for k, v in resolved.axes.items()}
+        direct[K] = sweep_to_arrays(resolved.problem, Grid(fine[K], resolved.base), chunk=CHUNK)
     return resolved, path, summary, fine, direct
 
 
@@ -114,7 +114,7 @@ def test_refined_levels_equal_direct_fine_sweeps(affine):
             assert np.array_equal(rmap[tuple(F.T)], direct[K]["regime"][tuple(F.T)])
     assert np.array_equal(regime_map(path)[0], rmap)  # default: the finest level
     sl, sa = regime_map(path, fixed={"K_c": 3})  # a slice at one coarse K_c value
-    K_c = resolved.cfg.axes()["K_c"]
+    K_c = resolved.axes["K_c"]
     assert (
         sl.shape == (len(fa["A_c"]), 1)
         and np.array_equal(sl[:, 0], rmap[:, 3 * 16])

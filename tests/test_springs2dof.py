@@ -26,7 +26,7 @@ def test_response_jacobian_is_diag_2_4_3_c6():
 
 def test_perfect_model_gives_pid_error_dynamics():
     res = resolved("configs/springs2dof.yaml", *SHORT, "plant.q0=[1.9,4.0]", "tuning.rule=fixed")
-    prob = replace(res.problem(), plant=Perfect(res.plant), vote_grid=())
+    prob = replace(res.problem, plant=Perfect(res.plant), vote_grid=())
     check_perfect_model(prob, dict(res.base, A_c=1e-6), t_end=1.0)  # A_c K_c df/dr = 1: deadbeat deformation
 
 

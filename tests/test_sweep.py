@@ -14,7 +14,7 @@ GRID = {"A_c": {"logspace": [-2, 0.5, 23]}, "K_c": [-12.0, -8.0, -6.0]}
 def test_vmap_equals_python_loop():
     raw = deep_update(THESIS_41, {"grid": GRID, "run": {"chunk": 16}})
     resolved, res = sweep(raw)
-    problem = resolved.problem()
+    problem = resolved.problem
     point = jax.jit(problem.point)
     A = np.logspace(-2, 0.5, 23)
     for i in range(0, 23, 3):
@@ -63,10 +63,10 @@ def test_float32_agrees_with_float64_on_convergent_points():
 
 def test_new_parameter_values_do_not_recompile():
     resolved = parse_config(deep_update(THESIS_41, {"grid": GRID, "run": {"chunk": 32}}))
-    problem = resolved.problem()
+    problem = resolved.problem
     fn, _ = compiled_point_fn(problem, len(jax.devices()))
     before = fn._cache_size()
-    sweep_to_arrays(problem, Grid(resolved.cfg.axes(), resolved.base), chunk=32)
+    sweep_to_arrays(problem, Grid(resolved.axes, resolved.base), chunk=32)
     after_first = fn._cache_size()
     other = Grid({"A_c": np.linspace(0.1, 0.3, 40), "Lam": [0.5, 0.9]}, dict(resolved.base, K_c=-9.0))
     sweep_to_arrays(problem, other, chunk=32)

@@ -80,7 +80,7 @@ class PerfectWing(wing.Wing):
 def test_perfect_model_realizes_the_desired_flap_acceleration(mrac):
     from rfpt_jax.sweep.traces import compute_trace
 
-    prob = mrac.problem()
+    prob = mrac.problem
     prob = type(prob)(**{**prob.__dict__, "plant": PerfectWing(q0=prob.plant.q0, qd0=prob.plant.qd0), "cycles": 1500})
     tr = compute_trace(prob, mrac.base)
     np.testing.assert_allclose(tr["f"], tr["r"], rtol=1e-8, atol=1e-8)

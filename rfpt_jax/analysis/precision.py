@@ -35,19 +35,13 @@ def float32_limit(tol: float, r_nom_scale: float) -> float:
     return 0.1 * tol * (1.0 + r_nom_scale) / F32_EPS
 
 
-def _extent(resolved, name: str, reduce) -> float:
-    values = [resolved.base.get(name, 0.0)] if name not in resolved.cfg.grid else resolved.cfg.axes()[name]
-    return float(reduce(np.abs(np.asarray(values, float))))
-
-
-def float32_warnings(resolved) -> list[str]:
-    """One line per reason why a float32 run of ``resolved`` may disagree with float64 (else [])."""
-    cfg = resolved.cfg
-    if cfg.run.dtype != "float32" or cfg.controller.variant != "siso":
+def float32_warnings(dtype: str, variant: str, tol: float, K_c, r_nom) -> list[str]:
+    """One line per reason why a ``dtype`` sweep of map ``variant`` with convergence tolerance
+    ``tol`` over the values ``K_c`` and ``r_nom`` (arrays or scalars) may disagree with float64."""
+    if dtype != "float32" or variant != "siso":
         return []
-    tol, _ = cfg.tolerances()
-    k_max = _extent(resolved, "K_c", np.max)
-    limit = float32_limit(tol, _extent(resolved, "r_nom", np.min))
+    k_max = float(np.max(np.abs(np.asarray(K_c, float))))
+    limit = float32_limit(tol, float(np.min(np.abs(np.asarray(r_nom, float)))))
     if k_max <= limit:
         return []
     return [

@@ -139,7 +139,7 @@ def _sweep(config, out, set_, devices, resume, force, quiet, shard_text, spmd):
         raise ConfigError([str(e)]) from None
     from rfpt_jax.sweep.driver import configure_cpu_devices, enable_compilation_cache
 
-    configure_cpu_devices(devices or resolved.cfg.run.devices)
+    configure_cpu_devices(devices or resolved.devices)
     enable_compilation_cache()
     if coordinator is not None:
         shard = _initialize_distributed(coordinator, n_proc, proc_id)

@@ -1,4 +1,4 @@
-"""Sweep configuration: YAML -> validated, resolved :class:`SweepConfig`.
+"""Sweep configuration: YAML -> validated :class:`SweepConfig` -> resolved :class:`~rfpt_jax.config.plan.SweepPlan`.
 
 Format (see README)::
 
@@ -36,21 +36,14 @@ from pydantic import (
 )
 
 from rfpt_jax.config import closedloop as clc
+from rfpt_jax.config.errors import ConfigError, line_for, line_map, pydantic_problems
+from rfpt_jax.config.plan import SweepPlan, build_plan
 from rfpt_jax.constraints import NonZero, strict
 from rfpt_jax.controllers.maps import MAPS, NEEDS_K_S
 from rfpt_jax.controllers.sigmoids import SIGMOIDS
 from rfpt_jax.engine.iteration import CONTROLLER_PARAMS
 from rfpt_jax.plants.registry import PLANTS, is_closed_loop
 from rfpt_jax.plants.user import load_plant_module
-
-
-class ConfigError(ValueError):
-    """Invalid configuration; ``problems`` holds one human-readable line per problem."""
-
-    def __init__(self, problems: list[str]):
-        self.problems = list(problems)
-        super().__init__("; ".join(self.problems))
-
 
 _strict = strict
 MAX_INT32 = 2**31 - 1
@@ -215,85 +208,6 @@ class SweepConfig(BaseModel):
         return hashlib.sha256(text.encode()).hexdigest()
 
 
-# ---------------------------------------------------------------------------------------------
-# YAML with line numbers
-
-
-def _line_map(text: str) -> dict[tuple, int]:
-    """Map each key path of the YAML document to its 1-based line."""
-    lines: dict[tuple, int] = {}
-
-    def walk(node, path):
-        lines.setdefault(path, node.start_mark.line + 1)
-        if isinstance(node, yaml.MappingNode):
-            for k, v in node.value:
-                key = (*path, k.value)
-                lines[key] = k.start_mark.line + 1
-                walk(v, key)
-        elif isinstance(node, yaml.SequenceNode):
-            for i, v in enumerate(node.value):
-                walk(v, (*path, i))
-
-    try:
-        root = yaml.compose(text)
-        if root is not None:
-            walk(root, ())
-    except Exception:  # line numbers are a courtesy: never fail on them (e.g. unhashable keys)
-        pass
-    return lines
-
-
-def _line_for(lines, loc) -> str:
-    loc = tuple(loc)
-    while loc and loc not in lines:
-        loc = loc[:-1]
-    return f" (line {lines[loc]})" if loc in lines else ""
-
-
-def _fmt_loc(loc) -> str:
-    """``a.b.c``; keys that are not plain printable words are shown quoted (one line always)."""
-
-    def part(x):
-        x = str(x)
-        return x if x and x.isprintable() and not any(ch.isspace() for ch in x) else repr(x)
-
-    return ".".join(part(x) for x in loc) or "<config>"
-
-
-_UNION_TAGS = {"range", "values", "float", "int", "list[float]", "list[list[float]]"}
-
-
-def _short(value, limit: int = 60) -> str:
-    text = repr(value)
-    return text if len(text) <= limit else text[: limit - 3] + "..."
-
-
-def _pydantic_problems(err: ValidationError, prefix: tuple, lines) -> list[str]:
-    """One line per problem location: ``path: message (got value) (line N)``."""
-    out, seen = [], set()
-    for e in err.errors():
-        loc = prefix + tuple(x for x in e["loc"] if x not in _UNION_TAGS)
-        msg = e["msg"].removeprefix("Value error, ")
-        got = e.get("input")
-        for kind in ("linspace", "logspace"):
-            if kind in loc:  # a malformed range: report the range, not its element
-                loc = loc[: loc.index(kind) + 1]
-                msg = "expected [start, stop, n] with numbers and an integer n"
-                got = None
-        if e["type"] == "extra_forbidden":
-            msg, got = "unknown key", None
-        elif e["type"] == "literal_error":
-            msg, got = f"got {got!r}; allowed: {e['ctx']['expected']}", None
-        elif e["type"] == "missing":
-            got = None
-        if loc in seen:
-            continue
-        seen.add(loc)
-        shown = f" (got {_short(got)})" if got is not None and not isinstance(got, dict) else ""
-        out.append(f"{_fmt_loc(loc)}: {msg}{shown}{_line_for(lines, loc)}")
-    return out
-
-
 def _owner(cfg, plant_cfg, axis: str) -> tuple[str, BaseModel]:
     """The config section (name, validated model) that declares grid axis ``axis``."""
     if axis in CONTROLLER_PARAMS:
@@ -320,7 +234,7 @@ def _grid_value_problems(model: BaseModel, section: str, axis: str, values, line
             msg = e.errors()[0]["msg"].removeprefix("Value error, ")
             return [
                 f"grid.{axis}: value {float(v)!r} is not allowed for {section}.{axis}: {msg}"
-                f"{_line_for(lines, ('grid', axis))}"
+                f"{line_for(lines, ('grid', axis))}"
             ]
     return []
 
@@ -346,152 +260,166 @@ def set_override(raw: dict, assignment: str) -> None:
     node[parts[-1]] = parsed
 
 
-def parse_config(raw: Any, *, name: str = "sweep", text: str = "", base_dir: Optional[Path] = None) -> "ResolvedConfig":
-    """Validate a raw config mapping and resolve defaults; raises :class:`ConfigError`."""
-    lines = _line_map(text) if text else {}
+def parse_config(raw: Any, *, name: str = "sweep", text: str = "", base_dir: Optional[Path] = None) -> SweepPlan:
+    """Validate a raw config mapping and resolve it into a :class:`SweepPlan`.
+
+    ``text``: the YAML source (problems then name their line); ``base_dir``: where a user's
+    ``plant.module`` is looked up. Raises :class:`ConfigError` with every problem found.
+    """
+    lines = line_map(text) if text else {}
     if not isinstance(raw, dict):
         raise ConfigError(
             [f"<config>: expected a mapping with plant, controller, run, grid (got {type(raw).__name__})"]
         )
     raw = copy.deepcopy(raw)
     raw.setdefault("name", name)
-    problems: list[str] = []
-    try:
-        cfg = SweepConfig.model_validate(raw)
-    except ValidationError as e:
-        problems += _pydantic_problems(e, (), lines)
-        cfg = None
-
-    plant_raw = raw.get("plant")
-    plant_mod = plant_cfg = None
-    if not isinstance(plant_raw, dict):
-        if "plant" not in raw:
-            problems.append(f"plant: missing section; allowed plants: {', '.join(PLANTS)}")
-    elif plant_raw.get("module") is not None:  # bring-your-own plant (rfpt_jax.plants.user)
-        try:
-            plant_mod = load_plant_module(str(plant_raw["module"]), base_dir)
-            plant_cfg = plant_mod.Config.model_validate(plant_raw)
-        except ValueError as e:
-            if isinstance(e, ValidationError):
-                problems += _pydantic_problems(e, ("plant",), lines)
-            else:
-                problems.append(f"plant.module: {e}{_line_for(lines, ('plant', 'module'))}")
-            plant_cfg = None
-    elif not isinstance(plant_raw.get("name"), str) or plant_raw["name"] not in PLANTS:
-        problems.append(
-            f"plant.name: got {plant_raw.get('name')!r}; allowed: {', '.join(PLANTS)}{_line_for(lines, ('plant', 'name'))}"
-        )
-    else:
-        plant_mod = PLANTS[plant_raw["name"]]
-        try:
-            plant_cfg = plant_mod.Config.model_validate(plant_raw)
-        except ValidationError as e:
-            problems += _pydantic_problems(e, ("plant",), lines)
-
-    closed = False
-    if cfg is not None and plant_cfg is not None:
-        plant, plant_base = plant_mod.build(plant_cfg)
-        allowed = list(CONTROLLER_PARAMS) + list(plant.param_names)
-        closed = is_closed_loop(plant)
-        if closed:
-            allowed += list(clc.loop_param_names())
-            problems += clc.check(cfg, plant, lambda loc: _line_for(lines, loc))
-        else:
-            for k in clc.SECTIONS:
-                if getattr(cfg, k):
-                    problems.append(
-                        f"{k}: only for closed-loop plants (plant {plant_raw.get('name')!r} is an "
-                        f"open-loop response map){_line_for(lines, (k,))}"
-                    )
-        for axis in cfg.grid:
-            if axis not in allowed:
-                problems.append(
-                    f"grid.{axis}: unknown grid axis; allowed: {', '.join(allowed)}{_line_for(lines, ('grid', axis))}"
-                )
-            elif axis in plant.param_names and isinstance(getattr(plant_cfg, axis, None), list):
-                problems.append(f"grid.{axis}: plant.{axis} is a vector; only scalar parameters can be grid axes")
-            else:
-                section, model = _owner(cfg, plant_cfg, axis)
-                problems += _grid_value_problems(model, section, axis, cfg.axes()[axis], lines)
-        cont = cfg.run.continuation
-        if cont is not None and closed:
-            problems.append(
-                f"run.continuation: only for open-loop response maps (plant {plant_raw.get('name') or plant_raw.get('module')!r} "
-                f"is a closed-loop plant){_line_for(lines, ('run', 'continuation'))}"
-            )
-        elif cont is not None and (cont not in cfg.grid or cont == "r0"):
-            problems.append(
-                f"run.continuation: got {cont!r}; must be a grid axis other than r0 "
-                f"(grid axes: {', '.join(cfg.grid) or 'none'}){_line_for(lines, ('run', 'continuation'))}"
-            )
-        if cfg.refine is not None:  # flat indices of the finest grid must fit in int64
-            K = cfg.refine.factor**cfg.refine.levels
-            fine = math.prod((len(v) - 1) * K + 1 for v in cfg.axes().values())
-            if fine >= 2**62:
-                problems.append(
-                    f"refine: factor^levels = {cfg.refine.factor}^{cfg.refine.levels} makes a finest grid of "
-                    f"{float(fine):.3g} points; at most 2^62 (fewer levels or a smaller factor)"
-                    f"{_line_for(lines, ('refine',))}"
-                )
-        ctrl = cfg.controller
-        needed = ["K_c", "B_c", "A_c", "Lam"]
-        if ctrl.variant in NEEDS_K_S:
-            needed.append("K_s")
-        if ctrl.sigmoid == "truncated":
-            needed.append("eps")
-        for k in needed:
-            if getattr(ctrl, k) is None and k not in cfg.grid:
-                why = {"K_s": f" for variant {ctrl.variant}", "eps": " for sigmoid truncated"}.get(k, "")
-                problems.append(
-                    f"controller.{k}: required{why} (set it here or make it a grid axis){_line_for(lines, ('controller',))}"
-                )
+    cfg, problems = _validate_sections(raw, lines)
+    plant_mod, plant_cfg, plant_problems = _validate_plant(raw, base_dir, lines)
+    problems += plant_problems
+    if cfg is None or plant_cfg is None:
+        raise ConfigError(problems)
+    plant, plant_base = plant_mod.build(plant_cfg)
+    closed = is_closed_loop(plant)
+    plant_label = raw["plant"].get("name") or raw["plant"].get("module")
+    problems += _loop_problems(cfg, plant, closed, raw["plant"].get("name"), lines)
+    problems += _grid_problems(cfg, plant, plant_cfg, closed, lines)
+    problems += _continuation_problems(cfg, closed, plant_label, lines)
+    problems += _refine_problems(cfg, lines)
+    problems += _controller_problems(cfg, lines)
     if problems:
         raise ConfigError(problems)
+    base = _base_params(cfg, plant_base, closed)
+    cfg = cfg.model_copy(update={"plant": plant_cfg.model_dump(exclude_none=closed)})
+    return build_plan(cfg, plant, base)
+
+
+def _validate_sections(raw: dict, lines) -> tuple[Optional[SweepConfig], list[str]]:
+    """Every section but the plant's parameters, validated by :class:`SweepConfig`."""
+    try:
+        return SweepConfig.model_validate(raw), []
+    except ValidationError as e:
+        return None, pydantic_problems(e, (), lines)
+
+
+def _validate_plant(raw: dict, base_dir: Optional[Path], lines) -> tuple[Any, Optional[BaseModel], list[str]]:
+    """The plant's module (shipped, or a user's ``plant.module``) and its validated ``Config``."""
+    plant_raw = raw.get("plant")
+    if not isinstance(plant_raw, dict):
+        missing = [] if "plant" in raw else [f"plant: missing section; allowed plants: {', '.join(PLANTS)}"]
+        return None, None, missing
+    if plant_raw.get("module") is not None:  # bring-your-own plant (rfpt_jax.plants.user)
+        try:
+            plant_mod = load_plant_module(str(plant_raw["module"]), base_dir)
+            return plant_mod, plant_mod.Config.model_validate(plant_raw), []
+        except ValidationError as e:
+            return None, None, pydantic_problems(e, ("plant",), lines)
+        except ValueError as e:
+            return None, None, [f"plant.module: {e}{line_for(lines, ('plant', 'module'))}"]
+    name = plant_raw.get("name")
+    if not isinstance(name, str) or name not in PLANTS:
+        return (
+            None,
+            None,
+            [f"plant.name: got {name!r}; allowed: {', '.join(PLANTS)}{line_for(lines, ('plant', 'name'))}"],
+        )
+    plant_mod = PLANTS[name]
+    try:
+        return plant_mod, plant_mod.Config.model_validate(plant_raw), []
+    except ValidationError as e:
+        return plant_mod, None, pydantic_problems(e, ("plant",), lines)
+
+
+def _loop_problems(cfg: SweepConfig, plant, closed: bool, plant_name, lines) -> list[str]:
+    """The closed-loop sections: checked for closed-loop plants, refused for response maps."""
+    if closed:
+        return clc.check(cfg, plant, lambda loc: line_for(lines, loc))
+    return [
+        f"{k}: only for closed-loop plants (plant {plant_name!r} is an open-loop response map){line_for(lines, (k,))}"
+        for k in clc.SECTIONS
+        if getattr(cfg, k)
+    ]
+
+
+def _grid_problems(cfg: SweepConfig, plant, plant_cfg: BaseModel, closed: bool, lines) -> list[str]:
+    """Unknown grid axes, vector parameters as axes, and grid values their field does not allow."""
+    allowed = list(CONTROLLER_PARAMS) + list(plant.param_names)
+    if closed:
+        allowed += list(clc.loop_param_names())
+    problems = []
+    for axis in cfg.grid:
+        if axis not in allowed:
+            problems.append(
+                f"grid.{axis}: unknown grid axis; allowed: {', '.join(allowed)}{line_for(lines, ('grid', axis))}"
+            )
+        elif axis in plant.param_names and isinstance(getattr(plant_cfg, axis, None), list):
+            problems.append(f"grid.{axis}: plant.{axis} is a vector; only scalar parameters can be grid axes")
+        else:
+            section, model = _owner(cfg, plant_cfg, axis)
+            problems += _grid_value_problems(model, section, axis, cfg.axes()[axis], lines)
+    return problems
+
+
+def _continuation_problems(cfg: SweepConfig, closed: bool, plant_label, lines) -> list[str]:
+    """``run.continuation``: open-loop maps only, along a grid axis other than ``r0``."""
+    cont = cfg.run.continuation
+    where = line_for(lines, ("run", "continuation"))
+    if cont is not None and closed:
+        return [
+            f"run.continuation: only for open-loop response maps (plant {plant_label!r} is a closed-loop plant){where}"
+        ]
+    if cont is not None and (cont not in cfg.grid or cont == "r0"):
+        return [
+            f"run.continuation: got {cont!r}; must be a grid axis other than r0 "
+            f"(grid axes: {', '.join(cfg.grid) or 'none'}){where}"
+        ]
+    return []
+
+
+def _refine_problems(cfg: SweepConfig, lines) -> list[str]:
+    """``refine:``: the flat indices of the finest grid must fit in int64."""
+    if cfg.refine is None:
+        return []
+    K = cfg.refine.factor**cfg.refine.levels
+    fine = math.prod((len(v) - 1) * K + 1 for v in cfg.axes().values())
+    if fine < 2**62:
+        return []
+    return [
+        f"refine: factor^levels = {cfg.refine.factor}^{cfg.refine.levels} makes a finest grid of "
+        f"{float(fine):.3g} points; at most 2^62 (fewer levels or a smaller factor){line_for(lines, ('refine',))}"
+    ]
+
+
+def _controller_problems(cfg: SweepConfig, lines) -> list[str]:
+    """Controller parameters the variant and sigmoid need, set neither in the section nor as axes."""
+    ctrl = cfg.controller
+    needed = ["K_c", "B_c", "A_c", "Lam"]
+    if ctrl.variant in NEEDS_K_S:
+        needed.append("K_s")
+    if ctrl.sigmoid == "truncated":
+        needed.append("eps")
+    problems = []
+    for k in needed:
+        if getattr(ctrl, k) is None and k not in cfg.grid:
+            why = {"K_s": f" for variant {ctrl.variant}", "eps": " for sigmoid truncated"}.get(k, "")
+            problems.append(
+                f"controller.{k}: required{why} (set it here or make it a grid axis){line_for(lines, ('controller',))}"
+            )
+    return problems
+
+
+def _base_params(cfg: SweepConfig, plant_base: dict[str, float], closed: bool) -> dict[str, float]:
+    """Every parameter's value at a point: controller (unset ones 1.0: they are grid axes), plant, loop."""
     base = {k: getattr(cfg.controller, k) for k in CONTROLLER_PARAMS}
     base = {k: (1.0 if v is None else float(v)) for k, v in base.items()}
     base.update(plant_base)
     if closed:
         base.update(clc.base_params(cfg))
-    cfg = cfg.model_copy(update={"plant": plant_cfg.model_dump(exclude_none=closed)})
-    return ResolvedConfig(cfg=cfg, plant=plant, base=base)
+    return base
 
 
-class ResolvedConfig:
-    """A validated config together with the plant object and the base parameter values."""
-
-    def __init__(self, cfg: SweepConfig, plant, base: dict[str, float]):
-        self.cfg, self.plant, self.base = cfg, plant, base
-
-    def problem(self):
-        if is_closed_loop(self.plant):
-            return clc.build_problem(self.cfg, self.plant)
-        from rfpt_jax.engine.iteration import MapIteration
-
-        c, r = self.cfg.controller, self.cfg.run
-        tol, sol_tol = self.cfg.tolerances()
-        noisy = "noise" in self.plant.param_names and (self.base.get("noise", 0.0) > 0 or "noise" in self.cfg.grid)
-        return MapIteration(
-            plant=self.plant,
-            variant=c.variant,
-            sigmoid=c.sigmoid,
-            steps=r.steps,
-            tail=r.tail,
-            store_tail=r.store_tail,
-            bound=r.bound,
-            max_period=self.cfg.classify.max_period,
-            tol=tol,
-            sol_tol=sol_tol,
-            lyap_tol=self.cfg.classify.lyap_tol,
-            noisy=noisy,
-            seed=r.seed,
-            early_exit=64 if r.early_exit else 0,
-            zero_one=r.zero_one,
-            convergence_rate=r.convergence_rate,
-        )
-
-
-def load_config(path: str | Path, overrides: list[str] = ()) -> ResolvedConfig:
-    """Read, override (``KEY=VALUE``), validate and resolve a YAML config file."""
+def load_config(path: str | Path, overrides: list[str] = ()) -> SweepPlan:
+    """Read a YAML config file, apply ``overrides`` (``KEY=VALUE``, as ``--set``), validate it and
+    resolve it into a :class:`SweepPlan`; raises :class:`ConfigError` with one line per problem."""
     path = Path(path)
     if not path.exists():
         raise ConfigError([f"config file {str(path)!r} does not exist"])

@@ -86,9 +86,9 @@ def continuation(
 
 
 @dataclass(frozen=True)
-class SweepPlan:
-    """What the runner sweeps: ``problem`` over ``grid``; each point of ``grid`` fills
-    ``per_point`` consecutive flat entries of the file grid given by ``file_axes``."""
+class FileLayout:
+    """What the runner computes for a plan: ``problem`` over ``grid``; each point of ``grid``
+    fills ``per_point`` consecutive flat entries of the file grid given by ``file_axes``."""
 
     problem: Any
     grid: Grid
@@ -96,14 +96,14 @@ class SweepPlan:
     per_point: int
 
 
-def plan(resolved) -> SweepPlan:
-    """The independent sweep, or the continuation sweep when ``run.continuation`` is set."""
-    cfg = resolved.cfg
-    axes, problem = cfg.axes(), resolved.problem()
-    axis = cfg.run.continuation
-    if axis is None:
-        return SweepPlan(problem, Grid(axes, resolved.base), axes, 1)
+def file_layout(plan) -> FileLayout:
+    """Independent points of a :class:`~rfpt_jax.config.plan.SweepPlan`, or, with a continuation
+    axis, one continuation line per point of the other axes (the axis stored last)."""
+    axes = plan.grid.axes
+    if plan.continuation is None:
+        return FileLayout(plan.problem, plan.grid, axes, 1)
+    axis = plan.continuation.axis
     others = {k: v for k, v in axes.items() if k != axis}
     values = tuple(float(v) for v in axes[axis])
-    wrapped = Continuation(problem, axis, values, cfg.run.continuation_reverse)
-    return SweepPlan(wrapped, Grid(others, resolved.base), {**others, axis: axes[axis]}, len(values))
+    wrapped = Continuation(plan.problem, axis, values, plan.continuation.reverse)
+    return FileLayout(wrapped, Grid(others, plan.base), {**others, axis: axes[axis]}, len(values))

@@ -26,7 +26,26 @@ import jax
 import numpy as np
 from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
+from rfpt_jax.config.grid import INDEX, Grid
 from rfpt_jax.io.storage import FieldSpec
+
+__all__ = [
+    "CACHE_ENV",
+    "INDEX",
+    "Grid",
+    "batch_layout",
+    "chunk_layout",
+    "compiled_point_fn",
+    "compiler_options",
+    "compilation_cache_dir",
+    "configure_cpu_devices",
+    "enable_compilation_cache",
+    "field_specs",
+    "local_devices",
+    "micro_batch",
+    "run_chunks",
+    "sweep_to_arrays",
+]
 
 
 def configure_cpu_devices(n: Optional[int] = None) -> None:
@@ -180,37 +199,6 @@ def field_specs(problem, names: Iterable[str], dtype) -> dict[str, FieldSpec]:
         k: FieldSpec(str(v.dtype), tuple(v.shape), dims.get(k, tuple(f"{k}_dim{i}" for i in range(v.ndim)))[: v.ndim])
         for k, v in out.items()
     }
-
-
-INDEX = "_index"  #: name of the flat-grid-index entry of the parameter dict
-
-
-class Grid:
-    """Cartesian product of named axes over a base parameter set."""
-
-    def __init__(self, axes: dict[str, np.ndarray], base: dict[str, float]):
-        self.axes = {k: np.asarray(v, np.float64) for k, v in axes.items()}
-        self.base = dict(base)
-        self.shape = tuple(len(v) for v in self.axes.values())
-        self.size = int(np.prod(self.shape, dtype=np.int64)) if self.shape else 1
-
-    def params(self, start: int, n: int, dtype) -> dict[str, np.ndarray]:
-        """Parameter arrays of flat points ``start .. start+n-1`` (clipped to the last point).
-
-        Besides one ``dtype`` array per parameter, the dict holds ``"_index"`` (:data:`INDEX`):
-        the int64 flat C-order grid index of each point. A problem's ``point`` function uses it
-        for anything that must be a function of the grid point alone, such as random keys
-        (``jax.random.fold_in(jax.random.key(seed), index)``): results are then identical for
-        every chunk size, device count and resume. ``point`` functions must also accept a dict
-        without it (a single point called directly), defaulting to index 0.
-        """
-        flat = np.minimum(np.arange(start, start + n, dtype=np.int64), self.size - 1)
-        idx = np.unravel_index(flat, self.shape) if self.shape else ()
-        out = {k: np.full(n, v, dtype) for k, v in self.base.items()}
-        for (name, values), i in zip(self.axes.items(), idx):
-            out[name] = values[i].astype(dtype)
-        out[INDEX] = flat
-        return out
 
 
 def chunk_layout(size: int, chunk: int) -> tuple[int, int]:

@@ -1,4 +1,4 @@
-"""Run a resolved config into an HDF5 result file (used by the CLI and by notebooks).
+"""Run a resolved :class:`~rfpt_jax.config.plan.SweepPlan` into an HDF5 result file (used by the CLI and by notebooks).
 
 Reliability (see README "Reliability"): results are written and flushed chunk by chunk, each
 chunk is marked in ``chunks_done`` after its data, and ``complete`` is set last. An existing
@@ -26,11 +26,13 @@ import jax
 import numpy as np
 
 from rfpt_jax.analysis.classify import REGIME_NAMES
-from rfpt_jax.analysis.precision import float32_warnings
-from rfpt_jax.config.schema import ResolvedConfig
+from rfpt_jax.config.plan import SweepPlan
 from rfpt_jax.io.parts import SHARD_ATTR, shard_chunks
 from rfpt_jax.io.storage import FileStatus, ResultFile, file_status, read_flat
+from rfpt_jax.sweep.continuation import FileLayout, file_layout
 from rfpt_jax.sweep.driver import chunk_layout, field_specs, local_devices, run_chunks
+from rfpt_jax.sweep.refine import sweep_levels
+from rfpt_jax.sweep.traces import write_traces
 from rfpt_jax.version import package_version
 
 #: set to 1 to print ``rfpt-sweep: chunk I of N written`` on stderr after each chunk (tests)
@@ -89,9 +91,9 @@ class SweepSummary:
         )
 
 
-def default_output(resolved: ResolvedConfig) -> Path:
-    cfg = resolved.cfg
-    return Path(cfg.output) if cfg.output else Path("sweeps") / f"{cfg.name}.h5"
+def default_output(plan: SweepPlan) -> Path:
+    """The plan's result file: ``output:``, or ``sweeps/<name>.h5``."""
+    return plan.output
 
 
 def check_existing(out: Path, config_hash: str, *, resume: bool, force: bool) -> Optional[FileStatus]:
@@ -129,9 +131,21 @@ def check_existing(out: Path, config_hash: str, *, resume: bool, force: bool) ->
     )
 
 
+@dataclass(frozen=True)
+class ChunkPlan:
+    """Which chunks a run computes: ``chunk`` computed points per chunk (the file's chunks hold
+    ``chunk * per_point`` file points), ``n_chunks`` in all, ``share`` this run's (all, or a
+    shard's), ``todo`` those of ``share`` not yet in the file."""
+
+    chunk: int
+    n_chunks: int
+    share: range
+    todo: tuple[int, ...]
+
+
 def sweep_to_file(
-    resolved: ResolvedConfig,
-    out: Path,
+    plan: SweepPlan,
+    out: Optional[Path] = None,
     *,
     n_devices: Optional[int] = None,
     progress: Optional[Callable[[int, int], Callable[[int], None]]] = None,
@@ -139,7 +153,7 @@ def sweep_to_file(
     force: bool = False,
     shard: Optional[tuple[int, int]] = None,
 ) -> SweepSummary:
-    """Sweep the config's grid and write the result file chunk by chunk.
+    """Sweep the plan's grid and write the result file ``out`` (default ``plan.output``) chunk by chunk.
 
     ``resume``: continue an incomplete file written with the same config (only its missing
     chunks are computed); ``force``: overwrite an existing file. Without either, an existing
@@ -152,146 +166,159 @@ def sweep_to_file(
     written; attribute ``shard``) that :func:`rfpt_jax.io.parts.merge_parts` stitches with the others.
     Memory does not depend on the grid size: one chunk in flight, regimes counted per chunk.
     """
-    out = Path(out)
-    cfg = resolved.cfg
-    dtype = np.dtype(cfg.run.dtype)
-    from rfpt_jax.sweep.continuation import plan
-
+    out = Path(plan.output if out is None else out)
     # independent points, or continuation along run.continuation: then every computed point is a
-    # whole line of ``per`` file points along that axis (stored last)
-    sp = plan(resolved)
-    problem, grid, per = sp.problem, sp.grid, sp.per_point
+    # whole line of ``per_point`` file points along that axis (stored last)
+    layout = file_layout(plan)
     n_devices = n_devices or len(local_devices())
-    status = check_existing(out, cfg.hash(), resume=resume, force=force)
-    shard_text = f"{shard[0]}/{shard[1]}" if shard else ""
-    if status is not None and status.shard != shard_text:
-        raise SweepRefused(f"cannot resume {out}: it holds {_share(status.shard)}, not {_share(shard_text)}")
-    if shard and cfg.refine is not None:
-        raise SweepRefused("refine: not with --shard (refinement needs the whole coarse map); sweep without it")
-    if per > 1 and cfg.refine is not None:
-        raise SweepRefused("refine: not with run.continuation; sweep without one of them")
-    file_shape = tuple(len(v) for v in sp.file_axes.values())
+    status = check_existing(out, plan.config_hash, resume=resume, force=force)
+    _check_request(plan, out, status, shard, layout.per_point)
     summary = SweepSummary(
         path=out,
-        points=grid.size * per,
+        points=layout.grid.size * layout.per_point,
         shard=shard,
-        shape=file_shape,
-        axes=tuple(sp.file_axes),
+        shape=tuple(len(v) for v in layout.file_axes.values()),
+        axes=tuple(layout.file_axes),
         seconds=0.0,
-        steps=getattr(problem, "steps", cfg.run.steps),
+        steps=plan.steps,
         devices=n_devices,
     )
     if status is not None and status.complete:
         summary.already_complete = True
         return summary
-    for msg in float32_warnings(resolved):
+    for msg in plan.warnings:
         warnings.warn(msg, Float32RangeWarning, stacklevel=2)
-    specs = field_specs(resolved.problem(), grid.base, dtype)
-    # chunks count computed points; the file's chunk_size counts file points (chunk * per)
+    specs = field_specs(plan.problem, layout.grid.base, plan.dtype)
+    chunks = _chunk_plan(plan, layout, status, shard, out)
     if status is None:
-        chunk, n_chunks = chunk_layout(grid.size, max(1, cfg.run.chunk // per))
-        share = shard_chunks(n_chunks, shard) if shard else range(n_chunks)
-        todo = list(share)
         out.parent.mkdir(parents=True, exist_ok=True)
-        rf = ResultFile(
-            out,
-            sp.file_axes,
-            specs,
-            n_chunks=n_chunks,
-            chunk_size=chunk * per,
-            sparse=bool(shard),
-            attrs={
-                "config": cfg.to_yaml(),
-                "config_hash": cfg.hash(),
-                "rfpt_jax_version": package_version(),
-                "jax_version": jax.__version__,
-                "dtype": cfg.run.dtype,
-                "device_kind": local_devices()[0].device_kind,
-                "device_count": n_devices,
-                **({SHARD_ATTR: shard_text} if shard else {}),
-            },
-        )
-    else:  # the file's own layout: the same chunk boundaries whatever the device count now
-        chunk, n_chunks = status.chunk_size // per, len(status.chunks_done)
-        if chunk_layout(grid.size, chunk) != (chunk, n_chunks):
-            raise SweepRefused(f"cannot resume {out}: its chunk layout does not match the grid")
-        share = shard_chunks(n_chunks, shard) if shard else range(n_chunks)
-        todo = [i for i in share if not status.chunks_done[i]]
+        rf = _new_result_file(out, plan, layout, specs, chunks, shard, n_devices)
+    else:
         rf = ResultFile.reopen(out, specs)
-    trace = os.environ.get(TRACE_ENV) == "1"
-    stop = _Signals()
+    per, size = layout.per_point, layout.grid.size
+    summary.points = per * sum(min((i + 1) * chunks.chunk, size) - i * chunks.chunk for i in chunks.share)
     counts = np.zeros(len(REGIME_NAMES), np.int64)
-    summary.points = per * sum(min((i + 1) * chunk, grid.size) - i * chunk for i in share)
-
-    def count(regime):
-        counts[:] += np.bincount(regime[regime >= 0].astype(np.int64).ravel(), minlength=len(counts))[: len(counts)]
-
-    t0 = time.perf_counter()
     try:
-        with stop.installed():
-            tick = progress(grid.size, n_chunks) if progress else None
-
-            def on_chunk(i, start, stop_, res):
-                if per > 1:
-                    res = {k: v.reshape(-1, *v.shape[2:]) for k, v in res.items()}
-                with stop.deferred():  # a chunk is written and marked completely, or not at all
-                    rf.write(start * per, stop_ * per, res, i)
-                count(res["regime"])
-                if trace:
-                    print(f"rfpt-sweep: chunk {i} of {n_chunks} written", file=sys.stderr, flush=True)
-
-            run_chunks(
-                problem,
-                grid,
-                chunk=chunk,
-                dtype=dtype,
-                n_devices=n_devices,
-                on_chunk=on_chunk,
-                todo=todo,
-                progress=tick,
-            )
-            if cfg.refine is not None:  # regime boundaries at factor x the resolution (rfpt_jax.sweep.refine)
-                summary.refined_points = _refine(rf.f, problem, grid, cfg, dtype, n_devices, stop)
-            if cfg.traces and (
-                shard is None or shard[0] == 0
-            ):  # closed loop: full time series of a few grid points (rfpt_jax.sweep.traces)
-                from rfpt_jax.sweep.traces import write_traces
-
-                with stop.deferred():
-                    write_traces(rf.f, problem, grid, cfg.traces, dtype)
-            summary.seconds = time.perf_counter() - t0
-            with stop.deferred():
-                rf.finish(wall_time_s=summary.seconds)
+        summary.refined_points, summary.seconds = _compute(rf, plan, layout, chunks, shard, n_devices, counts, progress)
     except Interrupted as e:
         done = int(np.count_nonzero(rf.f["chunks_done"][()])) if rf.f.id.valid else 0
         rf.close()
-        raise Interrupted(e.signum, out, done, n_chunks) from None
+        raise Interrupted(e.signum, out, done, chunks.n_chunks) from None
     finally:
         if rf.f.id.valid:  # chunks written by an earlier run, read one chunk at a time
-            for i in sorted(set(share) - set(todo)):
-                count(read_flat(rf.f["regime"], i * chunk * per, min((i + 1) * chunk, grid.size) * per, file_shape))
+            for i in sorted(set(chunks.share) - set(chunks.todo)):
+                start, stop = i * chunks.chunk * per, min((i + 1) * chunks.chunk, size) * per
+                _count(counts, read_flat(rf.f["regime"], start, stop, summary.shape))
         rf.close()
     summary.counts = {REGIME_NAMES[i]: int(c) for i, c in enumerate(counts[: len(REGIME_NAMES)])}
-    summary.chunks_computed, summary.chunks_total = len(todo), n_chunks
+    summary.chunks_computed, summary.chunks_total = len(chunks.todo), chunks.n_chunks
     return summary
 
 
-def _refine(h5, problem, grid, cfg, dtype, n_devices, stop) -> int:
-    """Sweep (or finish) the refinement levels of the boundary points (:mod:`rfpt_jax.sweep.refine`)."""
-    from rfpt_jax.sweep.refine import sweep_levels
+def _check_request(plan: SweepPlan, out: Path, status: Optional[FileStatus], shard, per_point: int) -> None:
+    """Refuse what the plan cannot do: resume another share, refine a shard or a continuation."""
+    shard_text = f"{shard[0]}/{shard[1]}" if shard else ""
+    if status is not None and status.shard != shard_text:
+        raise SweepRefused(f"cannot resume {out}: it holds {_share(status.shard)}, not {_share(shard_text)}")
+    if shard and plan.refine is not None:
+        raise SweepRefused("refine: not with --shard (refinement needs the whole coarse map); sweep without it")
+    if per_point > 1 and plan.refine is not None:
+        raise SweepRefused("refine: not with run.continuation; sweep without one of them")
 
-    return sweep_levels(
-        h5,
-        problem,
-        grid,
-        factor=cfg.refine.factor,
-        levels=cfg.refine.levels,
-        log=cfg.log_axes(),
-        chunk=cfg.run.chunk,
-        dtype=dtype,
-        n_devices=n_devices,
-        deferred=stop.deferred,
+
+def _chunk_plan(plan: SweepPlan, layout: FileLayout, status: Optional[FileStatus], shard, out: Path) -> ChunkPlan:
+    """A new file's chunk layout (from ``run.chunk``), or that of the file being resumed (the
+    same chunk boundaries whatever the device count now)."""
+    size, per = layout.grid.size, layout.per_point
+    if status is None:
+        chunk, n_chunks = chunk_layout(size, max(1, plan.chunk // per))
+    else:
+        chunk, n_chunks = status.chunk_size // per, len(status.chunks_done)
+        if chunk_layout(size, chunk) != (chunk, n_chunks):
+            raise SweepRefused(f"cannot resume {out}: its chunk layout does not match the grid")
+    share = shard_chunks(n_chunks, shard) if shard else range(n_chunks)
+    todo = share if status is None else [i for i in share if not status.chunks_done[i]]
+    return ChunkPlan(chunk, n_chunks, share, tuple(todo))
+
+
+def _new_result_file(out: Path, plan: SweepPlan, layout: FileLayout, specs, chunks: ChunkPlan, shard, n_devices):
+    """Create the result file, its datasets and the attributes that describe the run."""
+    return ResultFile(
+        out,
+        layout.file_axes,
+        specs,
+        n_chunks=chunks.n_chunks,
+        chunk_size=chunks.chunk * layout.per_point,
+        sparse=bool(shard),
+        attrs={
+            "config": plan.config_yaml,
+            "config_hash": plan.config_hash,
+            "rfpt_jax_version": package_version(),
+            "jax_version": jax.__version__,
+            "dtype": plan.dtype.name,
+            "device_kind": local_devices()[0].device_kind,
+            "device_count": n_devices,
+            **({SHARD_ATTR: f"{shard[0]}/{shard[1]}"} if shard else {}),
+        },
     )
+
+
+def _count(counts: np.ndarray, regime: np.ndarray) -> None:
+    counts[:] += np.bincount(regime[regime >= 0].astype(np.int64).ravel(), minlength=len(counts))[: len(counts)]
+
+
+def _compute(
+    rf, plan: SweepPlan, layout: FileLayout, chunks: ChunkPlan, shard, n_devices, counts, progress
+) -> tuple[int, float]:
+    """Compute the chunks to do, the refinement levels and the traces into ``rf``, then mark it
+    complete; SIGINT/SIGTERM wait for the write in progress. Returns the refined point count and
+    the seconds taken."""
+    t0 = time.perf_counter()
+    trace = os.environ.get(TRACE_ENV) == "1"
+    stop = _Signals()
+    per, refined = layout.per_point, 0
+    with stop.installed():
+        tick = progress(layout.grid.size, chunks.n_chunks) if progress else None
+
+        def on_chunk(i, start, stop_, res):
+            if per > 1:
+                res = {k: v.reshape(-1, *v.shape[2:]) for k, v in res.items()}
+            with stop.deferred():  # a chunk is written and marked completely, or not at all
+                rf.write(start * per, stop_ * per, res, i)
+            _count(counts, res["regime"])
+            if trace:
+                print(f"rfpt-sweep: chunk {i} of {chunks.n_chunks} written", file=sys.stderr, flush=True)
+
+        run_chunks(
+            layout.problem,
+            layout.grid,
+            chunk=chunks.chunk,
+            dtype=plan.dtype,
+            n_devices=n_devices,
+            on_chunk=on_chunk,
+            todo=chunks.todo,
+            progress=tick,
+        )
+        if plan.refine is not None:  # regime boundaries at factor x the resolution (rfpt_jax.sweep.refine)
+            refined = sweep_levels(
+                rf.f,
+                plan.problem,
+                plan.grid,
+                factor=plan.refine.factor,
+                levels=plan.refine.levels,
+                log=dict(plan.log_axes),
+                chunk=plan.chunk,
+                dtype=plan.dtype,
+                n_devices=n_devices,
+                deferred=stop.deferred,
+            )
+        if plan.traces and (shard is None or shard[0] == 0):  # closed loop: time series of a few points
+            with stop.deferred():
+                write_traces(rf.f, plan.problem, plan.grid, plan.traces, plan.dtype)
+        seconds = time.perf_counter() - t0
+        with stop.deferred():
+            rf.finish(wall_time_s=seconds)
+    return refined, seconds
 
 
 def _share(shard_text: str) -> str:

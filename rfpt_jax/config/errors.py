@@ -1,0 +1,92 @@
+"""Config errors: :class:`ConfigError` holds one line per problem, ``field.path: message (line N)``,
+with the line of the YAML document where the field is written."""
+
+from __future__ import annotations
+
+import yaml
+from pydantic import ValidationError
+
+
+class ConfigError(ValueError):
+    """Invalid configuration; ``problems`` holds one human-readable line per problem."""
+
+    def __init__(self, problems: list[str]):
+        self.problems = list(problems)
+        super().__init__("; ".join(self.problems))
+
+
+def line_map(text: str) -> dict[tuple, int]:
+    """Map each key path of the YAML document to its 1-based line."""
+    lines: dict[tuple, int] = {}
+
+    def walk(node, path):
+        lines.setdefault(path, node.start_mark.line + 1)
+        if isinstance(node, yaml.MappingNode):
+            for k, v in node.value:
+                key = (*path, k.value)
+                lines[key] = k.start_mark.line + 1
+                walk(v, key)
+        elif isinstance(node, yaml.SequenceNode):
+            for i, v in enumerate(node.value):
+                walk(v, (*path, i))
+
+    try:
+        root = yaml.compose(text)
+        if root is not None:
+            walk(root, ())
+    except Exception:  # line numbers are a courtesy: never fail on them (e.g. unhashable keys)
+        pass
+    return lines
+
+
+def line_for(lines: dict[tuple, int], loc) -> str:
+    """`` (line N)`` of the nearest written ancestor of key path ``loc``, or ``""``."""
+    loc = tuple(loc)
+    while loc and loc not in lines:
+        loc = loc[:-1]
+    return f" (line {lines[loc]})" if loc in lines else ""
+
+
+def format_loc(loc) -> str:
+    """``a.b.c``; keys that are not plain printable words are shown quoted (one line always)."""
+
+    def part(x):
+        x = str(x)
+        return x if x and x.isprintable() and not any(ch.isspace() for ch in x) else repr(x)
+
+    return ".".join(part(x) for x in loc) or "<config>"
+
+
+#: pydantic's names of union members, left out of reported locations
+_UNION_TAGS = {"range", "values", "float", "int", "list[float]", "list[list[float]]"}
+
+
+def _short(value, limit: int = 60) -> str:
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def pydantic_problems(err: ValidationError, prefix: tuple, lines: dict[tuple, int]) -> list[str]:
+    """One line per problem location: ``path: message (got value) (line N)``."""
+    out, seen = [], set()
+    for e in err.errors():
+        loc = prefix + tuple(x for x in e["loc"] if x not in _UNION_TAGS)
+        msg = e["msg"].removeprefix("Value error, ")
+        got = e.get("input")
+        for kind in ("linspace", "logspace"):
+            if kind in loc:  # a malformed range: report the range, not its element
+                loc = loc[: loc.index(kind) + 1]
+                msg = "expected [start, stop, n] with numbers and an integer n"
+                got = None
+        if e["type"] == "extra_forbidden":
+            msg, got = "unknown key", None
+        elif e["type"] == "literal_error":
+            msg, got = f"got {got!r}; allowed: {e['ctx']['expected']}", None
+        elif e["type"] == "missing":
+            got = None
+        if loc in seen:
+            continue
+        seen.add(loc)
+        shown = f" (got {_short(got)})" if got is not None and not isinstance(got, dict) else ""
+        out.append(f"{format_loc(loc)}: {msg}{shown}{line_for(lines, loc)}")
+    return out

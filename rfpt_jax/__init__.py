@@ -2,10 +2,22 @@
 
 The public API (``import rfpt_jax as rj``)::
 
-    resolved = rj.load_config("configs/affine.yaml", ["controller.Lam=0.5"])
-    summary = rj.sweep_to_file(resolved, "sweeps/affine.h5", force=True)
-    result = rj.load_result("sweeps/affine.h5")
-    fig = rj.plot.regime_map("sweeps/affine.h5")
+    plan = rj.load_config("configs/affine.yaml", ["controller.Lam=0.5"])  # a SweepPlan
+    result = rj.sweep_in_memory(plan)           # arrays: result.axes, result.fields["regime"]
+    summary = rj.sweep_to_file(plan, "sweeps/affine.h5", force=True)
+    stored = rj.load_result("sweeps/affine.h5")
+    fig = rj.plot.regime_map("sweeps/affine.h5")  # or rj.plot.regime_map(result)
+
+* configs: :func:`load_config` / :func:`parse_config` -> :class:`SweepPlan` (problem, grid, base
+  values, output, hash; :class:`ConfigError` lists every problem);
+* sweeps: :func:`sweep_in_memory`, :func:`sweep_to_file`, :func:`continuation` (orbit
+  diagrams), and the lower-level :class:`Grid` / :func:`sweep_to_arrays` for any problem;
+* results: :func:`load_result`, :class:`Regime` and :data:`REGIME_NAMES`; closed-loop time
+  series: :func:`compute_trace` / :func:`trace_run` (computed), :func:`read_trace` (stored),
+  summarised by :func:`tracking_rms`, :func:`divergence_time`, :func:`trace_summary`, :func:`rms`;
+* figures: :mod:`rfpt_jax.plot`;
+* users' plants: :class:`PlantConfig`, and for mechanical plants :class:`MechanicalConfig`,
+  :class:`MechanicalPlant`, :func:`build_mechanical` (see ``examples/duffing.py``).
 
 Layers, lowest first (each imports only those below it): :mod:`~rfpt_jax.constraints` and
 :mod:`~rfpt_jax.version`; :mod:`~rfpt_jax.analysis` (classification, diagnostics, refinement
@@ -42,12 +54,25 @@ __version__ = package_version()
 _API = {
     "Regime": "rfpt_jax.analysis.classify",
     "REGIME_NAMES": "rfpt_jax.analysis.classify",
-    "ConfigError": "rfpt_jax.config.schema",
+    "rms": "rfpt_jax.analysis.tracking",
+    "tracking_rms": "rfpt_jax.analysis.tracking",
+    "divergence_time": "rfpt_jax.analysis.tracking",
+    "trace_summary": "rfpt_jax.analysis.tracking",
+    "ConfigError": "rfpt_jax.config.errors",
     "load_config": "rfpt_jax.config.schema",
     "parse_config": "rfpt_jax.config.schema",
+    "SweepPlan": "rfpt_jax.config.plan",
+    "Grid": "rfpt_jax.config.grid",
+    "sweep_in_memory": "rfpt_jax.sweep.in_memory",
+    "SweepResult": "rfpt_jax.sweep.in_memory",
     "sweep_to_file": "rfpt_jax.sweep.runner",
-    "Grid": "rfpt_jax.sweep.driver",
+    "SweepSummary": "rfpt_jax.sweep.runner",
+    "SweepRefused": "rfpt_jax.sweep.runner",
+    "Interrupted": "rfpt_jax.sweep.runner",
     "sweep_to_arrays": "rfpt_jax.sweep.driver",
+    "continuation": "rfpt_jax.sweep.continuation",
+    "compute_trace": "rfpt_jax.sweep.traces",
+    "trace_run": "rfpt_jax.sweep.traces",
     "load_result": "rfpt_jax.io.storage",
     "read_trace": "rfpt_jax.io.traces",
     "PlantConfig": "rfpt_jax.plants.base",
@@ -78,7 +103,11 @@ def __dir__():
 if TYPE_CHECKING:  # pragma: no cover
     from rfpt_jax import analysis, config, controllers, engine, io, plants, plot, sweep  # noqa: F401
     from rfpt_jax.analysis.classify import REGIME_NAMES, Regime  # noqa: F401
-    from rfpt_jax.config.schema import ConfigError, load_config, parse_config  # noqa: F401
+    from rfpt_jax.analysis.tracking import divergence_time, rms, trace_summary, tracking_rms  # noqa: F401
+    from rfpt_jax.config.errors import ConfigError  # noqa: F401
+    from rfpt_jax.config.grid import Grid  # noqa: F401
+    from rfpt_jax.config.plan import SweepPlan  # noqa: F401
+    from rfpt_jax.config.schema import load_config, parse_config  # noqa: F401
     from rfpt_jax.io.storage import load_result  # noqa: F401
     from rfpt_jax.io.traces import read_trace  # noqa: F401
     from rfpt_jax.plants.base import (  # noqa: F401
@@ -87,5 +116,8 @@ if TYPE_CHECKING:  # pragma: no cover
         PlantConfig,
         build_mechanical,
     )
-    from rfpt_jax.sweep.driver import Grid, sweep_to_arrays  # noqa: F401
-    from rfpt_jax.sweep.runner import sweep_to_file  # noqa: F401
+    from rfpt_jax.sweep.continuation import continuation  # noqa: F401
+    from rfpt_jax.sweep.driver import sweep_to_arrays  # noqa: F401
+    from rfpt_jax.sweep.in_memory import SweepResult, sweep_in_memory  # noqa: F401
+    from rfpt_jax.sweep.runner import Interrupted, SweepRefused, SweepSummary, sweep_to_file  # noqa: F401
+    from rfpt_jax.sweep.traces import compute_trace, trace_run  # noqa: F401

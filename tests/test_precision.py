@@ -78,9 +78,7 @@ def test_float32_rule_experiment():
         res = {}
         for dt in (np.float64, np.float32):
             resolved, _ = sweep(deep_update(raw, {"grid": {"K_c": [-6.0]}}))
-            problem = sweep(deep_update(raw, {"run": {"dtype": np.dtype(dt).name}, "grid": {"K_c": [-6.0]}}))[
-                0
-            ].problem
+            problem = sweep(deep_update(raw, {"run": {"dtype": np.dtype(dt).name}, "grid": {"K_c": [-6.0]}}))[0].problem
             params = Grid({}, resolved.base).params(0, 1, dt)
             out = []
             for k, a in zip(K, A):
@@ -94,7 +92,7 @@ def test_float32_rule_experiment():
     p = {n: np.float32(v) for n, v in resolved.base.items()}
     p.update(K_c=np.float32(-5e3), A_c=np.float32(-1.9 / ((4 - 5e3) * 1.9)))  # g = -0.9
     assert int(resolved.problem.point(p)["regime"]) != int(
-        load_config(REPO / "configs" / "affine.yaml", ["plant.r0=3.0"])
-        .problem
-        .point({k: np.float64(v) for k, v in p.items()})["regime"]
+        load_config(REPO / "configs" / "affine.yaml", ["plant.r0=3.0"]).problem.point(
+            {k: np.float64(v) for k, v in p.items()}
+        )["regime"]
     )

@@ -9,7 +9,7 @@ in-memory sweep, notebooks and the explorer read it and never go back to the con
     plan.problem        # what one grid point computes (open-loop map or closed loop)
     plan.grid.axes      # {"A_c": array([...]), "K_c": array([...])}, in the order written
     plan.base           # every parameter's value where it is not a grid axis
-    result = rj.sweep(plan)  # in memory: result.fields["regime"] has the grid's shape
+    result = rj.sweep_in_memory(plan)  # no file: result.fields["regime"] has the grid's shape
 """
 
 from __future__ import annotations

@@ -125,7 +125,11 @@ def load(path) -> SweepData:
 
 
 def _data(d: Data) -> SweepData:
-    return d if isinstance(d, SweepData) else load(d)
+    if isinstance(d, (str, Path)):
+        return load(d)
+    if isinstance(d, SweepData):
+        return d
+    return SweepData(dict(d.axes), dict(d.fields), dict(d.codes), source=d.source)  # an in-memory sweep (rj.sweep)
 
 
 def parse_assignments(items) -> dict[str, float]:

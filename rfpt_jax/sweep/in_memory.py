@@ -1,0 +1,69 @@
+"""Sweeps in memory: :func:`sweep_in_memory` runs a :class:`~rfpt_jax.config.plan.SweepPlan` (or another
+grid over its base values) and returns grid-shaped arrays, without a result file."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Mapping, Optional
+
+import numpy as np
+
+from rfpt_jax.analysis.classify import REGIME_NAMES
+from rfpt_jax.config.grid import Grid
+from rfpt_jax.sweep.continuation import FileLayout, file_layout
+from rfpt_jax.sweep.driver import sweep_to_arrays
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    """Grid axes (in order) and the result arrays of an in-memory sweep.
+
+    ``fields``: output name (``regime``, ``lyapunov``, ``period``, ...; closed loops add
+    ``tracking_rms`` and the rest) -> array of the grid's shape plus trailing dimensions. The
+    :mod:`rfpt_jax.plot` functions take it as they take a result file.
+    """
+
+    axes: dict[str, np.ndarray]
+    fields: dict[str, np.ndarray]
+    codes: dict[int, str] = field(default_factory=lambda: dict(REGIME_NAMES))
+    source: str = "sweep"
+
+    @property
+    def regime(self) -> np.ndarray:
+        """The regime codes (:class:`~rfpt_jax.analysis.classify.Regime`) of every grid point."""
+        return self.fields["regime"]
+
+    def counts(self) -> dict[str, int]:
+        """Points per regime name."""
+        return {name: int(np.sum(self.regime == code)) for code, name in self.codes.items()}
+
+
+def sweep_in_memory(
+    plan,
+    axes: Optional[Mapping[str, np.ndarray]] = None,
+    *,
+    base: Optional[Mapping[str, float]] = None,
+    chunk: Optional[int] = None,
+    dtype=None,
+    n_devices: Optional[int] = None,
+) -> SweepResult:
+    """Sweep ``plan`` (from :func:`rfpt_jax.load_config`) in memory.
+
+    ``axes``: another grid (name -> values) over the plan's base values, default the plan's grid
+    (with its continuation axis, if any); ``base``: parameter values replacing the plan's.
+    ``chunk``, ``dtype``: default the plan's ``run.chunk`` and ``run.dtype``. Example::
+
+        plan = rj.load_config("configs/affine.yaml")
+        result = rj.sweep_in_memory(plan, {"A_c": np.linspace(0.1, 2.0, 50)}, base={"K_c": -6.0})
+        result.regime.shape        # (50,)
+    """
+    if axes is None and base is None:
+        layout = file_layout(plan)
+    else:
+        grid = Grid(plan.axes if axes is None else dict(axes), {**plan.base, **dict(base or {})})
+        layout = FileLayout(plan.problem, grid, grid.axes, 1)
+    chunk = max(1, (chunk or plan.chunk) // layout.per_point)
+    fields = sweep_to_arrays(
+        layout.problem, layout.grid, chunk=chunk, dtype=np.dtype(dtype or plan.dtype), n_devices=n_devices
+    )
+    return SweepResult({k: np.asarray(v, np.float64) for k, v in layout.file_axes.items()}, fields)

@@ -23,10 +23,7 @@ import os
 import matplotlib.pyplot as plt
 import numpy as np
 
-import rfpt_jax  # noqa: F401  (float64)
-from rfpt_jax import plot
-from rfpt_jax.config.schema import parse_config
-from rfpt_jax.sweep.driver import Grid, sweep_to_arrays
+import rfpt_jax as rj
 
 TINY = os.environ.get("RFPT_TINY") == "1"
 N_A, N_K, STEPS, TAIL = (24, 6, 600, 100) if TINY else (600, 91, 4000, 1000)
@@ -38,18 +35,16 @@ BASE = {
 
 
 def run(grid, **run_opts):
-    """Sweep ``grid`` over BASE; returns (resolved config, SweepData for rfpt_jax.plot.figures)."""
-    raw = {**BASE, "run": {**BASE["run"], **run_opts}, "grid": grid}
-    resolved = parse_config(raw)
-    axes = resolved.axes
-    return resolved, plot.from_arrays(axes, sweep_to_arrays(resolved.problem, Grid(axes, resolved.base)))
+    """Sweep ``grid`` over BASE in memory; returns (plan, result)."""
+    plan = rj.parse_config({**BASE, "run": {**BASE["run"], **run_opts}, "grid": grid})
+    return plan, rj.sweep_in_memory(plan)
 
 
 # %% [markdown]
 # ## The 4.1 sequence: monotone (A_c = 0.2), precursor oscillation (0.4), "chaotic" (2)
 
 # %%
-resolved, _ = run({"A_c": [0.2]})
+resolved, sequence = run({"A_c": [0.2, 0.4, 2.0]})
 problem = resolved.problem
 fig, ax = plt.subplots(figsize=(8, 3.5))
 for A in (0.2, 0.4, 2.0):
@@ -61,6 +56,8 @@ for A in (0.2, 0.4, 2.0):
 ax.axhline(4.0, color="grey", lw=0.5)
 ax.set(xlabel="iteration n", ylabel="r_n", title="thesis 4.1: r* = 4")
 ax.legend()
+assert list(sequence.regime[:2]) == [rj.Regime.MONOTONE, rj.Regime.PRECURSOR]
+assert sequence.regime[2] not in (rj.Regime.MONOTONE, rj.Regime.PRECURSOR)
 
 # %% [markdown]
 # ## Analytic slope against the measured convergence rate
@@ -75,7 +72,9 @@ ax.plot(A, np.exp(conv.fields["lyapunov"]), "x", ms=3, label="exp(Lyapunov expon
 ax.set(xlabel="A_c", ylabel="rate")
 ax.legend()
 err = np.abs(conv.fields["convergence_rate"] - np.abs(1 - 3.8 * A))
-print("max |rate - |G'(r*)|| where |G'| > 0.3:", float(np.nanmax(err[np.abs(1 - 3.8 * A) > 0.3])))
+rate_error = float(np.nanmax(err[np.abs(1 - 3.8 * A) > 0.3]))
+print("max |rate - |G'(r*)|| where |G'| > 0.3:", rate_error)
+assert rate_error < 1e-5
 
 # %% [markdown]
 # ## Bifurcation diagram over A_c, Lyapunov exponent underneath
@@ -83,17 +82,16 @@ print("max |rate - |G'(r*)|| where |G'| > 0.3:", float(np.nanmax(err[np.abs(1 - 
 
 # %%
 _, bif = run({"A_c": {"linspace": [0.05, 3.0, N_A * 2]}}, store_tail=True)
-plot.bifurcation_diagram(bif, "A_c")
+rj.plot.bifurcation_diagram(bif, "A_c")
 
 # %%
 from dataclasses import replace  # noqa: E402
 
-from rfpt_jax.sweep.continuation import continuation  # noqa: E402
-
-res_up = continuation(replace(resolved.problem, store_tail=True), resolved.base, "A_c", bif.axes["A_c"])
+res_up = rj.continuation(replace(resolved.problem, store_tail=True), resolved.base, "A_c", bif.axes["A_c"])
 same = np.mean(bif.fields["regime"] == res_up["regime"])
 print(f"continuation vs independent: same regime at {100 * same:.0f}% of the A_c values")
-plot.bifurcation_diagram(plot.from_arrays({"A_c": bif.axes["A_c"]}, res_up, "continuation"), "A_c")
+assert same > 0.7
+rj.plot.bifurcation_diagram(rj.plot.from_arrays({"A_c": bif.axes["A_c"]}, res_up, "continuation"), "A_c")
 
 # %% [markdown]
 # ## (A_c, K_c) regime map with the analytic boundaries
@@ -102,18 +100,22 @@ plot.bifurcation_diagram(plot.from_arrays({"A_c": bif.axes["A_c"]}, res_up, "con
 
 # %%
 _, rmap = run({"A_c": {"logspace": [-2, 1, N_A * 2]}, "K_c": {"linspace": [-20, -5, N_K]}})
-fig = plot.regime_map(rmap, "A_c", "K_c")
+fig = rj.plot.regime_map(rmap, "A_c", "K_c")
 K = np.linspace(-20, -5, 200)
 for g, style in ((0.0, "w--"), (-1.0, "k--")):
     fig.axes[0].plot((1 - g) / (1.9 * np.abs(4 + K)), K, style, lw=1.2, label=f"G'(r*) = {g:g}")
 fig.axes[0].legend(loc="lower left", fontsize=8)
+A_grid, K_grid = np.meshgrid(rmap.axes["A_c"], rmap.axes["K_c"], indexing="ij")
+slope = 1 + (4 + K_grid) * 1.9 * A_grid
+assert (rmap.regime[(slope > 0.05) & (slope < 0.9)] == rj.Regime.MONOTONE).all()  # slower: not settled in 600 steps
+assert (rmap.regime[(slope < -0.05) & (slope > -0.95)] == rj.Regime.PRECURSOR).all()
 fig
 
 # %%
-plot.lyapunov_map(rmap, "A_c", "K_c")
+rj.plot.lyapunov_map(rmap, "A_c", "K_c")
 
 # %%
-counts = {n: int(np.sum(rmap.fields["regime"] == c)) for c, n in rmap.codes.items()}
+counts = rmap.counts()
 p6 = run({"A_c": [2.0]})[1]
 print("regime counts:", counts)
 print(
@@ -124,6 +126,7 @@ print(
     ", 0-1 K",
     float(p6.fields["zero_one"][0]),
 )
+assert int(p6.fields["period"][0]) == 6 and p6.fields["lyapunov"][0] < 0 and abs(p6.fields["zero_one"][0]) < 0.2
 
 # %% [markdown]
 # ## What we see

@@ -26,10 +26,7 @@ import jax.numpy as jnp
 import matplotlib.pyplot as plt
 import numpy as np
 
-import rfpt_jax  # noqa: F401
-from rfpt_jax import plot
-from rfpt_jax.config.schema import parse_config
-from rfpt_jax.sweep.driver import Grid, sweep_to_arrays
+import rfpt_jax as rj
 
 TINY = os.environ.get("RFPT_TINY") == "1"
 N_A, N_KS, STEPS, TAIL = (16, 4, 600, 100) if TINY else (281, 60, 4000, 1000)
@@ -52,7 +49,7 @@ def config(variant, grid, **ctrl):
         "run": {"steps": STEPS, "tail": TAIL},
         "grid": grid,
     }
-    return parse_config(raw)
+    return rj.parse_config(raw)
 
 
 def G_of_r(variant, r, **ctrl):
@@ -90,9 +87,9 @@ axes[1].legend(fontsize=7)
 for variant in VARIANTS:
     resolved = config(variant, {"A_c": {"logspace": [-5, -1.5, N_A]}, "K_c": [-1000.0, 1000.0], "B_c": [-1.0, 1.0]})
     axes_ = resolved.axes
-    data = plot.from_arrays(axes_, sweep_to_arrays(resolved.problem, Grid(axes_, resolved.base)), variant)
+    data = rj.sweep_in_memory(resolved)
     for B in (-1.0, 1.0):
-        fig = plot.regime_map(data, "A_c", "K_c", {"B_c": B})
+        fig = rj.plot.regime_map(data, "A_c", "K_c", {"B_c": B})
         fig.axes[0].set_title(f"{variant}, B_c = {B:g}")
         display(fig)  # noqa: F821  (IPython)
     r_fin = data.fields["r_final"]
@@ -105,15 +102,31 @@ for variant in VARIANTS:
     )
 
 # %% [markdown]
+# The 4.2 sequence and the dangerous setting at exactly the values named below
+
+# %%
+for variant in VARIANTS:
+    seq = rj.sweep_in_memory(config(variant, {"A_c": [1e-4, 1e-3, 2e-3]}))
+    print(variant, "A_c = 1e-4, 1e-3, 2e-3:", [seq.codes[int(c)] for c in seq.regime])
+    assert list(seq.regime[:2]) == [rj.Regime.MONOTONE, rj.Regime.PRECURSOR]
+    assert seq.regime[2] not in (rj.Regime.MONOTONE, rj.Regime.PRECURSOR, rj.Regime.DIVERGENT)
+    danger = rj.sweep_in_memory(config(variant, {"A_c": [1e-2]}, K_c=1000.0))
+    print(
+        variant, "K_c = +1000, B_c = 1, A_c = 1e-2:", danger.codes[int(danger.regime[0])], danger.fields["r_final"][0]
+    )
+    assert danger.regime[0] not in (rj.Regime.MONOTONE, rj.Regime.PRECURSOR)
+    if variant == "bounded_signed":
+        assert danger.regime[0] == rj.Regime.SPURIOUS and abs(float(np.ravel(danger.fields["r_final"])[0]) + 26.5) < 0.5
+
+# %% [markdown]
 # ## The effect of K_s (K_c = -1000, B_c = 1)
 
 # %%
 fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
 for variant in VARIANTS:
     resolved = config(variant, {"A_c": {"logspace": [-5, -1.5, N_A]}, "K_s": {"logspace": [0, 2.5, N_KS]}})
-    axes_ = resolved.axes
-    data = plot.from_arrays(axes_, sweep_to_arrays(resolved.problem, Grid(axes_, resolved.base)), variant)
-    fig = plot.regime_map(data, "A_c", "K_s")
+    data = rj.sweep_in_memory(resolved)
+    fig = rj.plot.regime_map(data, "A_c", "K_s")
     fig.axes[0].set_title(f"{variant}: regimes over (A_c, K_s)")
     display(fig)  # noqa: F821
 

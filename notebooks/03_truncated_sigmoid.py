@@ -23,10 +23,7 @@ import os
 
 import numpy as np
 
-import rfpt_jax  # noqa: F401
-from rfpt_jax import plot
-from rfpt_jax.config.schema import parse_config
-from rfpt_jax.sweep.driver import Grid, sweep_to_arrays
+import rfpt_jax as rj
 
 TINY = os.environ.get("RFPT_TINY") == "1"
 N, STEPS, TAIL = (16, 600, 100) if TINY else (241, 4000, 1000)
@@ -39,9 +36,7 @@ def run(grid, **plant):
         "run": {"steps": STEPS, "tail": TAIL},
         "grid": grid,
     }
-    resolved = parse_config(raw)
-    axes = resolved.axes
-    return plot.from_arrays(axes, sweep_to_arrays(resolved.problem, Grid(axes, resolved.base)))
+    return rj.sweep_in_memory(rj.parse_config(raw))
 
 
 GRID = {"A_c": {"logspace": [-2, 1, N]}, "eps": {"logspace": [-1, 1, N]}}
@@ -51,7 +46,7 @@ eps = np.logspace(-1, 1, 200)
 maps = {}
 for r0 in (3.0, -10.0):
     maps[r0] = data = run(GRID, r0=r0)
-    fig = plot.regime_map(data, "A_c", "eps")
+    fig = rj.plot.regime_map(data, "A_c", "eps")
     for g, style in ((0.0, "w--"), (-1.0, "k--")):
         fig.axes[0].plot((1 - g) * eps / 3.8, eps, style, lw=1.2, label=f"G'(r*) = {g:g}")
     fig.axes[0].set_title(f"truncated sigmoid, r0 = {r0:g}")
@@ -60,12 +55,17 @@ for r0 in (3.0, -10.0):
 
 # %%
 for r0, data in maps.items():
-    counts = {n: int(np.sum(data.fields["regime"] == c)) for c, n in data.codes.items()}
-    spur = data.fields["regime"] == 5
+    spur = data.regime == rj.Regime.SPURIOUS
     print(
-        f"r0 = {r0:g}: {counts}; spurious points end exactly on -K_c = 6:",
+        f"r0 = {r0:g}: {data.counts()}; spurious points end exactly on -K_c = 6:",
         bool(np.all(data.fields["r_final"][spur] == 6.0)) if spur.any() else "none",
     )
+A_grid, eps_grid = np.meshgrid(maps[3.0].axes["A_c"], maps[3.0].axes["eps"], indexing="ij")
+slope = 1 - 3.8 * A_grid / eps_grid  # G'(r*) inside the linear zone
+assert (maps[3.0].regime[(slope > 0.05) & (slope < 0.9)] == rj.Regime.MONOTONE).all()
+assert (maps[3.0].regime[(slope < -0.05) & (slope > -0.95)] == rj.Regime.PRECURSOR).all()
+spur = maps[-10.0].regime == rj.Regime.SPURIOUS
+assert spur.any() and np.all(maps[-10.0].fields["r_final"][spur] == 6.0)
 
 # %% [markdown]
 # ## Basins over r0 (the thesis condition r_ini << -K_c), eps = 1
@@ -74,8 +74,10 @@ for r0, data in maps.items():
 basins = run(
     {"r0": {"linspace": [-30, 15, N * 2]}, "A_c": {"logspace": [-2, 0.5, N]}},
 )
-fig = plot.regime_map(basins, "r0", "A_c", {})
+fig = rj.plot.regime_map(basins, "r0", "A_c", {})
 fig.axes[0].axvline(6.0, color="w", lw=1)
+above = basins.axes["r0"] > 6.0
+assert (basins.regime[above] == rj.Regime.DIVERGENT).all() and not (basins.regime[~above] == rj.Regime.DIVERGENT).any()
 fig
 
 # %% [markdown]

@@ -5,6 +5,7 @@ import sys
 from pathlib import Path
 
 import h5py
+import numpy as np
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
@@ -45,8 +46,8 @@ def test_persistent_compilation_cache(tmp_path):
     assert p.returncode == 0, p.stderr
     assert {q.name: q.stat().st_mtime_ns for q in default.iterdir()} == entries  # read, not written again
     with h5py.File(tmp_path / "a.h5") as a, h5py.File(tmp_path / "b.h5") as b:
-        for k in ("regime", "lyapunov", "r_final"):
-            assert (a[k][()] == b[k][()]).all() or k == "lyapunov", k
+        for k in ("regime", "lyapunov", "r_final"):  # NaN (no exponent) counts as equal to NaN
+            np.testing.assert_array_equal(a[k][()], b[k][()], err_msg=k)
     assert (
         cli(
             cfg, "-o", "c.h5", cwd=tmp_path, env=dict(env, RFPT_JAX_CACHE="off", XDG_CACHE_HOME=str(tmp_path / "xdg2"))

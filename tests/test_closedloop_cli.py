@@ -50,10 +50,13 @@ def test_tora_yaml_end_to_end(tmp_path):
             assert k in f, k
         assert f["tracking_rms"].shape == (4, 2, 1, 2, 2, 2)
         assert f["tracking_rms"].dims[5][0].name == "/output"
+        # axes A_c, v_plus, Lam, K_c (-1e4, 1e4), B_c (1, -1): thesis 4.1.1.2 / 4.1.1.3, either
+        # sign of K_c works with B_c of the other sign; K_c B_c > 0 pushes away from the solution
         reg = f["regime"][()]
-        assert np.all(reg[:, :, :, 0, 0] == reg[:, :, :, 0, 0]) and np.all(
-            reg[:, :, :, 0, 1] == 4
-        )  # wrong sign diverges
+        assert np.all(reg[..., 0, 1] == 4) and np.all(reg[..., 1, 0] == 4)
+        assert np.all(reg[..., 0, 0] != 4) and np.all(reg[..., 1, 1] != 4)
+        rms = f["tracking_rms"][()]  # the nominal motion is tracked to < 1 mrad for A_c <= 1e-4
+        assert np.all(rms[:3, ..., 0, 0, :] < 1e-3) and np.all(rms[:3, ..., 1, 1, :] < 1e-3)
         tr = f["traces/0"]
         assert json.loads(tr.attrs["params"])["K_c"] == -1e4 and tr.attrs["A_c"] == pytest.approx(1e-5)
         for k in (

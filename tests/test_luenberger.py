@@ -1,4 +1,4 @@
-"""Nonlinear oscillator with a Luenberger observer (thesis 5.2; catalog P10, C13)."""
+"""Nonlinear oscillator with a Luenberger observer (thesis 5.2)."""
 
 import jax
 import jax.numpy as jnp
@@ -16,22 +16,29 @@ def res():
     return resolved("configs/luenberger.yaml", *SHORT)
 
 
-def test_gains_and_observer_poles_c13(res):
+def test_gains_and_observer_poles(res):
     pl, p = res.plant, {k: jnp.asarray(v) for k, v in res.base.items()}
     prob = res.problem
-    lam1 = -float(p["Lam"])
-    K1, K2 = lam1**2 - float(p["k"]), -float(p["b"]) - 2 * lam1
-    assert (K1, K2) == (44.0, 14.0)
+    # (5.8) with lambda_1 = -12, k = 100, b = 10: K1 = lambda_1^2 - k = 44, K2 = -b - 2 lambda_1 = 14,
+    # and A - B K has the double pole lambda_1 (checked independently by its eigenvalues)
+    K1, K2 = 44.0, 14.0
+    A_minus_BK = np.array([[0.0, 1.0], [-float(p["k"]) - K1, -float(p["b"]) - K2]])
+    np.testing.assert_allclose(np.linalg.eigvals(A_minus_BK), [-12.0, -12.0], atol=1e-6)
     rng = np.random.default_rng(1)
-    ctrl = jax.jit(
-        lambda x, t: (prob.desired(x, jnp.zeros(1), t, p)[1], pl.control(x, prob.desired(x, jnp.zeros(1), t, p)[2], p))
-    )
+
+    def nonadaptive_u(x, t):
+        return pl.control(x, prob.desired(x, jnp.zeros(1), t, p)[2], p)[0]
+
+    ctrl = jax.jit(lambda x, t: (prob.desired(x, jnp.zeros(1), t, p)[1], nonadaptive_u(x, t)))
+    gains = jax.jit(jax.grad(nonadaptive_u))  # du/dx: the feedback acts on the estimate (x[2], x[3])
     for _ in range(3):  # the non-adaptive control is exactly (5.6)/(5.7)
         x = jnp.asarray(rng.normal(size=4))
-        YN, u = ctrl(x, jnp.asarray(rng.uniform(0, 5)))
+        t = jnp.asarray(rng.uniform(0, 5))
+        YN, u = ctrl(x, t)
         x1N, x2N = YN[0, 0], YN[0, 1]
         ref = p["k"] * x1N + p["b"] * x2N + K1 * (x1N - x[2]) + K2 * (x2N - x[3])
-        np.testing.assert_allclose(u[0], ref, rtol=1e-12)
+        np.testing.assert_allclose(u, ref, rtol=1e-12)
+        np.testing.assert_allclose(gains(x, t), [0.0, 0.0, -K1, -K2], atol=1e-9)
     # estimation error e = x - x^ obeys e' = (A - L I) e for c = 0 (5.11): poles -29 +- 8.66i (5.12)
     p0 = dict(p, c=jnp.asarray(0.0))
     J = jax.jacfwd(lambda x: pl.dynamics(x, jnp.zeros(1), p0))(jnp.zeros(4))
@@ -58,7 +65,7 @@ def _errors(tr, key="y"):
     return track
 
 
-def test_working_regions_c13(res):
+def test_working_regions(res):
     out = {}
     for c in (3.0, 6.0):
         tr = trace(res, c=c)

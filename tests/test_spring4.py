@@ -1,10 +1,12 @@
-"""4th-order SISO plant through a spring (thesis 6.3.1, C18) with the polynomial differentiator."""
+"""4th-order SISO plant through a spring (thesis 6.3.1) with the polynomial differentiator."""
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
+from rfpt_jax.controllers.maps import MAPS, RFPTParams
+from rfpt_jax.controllers.sigmoids import SIGMOIDS
 from tests.cl_helpers import point, resolved, trace
 
 SHORT = ("simulation.duration=2.5", "simulation.transient=1.0", "traces=[]", "grid={}")
@@ -15,17 +17,28 @@ def res():
     return resolved("configs/spring4.yaml", *SHORT)
 
 
-def test_open_loop_poles_and_df_dr_c18(res):
+def test_open_loop_poles_df_dr_and_map_slope(res):
     plant, p = res.plant, {k: jnp.asarray(v) for k, v in res.base.items()}
     J = np.asarray(jax.jacfwd(lambda x: plant.dynamics(x, jnp.zeros(1), p))(jnp.zeros(4)))
     np.testing.assert_allclose(np.linalg.eigvals(J).real, -1.0, atol=2e-3)  # (s + Omega)^4, stable
     x = jnp.array([0.1, -0.2, 0.3, 0.4])
     dfdr = jax.grad(lambda r: plant.response(x, plant.dynamics(x, plant.control(x, jnp.stack([r]), p), p), p)[0])(1.0)
     assert float(dfdr) == pytest.approx(3.0)
-    assert 1 - 1e-10 * 1e9 * float(dfdr) == pytest.approx(0.7)
+    # G'(r*) of the shipped bounded map (3.5) around this model, at the solution r* = 1 of
+    # r_des = f(1): the thesis's "G'(r*) ~ 0.7" (1 + B_c K_c A_c df/dr for small |h|)
+    c = res.config.controller
+    params = RFPTParams(*(jnp.asarray(getattr(c, k)) for k in ("K_c", "B_c", "A_c", "K_s")), eps=jnp.asarray(1.0))
+
+    def f(r):
+        return plant.response(x, plant.dynamics(x, plant.control(x, r, p), p), p)
+
+    r_star = jnp.array([1.0])
+    r_des = f(r_star)
+    slope = jax.jacfwd(lambda r: MAPS[c.variant](r, f(r), r_des, params, SIGMOIDS[c.sigmoid]))(r_star)
+    assert float(slope[0, 0]) == pytest.approx(0.7, rel=1e-6)
 
 
-def test_adaptive_beats_non_adaptive_with_estimated_derivatives_c18(res):
+def test_adaptive_beats_non_adaptive_with_estimated_derivatives(res):
     assert res.plant.sensor == "polynomial"
     o = point(res)
     assert o["regime"] in (0, 1) and o["diverged_at"] == -1
@@ -60,6 +73,7 @@ def test_perfect_model_exact_sensor_realizes_the_kinematic_block():
 def test_result_file_with_traces_loads(tmp_path):
     """A closed-loop result (with its ``traces`` group) reads back with ``load_result``."""
     from rfpt_jax.io.storage import load_result
+    from rfpt_jax.io.traces import read_trace
     from rfpt_jax.sweep.runner import sweep_to_file
 
     r = resolved(
@@ -73,3 +87,10 @@ def test_result_file_with_traces_loads(tmp_path):
     sweep_to_file(r, out, force=True)
     res = load_result(out)
     assert res.data["regime"].shape == (2,) and "traces" not in res.data
+    stored = read_trace(out, 0)  # the trace of grid point A_c = 1e-10, as computed directly
+    assert stored["point"] == {"A_c": pytest.approx(1e-10)}
+    direct = trace(r, A_c=1e-10)
+    assert set(direct) <= set(stored)
+    for k, v in direct.items():
+        np.testing.assert_array_equal(stored[k], v, err_msg=k)
+    assert len(stored["t"]) == 200  # 0.2 s of 1 ms cycles

@@ -14,8 +14,8 @@
 # # 02 Bounded RFPT on the affine response (thesis section 4.2)
 #
 # `K_s = 10`, `K_c = +-1000`, `B_c = +-1`, P-type desired response, `r0 = 0`. The thesis writes
-# the bounded law only in vector form (3.5); two 1-D readings exist (catalog U2):
-# `bounded` (B1, the literal formula with `e = sign(h)`) and `bounded_signed` (B2, the signed
+# the bounded law only in vector form (3.5); two 1-D readings exist:
+# `bounded` (the literal formula with `e = sign(h)`) and `bounded_signed` (the signed
 # SISO reading). Both are drawn side by side. `RFPT_TINY=1` runs tiny grids.
 
 # %%
@@ -136,11 +136,11 @@ for variant in VARIANTS:
 # * With `K_c = -1000, B_c = 1` both readings reproduce the 4.2 sequence: monotone at 1e-4,
 #   precursor at 1e-3, bounded chattering at 2e-3 (the bounded law keeps the orbit within
 #   about `K_s` of `r*` where the unbounded (2.1) would diverge).
-# * The "dangerous" setting `B_c K_c > 0` with large `A_c` never reaches `r*`. Reading B2
+# * The "dangerous" setting `B_c K_c > 0` with large `A_c` never reaches `r*`. The signed reading
 #   (`bounded_signed`) locks on a flat **spurious fixed point** near -26.5 (Fig 4.14 shows -53
-#   at 2e-3); the literal reading B1 behaves differently there: the thesis does not say which
-#   1-D reading its figures used, and the two pictures of `G(r)` show why they part: B1 has a
-#   jump at `r*` (`e = sign(h)`), B2 is smooth.
+#   at 2e-3); the literal reading (`bounded`) behaves differently there: the thesis does not say which
+#   1-D reading its figures used, and the two pictures of `G(r)` show why they part: the literal one has a
+#   jump at `r*` (`e = sign(h)`), the signed one is smooth.
 # * `K_s` is the size of the largest correction the bounded law makes (`|G - r| <~ K_s`
 #   far from `r*`): the `(A_c, K_s)` maps show how far the monotone / precursor / chattering
 #   boundaries in `A_c` move with it for each reading (compare the two panels; the thesis

@@ -18,8 +18,8 @@
 # PID kinematics with `Lam = 10/s`, `dt = 1 ms`, adaptivity on at `t = 0.2 s`, `A_c_ini = 1e-7`
 # tuned by the asymmetric rule (4.5) (`v_plus = 1e-4`, `c_v = 3`, `F_thr = 1e-4`, `beta = 0.1`)
 # for the two sign settings `{K_c = -1e4, B_c = 1}` (4.1.1.2) and `{K_c = 1e4, B_c = -1}`
-# (4.1.1.3, 5.1.3). Everything comes from `configs/tora.yaml` (catalog P8; its comments list our
-# choices for what the thesis leaves open: `g = 9.81`, the spline nominal, and the U6 resolution
+# (4.1.1.3, 5.1.3). Everything comes from `configs/tora.yaml` (its comments list our
+# choices for what the thesis leaves open: `g = 9.81`, the spline nominal, and our resolution
 # of (4.5): `A_c' ` is a rate and the cap is raised to `A_c_max = 1e4 A_c_ini`, because the
 # printed `10 A_c_ini = 1e-6` diverges), swept through `rfpt_jax.sweep.runner.sweep_to_file` exactly
 # as `rfpt-sweep configs/tora.yaml` does, with our own list of stored traces.
@@ -40,14 +40,10 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.ticker import SymmetricalLogLocator
 
-import rfpt_jax
-from rfpt_jax import plot
-from rfpt_jax.config.schema import load_config
-from rfpt_jax.sweep.runner import sweep_to_file
-from rfpt_jax.sweep.traces import trace_run
+import rfpt_jax as rj
 
 TINY = os.environ.get("RFPT_TINY") == "1"
-CONFIG = Path(rfpt_jax.__file__).resolve().parents[1] / "configs" / "tora.yaml"
+CONFIG = Path(rj.__file__).resolve().parents[1] / "configs" / "tora.yaml"
 OUT = Path(tempfile.mkdtemp(prefix="rfpt_nb04_"))
 BIG = 10**-3.75  # 1.78e-4, a grid value of A_c: too large as a fixed value
 SIGNS = {"K_c=-1e4, B_c=1": dict(K_c=-1.0e4, B_c=1.0), "K_c=1e4, B_c=-1": dict(K_c=1.0e4, B_c=-1.0)}
@@ -60,17 +56,17 @@ TRACES = [  # names "0".."3" in the result file
 overrides = [f"traces={json.dumps(TRACES)}"]
 if TINY:
     overrides += ["simulation.duration=3.0", "grid.A_c={logspace: [-7, -3, 17]}", "grid.Lam=[10.0, 20.0]"]
-resolved = load_config(CONFIG, overrides)
+resolved = rj.load_config(CONFIG, overrides)
 PATH = OUT / "tora.h5"
-print(sweep_to_file(resolved, PATH, force=True).text())
-data = plot.load(PATH)
+print(rj.sweep_to_file(resolved, PATH, force=True).text())
+data = rj.plot.load(PATH)
 problem, T_EVAL = resolved.problem, resolved.config.simulation.transient
 print("axes:", {k: len(v) for k, v in data.axes.items()}, "; evaluation window t >=", T_EVAL, "s")
 
 
 def stored(name):
     """Series, parameters and per-point results (from the sweep) of a stored trace."""
-    _, tr, attrs = plot.load_trace(PATH, name=name)
+    _, tr, attrs = rj.plot.load_trace(PATH, name=name)
     idx = np.unravel_index(int(attrs["grid_index"]), data.fields["regime"].shape)
     return tr, json.loads(attrs["params"]), {k: v[idx] for k, v in data.fields.items()}
 
@@ -79,7 +75,7 @@ traces = {n: stored(n) for n in ("0", "1", "2", "3")}
 tr0, params0, res0 = traces["0"]
 t = tr0["t"]
 # the non-adaptive run in full (the file keeps y, r_des, f, u_exerted of it): recalculated forces, q1
-base = trace_run(problem, params0, adaptive=False)  # compiled when the traces were stored
+base = rj.trace_run(problem, params0, adaptive=False)  # compiled when the traces were stored
 print("non-adaptive: exerted == desired exactly:", bool(np.array_equal(base["u_exerted"], base["u_desired"])))
 
 # %% [markdown]
@@ -261,7 +257,7 @@ for n, sign in zip(("0", "1"), SIGNS):
     )
 
 # %%
-plot.trace(PATH, name="1", datasets=["y_nominal", "y", "r_des", "r", "f", "A_c", "F_hat"])
+rj.plot.trace(PATH, name="1", datasets=["y_nominal", "y", "r_des", "r", "f", "A_c", "F_hat"])
 
 # %% [markdown]
 # ## A too large fixed A_c (1.78e-4): persistent chattering; (4.5) started there
@@ -289,7 +285,7 @@ A = data.axes["A_c"]
 fig, ax = plt.subplots(figsize=(8, 4))
 for sign, sel in SIGNS.items():
     for vp, ls in ((0.0, "-"), (1e-4, "--")):
-        ix, _ = plot.select_indices(data, ["A_c"], {"Lam": 10.0, "v_plus": vp, **sel})
+        ix, _ = rj.plot.select_indices(data, ["A_c"], {"Lam": 10.0, "v_plus": vp, **sel})
         key = tuple(slice(None) if k == "A_c" else ix[k] for k in data.axes)
         ax.loglog(
             A,
@@ -304,7 +300,7 @@ ax.set(
     xlabel="A_c (fixed) or A_c_ini (tuned)", ylabel="|tracking RMS| (q2, q3)", ylim=(base_rms * 1e-3, base_rms * 1e3)
 )
 ax.legend(fontsize=7)
-ix, _ = plot.select_indices(data, ["A_c"], {"Lam": 10.0, "v_plus": 1e-4, "K_c": -1e4, "B_c": 1.0})
+ix, _ = rj.plot.select_indices(data, ["A_c"], {"Lam": 10.0, "v_plus": 1e-4, "K_c": -1e4, "B_c": 1.0})
 key = tuple(slice(None) if k == "A_c" else ix[k] for k in data.axes)
 ok = data.fields["regime"][key] != 4
 ratio = base_rms / np.linalg.norm(data.fields["tracking_rms"][key], axis=-1)
@@ -318,18 +314,18 @@ print(
 
 # %%
 for vp in (0.0, 1e-4):
-    fig = plot.regime_map(data, "A_c", "Lam", {"v_plus": vp, "K_c": -1e4, "B_c": 1.0})
+    fig = rj.plot.regime_map(data, "A_c", "Lam", {"v_plus": vp, "K_c": -1e4, "B_c": 1.0})
     fig.axes[0].set_title(f"{'fixed A_c' if vp == 0 else 'A_c_ini tuned by (4.5)'}, K_c = -1e4, B_c = 1")
     fig.axes[0].axvline(1 / (1.43e4), color="w", ls="--", lw=1)  # linear precursor onset 1/(|K_c| 1.43)
     display(fig)  # noqa: F821  (IPython)
-plot.lyapunov_map(data, "A_c", "Lam", {"v_plus": 0.0, "K_c": -1e4, "B_c": 1.0})
+rj.plot.lyapunov_map(data, "A_c", "Lam", {"v_plus": 0.0, "K_c": -1e4, "B_c": 1.0})
 
 # %%
 reg = data.fields["regime"]
 
 
 def regime_row(L, vp, sel):
-    ix, _ = plot.select_indices(data, ["A_c"], {"Lam": L, "v_plus": vp, **sel})
+    ix, _ = rj.plot.select_indices(data, ["A_c"], {"Lam": L, "v_plus": vp, **sel})
     return reg[tuple(slice(None) if k == "A_c" else ix[k] for k in data.axes)]
 
 
@@ -362,11 +358,13 @@ print(
 # slope of S1 at 0) and compares it with S1.
 
 # %%
-res_s2 = load_config(CONFIG, overrides + ["controller.sigmoid=truncated", "controller.eps=1.0", "grid={}", "traces=[]"])
+res_s2 = rj.load_config(
+    CONFIG, overrides + ["controller.sigmoid=truncated", "controller.eps=1.0", "grid={}", "traces=[]"]
+)
 p56 = dict(params0, K_c=1.0e4, B_c=-1.0, c_v=6.0)
 runs = {
-    "S1 x/(1+|x|)": trace_run(problem, p56),
-    "S2 eps = 1": trace_run(res_s2.problem, dict(p56, eps=res_s2.base["eps"])),
+    "S1 x/(1+|x|)": rj.trace_run(problem, p56),
+    "S2 eps = 1": rj.trace_run(res_s2.problem, dict(p56, eps=res_s2.base["eps"])),
 }
 fig, ax = plt.subplots(1, 2, figsize=(13, 3.4))
 for lab, tr in runs.items():
@@ -391,7 +389,7 @@ for a in ax:
 # Numbers of the full run (`RFPT_TINY` unset: 15 s, the whole `tora.yaml` grid of 1056 points;
 # the tiny run's printed numbers differ: 3 s is mostly the switch-on transient).
 #
-# * **Adaptive beats non-adaptive, both sign settings** (Figs 4.6, 4.10, 5.23 vs 5.26, C9):
+# * **Adaptive beats non-adaptive, both sign settings** (Figs 4.6, 4.10, 5.23 vs 5.26):
 #   with `A_c_ini = 1e-7` tuned by (4.5) the tracking RMS over `t >= 1 s` is
 #   `(1.95e-4 rad, 5.1e-5 m)` against `(4.5e-4, 2.1e-3)` non-adaptive: 2.3x (`q2`), 41x (`q3`),
 #   10.7x for the norm; after `t = 3 s`, once `A_c` has climbed to the precursor edge,
@@ -400,14 +398,14 @@ for a in ax:
 #   switch-on below). `{K_c = 1e4, B_c = -1}` gives the same numbers to three
 #   digits as `{K_c = -1e4, B_c = 1}` (4.1.1.3: "similar"). Over the grid (`Lam = 10`) (4.5) is
 #   10-107x better than the non-adaptive loop for every `A_c_ini` from 1e-7 to 5.6e-4.
-# * **MRAC illusion** (Figs 4.7, 4.12, 5.24, 5.27, C8): without adaptation exerted = desired bit
+# * **MRAC illusion** (Figs 4.7, 4.12, 5.24, 5.27): without adaptation exerted = desired bit
 #   for bit (Fig 5.24) and the recalculated `Q1` is 52 N m (mean) away from the desired one: the
 #   reference model is wrong. Adaptive: recalculated 4.5 N m from desired, exerted 53 N m (`Q1`):
 #   reproduced for `Q1`. For `Q2` the three forces stay close (5.2 vs 6.8 N m; `Theta_ref = 16` vs
 #   `Theta = 20` is a mild mismatch), so "both differ considerably from the exerted" holds for `Q1`
 #   only. "Of the same order, the adaptive ones smaller" (5.1.3): same order yes (RMS `Q1` 74 vs
 #   74 N m), smaller **no**: `Q2` is 17.5-28.6 N m RMS adaptive against 7.7, inflated by the bursts.
-# * **Precursor episodes** (Figs 4.8, 4.9, 4.11, 5.28, 5.30, 5.32, C9): `A_c` climbs from 1e-7
+# * **Precursor episodes** (Figs 4.8, 4.9, 4.11, 5.28, 5.30, 5.32): `A_c` climbs from 1e-7
 #   to 1.6e-4 in about 2 s and then saw-tooths between ~1.2e-4 and 1.6e-4 (the edge: the linear
 #   onset `1/(1.43 |K_c|) = 7e-5`, the fixed-`A_c` precursor band 1.3e-4); each time the exerted
 #   torques start alternating the forgetting integral goes negative (30 episodes, 20 % of the
@@ -416,7 +414,7 @@ for a in ax:
 #   itself is structural (`F_hat` *is* the filtered alternation of the exerted torque). Not
 #   reproduced: the fluctuations are not "little": the cycle-to-cycle torque change is 11 N m
 #   (median) and up to 965 N m in an episode (bursts of +-600 N m at 2.84 s) against 0.09 N m
-#   outside. This needs our reading of U6: with the printed cap `A_c_max = 10 A_c_ini = 1e-6`
+#   outside. This needs our reading of (4.5): with the printed cap `A_c_max = 10 A_c_ini = 1e-6`
 #   every fixed `A_c <= 2.4e-6` diverges at `Lam = 10` (map below), and so does the tuned loop.
 # * **Switch-on** (Fig 5.29): at 0.2 s desired and exerted split, as described; but (4.5) first
 #   *lowers* `A_c` to our floor `0.1 A_c_ini` (the torques barely change, `F_hat < F_thr`), the

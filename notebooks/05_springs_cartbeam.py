@@ -13,8 +13,8 @@
 # %% [markdown]
 # # 05 Chaos and its reduction: 2-DoF springs (3.1.1-3.1.2, 5.1.2) and the 3-DoF cart-beam MRAC (3.1.3-3.1.4)
 #
-# **2-DoF springs** (catalog P3, `configs/springs2dof*.yaml`): exact plant (3.2) with cubic
-# springs, rough model (3.3) with 5th powers (`df/dr = diag(2, 4/3)` at every state, C6), MIMO
+# **2-DoF springs** (`configs/springs2dof*.yaml`): exact plant (3.2) with cubic
+# springs, rough model (3.3) with 5th powers (`df/dr = diag(2, 4/3)` at every state), MIMO
 # RFPT with `B = -1`, `K = 1e6` and the three `A_c` values `10^{-7.5, -6.5, -5.5}` combined by
 # our voting rule (the thesis's weighting of [42] is not in the thesis), PID with `Lam = 6/s`
 # (ours), 10^4 cycles of 1 ms. Figs 3.2-3.6 (the unbounded map in its non-convergent regime: the
@@ -22,7 +22,7 @@
 # `K_s = 15 m/s^2`), 5.1-5.21 (truncated sigmoid S2, `eps = 1, 1.6, 2.4`). The bounded map with
 # `K_s = 1.5e9` is the unbounded (2.3) to rounding, so one compiled problem serves both.
 #
-# **3-DoF cart + beam + hamper** (catalog P4, `configs/cartbeam3dof.yaml`): fully actuated,
+# **3-DoF cart + beam + hamper** (`configs/cartbeam3dof.yaml`): fully actuated,
 # reference model (`M^ = 60, m^ = 20, L^ = 2.5, Th^ = 50, g^ = 8`) as the MRAC inverse model,
 # bounded RFPT `K_s = 600, K_c = 7000, B_c = -1`, fixed `A_c = 3e-5` (the thesis tunes "in case
 # of necessity", rule not given), the response observed with zero-mean Gaussian noise (0.1, ours).
@@ -39,14 +39,10 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 
-import rfpt_jax
-from rfpt_jax import plot
-from rfpt_jax.config.schema import load_config
-from rfpt_jax.sweep.runner import sweep_to_file
-from rfpt_jax.sweep.traces import trace_run
+import rfpt_jax as rj
 
 TINY = os.environ.get("RFPT_TINY") == "1"
-CONFIGS = Path(rfpt_jax.__file__).resolve().parents[1] / "configs"
+CONFIGS = Path(rj.__file__).resolve().parents[1] / "configs"
 OUT = Path(tempfile.mkdtemp(prefix="rfpt_nb05_"))
 A_THESIS, A_SHIFT = 10**-6.5, 1e-5  # centre of the thesis grid; the grid shifted up by 10^1.5
 SHORT = ["simulation.duration=2.5"] if TINY else []
@@ -55,13 +51,13 @@ SHORT = ["simulation.duration=2.5"] if TINY else []
 def run(config, name, grid, traces, *extra):
     """Sweep ``config`` (with ``grid`` and ``traces`` replaced) into OUT/name.h5; returns the
     resolved config, the sweep data and the stored traces (series, parameters, per-point results)."""
-    res = load_config(CONFIGS / config, SHORT + [f"grid={json.dumps(grid)}", f"traces={json.dumps(traces)}", *extra])
+    res = rj.load_config(CONFIGS / config, SHORT + [f"grid={json.dumps(grid)}", f"traces={json.dumps(traces)}", *extra])
     path = OUT / f"{name}.h5"
-    print(sweep_to_file(res, path, force=True).text())
-    data = plot.load(path)
+    print(rj.sweep_to_file(res, path, force=True).text())
+    data = rj.plot.load(path)
     out = []
     for i in range(len(traces)):
-        _, tr, attrs = plot.load_trace(path, name=str(i))
+        _, tr, attrs = rj.plot.load_trace(path, name=str(i))
         idx = np.unravel_index(int(attrs["grid_index"]), data.fields["regime"].shape)
         out.append((tr, json.loads(attrs["params"]), {k: v[idx] for k, v in data.fields.items()}))
     return res, data, path, out
@@ -214,8 +210,8 @@ for lab, tr in (("unbounded, thesis grid", unb), ("K_s = 15, thesis grid", bnd),
 # ### Regimes over (A_c, K_s): the bound acts only where the deformation is large
 
 # %%
-display(plot.regime_map(spr, "A_c", "K_s"))  # noqa: F821  (IPython)
-plot.lyapunov_map(spr, "A_c", "K_s")
+display(rj.plot.regime_map(spr, "A_c", "K_s"))  # noqa: F821  (IPython)
+rj.plot.lyapunov_map(spr, "A_c", "K_s")
 
 # %%
 A, Ks = spr.axes["A_c"], spr.axes["K_s"]
@@ -233,9 +229,9 @@ for j, k in enumerate(Ks):
 
 # %%
 EPS = [1.0, 1.6, 2.4]
-res_t = load_config(CONFIGS / "springs2dof_truncated.yaml", SHORT + ["grid={}", "traces=[]"])
+res_t = rj.load_config(CONFIGS / "springs2dof_truncated.yaml", SHORT + ["grid={}", "traces=[]"])
 p_t = dict(res_t.base, A_c=A_THESIS, K_s=15.0)  # as the stored K_s = 15 trace of the thesis grid
-trc_tr = [(trace_run(res_t.problem, dict(p_t, eps=e)), None, None) for e in EPS]  # one compilation
+trc_tr = [(rj.trace_run(res_t.problem, dict(p_t, eps=e)), None, None) for e in EPS]  # one compilation
 fig, ax = plt.subplots(1, 3, figsize=(15, 3.4), layout="constrained")
 rows = [("S1 (rational)", bnd)] + [(f"S2 eps = {e:g}", tr) for e, (tr, _, _) in zip(EPS, trc_tr)]
 for lab, tr in rows:
@@ -278,7 +274,7 @@ print(
 )
 rec = np.mean(np.abs(cbt["u_recalculated"] - cbt["u_desired"])[evc], axis=0)
 exe = np.mean(np.abs(cbt["u_exerted"] - cbt["u_desired"])[evc], axis=0)
-print("mean |Q_Rec - Q_Des|", np.round(rec, 1), "vs |Q - Q_Des|", np.round(exe, 1), "[N m, N m, N] (C8)")
+print("mean |Q_Rec - Q_Des|", np.round(rec, 1), "vs |Q - Q_Des|", np.round(exe, 1), "[N m, N m, N]")
 for lab, tr in (("noise 0.1", cbt), ("noise 0", cbq)):
     Q = tr["u_exerted"][evc]
     print(f"{lab}: force 2nd-difference RMS / force RMS {g2(jumps(Q) / np.sqrt(np.mean(Q**2, axis=0)))}")
@@ -323,7 +319,7 @@ for a, (i, j) in zip(ax, ((0, 1), (1, 2), (2, 0))):
     inset.tick_params(labelsize=5)
 
 # %%
-display(plot.regime_map(cb, "A_c", "noise"))  # noqa: F821
+display(rj.plot.regime_map(cb, "A_c", "noise"))  # noqa: F821
 A_cb, noise = cb.axes["A_c"], cb.axes["noise"]
 trk = np.linalg.norm(cb.fields["tracking_rms"], axis=-1)
 fig, ax = plt.subplots(figsize=(7, 3.5))
@@ -356,7 +352,7 @@ for j, nz in enumerate(noise):
 #   0.056 m/s^2 apart (median). "The response error decreases in time" (Fig 3.3): only after
 #   the first second (10.3 -> 0.06 m/s^2 RMS); afterwards it grows with the nominal's
 #   accelerations (0.35 in the last second): not reproduced beyond the start.
-# * **Chattering confined to q1''Req** (C7): second-difference RMS 0.19 vs 0.036 m/s^2 (5.3x)
+# * **Chattering confined to q1''Req**: second-difference RMS 0.19 vs 0.036 m/s^2 (5.3x)
 #   unbounded, 7x with `K_s = 15`, 460x on the shifted grid: reproduced, and explained by
 #   `df/dr = diag(2, 4/3)`: the `q1` multiplier `1 - A K 2` leaves the unit disc first.
 # * **K_s = 15 on the thesis grid: no effect** (not reproduced: "considerably improved the
@@ -379,13 +375,13 @@ for j, nz in enumerate(noise):
 #   3.4 / 2.5 mm, response error 0.53 / 0.24 vs 0.15 / 0.06 m/s^2: **much smoother voting weights
 #   (and forces: second difference 7.7 N -> 7e-4 N) at a cost in precision**, reproduced; the
 #   cost is 2-4x in `q1`, more than the thesis's "a bit", and `eps = 1.6` lies in between
-#   (U17's contradiction: in our runs 1.6 is already smooth).
+#   (the thesis contradicts itself here: in our runs 1.6 is already smooth).
 #
 # **3-DoF cart-beam MRAC** (`A_c = 3.2e-5`, noise 0.1)
 #
 # * Precise tracking under noise (Figs 3.16, 3.17, 3.22): RMS 5.9e-5 / 6.8e-5 / 7.4e-5 against
 #   6.2e-3 / 3.1e-3 / 3.3e-3 non-adaptive (105x, 45x, 44x); phase trajectories smooth.
-# * MRAC illusion (Figs 3.20, 3.21, C8): recalculated forces 18 / 6.6 / 8.6 (mean) from the
+# * MRAC illusion (Figs 3.20, 3.21): recalculated forces 18 / 6.6 / 8.6 (mean) from the
 #   reference ones, exerted 106 / 21 / 26: reproduced; "quite significant adaptive deformation
 #   but realized ~ desired accelerations" (Fig 3.19) also.
 # * "Very much curbed chaos pattern" (Figs 3.23-3.25): the exponent is -4.3/s (no chaos); the
@@ -393,7 +389,7 @@ for j, nz in enumerate(noise):
 #   force RMS) which is the observation noise passed through the deformation: without noise it
 #   is 4e-6. The engine's classifier calls the noisy runs "periodic" (the torque alternates in
 #   63 % of the cycles), the noise-free one monotone. We model the noise on the observed
-#   response; the thesis's "noisy disturbance forces" (Fig 3.18) are not specified (U11).
+#   response; the thesis's "noisy disturbance forces" (Fig 3.18) are not specified.
 # * Over `(A_c, noise)`: the error falls with `A_c` up to about 5.6e-5 (7e-5 noise-free, 1.1e-4
 #   at noise 0.1), rises at 1e-4 where the deformation alternates (the linear bound from
 #   `df/dr` eigenvalues up to 3.23 is `2/(7000 * 3.23) = 8.8e-5`), and is limited by the noise

@@ -13,20 +13,20 @@
 # %% [markdown]
 # # 06 The Brusselator plants (thesis sections 3.2.3 - 3.2.8)
 #
-# Three closed-loop settings, each a shipped config (catalog P5 - P7; claims C4, C5, C10, C11):
+# Three closed-loop settings, each a shipped config:
 #
 # * **decoupled dosing** (3.2.3, Figs 3.26 - 3.28, `configs/brusselator.yaml`): (3.8) with exact
 #   `k = 1` and model `k~ = (0.8, 0.9, 0.7, 0.6)`, 2nd-order control of `(X, Y)` through the dosing
 #   rates `u_A, u_B >= 0` (the model inverse is truncated at 0), PID `Lam = 6/s`, 10 ms cycle with
-#   1 ms Euler, bounded RFPT `K_c = 600, K_s = 5, B_c = -1`, the six voted `A_c` of C5, adaptivity
-#   from 5 s; nominal `1 + H sin 3t`, `1 + H cos 3t` (ours, U12);
+#   1 ms Euler, bounded RFPT `K_c = 600, K_s = 5, B_c = -1`, the six voted `A_c` of 3.2.3, adaptivity
+#   from 5 s; nominal `1 + H sin 3t`, `1 + H cos 3t` (ours);
 # * **input coupling in a CSTR** (3.2.4 - 3.2.6, Figs 3.29 - 3.33, `configs/brusselator_cstr.yaml`):
-#   (3.16) with dilution, the inverse quadratic in `W_A` (catalog P6 in place of the garbled
+#   (3.16) with dilution, the inverse quadratic in `W_A` (in place of the garbled
 #   (3.17) - (3.23)), `Lam = 1/s`, 25 ms cycle, `K_c = 225, K_s = 10`, adaptivity from 2.5 s; `V = 1`,
-#   `rho = 10` and the slow nominal are ours (U13);
+#   `rho = 10` and the slow nominal are ours;
 # * **fractional kinematic block** (3.2.7 - 3.2.8, Figs 3.36 - 3.47, `configs/brusselator_fractional.yaml`):
 #   (3.26), `3 Lam^1.2 D^0.8 e` from the 6-term series of `(1 - z^-1)^0.8`, `K = 150`, sampling
-#   0.08 s and 0.05 s; `Lam = 1/s` is ours (U14).
+#   0.08 s and 0.05 s; `Lam = 1/s` is ours.
 #
 # With voting (`tuning.rule: voting`, our design: the thesis's weighting rule of [42] is not in
 # it) the grid axis `A_c` shifts the whole six-value grid; its shipped value is the grid's
@@ -37,47 +37,17 @@ import os
 import tempfile
 from pathlib import Path
 
-import h5py
 import jax
 import jax.numpy as jnp
 import matplotlib.pyplot as plt
 import numpy as np
 
-import rfpt_jax
-from rfpt_jax import plot
-from rfpt_jax.config.schema import load_config
-from rfpt_jax.controllers.kinematics import fractional_coefficients
-from rfpt_jax.io.traces import read_trace
-from rfpt_jax.sweep.driver import Grid
-from rfpt_jax.sweep.runner import sweep_to_file
-from rfpt_jax.sweep.traces import compute_trace, write_traces
+import rfpt_jax as rj
 
 TINY = os.environ.get("RFPT_TINY") == "1"
-CONFIGS = Path(rfpt_jax.__file__).resolve().parents[1] / "configs"
+CONFIGS = Path(rj.__file__).resolve().parents[1] / "configs"
 OUT = Path(tempfile.mkdtemp(prefix="nb06-"))
 np.set_printoptions(formatter={"float_kind": "{:.3g}".format})
-
-
-def sweep(config, name, *overrides):
-    """Sweep a shipped config (with ``--set``-style overrides) into a result file; returns the
-    resolved config, the file (for plot.trace) and its SweepData (for the maps)."""
-    resolved = load_config(CONFIGS / config, list(overrides))
-    out = OUT / f"{name}.h5"
-    print(sweep_to_file(resolved, out, force=True).text())
-    return resolved, out, plot.load(out)
-
-
-def rms(a, axis=0):
-    return np.sqrt(np.mean(np.asarray(a) ** 2, axis=axis))
-
-
-def summary(t, run="adaptive", t0=0.0):
-    """RMS tracking error of one run of a trace for ``t >= t0``, or the time it diverged."""
-    sfx = "" if run == "adaptive" else "_baseline"
-    frozen = t[f"frozen{sfx}"]
-    if frozen.any():
-        return f"{run} diverged at t = {t['t'][np.argmax(frozen)]:.2f} s"
-    return f"{run} RMS {rms((t['y_nominal'] - t['y' + sfx])[t['t'] >= t0])}"
 
 
 def nominal_xy(H):
@@ -89,23 +59,21 @@ def nominal_xy(H):
 
 
 # %% [markdown]
-# ## 1. Decoupled dosing, large amplitude H = 0.5 mole/L: the truncated PID fails (C11)
+# ## 1. Decoupled dosing, large amplitude H = 0.5 mole/L: the truncated PID fails
 # The thesis: the PID tracks "nicely" only with physically impossible `u < 0`; with the
 # truncation the decreasing phases run "without active control with long `u = 0` sessions".
 
 # %%
 DUR = 8.0 if TINY else 15.0
-big_cfg = load_config(
+big_cfg = rj.load_config(
     CONFIGS / "brusselator.yaml", ["grid={}", "traces=[]", f"simulation.duration={DUR}", nominal_xy(0.5)]
 )
-big = compute_trace(big_cfg.problem, big_cfg.base)
+big = rj.compute_trace(big_cfg.problem, big_cfg.base)
 on = big["t"] >= 6.0
-print(
-    "H = 0.5, t >= 6 s: RMS error (X, Y) non-adaptive",
-    rms((big["y_nominal"] - big["y_baseline"])[on]),
-    ", adaptive",
-    rms((big["y_nominal"] - big["y"])[on]),
-)
+rms_big = {run: rj.tracking_rms(big, run, 6.0) for run in ("non-adaptive", "adaptive")}
+print("H = 0.5, t >= 6 s: RMS error (X, Y)", rms_big)
+assert all((v > 0.5).all() for v in rms_big.values())  # both useless: the inputs are cut at 0
+assert (np.mean(big["u_exerted_baseline"][on] <= 0, axis=0) > 0.9).all()
 print(
     "  cycles with u = 0 (u_A, u_B): non-adaptive",
     np.mean(big["u_exerted_baseline"][on] <= 0, axis=0),
@@ -135,14 +103,14 @@ grid = (
     if TINY
     else f"{{A_c: {{logspace: [{lc - 1.5}, {lc + 1.5}, 13]}}, Lam: [3.0, 6.0, 12.0]}}"
 )
-dos_cfg, dos_file, dos = sweep(
-    "brusselator.yaml",
-    "dosing",
-    f"simulation.duration={DUR}",
-    f"grid={grid}",
-    f"traces=[{{A_c: {A_DOSING}, Lam: 6.0}}]",
+dos_cfg = rj.load_config(
+    CONFIGS / "brusselator.yaml",
+    [f"simulation.duration={DUR}", f"grid={grid}", f"traces=[{{A_c: {A_DOSING}, Lam: 6.0}}]"],
 )
-plot.trace(dos_file, panels=("tracking error", "response", "force", "weights"))
+dos_file = OUT / "dosing.h5"
+print(rj.sweep_to_file(dos_cfg, dos_file, force=True).text())
+dos = rj.plot.load(dos_file)
+rj.plot.trace(dos_file, panels=("tracking error", "response", "force", "weights"))
 
 # %%
 A = dos.axes["A_c"]
@@ -164,13 +132,14 @@ print(
     dos.fields["tracking_rms_baseline"][k],
     f", ratio {np.mean(dos.fields['tracking_rms_baseline'][k] / dos.fields['tracking_rms'][k]):.1f}x",
 )
+assert (dos.fields["tracking_rms_baseline"][k] > 5 * dos.fields["tracking_rms"][k]).all()  # 12x tiny, 14x full
 
 # %% [markdown]
 # ### Regime map and largest Lyapunov exponent over (A_c, Lam)
 
 # %%
-display(plot.regime_map(dos, "A_c", "Lam"))  # noqa: F821
-plot.lyapunov_map(dos, "A_c", "Lam")
+display(rj.plot.regime_map(dos, "A_c", "Lam"))  # noqa: F821
+rj.plot.lyapunov_map(dos, "A_c", "Lam")
 
 # %%
 for j, lam in enumerate(dos.axes["Lam"]):
@@ -184,7 +153,7 @@ for j, lam in enumerate(dos.axes["Lam"]):
 print("largest exponent [1/s] at Lam = 6:", dos.fields["lyapunov"][:, k[1]])
 
 # %% [markdown]
-# ## 3. Input coupling in a CSTR (C10, Figs 3.29 - 3.33)
+# ## 3. Input coupling in a CSTR (Figs 3.29 - 3.33)
 # `Y X'' - X Y''` is affine in the inflows `(W_A, W_B)`; the `W_A` quadratic (3.22) must keep
 # real roots; "desired" and "realized" second derivatives close, both far from "required".
 
@@ -197,14 +166,14 @@ grid = (
     if TINY
     else f"{{A_c: {{logspace: [{lc - 2.0}, {lc + 1.0}, 13]}}, rho_A: [5.0, 10.0, 20.0]}}"
 )
-cstr_cfg, cstr_file, cstr = sweep(
-    "brusselator_cstr.yaml",
-    "cstr",
-    f"simulation.duration={CDUR}",
-    f"grid={grid}",
-    f"traces=[{{A_c: {A_CSTR}, rho_A: 10.0}}]",
+cstr_cfg = rj.load_config(
+    CONFIGS / "brusselator_cstr.yaml",
+    [f"simulation.duration={CDUR}", f"grid={grid}", f"traces=[{{A_c: {A_CSTR}, rho_A: 10.0}}]"],
 )
-plot.trace(cstr_file, panels=("trajectory", "tracking error", "response", "force"))
+cstr_file = OUT / "cstr.h5"
+print(rj.sweep_to_file(cstr_cfg, cstr_file, force=True).text())
+cstr = rj.plot.load(cstr_file)
+rj.plot.trace(cstr_file, panels=("trajectory", "tracking error", "response", "force"))
 
 # %%
 pl, p = cstr_cfg.plant, {k: jnp.asarray(v) for k, v in cstr_cfg.base.items()}
@@ -222,7 +191,7 @@ print(
     "second differences of Y X'' - X Y'' along W (affine: zero):",
     [comb(W0 + d) - 2 * comb(W0) + comb(W0 - d) for d in dW],
 )
-tr = read_trace(cstr_file)
+tr = rj.read_trace(cstr_file)
 disc = jax.jit(jax.vmap(lambda s, r: pl.discriminant(s, r, p)))(tr["state"], tr["r"])
 on = tr["t"] >= 5.0
 print(
@@ -231,9 +200,9 @@ print(
 )
 print(
     "t >= 5 s, RMS (X, Y): adaptive",
-    rms((tr["y_nominal"] - tr["y"])[on]),
+    rj.rms((tr["y_nominal"] - tr["y"])[on]),
     ", non-adaptive",
-    rms((tr["y_nominal"] - tr["y_baseline"])[on]),
+    rj.rms((tr["y_nominal"] - tr["y_baseline"])[on]),
 )
 print(
     "  max |error| X: adaptive",
@@ -243,13 +212,13 @@ print(
 )
 print(
     "  RMS realized - desired",
-    rms((tr["f"] - tr["r_des"])[on]),
+    rj.rms((tr["f"] - tr["r_des"])[on]),
     ", required - desired",
-    rms((tr["r"] - tr["r_des"])[on]),
+    rj.rms((tr["r"] - tr["r_des"])[on]),
 )
 
 # %%
-display(plot.regime_map(cstr, "A_c", "rho_A"))  # noqa: F821
+display(rj.plot.regime_map(cstr, "A_c", "rho_A"))  # noqa: F821
 fig, ax = plt.subplots(figsize=(7, 3.6))
 for j, rho in enumerate(cstr.axes["rho_A"]):
     ok = cstr.fields["regime"][:, j] != 4
@@ -273,18 +242,18 @@ print(
 print("   largest exponent [1/s]", cstr.fields["lyapunov"][:, j])
 
 # %% [markdown]
-# ## 4. Fractional kinematic block (3.26), sampling 0.08 s and 0.05 s (C4, Figs 3.36 - 3.47)
+# ## 4. Fractional kinematic block (3.26), sampling 0.08 s and 0.05 s (Figs 3.36 - 3.47)
 
 # %% [markdown]
-# Traces only (no sweep): the sampling time is part of the compiled structure, `Lam` (not given
-# in the thesis) is a parameter; each sampling time writes its three `Lam` traces into a file.
+# The sampling time is part of the compiled structure, `Lam` (not given in the thesis) is a
+# parameter; each sampling time sweeps its three `Lam` values into a file with their traces.
 
 # %%
-print("(1 - z^-1)^0.8 coefficients (C4):", fractional_coefficients(0.8, 6))
+print("(1 - z^-1)^0.8 coefficients:", rj.fractional_coefficients(0.8, 6))
 LAMS = (0.5, 1.0, 2.0)
 frac_files = {}
 for dt in (0.08,) if TINY else (0.08, 0.05, 0.025):
-    c = load_config(
+    c = rj.load_config(
         CONFIGS / "brusselator_fractional.yaml",
         [
             f"simulation.duration={CDUR}",
@@ -295,11 +264,13 @@ for dt in (0.08,) if TINY else (0.08, 0.05, 0.025):
         ],
     )
     frac_files[dt] = OUT / f"fractional_{dt}.h5"
-    with h5py.File(frac_files[dt], "w") as f:
-        write_traces(f, c.problem, Grid(c.axes, c.base), c.traces)
+    rj.sweep_to_file(c, frac_files[dt], force=True)
     for i, lam in enumerate(LAMS):
-        t = read_trace(frac_files[dt], i)
-        print(f"dt = {dt}, Lam = {lam}: " + "; ".join(summary(t, run, 5.0) for run in ("adaptive", "non-adaptive")))
+        t = rj.read_trace(frac_files[dt], i)
+        print(
+            f"dt = {dt}, Lam = {lam}: "
+            + "; ".join(rj.trace_summary(t, run, 5.0) for run in ("adaptive", "non-adaptive"))
+        )
         if not t["frozen"].any():
             late = t["t"] >= CDUR / 2
             print(
@@ -309,7 +280,7 @@ for dt in (0.08,) if TINY else (0.08, 0.05, 0.025):
 
 # %%
 for dt, path in frac_files.items():
-    fig = plot.trace(path, {"Lam": 1.0}, panels=("tracking error", "response", "force", "weights"))
+    fig = rj.plot.trace(path, {"Lam": 1.0}, panels=("tracking error", "response", "force", "weights"))
     fig.suptitle(f"fractional block, sampling time {dt} s, Lam = 1")
     display(fig)  # noqa: F821
 
@@ -318,7 +289,7 @@ for dt, path in frac_files.items():
 #
 # Numbers from the full-size run (`RFPT_TINY` unset); the cells above print them.
 #
-# * **C11 reproduced.** With `H = 0.5` the truncated PID is useless: RMS errors 1.06 / 0.87
+# * **Reproduced.** With `H = 0.5` the truncated PID is useless: RMS errors 1.06 / 0.87
 #   mole/L, `u = 0` in 97 % / 100 % of the cycles after 6 s; the adaptive controller cannot help
 #   (the same inputs are cut at 0). With `H = 0.05` the PID works (RMS 1e-3) and the adaptive
 #   controller switched on at 5 s is **14x more precise** (7.4e-5 / 6.5e-5 mole/L at `Lam = 6`).
@@ -329,7 +300,7 @@ for dt, path in frac_files.items():
 #   lagging integrator in the kinematic loop (as for TORA). The voted loop is mostly `precursor`
 #   (negative deformation slope) with isolated chaotic points (e.g. `A_c = 3e-3`, exponent
 #   +9.5 /s) that still track at the 1e-4 level.
-# * **C10 reproduced.** `Y X'' - X Y''` is affine in `W` (second differences 1e-17), the
+# * **Reproduced.** `Y X'' - X Y''` is affine in `W` (second differences 1e-17), the
 #   discriminant of (3.22) stays >= 2.4 along the run, inflows are never cut. Adaptive improves
 #   the CSTR tracking modestly (RMS X 7.4e-3 vs 8.8e-3, Y 1.4e-3 vs 2.3e-3) while the switch-on
 #   transient raises the largest `X` error (0.035 vs 0.022, the "transients" of Figs 3.31/3.32);

@@ -13,15 +13,15 @@
 # %% [markdown]
 # # 07 Nonlinear oscillator with a Luenberger observer (thesis section 5.2)
 #
-# `configs/luenberger.yaml` (catalog P10, U18, claim C13): exact plant (5.3)
+# `configs/luenberger.yaml`: exact plant (5.3)
 # `q'' = -k q - b q' - c q'^2 + u` (`k = 100`, `b = 10`), the linear model (5.4)/(5.5), only `q`
 # measured, the Luenberger observer (5.10) with scalar `L = 24` inside the plant state, linear
 # state feedback (5.6)/(5.7) with `lambda_1 = -12` on the *estimate* (= PD kinematics with
 # `Lam = 12` and no nominal feed-forward), MIMO RFPT `K_c = 1e6`, `B_c = -1`, `A_c = 1e-6` fixed
 # (`df/dr = 1`: `G'(r*) = 1 - 1e6 A_c`, deadbeat at the thesis value). The adaptive controller
-# deforms "the response of the approximate linear model" (L1232). Thesis figures: 5.36 (`c = 0`),
+# deforms "the response of the approximate linear model". Thesis figures: 5.36 (`c = 0`),
 # "6.56" (really 5.37, non-adaptive `c = 3`), 5.38 (adaptive `c = 3`), 5.39 (adaptive `c = 6`),
-# 5.40/5.41 (control signals). Ours (U18): the observer is driven by the *applied* input `u`,
+# 5.40/5.41 (control signals). Ours: the observer is driven by the *applied* input `u`,
 # 1 ms Euler, a clamped cubic spline nominal with a smooth start, 10 s.
 # `RFPT_TINY=1` runs a short simulation on a tiny grid (CI).
 
@@ -35,13 +35,10 @@ import jax.numpy as jnp
 import matplotlib.pyplot as plt
 import numpy as np
 
-import rfpt_jax
-from rfpt_jax import plot
-from rfpt_jax.config.schema import load_config
-from rfpt_jax.sweep.runner import sweep_to_file
+import rfpt_jax as rj
 
 TINY = os.environ.get("RFPT_TINY") == "1"
-CONFIGS = Path(rfpt_jax.__file__).resolve().parents[1] / "configs"
+CONFIGS = Path(rj.__file__).resolve().parents[1] / "configs"
 OUT = Path(tempfile.mkdtemp(prefix="nb07-"))
 np.set_printoptions(formatter={"float_kind": "{:.3g}".format})
 DUR = 3.0 if TINY else 10.0
@@ -49,17 +46,13 @@ C_AXIS = [0.0, 3.0, 6.0, 10.0] if TINY else [0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 
 A_AXIS = [1.0e-6, 1.5e-6] if TINY else [1.0e-7, 3.0e-7, 1.0e-6, 1.5e-6, 1.9e-6, 2.5e-6]
 
 
-def rms(a, axis=0):
-    return np.sqrt(np.mean(np.asarray(a) ** 2, axis=axis))
-
-
 # %% [markdown]
-# ## C13: feedback gains and observer poles
+# ## Feedback gains and observer poles
 # `K1 = lambda_1^2 - k`, `K2 = -b - 2 lambda_1` (5.8); the estimation error obeys
 # `e' = (A - L I) e` (5.11) for `c = 0`, poles from (5.12) `mu^2 + (b + 2L) mu + L(b + L) + k = 0`.
 
 # %%
-res = load_config(
+res = rj.load_config(
     CONFIGS / "luenberger.yaml",
     [
         f"simulation.duration={DUR}",
@@ -76,16 +69,22 @@ J = np.asarray(jax.jacfwd(lambda x: pl.dynamics(x, jnp.zeros(1), dict(p, c=0.0))
 T = np.array([[1, 0, -1, 0], [0, 1, 0, -1]], float)  # e = T x; at x^ = 0, x = e: e' = T J (e, 0)
 E = np.array([[1, 0], [0, 1], [0, 0], [0, 0]], float)
 print("poles of the plant's estimation-error dynamics (c = 0):", np.linalg.eigvals(T @ J @ E))
+assert (lam1**2 - k, -b - 2 * lam1) == (44.0, 14.0)
+np.testing.assert_allclose(
+    np.sort_complex(np.linalg.eigvals(T @ J @ E)),
+    np.sort_complex(np.roots([1.0, b + 2 * L, L * (b + L) + k])),
+    atol=1e-6,
+)
 
 # %% [markdown]
 # ## Working regions over the drag coefficient c and A_c
 
 # %%
 out = OUT / "luenberger.h5"
-print(sweep_to_file(res, out, force=True).text())
-data = plot.load(out)
-display(plot.regime_map(data, "c", "A_c"))  # noqa: F821
-plot.lyapunov_map(data, "c", "A_c")
+print(rj.sweep_to_file(res, out, force=True).text())
+data = rj.plot.load(out)
+display(rj.plot.regime_map(data, "c", "A_c"))  # noqa: F821
+rj.plot.lyapunov_map(data, "c", "A_c")
 
 # %%
 c_ax, a_ax = data.axes["c"], data.axes["A_c"]
@@ -98,12 +97,17 @@ ax.semilogy(c_ax, base, "k--", marker="x", label="non-adaptive")
 ax.set(xlabel="drag coefficient c", ylabel="RMS tracking error (t >= 1 s)", title="missing points: divergent")
 ax.legend(fontsize=7)
 print("non-adaptive works for c in", c_ax[np.isfinite(base)], "; diverges for c in", c_ax[~np.isfinite(base)])
+assert np.isfinite(base[c_ax <= 4]).all() and not np.isfinite(base[c_ax >= 5]).any()
+j_thesis = int(np.argmin(np.abs(a_ax - 1e-6)))  # the thesis's A_c: adaptive better at c = 3, works to c = 9
+assert track[c_ax == 3.0, j_thesis][0] < 0.75 * base[c_ax == 3.0][0]
+assert not divergent[c_ax <= 9, j_thesis].any() and divergent[c_ax >= 10, j_thesis].all()
 for j, A in enumerate(a_ax):
     ok = ~divergent[:, j]
     print(
         f"A_c = {A:g}: slope 1 - 1e6 A_c = {1 - 1e6 * A:+.2f}, measured {np.nanmedian(data.fields['deformation_slope'][:, j]):+.3f}; "
         f"adaptive works up to c = {c_ax[ok].max() if ok.any() else '-'}; RMS at c = 3: {track[c_ax == 3.0, j]}"
     )
+    assert abs(np.nanmedian(data.fields["deformation_slope"][:, j]) - (1 - 1e6 * A)) < 0.01
 i0 = int(np.argmin(np.abs(c_ax)))
 print(
     "c = 0 (exact model): response error adaptive",
@@ -118,8 +122,8 @@ print(
 # ## Traces at c = 3 and c = 6 (Figs 5.37 - 5.41)
 
 # %%
-display(plot.trace(out, {"c": 3.0}, panels=("trajectory", "tracking error", "force")))  # noqa: F821
-plot.trace(out, {"c": 6.0}, panels=("tracking error", "force", "diverged (frozen)"))
+display(rj.plot.trace(out, {"c": 3.0}, panels=("trajectory", "tracking error", "force")))  # noqa: F821
+rj.plot.trace(out, {"c": 6.0}, panels=("tracking error", "force", "diverged (frozen)"))
 
 # %% [markdown]
 # ## State estimation: adaptive against non-adaptive
@@ -141,12 +145,16 @@ for c in (0.0, 3.0, 6.0):
             print(f"c = {c:g} {name:>12}: diverged at t = {tr['t'][np.argmax(tr['frozen'])]:.2f} s")
             continue
         print(
-            f"c = {c:g} {name:>12}: RMS estimation error q - q^ {rms(s[on, 0] - s[on, 2]):.4g}, "
-            f"q' - q^' {rms(s[on, 1] - s[on, 3]):.4g}; tracking {rms(tr['y_nominal'][on, 0] - s[on, 0]):.4g}"
+            f"c = {c:g} {name:>12}: RMS estimation error q - q^ {rj.rms(s[on, 0] - s[on, 2]):.4g}, "
+            f"q' - q^' {rj.rms(s[on, 1] - s[on, 3]):.4g}; tracking {rj.rms(tr['y_nominal'][on, 0] - s[on, 0]):.4g}"
         )
 ad3, bs3 = runs[3.0, "adaptive"], runs[3.0, "non-adaptive"]
 du = ad3["u_exerted"][:, 0] - bs3["u_exerted"][:, 0]
-print(f"c = 3: RMS(u_adaptive - u_non-adaptive) / RMS(u_non-adaptive) = {rms(du) / rms(bs3['u_exerted'][:, 0]):.3g}")
+relative_du = rj.rms(du) / rj.rms(bs3["u_exerted"][:, 0])
+print(f"c = 3: RMS(u_adaptive - u_non-adaptive) / RMS(u_non-adaptive) = {relative_du:.3g}")
+assert 0.01 < relative_du < 0.1  # "the relative differences are small"
+est = {name: rj.rms(runs[3.0, name]["state"][:, 0] - runs[3.0, name]["state"][:, 2]) for name in run_trace}
+assert abs(est["adaptive"] / est["non-adaptive"] - 1) < 0.05  # the estimate is not improved by adaptivity
 
 fig, axes = plt.subplots(2, 1, figsize=(8, 4.5), sharex=True)
 for name, tr in (("non-adaptive", bs3), ("adaptive", ad3)):
@@ -159,7 +167,7 @@ for ax in axes:
 
 # %% [markdown]
 # ### Why the estimate cannot improve here, and what the printed (5.10) would do
-# With the observer driven by the applied `u` (our U18 choice), `e = x - x^` obeys
+# With the observer driven by the applied `u` (our choice), `e = x - x^` obeys
 # `e' = (A - L I) e - [0, c q'^2]`: `u` cancels, the controller can change the estimation error
 # only through the trajectory `q'(t)`. The printed (5.10) drives the observer with the *linear*
 # control `u_lin = u^N + K (x^N - x^)` (the un-deformed one, `u_desired` in the trace); then
@@ -191,8 +199,8 @@ print(
 for name, tr in (("adaptive", ad3), ("non-adaptive", bs3)):
     xh = replay_observer(tr, tr["u_desired"][:, 0], dt)
     print(
-        f"(5.10) reading, {name:>12}: RMS q - q^ {rms(tr['state'][on, 0] - xh[on, 0]):.4g}, "
-        f"q' - q^' {rms(tr['state'][on, 1] - xh[on, 1]):.4g}"
+        f"(5.10) reading, {name:>12}: RMS q - q^ {rj.rms(tr['state'][on, 0] - xh[on, 0]):.4g}, "
+        f"q' - q^' {rj.rms(tr['state'][on, 1] - xh[on, 1]):.4g}"
     )
 
 # %% [markdown]
@@ -200,9 +208,9 @@ for name, tr in (("adaptive", ad3), ("non-adaptive", bs3)):
 #
 # Numbers from the full-size run (`RFPT_TINY` unset); the cells above print them.
 #
-# * **C13 gains and poles reproduced**: `K = (44, 14)`, observer poles `-29 +- 8.66i` from (5.12)
+# * **Gains and poles reproduced**: `K = (44, 14)`, observer poles `-29 +- 8.66i` from (5.12)
 #   and from the plant's own error dynamics (the printed "L(b+l)" typo aside).
-# * **Working regions: tracking part of C13 reproduced, the boundaries are wider.** The
+# * **Working regions: the tracking part reproduced, the boundaries are wider.** The
 #   non-adaptive controller works for `c <= 4` (RMS 0.062 at `c = 3`) and diverges from `c = 5`
 #   (at 2.1 s for `c = 6`; the thesis: "for higher values of c"). Adaptive at the thesis's
 #   `A_c = 1e-6` tracks better at `c = 3` (RMS 0.0375 vs 0.062) and works up to `c = 9` (the

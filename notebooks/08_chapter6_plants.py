@@ -15,26 +15,26 @@
 #
 # Four shipped closed-loop configs (1 ms cycle, explicit Euler, evaluation after the transient):
 #
-# * **aeroelastic wing** (6.1.1, Figs 6.2 - 6.12; catalog P11, U19, C17): (6.1) with the corrected
+# * **aeroelastic wing** (6.1.1, Figs 6.2 - 6.12): (6.1) with the corrected
 #   `k_a`, `I_b = 1e-5`, `c_bs = 4.182e-4`, `U = 14.1 m/s`, only the flap `beta` controlled through
 #   the flap row of (6.2). `configs/wing.yaml`: RFPT-based MRAC (reference `I = 2 I_b`, `c = 1.1 c_bs`),
 #   PID `Lam = 15/s`, `K_c = -1e3` (sign flipped, see the config), `A_c = 2.5e-4` (printed 2.5e4);
 #   `configs/wing_pi.yaml`: plain RFPT (`0.8 I_b`, `0.8 c_bs`) with the PI block `[I, P, D] = [200, 1000, 0]`,
 #   `K_c = -1e6`, `A_c = 1.25e-6`; the MRAC PI variant `A_c = 5e-7`;
-# * **polynomial differentiator** (6.3.1.3, Figs 6.35 - 6.39; C15) and the **4th-order SISO plant
-#   driven through a spring** (6.3.1, Figs 6.40/6.41; P14, U22, C18, `configs/spring4.yaml`): (6.14)
+# * **polynomial differentiator** (6.3.1.3, Figs 6.35 - 6.39) and the **4th-order SISO plant
+#   driven through a spring** (6.3.1, Figs 6.40/6.41, `configs/spring4.yaml`): (6.14)
 #   `(s + 1)^4`, model (6.15) `Omega_mod = 2`, `m~ = 3` (`df/dr = 3`), kinematic block (6.17)
 #   `Lam = 10/s`, bounded RFPT `K_c = -1e9`, `K_s = 3e4`, `A_c = 1e-10`; only `q` measured, `q'..q''''`
 #   from the 9-point polynomial differentiator;
-# * **two point masses and a directional spring** (6.3.2, Figs 6.42 - 6.47; P15, U23, C19,
+# * **two point masses and a directional spring** (6.3.2, Figs 6.42 - 6.47,
 #   `configs/twomass.yaml`): the (6.21) - (6.24) cascade with the model, MIMO RFPT (6.25)
 #   `K = -1e5`, `B = 1`, `A = 1e-6`, tilted-ellipse nominal (ours);
-# * **WMR with DC motors** (6.2, Figs 6.28 - 6.34; P13, U21, C14, `configs/wmr_dc.yaml`): order-reduced
+# * **WMR with DC motors** (6.2, Figs 6.28 - 6.34, `configs/wmr_dc.yaml`): order-reduced
 #   control, least-squares allocation (6.7) onto the wheel accelerations, `B_c = -1`, `K_c = 1e8`,
 #   `A_c = 5e-9`, `Lam = 0.5` and `1/s`, a slalom nominal (ours).
 #
-# Sections 6 and 7: the small aeroplane (6.1.2; P12, U20, C16, `configs/aeroplane.yaml`) and the
-# caster-supported cart (6.4; P16, U24, `configs/caster_cart.yaml`).
+# Sections 6 and 7: the small aeroplane (6.1.2, `configs/aeroplane.yaml`) and the
+# caster-supported cart (6.4, `configs/caster_cart.yaml`).
 # `RFPT_TINY=1` runs short simulations on tiny grids (CI).
 
 # %%
@@ -47,39 +47,17 @@ import jax.numpy as jnp
 import matplotlib.pyplot as plt
 import numpy as np
 
-import rfpt_jax
-from rfpt_jax import plot
-from rfpt_jax.analysis.classify import REGIME_NAMES
-from rfpt_jax.config.schema import load_config
-from rfpt_jax.controllers.differentiator import (
-    PolynomialDifferentiator,
-    chained_differences,
-)
-from rfpt_jax.io.traces import read_trace
-from rfpt_jax.sweep.runner import sweep_to_file
+import rfpt_jax as rj
 
 TINY = os.environ.get("RFPT_TINY") == "1"
-CONFIGS = Path(rfpt_jax.__file__).resolve().parents[1] / "configs"
+CONFIGS = Path(rj.__file__).resolve().parents[1] / "configs"
 OUT = Path(tempfile.mkdtemp(prefix="nb08-"))
 np.set_printoptions(formatter={"float_kind": "{:.3g}".format})
 
 
-def sweep(config, name, *overrides):
-    """Sweep a shipped config (with ``--set``-style overrides) into a result file; returns the
-    resolved config, the file (for plot.trace) and its SweepData (for the maps)."""
-    resolved = load_config(CONFIGS / config, list(overrides))
-    out = OUT / f"{name}.h5"
-    print(sweep_to_file(resolved, out, force=True).text())
-    return resolved, out, plot.load(out)
-
-
-def rms(a, axis=0):
-    return np.sqrt(np.mean(np.asarray(a) ** 2, axis=axis))
-
-
 def jump_rms(u):
     """RMS of the second difference ``u_n - 2 u_{n-1} + u_{n-2}`` (cycle-to-cycle fluctuation)."""
-    return rms(np.diff(u, 2, axis=0))
+    return rj.rms(np.diff(u, 2, axis=0))
 
 
 def tracking_plot(data, x, curve, title, unit=""):
@@ -97,20 +75,24 @@ def tracking_plot(data, x, curve, title, unit=""):
 
 # %% [markdown]
 # ## 1. Aeroelastic wing (6.1.1)
-# C17: with the corrected parameters the open loop is stable at 10 m/s and flutters at 14.1 m/s;
+# With the corrected parameters the open loop is stable at 10 m/s and flutters at 14.1 m/s;
 # `df/dr = [M^-1]_33 I~ = 0.8` for the plain-RFPT model.
 
 # %%
 WDUR = 3.0 if TINY else 10.0
-w_cfg, w_file, wing = sweep(
-    "wing.yaml",
-    "wing",
-    f"simulation.duration={WDUR}",
-    "grid={A_c: [2.5e-5, 2.5e-4, 1.0e-3], U: [10.0, 14.1]}"
-    if TINY
-    else "grid={A_c: [1.0e-5, 2.5e-5, 5.0e-5, 1.0e-4, 2.5e-4, 5.0e-4, 1.0e-3, 2.0e-3], U: [10.0, 14.1]}",
-    "traces=[{A_c: 2.5e-4, U: 14.1}]",
+w_cfg = rj.load_config(
+    CONFIGS / "wing.yaml",
+    [
+        f"simulation.duration={WDUR}",
+        "grid={A_c: [2.5e-5, 2.5e-4, 1.0e-3], U: [10.0, 14.1]}"
+        if TINY
+        else "grid={A_c: [1.0e-5, 2.5e-5, 5.0e-5, 1.0e-4, 2.5e-4, 5.0e-4, 1.0e-3, 2.0e-3], U: [10.0, 14.1]}",
+        "traces=[{A_c: 2.5e-4, U: 14.1}]",
+    ],
 )
+w_file = OUT / "wing.h5"
+print(rj.sweep_to_file(w_cfg, w_file, force=True).text())
+wing = rj.plot.load(w_file)
 pl, p = w_cfg.plant, {k: jnp.asarray(v) for k, v in w_cfg.base.items()}
 jac = jax.jit(lambda U: jax.jacfwd(lambda x: pl.dynamics(x, jnp.zeros(1), dict(p, U=U)))(jnp.zeros(6)))
 for U in (5.0, 10.0, 14.1):
@@ -131,12 +113,12 @@ for ratio in (0.8, 2.0):
     print(f"df/dr with I~ = {ratio} I_b: {float(dfdr(ratio)):.4f}")
 
 # %%
-display(plot.trace(w_file, panels=("trajectory", "tracking error", "force")))  # noqa: F821
-tr = read_trace(w_file)
+display(rj.plot.trace(w_file, panels=("trajectory", "tracking error", "force")))  # noqa: F821
+tr = rj.read_trace(w_file)
 late = tr["t"] >= 1.0
 e, eb = (tr["y_nominal"] - tr["y"])[late, 0], (tr["y_nominal"] - tr["y_baseline"])[late, 0]
 print(
-    f"MRAC PID, A_c = 2.5e-4, U = 14.1: beta RMS adaptive {rms(e):.3g} rad, non-adaptive {rms(eb):.3g}; "
+    f"MRAC PID, A_c = 2.5e-4, U = 14.1: beta RMS adaptive {rj.rms(e):.3g} rad, non-adaptive {rj.rms(eb):.3g}; "
     f"mean error {e.mean():.2g} vs {eb.mean():.2g}"
 )
 print(
@@ -149,7 +131,7 @@ print(
 )
 
 # %%
-display(plot.regime_map(wing, "A_c", "U"))  # noqa: F821
+display(rj.plot.regime_map(wing, "A_c", "U"))  # noqa: F821
 for j, U in enumerate(wing.axes["U"]):
     print(
         f"U = {U:g}: regimes",
@@ -166,7 +148,7 @@ tracking_plot(wing, "A_c", "U", "wing MRAC PID (dashed: non-adaptive)", "[rad]")
 # One compiled problem (`wing_pi.yaml`), several parameter sets vmapped at once.
 
 # %%
-pi = load_config(CONFIGS / "wing_pi.yaml", [f"simulation.duration={WDUR}", "grid={}", "traces=[]"])
+pi = rj.load_config(CONFIGS / "wing_pi.yaml", [f"simulation.duration={WDUR}", "grid={}", "traces=[]"])
 sets = [dict(A_c=a) for a in ((1.0e-6, 1.25e-6, 1.8e-6) if TINY else (3.2e-7, 5.6e-7, 1.0e-6, 1.25e-6, 1.8e-6, 3.2e-6))]
 sets += [dict(A_c=1.25e-6, U=10.0), dict(A_c=5.0e-7, I_b_ratio=2.0, c_ratio=1.1)]
 P = {k: np.array([s.get(k, v) for s in sets], float) for k, v in pi.base.items()}
@@ -175,20 +157,20 @@ for i, s in enumerate(sets):
     what = "MRAC PI" if s.get("I_b_ratio") else "plain PI"
     div, base = int(pts["diverged_at"][i]), pts["tracking_rms_baseline"][i, 0]
     print(
-        f"{what:8} {s}: {REGIME_NAMES[int(pts['regime'][i])]:>10}, adaptive "
+        f"{what:8} {s}: {rj.REGIME_NAMES[int(pts['regime'][i])]:>10}, adaptive "
         + (f"diverged at t = {div * 1e-3:.2f} s" if div >= 0 else f"RMS {pts['tracking_rms'][i, 0]:.3g}")
         + (f", non-adaptive RMS {base:.3g}" if np.isfinite(base) else ", non-adaptive diverged")
     )
 
 # %% [markdown]
-# ## 2. Polynomial differentiator (6.3.1.3, C15)
+# ## 2. Polynomial differentiator (6.3.1.3)
 # Degree 4 over 17 points at 1 ms (the figures' test) on `sin 2t`: amplitudes `2^k`. Then an
 # Euler-integrated sine read with a resolution of 1e-10, differentiated four times by chained
 # differences (Figs 6.36/6.37) and by the polynomial fit (Figs 6.38/6.39).
 
 # %%
 dt, w = 1e-3, 2.0
-d17 = PolynomialDifferentiator(order=4, half_width=8, at="center")
+d17 = rj.PolynomialDifferentiator(order=4, half_width=8, at="center")
 t = np.arange(int(2 * np.pi / w / dt) + 40) * dt
 print(
     "amplitudes of the estimates of sin(2t), derivatives 0..4:",
@@ -199,12 +181,12 @@ t = np.arange(n) * dt
 y = np.concatenate([[0.0], np.cumsum(dt * w * np.cos(w * t[:-1]))])  # Euler: y_i = y_{i-1} + dt y'(t_{i-1})
 y = np.round(y / 1e-10) * 1e-10
 true4 = w**4 * np.sin(w * t)
-chained = np.asarray(chained_differences(y, dt, 4)[4])
+chained = np.asarray(rj.chained_differences(y, dt, 4)[4])
 poly = np.asarray(d17.apply(y, dt))[:, 4]
 tp = t[d17.half_width : d17.half_width + len(poly)]
 print(
-    f"4th derivative RMS error: chained differences {rms(chained - true4[4:]):.3g}, "
-    f"polynomial (17 points, centre) {rms(poly - true4[d17.half_width : d17.half_width + len(poly)]):.3g}"
+    f"4th derivative RMS error: chained differences {rj.rms(chained - true4[4:]):.3g}, "
+    f"polynomial (17 points, centre) {rj.rms(poly - true4[d17.half_width : d17.half_width + len(poly)]):.3g}"
 )
 fig, ax = plt.subplots(figsize=(8, 3.2))
 ax.plot(t[4:], chained, lw=0.4, color="0.6", label="chained differences")
@@ -214,19 +196,25 @@ ax.set(ylim=(-400, 400), xlabel="t [s]", title="4th derivative of an Euler-integ
 ax.legend(fontsize=7)
 
 # %% [markdown]
-# ## 3. 4th-order SISO plant through a spring (6.3.1, C18)
+# ## 3. 4th-order SISO plant through a spring (6.3.1)
 
 # %%
 SDUR = 2.5 if TINY else 10.0
-s_cfg, s_file, spring = sweep(
-    "spring4.yaml",
-    "spring4",
-    f"simulation.duration={SDUR}",
-    "grid={A_c: [1.0e-10, 5.6e-10], Lam: [10.0]}" if TINY else "grid={A_c: {logspace: [-11, -9, 9]}, Lam: [5.0, 10.0]}",
-    "traces=[{A_c: 1.0e-10, Lam: 10.0}]",
+s_cfg = rj.load_config(
+    CONFIGS / "spring4.yaml",
+    [
+        f"simulation.duration={SDUR}",
+        "grid={A_c: [1.0e-10, 5.6e-10], Lam: [10.0]}"
+        if TINY
+        else "grid={A_c: {logspace: [-11, -9, 9]}, Lam: [5.0, 10.0]}",
+        "traces=[{A_c: 1.0e-10, Lam: 10.0}]",
+    ],
 )
-display(plot.trace(s_file, panels=("tracking error", "response", "force")))  # noqa: F821
-tr = read_trace(s_file)
+s_file = OUT / "spring4.h5"
+print(rj.sweep_to_file(s_cfg, s_file, force=True).text())
+spring = rj.plot.load(s_file)
+display(rj.plot.trace(s_file, panels=("tracking error", "response", "force")))  # noqa: F821
+tr = rj.read_trace(s_file)
 late = tr["t"] > 1.0
 i, j = int(np.argmin(np.abs(spring.axes["A_c"] - 1e-10))), int(np.argmin(np.abs(spring.axes["Lam"] - 10.0)))
 print(
@@ -240,33 +228,37 @@ print(
 )
 
 # %%
-display(plot.regime_map(spring, "A_c", "Lam"))  # noqa: F821
+display(rj.plot.regime_map(spring, "A_c", "Lam"))  # noqa: F821
 print("spring4 regimes at Lam = 10:", [spring.codes[int(c)] for c in spring.fields["regime"][:, j]])
 tracking_plot(spring, "A_c", "Lam", "spring4 (dashed: non-adaptive)", "[m]")
 
 # %% [markdown]
-# ## 4. Two point masses and a directional spring (6.3.2, C19)
+# ## 4. Two point masses and a directional spring (6.3.2)
 
 # %%
 TDUR = 2.5 if TINY else 20.0
-t_cfg, t_file, two = sweep(
-    "twomass.yaml",
-    "twomass",
-    f"simulation.duration={TDUR}",
-    f"simulation.transient={1.0 if TINY else 2.0}",
-    "grid={A_c: [1.0e-7, 1.0e-6], Lam_y: [12.0]}"
-    if TINY
-    else "grid={A_c: {logspace: [-7, -5, 9]}, Lam_y: [12.0, 20.0]}",
-    "traces=[{A_c: 1.0e-6, Lam_y: 12.0}]",
+t_cfg = rj.load_config(
+    CONFIGS / "twomass.yaml",
+    [
+        f"simulation.duration={TDUR}",
+        f"simulation.transient={1.0 if TINY else 2.0}",
+        "grid={A_c: [1.0e-7, 1.0e-6], Lam_y: [12.0]}"
+        if TINY
+        else "grid={A_c: {logspace: [-7, -5, 9]}, Lam_y: [12.0, 20.0]}",
+        "traces=[{A_c: 1.0e-6, Lam_y: 12.0}]",
+    ],
 )
-display(plot.trace(t_file, panels=("tracking error", "force", "non-adaptive force")))  # noqa: F821
-tr = read_trace(t_file)
+t_file = OUT / "twomass.h5"
+print(rj.sweep_to_file(t_cfg, t_file, force=True).text())
+two = rj.plot.load(t_file)
+display(rj.plot.trace(t_file, panels=("tracking error", "force", "non-adaptive force")))  # noqa: F821
+tr = rj.read_trace(t_file)
 late = tr["t"] >= t_cfg.config.simulation.transient
 print(
     "A_c = 1e-6: RMS (x1, x2, x3) adaptive",
-    rms((tr["y_nominal"] - tr["y"])[late]),
+    rj.rms((tr["y_nominal"] - tr["y"])[late]),
     "m, non-adaptive",
-    rms((tr["y_nominal"] - tr["y_baseline"])[late]),
+    rj.rms((tr["y_nominal"] - tr["y_baseline"])[late]),
 )
 edges = np.linspace(t_cfg.config.simulation.transient, TDUR, 4)
 for a, b in zip(edges[:-1], edges[1:]):
@@ -276,12 +268,12 @@ for a, b in zip(edges[:-1], edges[1:]):
     )
 print(
     f"force 2nd-difference RMS: adaptive {jump_rms(tr['u_exerted'][late]).max():.3g} N, "
-    f"non-adaptive {jump_rms(tr['u_exerted_baseline'][late]).max():.3g} N (force RMS {rms(tr['u_exerted'][late]).max():.3g} N)"
+    f"non-adaptive {jump_rms(tr['u_exerted_baseline'][late]).max():.3g} N (force RMS {rj.rms(tr['u_exerted'][late]).max():.3g} N)"
 )
 
 # %%
-display(plot.regime_map(two, "A_c", "Lam_y"))  # noqa: F821
-plot.lyapunov_map(two, "A_c", "Lam_y")
+display(rj.plot.regime_map(two, "A_c", "Lam_y"))  # noqa: F821
+rj.plot.lyapunov_map(two, "A_c", "Lam_y")
 
 # %%
 print(
@@ -292,22 +284,26 @@ print(
 )
 
 # %% [markdown]
-# ## 5. WMR with DC motors, order reduction (6.2, C14)
-# C14: the least-squares wheel accelerations of (6.7) do not depend on `kappa`; checked against a
+# ## 5. WMR with DC motors, order reduction (6.2)
+# The least-squares wheel accelerations of (6.7) do not depend on `kappa`; checked against a
 # direct weighted least-squares solve. Then the adaptive claim (Figs 6.28 - 6.34).
 
 # %%
 WMR = 6.0 if TINY else 25.0
-m_cfg, m_file, wmr = sweep(
-    "wmr_dc.yaml",
-    "wmr_dc",
-    f"simulation.duration={WMR}",
-    f"simulation.transient={3.0 if TINY else 5.0}",
-    "grid={A_c: [1.0e-9, 5.0e-9], Lam: [0.5, 1.0]}"
-    if TINY
-    else "grid={A_c: {logspace: [-10, -8, 9]}, Lam: [0.5, 1.0]}",
-    "traces=[{A_c: 1.0e-9, Lam: 0.5}, {A_c: 1.0e-9, Lam: 1.0}]",
+m_cfg = rj.load_config(
+    CONFIGS / "wmr_dc.yaml",
+    [
+        f"simulation.duration={WMR}",
+        f"simulation.transient={3.0 if TINY else 5.0}",
+        "grid={A_c: [1.0e-9, 5.0e-9], Lam: [0.5, 1.0]}"
+        if TINY
+        else "grid={A_c: {logspace: [-10, -8, 9]}, Lam: [0.5, 1.0]}",
+        "traces=[{A_c: 1.0e-9, Lam: 0.5}, {A_c: 1.0e-9, Lam: 1.0}]",
+    ],
 )
+m_file = OUT / "wmr_dc.h5"
+print(rj.sweep_to_file(m_cfg, m_file, force=True).text())
+wmr = rj.plot.load(m_file)
 pl, p = m_cfg.plant, {k: jnp.asarray(v) for k, v in m_cfg.base.items()}
 s = jnp.array([0.3, -0.2, 0.7, 4.0, -2.0, 0.0, 0.0])
 X2 = jnp.array([0.4, -0.3, 0.2])
@@ -321,7 +317,7 @@ for kappa in (0.1, 1.0, 10.0):
     print(f"kappa = {kappa:4}: weighted LS {ls}, plant.allocate {np.asarray(pl.allocate(s, X2, p))}")
 
 # %%
-display(plot.regime_map(wmr, "A_c", "Lam"))  # noqa: F821
+display(rj.plot.regime_map(wmr, "A_c", "Lam"))  # noqa: F821
 display(tracking_plot(wmr, "A_c", "Lam", "WMR: x (dashed: non-adaptive)", "[m]"))  # noqa: F821
 for j, lam in enumerate(wmr.axes["Lam"]):
     print(f"Lam = {lam:g}: regimes", [wmr.codes[int(c)] for c in wmr.fields["regime"][:, j]])
@@ -331,7 +327,7 @@ for j, lam in enumerate(wmr.axes["Lam"]):
 
 # %%
 for i in (0, 1):
-    tr = read_trace(m_file, i)
+    tr = rj.read_trace(m_file, i)
     print(
         f"trace {tr['point']}:",
         "diverged at t = %.2f s" % tr["t"][np.argmax(tr["frozen"])] if tr["frozen"].any() else "bounded",
@@ -340,33 +336,38 @@ for i in (0, 1):
         m = (tr["t"] >= a) & (tr["t"] < a + WMR / 5) & ~tr["frozen"]
         if m.any():
             print(
-                f"  t in [{a:4.1f}, {a + WMR / 5:4.1f}): RMS error adaptive {rms((tr['y_nominal'] - tr['y'])[m])}, "
-                f"non-adaptive {rms((tr['y_nominal'] - tr['y_baseline'])[m])}; voltage RMS {rms(tr['u_exerted'][m]).max():.3g} V "
-                f"(non-adaptive {rms(tr['u_exerted_baseline'][m]).max():.3g} V)"
+                f"  t in [{a:4.1f}, {a + WMR / 5:4.1f}): RMS error adaptive {rj.rms((tr['y_nominal'] - tr['y'])[m])}, "
+                f"non-adaptive {rj.rms((tr['y_nominal'] - tr['y_baseline'])[m])}; voltage RMS {rj.rms(tr['u_exerted'][m]).max():.3g} V "
+                f"(non-adaptive {rj.rms(tr['u_exerted_baseline'][m]).max():.3g} V)"
             )
-plot.trace(m_file, {"A_c": 1.0e-9, "Lam": 0.5}, panels=("trajectory", "tracking error", "force"))
+rj.plot.trace(m_file, {"A_c": 1.0e-9, "Lam": 0.5}, panels=("trajectory", "tracking error", "force"))
 
 # %% [markdown]
-# ## 6. Small aeroplane, longitudinal (6.1.2, C16)
-# `configs/aeroplane.yaml`: the column-block `A_long` (open-loop eigenvalues as C16 states), model
+# ## 6. Small aeroplane, longitudinal (6.1.2)
+# `configs/aeroplane.yaml`: the column-block `A_long` (open-loop eigenvalues as the thesis states), model
 # matrices 0.8x, `u` of response order 2 (3rd-order PID block) and `w` of order 1 (2nd order),
 # `Lam = 12/s`, a throttle disturbance. The claim: adaptivity cuts the longitudinal tracking error
 # by more than an order of magnitude.
 
 # %%
-a_cfg, a_file, plane = sweep(
-    "aeroplane.yaml",
-    "aeroplane",
-    *(
-        ["simulation.duration=4.0", "simulation.transient=1.0", "grid={A_c: [1.0e-8, 1.0e-7, 1.0e-6], Lam: [12.0]}"]
-        if TINY
-        else []
-    ),
+a_cfg = rj.load_config(
+    CONFIGS / "aeroplane.yaml",
+    [
+        *(
+            ["simulation.duration=4.0", "simulation.transient=1.0", "grid={A_c: [1.0e-8, 1.0e-7, 1.0e-6], Lam: [12.0]}"]
+            if TINY
+            else []
+        )
+    ],
 )
+a_file = OUT / "aeroplane.h5"
+print(rj.sweep_to_file(a_cfg, a_file, force=True).text())
+plane = rj.plot.load(a_file)
 pl, p = a_cfg.plant, {k: jnp.asarray(v) for k, v in a_cfg.base.items()}
-from rfpt_jax.plants.aeroplane import longitudinal_matrix  # noqa: E402
-
-print("open-loop eigenvalues of the column-block A_long:", np.sort_complex(np.linalg.eigvals(longitudinal_matrix())))
+print(
+    "open-loop eigenvalues of the column-block A_long:",
+    np.sort_complex(np.linalg.eigvals(rj.plants.aeroplane.longitudinal_matrix())),
+)
 j = list(plane.axes["Lam"]).index(12.0)
 print("non-adaptive RMS (u, w):", plane.fields["tracking_rms_baseline"][0, j])
 for a, v, reg in zip(plane.axes["A_c"], plane.fields["tracking_rms"][:, j], plane.fields["regime"][:, j]):
@@ -381,20 +382,24 @@ display(tracking_plot(plane, "A_c", "Lam", "aeroplane: u (dashed: non-adaptive)"
 # increasing speed; the grid crosses `A_c` with the coil inductance `L` (printed 0.5 H).
 
 # %%
-c_cfg, c_file, cart = sweep(
-    "caster_cart.yaml",
-    "caster_cart",
-    *(
-        [
-            "simulation.duration=4.0",
-            "simulation.transient=1.0",
-            "grid={A_c: [1.0e-6, 1.0e-5], L: [0.1, 0.5]}",
-            "traces=[]",
-        ]
-        if TINY
-        else []
-    ),
+c_cfg = rj.load_config(
+    CONFIGS / "caster_cart.yaml",
+    [
+        *(
+            [
+                "simulation.duration=4.0",
+                "simulation.transient=1.0",
+                "grid={A_c: [1.0e-6, 1.0e-5], L: [0.1, 0.5]}",
+                "traces=[]",
+            ]
+            if TINY
+            else []
+        )
+    ],
 )
+c_file = OUT / "caster_cart.h5"
+print(rj.sweep_to_file(c_cfg, c_file, force=True).text())
+cart = rj.plot.load(c_file)
 for j, L in enumerate(cart.axes["L"]):
     print(f"L = {L:g} H: non-adaptive RMS (qv, R1, R2) {cart.fields['tracking_rms_baseline'][0, j]}")
     for a, v, reg, u in zip(
@@ -412,7 +417,7 @@ for j, L in enumerate(cart.axes["L"]):
 #
 # **Wing (6.1.1)**
 #
-# * **C17 reproduced** with the corrected parameters: largest open-loop real part -0.72 /s at
+# * **Reproduced** with the corrected parameters: largest open-loop real part -0.72 /s at
 #   5 m/s, -0.03 /s at 10 m/s, +0.99 /s at 14.1 m/s (flutter); `df/dr = 0.800` for the plain
 #   model, 2.000 in the MRAC reference's acceleration space.
 # * **MRAC PID (Figs 6.10 - 6.12) reproduced**: beta RMS 2.7e-3 rad adaptive vs 3.3e-2
@@ -431,17 +436,17 @@ for j, L in enumerate(cart.axes["L"]):
 # * **MRAC PI (Fig 6.7) reproduced**: the non-adaptive run diverges, the adaptive one tracks
 #   (RMS 0.021).
 #
-# **Polynomial differentiator (C15) reproduced**: amplitudes 1, 2, 4, 8, 16 on `sin 2t`; on the
+# **Polynomial differentiator reproduced**: amplitudes 1, 2, 4, 8, 16 on `sin 2t`; on the
 # Euler-integrated, quantised sine the 4th-derivative RMS error is 0.44 against 240 for chained
 # differences (Figs 6.36 - 6.39).
 #
-# **4th-order SISO (C18) reproduced**: RMS 2.1e-4 adaptive vs 2.9e-3 non-adaptive (14x) with
+# **4th-order SISO reproduced**: RMS 2.1e-4 adaptive vs 2.9e-3 non-adaptive (14x) with
 # `q'..q''''` estimated from `q` alone; deformation slope 0.700 = `1 - 1e-10 1e9 3`; realized
 # `q''''` close to the desired one (mean gap 5.1) while the deformed one differs (88), Fig 6.41.
 # The map stays monotone up to `A_c = 3.2e-10`, precursor at 5.6e-10 (the most precise, 5e-5),
 # periodic chattering at 1e-9.
 #
-# **Two masses (C19)**: the tracking part is **reproduced** (RMS (1.8, 1.1, 1.4)e-5 m adaptive vs
+# **Two masses**: the tracking part is **reproduced** (RMS (1.8, 1.1, 1.4)e-5 m adaptive vs
 # (6.9, 4.1, 5.4)e-4 m, about 40x). **Not reproduced**: the non-adaptive run does not diverge
 # (its largest error settles at 9e-4 m in the last two thirds) and neither run shows hectic force
 # fluctuations (second-difference RMS 1.5e-6 N in both, forces of 39 N). The regime is `periodic`
@@ -453,7 +458,7 @@ for j, L in enumerate(cart.axes["L"]):
 #
 # **WMR with DC motors**
 #
-# * **C14 reproduced**: the allocation equals the weighted least-squares solution for every `kappa`.
+# * **Reproduced**: the allocation equals the weighted least-squares solution for every `kappa`.
 #   The non-adaptive order-reduced controller tracks, tighter with the larger `Lam` (RMS
 #   (0.12, 0.13, 0.14) at 0.5, (0.062, 0.047, 0.055) at 1; Figs 6.28/6.29).
 # * **Adaptive: not reproduced at the printed settings.** At `Lam = 1` every `A_c` from 1e-10 to
@@ -468,7 +473,7 @@ for j, L in enumerate(cart.axes["L"]):
 #   labelled `spurious` because its wheel-acceleration response error exceeds twice the
 #   non-adaptive one. The window is narrow: 3.2e-9 is still bounded at 25 s but its error grows.
 #
-# **Small aeroplane, longitudinal (6.1.2)**: the column-block `A_long` has the C16 eigenvalues
+# **Small aeroplane, longitudinal (6.1.2)**: the column-block `A_long` has the thesis's eigenvalues
 # (-4.43 +- 10.1i, -2.90, -0.055 +- 0.57i, ~0). **Reproduced**: at the config's `A_c = 1e-7`
 # (`Lam = 12/s`, model 0.8x, throttle disturbance) the RMS errors of `(u, w)` are
 # (4.3e-6, 2.6e-6) against (3.2e-4, 1.1e-4) non-adaptive: 75x and 41x, more than the order of

@@ -15,6 +15,8 @@ The public API (``import rfpt_jax as rj``)::
 * results: :func:`load_result`, :class:`Regime` and :data:`REGIME_NAMES`; closed-loop time
   series: :func:`compute_trace` / :func:`trace_run` (computed), :func:`read_trace` (stored),
   summarised by :func:`tracking_rms`, :func:`divergence_time`, :func:`trace_summary`, :func:`rms`;
+* controller blocks used on their own: :func:`fractional_coefficients` (the fractional
+  kinematic block), :class:`PolynomialDifferentiator` and :func:`chained_differences`;
 * figures: :mod:`rfpt_jax.plot`;
 * users' plants: :class:`PlantConfig`, and for mechanical plants :class:`MechanicalConfig`,
   :class:`MechanicalPlant`, :func:`build_mechanical` (see ``examples/duffing.py``).
@@ -75,6 +77,9 @@ _API = {
     "trace_run": "rfpt_jax.sweep.traces",
     "load_result": "rfpt_jax.io.storage",
     "read_trace": "rfpt_jax.io.traces",
+    "fractional_coefficients": "rfpt_jax.controllers.kinematics",
+    "PolynomialDifferentiator": "rfpt_jax.controllers.differentiator",
+    "chained_differences": "rfpt_jax.controllers.differentiator",
     "PlantConfig": "rfpt_jax.plants.base",
     "MechanicalConfig": "rfpt_jax.plants.base",
     "MechanicalPlant": "rfpt_jax.plants.base",
@@ -105,6 +110,8 @@ if TYPE_CHECKING:  # pragma: no cover
     from rfpt_jax.analysis.classify import REGIME_NAMES, Regime  # noqa: F401
     from rfpt_jax.analysis.tracking import divergence_time, rms, trace_summary, tracking_rms  # noqa: F401
     from rfpt_jax.config.errors import ConfigError  # noqa: F401
+    from rfpt_jax.controllers.differentiator import PolynomialDifferentiator, chained_differences  # noqa: F401
+    from rfpt_jax.controllers.kinematics import fractional_coefficients  # noqa: F401
     from rfpt_jax.config.grid import Grid  # noqa: F401
     from rfpt_jax.config.plan import SweepPlan  # noqa: F401
     from rfpt_jax.config.schema import load_config, parse_config  # noqa: F401

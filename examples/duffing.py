@@ -5,17 +5,22 @@ Exact:        m q'' + c q' + k q + k3 q^3 = F
 Approximate:  m_hat q'' + c_hat q' + k_hat q = F   (no cubic term)
 
 Run it with ``rfpt-sweep examples/duffing.yaml``: the config names this file with
-``plant: {module: ./duffing.py, ...}`` (resolved against the config's directory).
+``plant: {module: ./duffing.py, ...}`` (resolved against the config's directory). From Python::
+
+    import rfpt_jax as rj
+
+    plan = rj.load_config("examples/duffing.yaml")
+    result = rj.sweep_in_memory(plan)
 """
 
 from dataclasses import dataclass
 
 from pydantic import Field
 
-from rfpt_jax.plants.base import MechanicalConfig, MechanicalPlant, build_mechanical
+import rfpt_jax as rj
 
 
-class Config(MechanicalConfig):
+class Config(rj.MechanicalConfig):
     N_Q = 1
     m: float = Field(2.0, gt=0)
     c: float = Field(0.5, ge=0)
@@ -27,7 +32,7 @@ class Config(MechanicalConfig):
 
 
 @dataclass(frozen=True)
-class Duffing(MechanicalPlant):
+class Duffing(rj.MechanicalPlant):
     q0: tuple = (0.0,)
     qd0: tuple = (0.0,)
 
@@ -45,4 +50,4 @@ class Duffing(MechanicalPlant):
 
 
 def build(cfg: Config):
-    return build_mechanical(Duffing, cfg)
+    return rj.build_mechanical(Duffing, cfg)

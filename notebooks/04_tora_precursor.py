@@ -77,6 +77,7 @@ t = tr0["t"]
 # the non-adaptive run in full (the file keeps y, r_des, f, u_exerted of it): recalculated forces, q1
 base = rj.trace_run(problem, params0, adaptive=False)  # compiled when the traces were stored
 print("non-adaptive: exerted == desired exactly:", bool(np.array_equal(base["u_exerted"], base["u_desired"])))
+assert np.array_equal(base["u_exerted"], base["u_desired"])
 
 # %% [markdown]
 # ## Trajectories (Figs 4.5, 4.10, 5.22, 5.25, 5.31)
@@ -101,6 +102,7 @@ print(
     "; max |q1 adaptive - q1 non-adaptive|:",
     float(np.max(np.abs(tr0["state"][:, 0] - base["state"][:, 0]))),
 )
+assert np.max(np.abs(tr0["state"][:, 0] - base["state"][:, 0])) < 0.01  # q1 differs little (4.6e-3 rad, full)
 
 # %% [markdown]
 # ## Tracking errors, non-adaptive vs adaptive (Figs 4.6, 4.10 RHS, 5.23, 5.26)
@@ -125,6 +127,8 @@ for n, sign in zip(("0", "1"), SIGNS):
         f"{np.round(nad / ad, 1)}, of the norms {np.linalg.norm(nad) / np.linalg.norm(ad):.1f}x; "
         f"regime {data.codes[int(r['regime'])]}"
     )
+    if not TINY:  # 3 s (tiny) is mostly the switch-on transient
+        assert np.linalg.norm(nad) > 5 * np.linalg.norm(ad)
 T_LATE = min(3.0, 0.7 * t[-1])  # after (4.5) has lifted A_c from 1e-7 to the precursor edge (about 2 s)
 late = t >= T_LATE
 for lab, tr in (("non-adaptive", base), ("adaptive, K_c < 0", tr0), ("adaptive, K_c > 0", traces["1"][0])):
@@ -229,6 +233,7 @@ print(
     bool(np.all(dA[neg[:-1]] <= 0)),
     f"; A_c max {tr1['A_c'].max():.3g}, final {tr1['A_c'][-1]:.3g}",
 )
+assert episodes and np.all(dA[neg[:-1]] <= 0)
 if in_ep.size and calm.size:
     print(
         f"cycle-to-cycle torque change max_i |Q_i(n) - Q_i(n-1)|: median {np.median(in_ep):.3g} / max {in_ep.max():.3g} N m "
@@ -351,6 +356,7 @@ print(
     int(sum(w.size for w in wrong)),
     "points",
 )
+assert all((w == 4).all() for w in wrong)  # K_c B_c > 0 pushes away from the solution: always divergent
 
 # %% [markdown]
 # ## S1 against the truncated sigmoid S2, c_v = 6 (5.1.3, Figs 5.26-5.35)

@@ -92,6 +92,10 @@ for lab, (tr, _, r) in zip(("unbounded, thesis grid", "K_s = 15, thesis grid", "
         f"{np.round(1e3 * r['tracking_rms'], 2)} mm (non-adaptive: {r['tracking_rms_baseline']}), response error RMS "
         f"{r['response_error_rms']:.3g} m/s^2, jumps of r {np.round(jumps(tr['r'][ev]), 3)} m/s^2"
     )
+assert not np.isfinite(r_unb["tracking_rms_baseline"]).any()  # the PID with the rough model alone diverges
+if not TINY:  # the thesis grid: chaotic but tracking to 0.8 / 2.2 mm; the chattering is in q1''Req
+    assert r_unb["lyapunov"] > 10 and (r_unb["tracking_rms"] < 3e-3).all()
+    assert jumps(unb["r"][ev])[0] > 3 * jumps(unb["r"][ev])[1]
 # where the bound acts: |B~ K| = K sig(A_i |h|) against K_s, for the largest grid value A_3 = 10^-5.5
 h = np.linalg.norm(unb["f"][:-1] - unb["r_des"][1:], axis=1)  # h of the map at cycle n: f_{n-1} - r_Des_n
 grid = np.asarray(res_s.config.tuning.A_grid)
@@ -275,6 +279,8 @@ print(
 rec = np.mean(np.abs(cbt["u_recalculated"] - cbt["u_desired"])[evc], axis=0)
 exe = np.mean(np.abs(cbt["u_exerted"] - cbt["u_desired"])[evc], axis=0)
 print("mean |Q_Rec - Q_Des|", np.round(rec, 1), "vs |Q - Q_Des|", np.round(exe, 1), "[N m, N m, N]")
+if not TINY:  # precise tracking under noise: 44x - 105x better than non-adaptive
+    assert (r_cb["tracking_rms_baseline"] > 20 * r_cb["tracking_rms"]).all()
 for lab, tr in (("noise 0.1", cbt), ("noise 0", cbq)):
     Q = tr["u_exerted"][evc]
     print(f"{lab}: force 2nd-difference RMS / force RMS {g2(jumps(Q) / np.sqrt(np.mean(Q**2, axis=0)))}")
@@ -339,7 +345,8 @@ for j, nz in enumerate(noise):
 # ## What we see
 #
 # Numbers of the full run (`RFPT_TINY` unset: 10^4 cycles, 13 x 10 springs grid, 9 x 4 cart-beam
-# grid); the tiny run's 2.5 s are mostly the start-up transient.
+# grid); the tiny run's 2.5 s are mostly the start-up transient, so the cells assert the
+# divergence of the non-adaptive springs loop at both sizes and the rest at full size only.
 #
 # **2-DoF springs**
 #

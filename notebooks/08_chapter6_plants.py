@@ -95,10 +95,10 @@ print(rj.sweep_to_file(w_cfg, w_file, force=True).text())
 wing = rj.plot.load(w_file)
 pl, p = w_cfg.plant, {k: jnp.asarray(v) for k, v in w_cfg.base.items()}
 jac = jax.jit(lambda U: jax.jacfwd(lambda x: pl.dynamics(x, jnp.zeros(1), dict(p, U=U)))(jnp.zeros(6)))
+growth = {U: float(np.linalg.eigvals(np.asarray(jac(U))).real.max()) for U in (5.0, 10.0, 14.1)}
+assert -0.73 < growth[5.0] < -0.71 and growth[10.0] < 0 < growth[14.1]  # stable at 10, flutter at 14.1
 for U in (5.0, 10.0, 14.1):
-    print(
-        f"U = {U:4.1f} m/s: largest real part of the open-loop eigenvalues {np.linalg.eigvals(np.asarray(jac(U))).real.max():+.3f} /s"
-    )
+    print(f"U = {U:4.1f} m/s: largest real part of the open-loop eigenvalues {growth[U]:+.3f} /s")
 x = jnp.array([0.01, 0.05, 0.02, 0.1, -0.2, 0.3])
 
 
@@ -172,10 +172,9 @@ for i, s in enumerate(sets):
 dt, w = 1e-3, 2.0
 d17 = rj.PolynomialDifferentiator(order=4, half_width=8, at="center")
 t = np.arange(int(2 * np.pi / w / dt) + 40) * dt
-print(
-    "amplitudes of the estimates of sin(2t), derivatives 0..4:",
-    np.abs(np.asarray(d17.apply(np.sin(w * t), dt))).max(axis=0),
-)
+amplitudes = np.abs(np.asarray(d17.apply(np.sin(w * t), dt))).max(axis=0)
+print("amplitudes of the estimates of sin(2t), derivatives 0..4:", amplitudes)
+np.testing.assert_allclose(amplitudes, [1, 2, 4, 8, 16], rtol=0.01)
 n = 2000 if TINY else 6000
 t = np.arange(n) * dt
 y = np.concatenate([[0.0], np.cumsum(dt * w * np.cos(w * t[:-1]))])  # Euler: y_i = y_{i-1} + dt y'(t_{i-1})
@@ -184,10 +183,12 @@ true4 = w**4 * np.sin(w * t)
 chained = np.asarray(rj.chained_differences(y, dt, 4)[4])
 poly = np.asarray(d17.apply(y, dt))[:, 4]
 tp = t[d17.half_width : d17.half_width + len(poly)]
+chained_error = rj.rms(chained - true4[4:])
+poly_error = rj.rms(poly - true4[d17.half_width : d17.half_width + len(poly)])
 print(
-    f"4th derivative RMS error: chained differences {rj.rms(chained - true4[4:]):.3g}, "
-    f"polynomial (17 points, centre) {rj.rms(poly - true4[d17.half_width : d17.half_width + len(poly)]):.3g}"
+    f"4th derivative RMS error: chained differences {chained_error:.3g}, polynomial (17 points, centre) {poly_error:.3g}"
 )
+assert poly_error < 1.0 < 100 < chained_error  # 0.44 against 240 (full size)
 fig, ax = plt.subplots(figsize=(8, 3.2))
 ax.plot(t[4:], chained, lw=0.4, color="0.6", label="chained differences")
 ax.plot(tp, poly, lw=1, label="polynomial differentiator")

@@ -67,11 +67,6 @@ def g2(a):
     return np.array2string(np.asarray(a), formatter={"float_kind": lambda v: f"{v:.2g}"})
 
 
-def jumps(x):
-    """RMS of the second difference per column: the size of the cycle-to-cycle chattering."""
-    return np.sqrt(np.mean(np.diff(x, 2, axis=0) ** 2, axis=0))
-
-
 # %% [markdown]
 # ## Springs: unbounded (K_s = 1.5e9) and bounded (K_s = 15) on the thesis grid and the shifted grid
 
@@ -90,12 +85,12 @@ for lab, (tr, _, r) in zip(("unbounded, thesis grid", "K_s = 15, thesis grid", "
     print(
         f"{lab}: regime {spr.codes[int(r['regime'])]}, exponent {r['lyapunov']:.1f}/s, tracking RMS "
         f"{np.round(1e3 * r['tracking_rms'], 2)} mm (non-adaptive: {r['tracking_rms_baseline']}), response error RMS "
-        f"{r['response_error_rms']:.3g} m/s^2, jumps of r {np.round(jumps(tr['r'][ev]), 3)} m/s^2"
+        f"{r['response_error_rms']:.3g} m/s^2, jumps of r {np.round(rj.second_difference_rms(tr['r'][ev]), 3)} m/s^2"
     )
 assert not np.isfinite(r_unb["tracking_rms_baseline"]).any()  # the PID with the rough model alone diverges
 if not TINY:  # the thesis grid: chaotic but tracking to 0.8 / 2.2 mm; the chattering is in q1''Req
     assert r_unb["lyapunov"] > 10 and (r_unb["tracking_rms"] < 3e-3).all()
-    assert jumps(unb["r"][ev])[0] > 3 * jumps(unb["r"][ev])[1]
+    assert rj.second_difference_rms(unb["r"][ev])[0] > 3 * rj.second_difference_rms(unb["r"][ev])[1]
 # where the bound acts: |B~ K| = K sig(A_i |h|) against K_s, for the largest grid value A_3 = 10^-5.5
 h = np.linalg.norm(unb["f"][:-1] - unb["r_des"][1:], axis=1)  # h of the map at cycle n: f_{n-1} - r_Des_n
 grid = np.asarray(res_s.config.tuning.A_grid)
@@ -208,7 +203,9 @@ ax[1, 1].set(
 print("mean voting weights (thesis grid, K_s = 15):", np.round(bnd["weights"][ev].mean(axis=0), 3))
 for lab, tr in (("unbounded, thesis grid", unb), ("K_s = 15, thesis grid", bnd), ("K_s = 15, shifted grid", shf)):
     Q = tr["u_exerted"][ev]
-    print(f"{lab}: force 2nd-difference RMS / force RMS (Q1, Q2) {g2(jumps(Q) / np.sqrt(np.mean(Q**2, axis=0)))}")
+    print(
+        f"{lab}: force 2nd-difference RMS / force RMS (Q1, Q2) {g2(rj.second_difference_rms(Q) / np.sqrt(np.mean(Q**2, axis=0)))}"
+    )
 
 # %% [markdown]
 # ### Regimes over (A_c, K_s): the bound acts only where the deformation is large
@@ -245,8 +242,8 @@ for lab, tr in rows:
     print(
         f"{lab}: tracking RMS {np.round(1e3 * np.sqrt(np.mean((tr['y_nominal'] - tr['y'])[w] ** 2, axis=0)), 2)} mm, "
         f"response error RMS {np.round(np.sqrt(np.mean((tr['f'] - tr['r_des'])[w] ** 2, axis=0)), 3)} m/s^2, "
-        f"weights' 2nd-difference RMS {np.linalg.norm(jumps(tr['weights'][w])):.2g}, "
-        f"forces' {g2(jumps(tr['u_exerted'][w]))} N"
+        f"weights' 2nd-difference RMS {np.linalg.norm(rj.second_difference_rms(tr['weights'][w])):.2g}, "
+        f"forces' {g2(rj.second_difference_rms(tr['u_exerted'][w]))} N"
     )
 for e, (tr, _, _) in zip(EPS, trc_tr):
     ax[1].plot(t, tr["weights"][:, 0], lw=0.5, label=f"eps = {e:g}")
@@ -283,7 +280,9 @@ if not TINY:  # precise tracking under noise: 44x - 105x better than non-adaptiv
     assert (r_cb["tracking_rms_baseline"] > 20 * r_cb["tracking_rms"]).all()
 for lab, tr in (("noise 0.1", cbt), ("noise 0", cbq)):
     Q = tr["u_exerted"][evc]
-    print(f"{lab}: force 2nd-difference RMS / force RMS {g2(jumps(Q) / np.sqrt(np.mean(Q**2, axis=0)))}")
+    print(
+        f"{lab}: force 2nd-difference RMS / force RMS {g2(rj.second_difference_rms(Q) / np.sqrt(np.mean(Q**2, axis=0)))}"
+    )
 
 # %%
 fig, ax = plt.subplots(2, 3, figsize=(16, 7.5), layout="constrained")

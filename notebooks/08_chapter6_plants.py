@@ -55,11 +55,6 @@ OUT = Path(tempfile.mkdtemp(prefix="nb08-"))
 np.set_printoptions(formatter={"float_kind": "{:.3g}".format})
 
 
-def jump_rms(u):
-    """RMS of the second difference ``u_n - 2 u_{n-1} + u_{n-2}`` (cycle-to-cycle fluctuation)."""
-    return rj.rms(np.diff(u, 2, axis=0))
-
-
 def tracking_plot(data, x, curve, title, unit=""):
     """RMS tracking error of output 0 against axis ``x`` for each value of axis ``curve``,
     non-adaptive dashed; divergent points left out."""
@@ -268,8 +263,8 @@ for a, b in zip(edges[:-1], edges[1:]):
         f"  non-adaptive, t in [{a:g}, {b:g}) s: largest |error| {np.abs(tr['y_nominal'] - tr['y_baseline'])[m].max():.3g} m"
     )
 print(
-    f"force 2nd-difference RMS: adaptive {jump_rms(tr['u_exerted'][late]).max():.3g} N, "
-    f"non-adaptive {jump_rms(tr['u_exerted_baseline'][late]).max():.3g} N (force RMS {rj.rms(tr['u_exerted'][late]).max():.3g} N)"
+    f"force 2nd-difference RMS: adaptive {rj.second_difference_rms(tr['u_exerted'][late]).max():.3g} N, "
+    f"non-adaptive {rj.second_difference_rms(tr['u_exerted_baseline'][late]).max():.3g} N (force RMS {rj.rms(tr['u_exerted'][late]).max():.3g} N)"
 )
 
 # %%

@@ -14,7 +14,8 @@ The public API (``import rfpt_jax as rj``)::
   diagrams), and the lower-level :class:`Grid` / :func:`sweep_to_arrays` for any problem;
 * results: :func:`load_result`, :class:`Regime` and :data:`REGIME_NAMES`; closed-loop time
   series: :func:`compute_trace` / :func:`trace_run` (computed), :func:`read_trace` (stored),
-  summarised by :func:`tracking_rms`, :func:`divergence_time`, :func:`trace_summary`, :func:`rms`;
+  summarised by :func:`tracking_rms`, :func:`divergence_time`, :func:`trace_summary`, :func:`rms`,
+  :func:`second_difference_rms`;
 * controller blocks used on their own: :func:`fractional_coefficients` (the fractional
   kinematic block), :class:`PolynomialDifferentiator` and :func:`chained_differences`;
 * figures: :mod:`rfpt_jax.plot`;
@@ -60,6 +61,7 @@ _API = {
     "tracking_rms": "rfpt_jax.analysis.tracking",
     "divergence_time": "rfpt_jax.analysis.tracking",
     "trace_summary": "rfpt_jax.analysis.tracking",
+    "second_difference_rms": "rfpt_jax.analysis.tracking",
     "ConfigError": "rfpt_jax.config.errors",
     "load_config": "rfpt_jax.config.schema",
     "parse_config": "rfpt_jax.config.schema",
@@ -108,13 +110,19 @@ def __dir__():
 if TYPE_CHECKING:  # pragma: no cover
     from rfpt_jax import analysis, config, controllers, engine, io, plants, plot, sweep  # noqa: F401
     from rfpt_jax.analysis.classify import REGIME_NAMES, Regime  # noqa: F401
-    from rfpt_jax.analysis.tracking import divergence_time, rms, trace_summary, tracking_rms  # noqa: F401
+    from rfpt_jax.analysis.tracking import (  # noqa: F401
+        divergence_time,
+        rms,
+        second_difference_rms,
+        trace_summary,
+        tracking_rms,
+    )
     from rfpt_jax.config.errors import ConfigError  # noqa: F401
-    from rfpt_jax.controllers.differentiator import PolynomialDifferentiator, chained_differences  # noqa: F401
-    from rfpt_jax.controllers.kinematics import fractional_coefficients  # noqa: F401
     from rfpt_jax.config.grid import Grid  # noqa: F401
     from rfpt_jax.config.plan import SweepPlan  # noqa: F401
     from rfpt_jax.config.schema import load_config, parse_config  # noqa: F401
+    from rfpt_jax.controllers.differentiator import PolynomialDifferentiator, chained_differences  # noqa: F401
+    from rfpt_jax.controllers.kinematics import fractional_coefficients  # noqa: F401
     from rfpt_jax.io.storage import load_result  # noqa: F401
     from rfpt_jax.io.traces import read_trace  # noqa: F401
     from rfpt_jax.plants.base import (  # noqa: F401

@@ -81,5 +81,8 @@ def test_trace_summaries_on_known_series():
     assert rj.divergence_time(trace) is None and rj.divergence_time(trace, "non-adaptive") == pytest.approx(7.25)
     assert rj.trace_summary(trace, "non-adaptive") == "non-adaptive diverged at t = 7.25 s"
     assert rj.rms([3.0, -4.0, 0.0, 0.0]) == pytest.approx(2.5)
+    # x_n = n^2 has the second difference 2; an alternating +-1 series has 4 (-1)^n
+    np.testing.assert_allclose(rj.second_difference_rms(np.arange(10.0) ** 2), 2.0)
+    np.testing.assert_allclose(rj.second_difference_rms((-1.0) ** np.arange(9)), 4.0)
     with pytest.raises(ValueError, match="allowed"):
         rj.tracking_rms(trace, "baseline")

@@ -52,3 +52,9 @@ def trace_summary(trace: Mapping[str, np.ndarray], run: Run = "adaptive", t_from
     if t_div is not None:
         return f"{run} diverged at t = {t_div:.2f} s"
     return f"{run} RMS {tracking_rms(trace, run, t_from)}"
+
+
+def second_difference_rms(x, axis=0) -> np.ndarray:
+    """RMS of the second difference ``x_n - 2 x_{n-1} + x_{n-2}`` along ``axis``: the size of the
+    cycle-to-cycle fluctuation (chattering) of a series."""
+    return rms(np.diff(np.asarray(x), 2, axis=axis), axis=axis)

@@ -100,7 +100,9 @@ print("non-adaptive works for c in", c_ax[np.isfinite(base)], "; diverges for c 
 assert np.isfinite(base[c_ax <= 4]).all() and not np.isfinite(base[c_ax >= 5]).any()
 j_thesis = int(np.argmin(np.abs(a_ax - 1e-6)))  # the thesis's A_c: adaptive better at c = 3, works to c = 9
 assert track[c_ax == 3.0, j_thesis][0] < 0.75 * base[c_ax == 3.0][0]
-assert not divergent[c_ax <= 9, j_thesis].any() and divergent[c_ax >= 10, j_thesis].all()
+assert not divergent[c_ax <= 9, j_thesis].any()
+if not TINY:  # it diverges at c = 10 after about 5 s: later than the tiny run's 3 s
+    assert divergent[c_ax >= 10, j_thesis].all()
 for j, A in enumerate(a_ax):
     ok = ~divergent[:, j]
     print(

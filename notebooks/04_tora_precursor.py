@@ -40,14 +40,10 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.ticker import SymmetricalLogLocator
 
-import rfpt_jax
-from rfpt_jax import plot
-from rfpt_jax.config.schema import load_config
-from rfpt_jax.sweep.runner import sweep_to_file
-from rfpt_jax.sweep.traces import trace_run
+import rfpt_jax as rj
 
 TINY = os.environ.get("RFPT_TINY") == "1"
-CONFIG = Path(rfpt_jax.__file__).resolve().parents[1] / "configs" / "tora.yaml"
+CONFIG = Path(rj.__file__).resolve().parents[1] / "configs" / "tora.yaml"
 OUT = Path(tempfile.mkdtemp(prefix="rfpt_nb04_"))
 BIG = 10**-3.75  # 1.78e-4, a grid value of A_c: too large as a fixed value
 SIGNS = {"K_c=-1e4, B_c=1": dict(K_c=-1.0e4, B_c=1.0), "K_c=1e4, B_c=-1": dict(K_c=1.0e4, B_c=-1.0)}
@@ -60,17 +56,17 @@ TRACES = [  # names "0".."3" in the result file
 overrides = [f"traces={json.dumps(TRACES)}"]
 if TINY:
     overrides += ["simulation.duration=3.0", "grid.A_c={logspace: [-7, -3, 17]}", "grid.Lam=[10.0, 20.0]"]
-resolved = load_config(CONFIG, overrides)
+resolved = rj.load_config(CONFIG, overrides)
 PATH = OUT / "tora.h5"
-print(sweep_to_file(resolved, PATH, force=True).text())
-data = plot.load(PATH)
-problem, T_EVAL = resolved.problem(), resolved.cfg.simulation.transient
+print(rj.sweep_to_file(resolved, PATH, force=True).text())
+data = rj.plot.load(PATH)
+problem, T_EVAL = resolved.problem, resolved.config.simulation.transient
 print("axes:", {k: len(v) for k, v in data.axes.items()}, "; evaluation window t >=", T_EVAL, "s")
 
 
 def stored(name):
     """Series, parameters and per-point results (from the sweep) of a stored trace."""
-    _, tr, attrs = plot.load_trace(PATH, name=name)
+    _, tr, attrs = rj.plot.load_trace(PATH, name=name)
     idx = np.unravel_index(int(attrs["grid_index"]), data.fields["regime"].shape)
     return tr, json.loads(attrs["params"]), {k: v[idx] for k, v in data.fields.items()}
 
@@ -79,8 +75,9 @@ traces = {n: stored(n) for n in ("0", "1", "2", "3")}
 tr0, params0, res0 = traces["0"]
 t = tr0["t"]
 # the non-adaptive run in full (the file keeps y, r_des, f, u_exerted of it): recalculated forces, q1
-base = trace_run(problem, params0, adaptive=False)  # compiled when the traces were stored
+base = rj.trace_run(problem, params0, adaptive=False)  # compiled when the traces were stored
 print("non-adaptive: exerted == desired exactly:", bool(np.array_equal(base["u_exerted"], base["u_desired"])))
+assert np.array_equal(base["u_exerted"], base["u_desired"])
 
 # %% [markdown]
 # ## Trajectories (Figs 4.5, 4.10, 5.22, 5.25, 5.31)
@@ -105,6 +102,7 @@ print(
     "; max |q1 adaptive - q1 non-adaptive|:",
     float(np.max(np.abs(tr0["state"][:, 0] - base["state"][:, 0]))),
 )
+assert np.max(np.abs(tr0["state"][:, 0] - base["state"][:, 0])) < 0.01  # q1 differs little (4.6e-3 rad, full)
 
 # %% [markdown]
 # ## Tracking errors, non-adaptive vs adaptive (Figs 4.6, 4.10 RHS, 5.23, 5.26)
@@ -129,6 +127,8 @@ for n, sign in zip(("0", "1"), SIGNS):
         f"{np.round(nad / ad, 1)}, of the norms {np.linalg.norm(nad) / np.linalg.norm(ad):.1f}x; "
         f"regime {data.codes[int(r['regime'])]}"
     )
+    if not TINY:  # 3 s (tiny) is mostly the switch-on transient
+        assert np.linalg.norm(nad) > 5 * np.linalg.norm(ad)
 T_LATE = min(3.0, 0.7 * t[-1])  # after (4.5) has lifted A_c from 1e-7 to the precursor edge (about 2 s)
 late = t >= T_LATE
 for lab, tr in (("non-adaptive", base), ("adaptive, K_c < 0", tr0), ("adaptive, K_c > 0", traces["1"][0])):
@@ -233,6 +233,7 @@ print(
     bool(np.all(dA[neg[:-1]] <= 0)),
     f"; A_c max {tr1['A_c'].max():.3g}, final {tr1['A_c'][-1]:.3g}",
 )
+assert episodes and np.all(dA[neg[:-1]] <= 0)
 if in_ep.size and calm.size:
     print(
         f"cycle-to-cycle torque change max_i |Q_i(n) - Q_i(n-1)|: median {np.median(in_ep):.3g} / max {in_ep.max():.3g} N m "
@@ -261,7 +262,7 @@ for n, sign in zip(("0", "1"), SIGNS):
     )
 
 # %%
-plot.trace(PATH, name="1", datasets=["y_nominal", "y", "r_des", "r", "f", "A_c", "F_hat"])
+rj.plot.trace(PATH, name="1", datasets=["y_nominal", "y", "r_des", "r", "f", "A_c", "F_hat"])
 
 # %% [markdown]
 # ## A too large fixed A_c (1.78e-4): persistent chattering; (4.5) started there
@@ -289,7 +290,7 @@ A = data.axes["A_c"]
 fig, ax = plt.subplots(figsize=(8, 4))
 for sign, sel in SIGNS.items():
     for vp, ls in ((0.0, "-"), (1e-4, "--")):
-        ix, _ = plot.select_indices(data, ["A_c"], {"Lam": 10.0, "v_plus": vp, **sel})
+        ix, _ = rj.plot.select_indices(data, ["A_c"], {"Lam": 10.0, "v_plus": vp, **sel})
         key = tuple(slice(None) if k == "A_c" else ix[k] for k in data.axes)
         ax.loglog(
             A,
@@ -304,7 +305,7 @@ ax.set(
     xlabel="A_c (fixed) or A_c_ini (tuned)", ylabel="|tracking RMS| (q2, q3)", ylim=(base_rms * 1e-3, base_rms * 1e3)
 )
 ax.legend(fontsize=7)
-ix, _ = plot.select_indices(data, ["A_c"], {"Lam": 10.0, "v_plus": 1e-4, "K_c": -1e4, "B_c": 1.0})
+ix, _ = rj.plot.select_indices(data, ["A_c"], {"Lam": 10.0, "v_plus": 1e-4, "K_c": -1e4, "B_c": 1.0})
 key = tuple(slice(None) if k == "A_c" else ix[k] for k in data.axes)
 ok = data.fields["regime"][key] != 4
 ratio = base_rms / np.linalg.norm(data.fields["tracking_rms"][key], axis=-1)
@@ -318,18 +319,18 @@ print(
 
 # %%
 for vp in (0.0, 1e-4):
-    fig = plot.regime_map(data, "A_c", "Lam", {"v_plus": vp, "K_c": -1e4, "B_c": 1.0})
+    fig = rj.plot.regime_map(data, "A_c", "Lam", {"v_plus": vp, "K_c": -1e4, "B_c": 1.0})
     fig.axes[0].set_title(f"{'fixed A_c' if vp == 0 else 'A_c_ini tuned by (4.5)'}, K_c = -1e4, B_c = 1")
     fig.axes[0].axvline(1 / (1.43e4), color="w", ls="--", lw=1)  # linear precursor onset 1/(|K_c| 1.43)
     display(fig)  # noqa: F821  (IPython)
-plot.lyapunov_map(data, "A_c", "Lam", {"v_plus": 0.0, "K_c": -1e4, "B_c": 1.0})
+rj.plot.lyapunov_map(data, "A_c", "Lam", {"v_plus": 0.0, "K_c": -1e4, "B_c": 1.0})
 
 # %%
 reg = data.fields["regime"]
 
 
 def regime_row(L, vp, sel):
-    ix, _ = plot.select_indices(data, ["A_c"], {"Lam": L, "v_plus": vp, **sel})
+    ix, _ = rj.plot.select_indices(data, ["A_c"], {"Lam": L, "v_plus": vp, **sel})
     return reg[tuple(slice(None) if k == "A_c" else ix[k] for k in data.axes)]
 
 
@@ -355,6 +356,7 @@ print(
     int(sum(w.size for w in wrong)),
     "points",
 )
+assert all((w == 4).all() for w in wrong)  # K_c B_c > 0 pushes away from the solution: always divergent
 
 # %% [markdown]
 # ## x/(1+|x|) against the truncated sigmoid (5.1), c_v = 6 (5.1.3, Figs 5.26-5.35)
@@ -362,11 +364,13 @@ print(
 # slope of `x/(1+|x|)` at 0) and compares it with `x/(1+|x|)`.
 
 # %%
-res_s2 = load_config(CONFIG, overrides + ["controller.sigmoid=truncated", "controller.eps=1.0", "grid={}", "traces=[]"])
+res_s2 = rj.load_config(
+    CONFIG, overrides + ["controller.sigmoid=truncated", "controller.eps=1.0", "grid={}", "traces=[]"]
+)
 p56 = dict(params0, K_c=1.0e4, B_c=-1.0, c_v=6.0)
 runs = {
-    "x/(1+|x|)": trace_run(problem, p56),
-    "truncated, eps = 1": trace_run(res_s2.problem(), dict(p56, eps=res_s2.base["eps"])),
+    "x/(1+|x|)": rj.trace_run(problem, p56),
+    "truncated, eps = 1": rj.trace_run(res_s2.problem, dict(p56, eps=res_s2.base["eps"])),
 }
 fig, ax = plt.subplots(1, 2, figsize=(13, 3.4))
 for lab, tr in runs.items():

@@ -39,14 +39,10 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 
-import rfpt_jax
-from rfpt_jax import plot
-from rfpt_jax.config.schema import load_config
-from rfpt_jax.sweep.runner import sweep_to_file
-from rfpt_jax.sweep.traces import trace_run
+import rfpt_jax as rj
 
 TINY = os.environ.get("RFPT_TINY") == "1"
-CONFIGS = Path(rfpt_jax.__file__).resolve().parents[1] / "configs"
+CONFIGS = Path(rj.__file__).resolve().parents[1] / "configs"
 OUT = Path(tempfile.mkdtemp(prefix="rfpt_nb05_"))
 A_THESIS, A_SHIFT = 10**-6.5, 1e-5  # centre of the thesis grid; the grid shifted up by 10^1.5
 SHORT = ["simulation.duration=2.5"] if TINY else []
@@ -55,13 +51,13 @@ SHORT = ["simulation.duration=2.5"] if TINY else []
 def run(config, name, grid, traces, *extra):
     """Sweep ``config`` (with ``grid`` and ``traces`` replaced) into OUT/name.h5; returns the
     resolved config, the sweep data and the stored traces (series, parameters, per-point results)."""
-    res = load_config(CONFIGS / config, SHORT + [f"grid={json.dumps(grid)}", f"traces={json.dumps(traces)}", *extra])
+    res = rj.load_config(CONFIGS / config, SHORT + [f"grid={json.dumps(grid)}", f"traces={json.dumps(traces)}", *extra])
     path = OUT / f"{name}.h5"
-    print(sweep_to_file(res, path, force=True).text())
-    data = plot.load(path)
+    print(rj.sweep_to_file(res, path, force=True).text())
+    data = rj.plot.load(path)
     out = []
     for i in range(len(traces)):
-        _, tr, attrs = plot.load_trace(path, name=str(i))
+        _, tr, attrs = rj.plot.load_trace(path, name=str(i))
         idx = np.unravel_index(int(attrs["grid_index"]), data.fields["regime"].shape)
         out.append((tr, json.loads(attrs["params"]), {k: v[idx] for k, v in data.fields.items()}))
     return res, data, path, out
@@ -69,11 +65,6 @@ def run(config, name, grid, traces, *extra):
 
 def g2(a):
     return np.array2string(np.asarray(a), formatter={"float_kind": lambda v: f"{v:.2g}"})
-
-
-def jumps(x):
-    """RMS of the second difference per column: the size of the cycle-to-cycle chattering."""
-    return np.sqrt(np.mean(np.diff(x, 2, axis=0) ** 2, axis=0))
 
 
 # %% [markdown]
@@ -86,7 +77,7 @@ L15 = float(np.log10(15.0))
 KS = {"logspace": [L15, L15 + 8, 3]} if TINY else {"logspace": [L15 - 1, L15 + 8, 10]}
 SPR_TRACES = [dict(A_c=A_THESIS, K_s=1.5e9), dict(A_c=A_THESIS, K_s=15.0), dict(A_c=A_SHIFT, K_s=15.0)]
 res_s, spr, spr_path, spr_tr = run("springs2dof_bounded.yaml", "springs", {"A_c": A_AXIS, "K_s": KS}, SPR_TRACES)
-T_EVAL = res_s.cfg.simulation.transient
+T_EVAL = res_s.config.simulation.transient
 (unb, p_unb, r_unb), (bnd, _, r_bnd), (shf, _, r_shf) = spr_tr
 t = unb["t"]
 ev = t >= T_EVAL
@@ -94,11 +85,15 @@ for lab, (tr, _, r) in zip(("unbounded, thesis grid", "K_s = 15, thesis grid", "
     print(
         f"{lab}: regime {spr.codes[int(r['regime'])]}, exponent {r['lyapunov']:.1f}/s, tracking RMS "
         f"{np.round(1e3 * r['tracking_rms'], 2)} mm (non-adaptive: {r['tracking_rms_baseline']}), response error RMS "
-        f"{r['response_error_rms']:.3g} m/s^2, jumps of r {np.round(jumps(tr['r'][ev]), 3)} m/s^2"
+        f"{r['response_error_rms']:.3g} m/s^2, jumps of r {np.round(rj.second_difference_rms(tr['r'][ev]), 3)} m/s^2"
     )
+assert not np.isfinite(r_unb["tracking_rms_baseline"]).any()  # the PID with the rough model alone diverges
+if not TINY:  # the thesis grid: chaotic but tracking to 0.8 / 2.2 mm; the chattering is in q1''Req
+    assert r_unb["lyapunov"] > 10 and (r_unb["tracking_rms"] < 3e-3).all()
+    assert rj.second_difference_rms(unb["r"][ev])[0] > 3 * rj.second_difference_rms(unb["r"][ev])[1]
 # where the bound acts: |B~ K| = K sig(A_i |h|) against K_s, for the largest grid value A_3 = 10^-5.5
 h = np.linalg.norm(unb["f"][:-1] - unb["r_des"][1:], axis=1)  # h of the map at cycle n: f_{n-1} - r_Des_n
-grid = np.asarray(res_s.cfg.tuning.A_grid)
+grid = np.asarray(res_s.config.tuning.A_grid)
 A_3 = p_unb["A_c"] * grid[-1] / np.exp(np.mean(np.log(grid)))  # the rigid grid around the point's A_c
 y = abs(p_unb["K_c"]) * A_3 * h
 y_ev = y[t[1:] >= T_EVAL]
@@ -208,14 +203,16 @@ ax[1, 1].set(
 print("mean voting weights (thesis grid, K_s = 15):", np.round(bnd["weights"][ev].mean(axis=0), 3))
 for lab, tr in (("unbounded, thesis grid", unb), ("K_s = 15, thesis grid", bnd), ("K_s = 15, shifted grid", shf)):
     Q = tr["u_exerted"][ev]
-    print(f"{lab}: force 2nd-difference RMS / force RMS (Q1, Q2) {g2(jumps(Q) / np.sqrt(np.mean(Q**2, axis=0)))}")
+    print(
+        f"{lab}: force 2nd-difference RMS / force RMS (Q1, Q2) {g2(rj.second_difference_rms(Q) / np.sqrt(np.mean(Q**2, axis=0)))}"
+    )
 
 # %% [markdown]
 # ### Regimes over (A_c, K_s): the bound acts only where the deformation is large
 
 # %%
-display(plot.regime_map(spr, "A_c", "K_s"))  # noqa: F821  (IPython)
-plot.lyapunov_map(spr, "A_c", "K_s")
+display(rj.plot.regime_map(spr, "A_c", "K_s"))  # noqa: F821  (IPython)
+rj.plot.lyapunov_map(spr, "A_c", "K_s")
 
 # %%
 A, Ks = spr.axes["A_c"], spr.axes["K_s"]
@@ -233,9 +230,9 @@ for j, k in enumerate(Ks):
 
 # %%
 EPS = [1.0, 1.6, 2.4]
-res_t = load_config(CONFIGS / "springs2dof_truncated.yaml", SHORT + ["grid={}", "traces=[]"])
+res_t = rj.load_config(CONFIGS / "springs2dof_truncated.yaml", SHORT + ["grid={}", "traces=[]"])
 p_t = dict(res_t.base, A_c=A_THESIS, K_s=15.0)  # as the stored K_s = 15 trace of the thesis grid
-trc_tr = [(trace_run(res_t.problem(), dict(p_t, eps=e)), None, None) for e in EPS]  # one compilation
+trc_tr = [(rj.trace_run(res_t.problem, dict(p_t, eps=e)), None, None) for e in EPS]  # one compilation
 fig, ax = plt.subplots(1, 3, figsize=(15, 3.4), layout="constrained")
 rows = [("rational", bnd)] + [(f"truncated eps = {e:g}", tr) for e, (tr, _, _) in zip(EPS, trc_tr)]
 for lab, tr in rows:
@@ -245,8 +242,8 @@ for lab, tr in rows:
     print(
         f"{lab}: tracking RMS {np.round(1e3 * np.sqrt(np.mean((tr['y_nominal'] - tr['y'])[w] ** 2, axis=0)), 2)} mm, "
         f"response error RMS {np.round(np.sqrt(np.mean((tr['f'] - tr['r_des'])[w] ** 2, axis=0)), 3)} m/s^2, "
-        f"weights' 2nd-difference RMS {np.linalg.norm(jumps(tr['weights'][w])):.2g}, "
-        f"forces' {g2(jumps(tr['u_exerted'][w]))} N"
+        f"weights' 2nd-difference RMS {np.linalg.norm(rj.second_difference_rms(tr['weights'][w])):.2g}, "
+        f"forces' {g2(rj.second_difference_rms(tr['u_exerted'][w]))} N"
     )
 for e, (tr, _, _) in zip(EPS, trc_tr):
     ax[1].plot(t, tr["weights"][:, 0], lw=0.5, label=f"eps = {e:g}")
@@ -269,7 +266,7 @@ res_c, cb, _, cb_tr = run(
     "cartbeam3dof.yaml", "cartbeam", CB_GRID, [dict(A_c=3e-5, noise=0.1), dict(A_c=3e-5, noise=0.0)]
 )
 (cbt, _, r_cb), (cbq, _, r_q) = cb_tr
-tc, evc = cbt["t"], cbt["t"] >= res_c.cfg.simulation.transient
+tc, evc = cbt["t"], cbt["t"] >= res_c.config.simulation.transient
 print(
     f"A_c = {cbt['A_c'][0]:.2g}, noise 0.1: regime {cb.codes[int(r_cb['regime'])]} (chatter index {r_cb['chatter_index']:.2f}; "
     f"noise 0: {cb.codes[int(r_q['regime'])]}, {r_q['chatter_index']:.2f}), exponent {r_cb['lyapunov']:.1f}/s, tracking RMS "
@@ -279,9 +276,13 @@ print(
 rec = np.mean(np.abs(cbt["u_recalculated"] - cbt["u_desired"])[evc], axis=0)
 exe = np.mean(np.abs(cbt["u_exerted"] - cbt["u_desired"])[evc], axis=0)
 print("mean |Q_Rec - Q_Des|", np.round(rec, 1), "vs |Q - Q_Des|", np.round(exe, 1), "[N m, N m, N]")
+if not TINY:  # precise tracking under noise: 44x - 105x better than non-adaptive
+    assert (r_cb["tracking_rms_baseline"] > 20 * r_cb["tracking_rms"]).all()
 for lab, tr in (("noise 0.1", cbt), ("noise 0", cbq)):
     Q = tr["u_exerted"][evc]
-    print(f"{lab}: force 2nd-difference RMS / force RMS {g2(jumps(Q) / np.sqrt(np.mean(Q**2, axis=0)))}")
+    print(
+        f"{lab}: force 2nd-difference RMS / force RMS {g2(rj.second_difference_rms(Q) / np.sqrt(np.mean(Q**2, axis=0)))}"
+    )
 
 # %%
 fig, ax = plt.subplots(2, 3, figsize=(16, 7.5), layout="constrained")
@@ -323,7 +324,7 @@ for a, (i, j) in zip(ax, ((0, 1), (1, 2), (2, 0))):
     inset.tick_params(labelsize=5)
 
 # %%
-display(plot.regime_map(cb, "A_c", "noise"))  # noqa: F821
+display(rj.plot.regime_map(cb, "A_c", "noise"))  # noqa: F821
 A_cb, noise = cb.axes["A_c"], cb.axes["noise"]
 trk = np.linalg.norm(cb.fields["tracking_rms"], axis=-1)
 fig, ax = plt.subplots(figsize=(7, 3.5))
@@ -343,7 +344,8 @@ for j, nz in enumerate(noise):
 # ## What we see
 #
 # Numbers of the full run (`RFPT_TINY` unset: 10^4 cycles, 13 x 10 springs grid, 9 x 4 cart-beam
-# grid); the tiny run's 2.5 s are mostly the start-up transient.
+# grid); the tiny run's 2.5 s are mostly the start-up transient, so the cells assert the
+# divergence of the non-adaptive springs loop at both sizes and the rest at full size only.
 #
 # **2-DoF springs**
 #

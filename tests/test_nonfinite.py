@@ -56,11 +56,11 @@ def resolved_raw(config):
     """The config with every default written out (what a sweep really uses), including the
     optional ``tuning`` (closed loop) and ``refine`` sections."""
     res = load_config(config)
-    raw = res.cfg.resolved_dict()
-    if res.cfg.simulation is not None:
+    raw = res.config.resolved_dict()
+    if res.config.simulation is not None:
         raw.setdefault("tuning", TuningConfig().model_dump())
     raw.setdefault("refine", {"factor": 2, "levels": 1})
-    if res.cfg.run.continuation is not None:
+    if res.config.run.continuation is not None:
         del raw["refine"]
     parse_config(raw, name=config.stem, base_dir=config.parent)  # valid as it is
     return raw

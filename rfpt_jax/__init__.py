@@ -54,6 +54,7 @@ _API = {
     "MechanicalConfig": "rfpt_jax.plants.base",
     "MechanicalPlant": "rfpt_jax.plants.base",
     "build_mechanical": "rfpt_jax.plants.base",
+    "explore": "rfpt_jax.explore",
 }
 _MODULES = ("plot", "plants", "analysis", "controllers", "engine", "io", "config", "sweep")
 

@@ -42,4 +42,5 @@ class _CallableModule(types.ModuleType):
         return explore(*args, **kwargs)
 
 
+__wrapped__ = explore  # inspect.signature(rfpt_jax.explore) is that of explore()
 sys.modules[__name__].__class__ = _CallableModule

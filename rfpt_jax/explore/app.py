@@ -380,12 +380,8 @@ class Explorer:
         threading.Thread(target=work, daemon=True).start()
 
     def _compute_detail(self, view: View, index):
-        params = self.s.params(index, view)
-        problem = self.s.problem(view)
-        dtype = np.dtype(self.s.resolved(view).cfg.run.dtype)
-        if self.s.closed_loop:
-            return "closed", detail.closed_loop(problem, params, dtype), problem
-        return "open", detail.orbit(problem, params, dtype), problem
+        kind, result = self.s.detail(index, view)
+        return kind, result, self.s.problem(view)
 
     def _point_html(self, pv: dict, summary: Optional[dict], computing: bool = False) -> str:
         rows = "".join(

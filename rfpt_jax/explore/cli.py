@@ -81,6 +81,9 @@ def explore(
     session = Session.open(target, save_dir=save_dir, trust_plant_module=trust_plant_module, resolution=resolution)
     if session.view.error:
         typer.echo(f"rfpt-explore: warning: {session.view.error} (shown in the page)", err=True)
+    import threading
+
+    threading.Thread(target=session.warm_up, daemon=True).start()  # the first click then only runs
     origins = [f"{host}:{port}"] + ([f"localhost:{port}", f"127.0.0.1:{port}"] if host in LOOPBACK else [])
 
     def page():

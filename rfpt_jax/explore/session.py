@@ -342,6 +342,26 @@ class Session:
     def cached(self, grid: dict) -> bool:
         return json.dumps(grid, sort_keys=True) in self._cache
 
+    def detail(self, index: tuple[int, ...], view: Optional[View] = None):
+        """The live detail of grid point ``index``: ``("open", orbit)`` or ``("closed", runs)``
+        (:mod:`rfpt_jax.explore.detail`)."""
+        from rfpt_jax.explore import detail
+
+        view = view or self.view
+        params, problem = self.params(index, view), self.problem(view)
+        dtype = np.dtype(self.resolved(view).cfg.run.dtype)
+        if self.closed_loop:
+            return "closed", detail.closed_loop(problem, params, dtype)
+        return "open", detail.orbit(problem, params, dtype)
+
+    def warm_up(self) -> None:
+        """Compile the detail of this session's problem (a first click then only runs)."""
+        if self.live and self.home is not None and not self.home.error:
+            try:
+                self.detail((0,) * len(self.home.shape), self.home)
+            except Exception:  # noqa: BLE001 - the click on that point shows the error
+                pass
+
     # ------------------------------------------------------------------ saving
     def save_view(self, name: Optional[str] = None, view: Optional[View] = None) -> tuple[Path, Path]:
         """Write the config (YAML) and the result file (HDF5) of a view into :attr:`save_dir`.

@@ -16,6 +16,10 @@ import numpy as np
 from rfpt_jax.config.schema import ConfigError, ResolvedConfig, load_config, parse_config
 from rfpt_jax.io.storage import load_result
 
+#: points per chunk of the explorer's sweeps: a zoomed window at any resolution above it and the
+#: first map share one compiled program (a new window does not recompile)
+CHUNK = 4096
+
 
 class Cancelled(Exception):
     """A sweep was abandoned (the user zoomed elsewhere); nothing of it is kept."""
@@ -139,7 +143,7 @@ def is_closed_loop(resolved: ResolvedConfig) -> bool:
 def sweep_grid(
     resolved: ResolvedConfig,
     *,
-    chunk: int = 4096,
+    chunk: Optional[int] = None,
     progress: Optional[Callable[[int, int], None]] = None,
     cancelled: Callable[[], bool] = lambda: False,
 ) -> dict[str, np.ndarray]:
@@ -151,6 +155,7 @@ def sweep_grid(
     from rfpt_jax.sweep.continuation import plan
     from rfpt_jax.sweep.driver import field_specs, local_devices, run_chunks
 
+    chunk = chunk or CHUNK
     sp = plan(resolved)
     dtype = np.dtype(resolved.cfg.run.dtype)
     specs = field_specs(resolved.problem(), sp.grid.base, dtype)
@@ -176,10 +181,13 @@ def sweep_grid(
 
 
 def write_result(resolved: ResolvedConfig, path: Path) -> None:
-    """Sweep the config into a result file, as ``rfpt-sweep CONFIG --out PATH --force`` does."""
+    """Sweep the config into a result file, as ``rfpt-sweep CONFIG --out PATH --force`` does, in
+    chunks of :data:`CHUNK` points (the chunk size never changes a result; this one reuses the
+    program compiled for the window)."""
     from rfpt_jax.sweep.runner import sweep_to_file
 
-    sweep_to_file(resolved, Path(path), force=True)
+    cfg = resolved.cfg.model_copy(update={"run": resolved.cfg.run.model_copy(update={"chunk": CHUNK})})
+    sweep_to_file(ResolvedConfig(cfg, resolved.plant, resolved.base), Path(path), force=True)
 
 
 def configure_devices(resolved: Optional[ResolvedConfig] = None) -> None:

@@ -44,7 +44,9 @@ def free_port() -> int:
 class Server:
     """``rfpt-explore TARGET --no-browser`` on a free loopback port, stopped on exit."""
 
-    def __init__(self, target, *args: str, port: Optional[int] = None, cwd=None, timeout: float = 120):
+    def __init__(
+        self, target, *args: str, port: Optional[int] = None, cwd=None, timeout: float = 120, wait: bool = True
+    ):
         self.port = port or free_port()
         self.url = f"http://127.0.0.1:{self.port}/"
         cmd = [
@@ -61,6 +63,11 @@ class Server:
         self._out = open(self.log, "w")
         self.proc = subprocess.Popen(cmd, cwd=cwd, stdout=self._out, stderr=subprocess.STDOUT, env=os.environ.copy())
         self.started = time.perf_counter()
+        if wait:
+            self.wait(timeout)
+
+    def wait(self, timeout: float = 120):
+        """Until the server listens (bounded)."""
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
             if self.proc.poll() is not None:

@@ -27,6 +27,7 @@ from bokeh.models import (
     LogColorMapper,
     LogTicker,
     Range1d,
+    Span,
 )
 from bokeh.palettes import Category10, RdBu11, Viridis256
 from bokeh.plotting import figure
@@ -62,6 +63,8 @@ class Explorer:
         self.doc = None
         self.point_index: Optional[tuple] = None
         self._detail_generation = 0
+        self.open_figures: Optional[OpenLoopFigures] = None
+        self.closed_figures: Optional[ClosedLoopFigures] = None
         view = session.view
         axes = list(view.axes)
         multi = [a for a in axes if len(view.axes[a]) > 1] or axes
@@ -411,109 +414,18 @@ class Explorer:
             return
         kind, result, problem = payload
         if kind == "open":
-            summary, plots = self._open_loop_plots(result)
+            dim = result["r"].shape[1]
+            if self.open_figures is None or self.open_figures.dim != dim:
+                self.open_figures = OpenLoopFigures(dim)
+            summary, plots = self.open_figures.update(result), [self.open_figures.panel]
         else:
-            summary, plots = self._closed_loop_plots(result, problem)
+            if self.closed_figures is None or self.closed_figures.signature != ClosedLoopFigures.shape_of(result):
+                self.closed_figures = ClosedLoopFigures(result)
+            transient = int(problem.transient)
+            summary, plots = self.closed_figures.update(result, transient), [self.closed_figures.panel]
         self.point_info.object = self._point_html(pv, summary)
-        self.point_plots.objects = plots
-
-    def _open_loop_plots(self, o: dict):
-        r, n = o["r"], o["n"]
-        k = _stride(len(n))
-        summary = {"steps": int(len(n) - 1), "diverged_at_step": o["diverged_at"]}
-        lam = o["lyapunov_running"]
-        summary["lyapunov_running_final"] = float(lam[-1]) if len(lam) else float("nan")
-        if o["slope_eigenvalues"] is not None:
-            eig = o["slope_eigenvalues"]
-            summary["r_star"] = [float(v) for v in np.ravel(o["r_star"])]
-            summary["G'(r*)"] = float(np.real(eig[0])) if len(eig) == 1 else [f"{complex(v):.6g}" for v in eig]
-        orbit = figure(
-            width=520, height=220, title="orbit r_n", x_axis_label="n", tools="pan,wheel_zoom,box_zoom,reset"
-        )
-        for c in range(r.shape[1]):
-            orbit.line(
-                n[::k], r[::k, c], color=Category10[10][c % 10], legend_label=f"r[{c}]" if r.shape[1] > 1 else "r"
-            )
-        tail = r[-min(len(r), 1000) :]
-        tail = tail[np.all(np.isfinite(tail), axis=1)]
-        attr = figure(width=260, height=240, tools="pan,wheel_zoom,box_zoom,reset")
-        if r.shape[1] >= 2:
-            attr.title.text = "attractor (last 1000)"
-            attr.scatter(tail[:, 0], tail[:, 1], size=3)
-            attr.xaxis.axis_label, attr.yaxis.axis_label = "r[0]", "r[1]"
-        else:
-            attr.title.text = "return map (last 1000)"
-            attr.scatter(tail[:-1, 0], tail[1:, 0], size=3)
-            if len(tail):
-                lo, hi = float(tail.min()), float(tail.max())
-                attr.line([lo, hi], [lo, hi], color="grey")
-            attr.xaxis.axis_label, attr.yaxis.axis_label = "r_n", "r_n+1"
-        lyap = figure(
-            width=260,
-            height=240,
-            title="running Lyapunov estimate",
-            x_axis_label="n",
-            tools="pan,wheel_zoom,box_zoom,reset",
-        )
-        lyap.line(n[1::k], lam[::k], color="black")
-        lyap.line([n[0], n[-1]], [0, 0], color="grey")
-        return summary, [pn.pane.Bokeh(orbit), pn.Row(pn.pane.Bokeh(attr), pn.pane.Bokeh(lyap))]
-
-    def _closed_loop_plots(self, runs: dict, problem):
-        ad, base = runs["adaptive"], runs["non-adaptive"]
-        t = ad["t"]
-        k = _stride(len(t))
-        start = int(getattr(problem, "transient", 0))
-        summary = {}
-        for name, run in runs.items():
-            frozen = np.asarray(run["frozen"], bool)
-            err = np.abs(np.asarray(run["y_nominal"]) - np.asarray(run["y"])).reshape(len(t), -1)
-            ok = ~frozen[start:]
-            sq = (err[start:][ok] ** 2).sum(axis=0)
-            rms = np.sqrt(sq / max(int(ok.sum()), 1)) if ok.any() else np.full(err.shape[1], np.nan)
-            summary[f"{name} tracking_rms"] = [float(v) for v in rms]
-            summary[f"{name} diverged"] = bool(frozen.any())
-        summary["runs"] = list(runs)
-
-        def panel(title, y_log=False, height=170):
-            return figure(
-                width=560, height=height, title=title, x_axis_label="t", y_axis_type="log" if y_log else "linear",
-                tools="pan,wheel_zoom,box_zoom,reset",
-            )  # fmt: skip
-
-        def lines(fig, series, label, dash="solid", color_offset=0):
-            y = np.asarray(series, float).reshape(len(t), -1)
-            for c in range(y.shape[1]):
-                fig.line(
-                    t[::k], y[::k, c], line_dash=dash, color=Category10[10][(c + color_offset) % 10],
-                    legend_label=label if y.shape[1] == 1 else f"{label}[{c}]",
-                )  # fmt: skip
-
-        traj = panel("trajectory")
-        lines(traj, ad["y_nominal"], "nominal", "dotted", 0)
-        lines(traj, ad["y"], "adaptive", "solid", 2)
-        lines(traj, base["y"], "non-adaptive", "dashed", 4)
-        err = panel("|error| (log)", y_log=True)
-        tiny = 1e-300
-        lines(err, np.maximum(np.abs(ad["y_nominal"] - ad["y"]), tiny), "adaptive", "solid", 2)
-        lines(err, np.maximum(np.abs(base["y_nominal"] - base["y"]), tiny), "non-adaptive", "dashed", 4)
-        resp = panel("responses: desired / deformed / realized")
-        lines(resp, ad["r_des"], "desired", "dotted", 0)
-        lines(resp, ad["r"], "deformed", "solid", 2)
-        lines(resp, ad["f"], "realized", "dashed", 4)
-        lines(resp, base["f"], "realized, non-adaptive", "dotdash", 6)
-        force = panel("forces: desired / recalculated / exerted")
-        lines(force, ad["u_desired"], "desired", "dotted", 0)
-        lines(force, ad["u_recalculated"], "recalculated", "dashed", 2)
-        lines(force, ad["u_exerted"], "exerted", "solid", 4)
-        lines(force, base["u_exerted"], "exerted, non-adaptive", "dotdash", 6)
-        tune = panel("A_c and the forgetting integral")
-        lines(tune, ad["A_c"], "A_c", "solid", 0)
-        lines(tune, ad["F_hat"], "forgetting integral", "dashed", 2)
-        for fig in (traj, err, resp, force, tune):
-            fig.legend.label_text_font_size = "8pt"
-            fig.legend.click_policy = "hide"
-        return summary, [pn.pane.Bokeh(f) for f in (traj, err, resp, force, tune)]
+        if list(self.point_plots.objects) != plots:
+            self.point_plots.objects = plots
 
     # ------------------------------------------------------------------ orbit diagram
     def _on_diagram(self, event=None):
@@ -574,6 +486,151 @@ class Explorer:
         )
         self.diagram_status.object = f"<div>through {html.escape(where)}</div>"
         self.diagram_pane.objects = [pn.pane.Bokeh(top), pn.pane.Bokeh(bottom)]
+
+
+def open_loop_summary(o: dict) -> dict:
+    """The numbers of an open-loop detail shown beside the point's values."""
+    lam = o["lyapunov_running"]
+    summary = {"steps": int(len(o["n"]) - 1), "diverged_at_step": o["diverged_at"]}
+    summary["lyapunov_running_final"] = float(lam[-1]) if len(lam) else float("nan")
+    if o["slope_eigenvalues"] is not None:
+        eig = o["slope_eigenvalues"]
+        summary["r_star"] = [float(v) for v in np.ravel(o["r_star"])]
+        summary["G'(r*)"] = float(np.real(eig[0])) if len(eig) == 1 else [f"{complex(v):.6g}" for v in eig]
+    return summary
+
+
+class OpenLoopFigures:
+    """Orbit ``r_n``, return map (scalar ``r``) or 2-D attractor, running Lyapunov estimate:
+    made once per page, a click only replaces their data (little to send, nothing to rebuild)."""
+
+    TOOLS = "pan,wheel_zoom,box_zoom,reset"
+
+    def __init__(self, dim: int):
+        self.dim = dim
+        self.orbit_src = [ColumnDataSource({"n": [], "r": []}) for _ in range(dim)]
+        self.tail_src = ColumnDataSource({"a": [], "b": []})
+        self.diag_src = ColumnDataSource({"a": [], "b": []})
+        self.lyap_src = ColumnDataSource({"n": [], "lam": []})
+        self.orbit = figure(width=520, height=220, title="orbit r_n", x_axis_label="n", tools=self.TOOLS)
+        for c, src in enumerate(self.orbit_src):
+            label = f"r[{c}]" if dim > 1 else "r"
+            self.orbit.line("n", "r", source=src, color=Category10[10][c % 10], legend_label=label)
+        two = dim >= 2
+        title = "attractor (last 1000)" if two else "return map (last 1000)"
+        self.attractor = figure(width=260, height=240, title=title, tools=self.TOOLS)
+        self.attractor.scatter("a", "b", source=self.tail_src, size=3)
+        if not two:
+            self.attractor.line("a", "b", source=self.diag_src, color="grey")
+        self.attractor.xaxis.axis_label = "r[0]" if two else "r_n"
+        self.attractor.yaxis.axis_label = "r[1]" if two else "r_n+1"
+        self.lyap = figure(width=260, height=240, title="running Lyapunov estimate", x_axis_label="n", tools=self.TOOLS)
+        self.lyap.line("n", "lam", source=self.lyap_src, color="black")
+        self.lyap.add_layout(Span(location=0, dimension="width", line_color="grey"))
+        self.panel = pn.Column(
+            pn.pane.Bokeh(self.orbit), pn.Row(pn.pane.Bokeh(self.attractor), pn.pane.Bokeh(self.lyap))
+        )
+
+    def update(self, o: dict) -> dict:
+        """Show the detail ``o`` (:func:`rfpt_jax.explore.detail.orbit`); returns its summary."""
+        r, n, lam = o["r"], o["n"], o["lyapunov_running"]
+        k = _stride(len(n))
+        for c, src in enumerate(self.orbit_src):
+            src.data = {"n": n[::k], "r": r[::k, c]}
+        tail = r[-min(len(r), 1000) :]
+        tail = tail[np.all(np.isfinite(tail), axis=1)]
+        if self.dim >= 2:
+            self.tail_src.data = {"a": tail[:, 0], "b": tail[:, 1]}
+        else:
+            self.tail_src.data = {"a": tail[:-1, 0], "b": tail[1:, 0]}
+            lo, hi = (float(tail.min()), float(tail.max())) if len(tail) else (0.0, 1.0)
+            self.diag_src.data = {"a": [lo, hi], "b": [lo, hi]}
+        self.lyap_src.data = {"n": n[1::k], "lam": lam[::k]}
+        return open_loop_summary(o)
+
+
+#: the thesis trace panels (title, log y, lines: label, run, series, dash, colour offset)
+CLOSED_LOOP_PANELS = (
+    ("trajectory", False, (
+        ("nominal", "adaptive", "y_nominal", "dotted", 0), ("adaptive", "adaptive", "y", "solid", 2),
+        ("non-adaptive", "non-adaptive", "y", "dashed", 4),
+    )),
+    ("|error| (log)", True, (
+        ("adaptive", "adaptive", "error", "solid", 2), ("non-adaptive", "non-adaptive", "error", "dashed", 4),
+    )),
+    ("responses: desired / deformed / realized", False, (
+        ("desired", "adaptive", "r_des", "dotted", 0), ("deformed", "adaptive", "r", "solid", 2),
+        ("realized", "adaptive", "f", "dashed", 4), ("realized, non-adaptive", "non-adaptive", "f", "dotdash", 6),
+    )),
+    ("forces: desired / recalculated / exerted", False, (
+        ("desired", "adaptive", "u_desired", "dotted", 0), ("recalculated", "adaptive", "u_recalculated", "dashed", 2),
+        ("exerted", "adaptive", "u_exerted", "solid", 4),
+        ("exerted, non-adaptive", "non-adaptive", "u_exerted", "dotdash", 6),
+    )),
+    ("adaptive A_c", False, (("A_c", "adaptive", "A_c", "solid", 0),)),
+    ("forgetting integral", False, (("forgetting integral", "adaptive", "F_hat", "solid", 2),)),
+)  # fmt: skip
+
+
+def closed_loop_summary(runs: dict, transient: int) -> dict:
+    """Tracking RMS over the evaluation window (cycles ``>= transient``, before a divergence) and
+    whether it diverged, per run: the numbers the map summarises for this point."""
+    summary = {}
+    for name, run in runs.items():
+        frozen = np.asarray(run["frozen"], bool)
+        err = np.abs(np.asarray(run["y_nominal"]) - np.asarray(run["y"])).reshape(len(frozen), -1)
+        ok = ~frozen[transient:]
+        sq = (err[transient:][ok] ** 2).sum(axis=0)
+        rms = np.sqrt(sq / max(int(ok.sum()), 1)) if ok.any() else np.full(err.shape[1], np.nan)
+        summary[f"{name} tracking_rms"] = [float(v) for v in rms]
+        summary[f"{name} diverged"] = bool(frozen.any())
+    summary["runs"] = list(runs)
+    return summary
+
+
+def _series(run: dict, key: str) -> np.ndarray:
+    if key == "error":  # |y_nominal - y|, floored for the log axis
+        return np.maximum(np.abs(np.asarray(run["y_nominal"]) - np.asarray(run["y"])), 1e-300)
+    return np.asarray(run[key], float)
+
+
+class ClosedLoopFigures:
+    """The thesis trace panels (:data:`CLOSED_LOOP_PANELS`), adaptive and non-adaptive: made once
+    per page and series shape, a click only replaces their data."""
+
+    def __init__(self, runs: dict):
+        self.signature = self.shape_of(runs)
+        self.sources, figures = [], []
+        for title, log, lines in CLOSED_LOOP_PANELS:
+            fig = figure(
+                width=560, height=160, title=title, x_axis_label="t", y_axis_type="log" if log else "linear",
+                tools="pan,wheel_zoom,box_zoom,reset",
+            )  # fmt: skip
+            for label, run, key, dash, offset in lines:
+                comps = _series(runs[run], key).reshape(len(runs[run]["t"]), -1).shape[1]
+                for c in range(comps):
+                    src = ColumnDataSource({"t": [], "y": []})
+                    color = Category10[10][(c + offset) % 10]
+                    name = label if comps == 1 else f"{label}[{c}]"
+                    fig.line("t", "y", source=src, line_dash=dash, color=color, legend_label=name)
+                    self.sources.append((run, key, c, src))
+            fig.legend.label_text_font_size = "8pt"
+            fig.legend.click_policy = "hide"
+            figures.append(pn.pane.Bokeh(fig))
+        self.panel = pn.Column(*figures)
+
+    @staticmethod
+    def shape_of(runs: dict) -> tuple:
+        return tuple(np.shape(runs[r][k]) for r in runs for k in ("t", "y", "r", "u_exerted"))
+
+    def update(self, runs: dict, transient: int) -> dict:
+        """Show the runs (:func:`rfpt_jax.explore.detail.closed_loop`); returns their summary."""
+        t = np.asarray(runs["adaptive"]["t"], float)
+        k = _stride(len(t))
+        for run, key, c, src in self.sources:
+            y = _series(runs[run], key).reshape(len(t), -1)
+            src.data = {"t": t[::k], "y": y[::k, c]}
+        return closed_loop_summary(runs, transient)
 
 
 def build(session: Session):

@@ -211,6 +211,17 @@ class Page:
         if not found:
             raise LookupError(f"no button {label!r} in the page")
 
+    def click_text(self, text: str):
+        """Click the innermost element whose text is ``text`` (e.g. a tab title)."""
+        found = self.driver.execute_script(
+            _WALK
+            + "const m = walk(document, []).filter(e => e.children.length === 0 && e.textContent.trim() === arguments[0]);"
+            "if (!m.length) return false; m[m.length - 1].click(); return true;",
+            text,
+        )
+        if not found:
+            raise LookupError(f"no element with text {text!r} in the page")
+
     def type_into(self, placeholder: str, text: str):
         """Type ``text`` into the input with ``placeholder`` and commit it (Enter)."""
         from selenium.webdriver.common.keys import Keys

@@ -51,15 +51,17 @@ def affine(tmp: Path):
             point = {"A_c": float(A[140]), "K_c": float(K[14])}
             page.click_map(*point.values())
             detail(page, point)
+            page.move_away()
             time.sleep(1.5)
             page.screenshot(OUT / "explorer-map.png")
             page.zoom_map(0.2, -12.0, 1.5, -6.0)
             page.wait_for(lambda: page.json("rfpt-view")["A_c"]["n"] == 200, 300, "the zoomed window")
+            page.move_away()
             time.sleep(2.0)
             page.screenshot(OUT / "explorer-zoom.png")
             page.click_text("Orbit diagram")
             page.press("Draw orbit diagram through the point")
-            page.wait_for(lambda: "through" in page.text(), 300, "the orbit diagram")
+            page.wait_for(lambda: page.json("rfpt-diagram"), 300, "the orbit diagram")
             time.sleep(2.0)
             page.screenshot(OUT / "explorer-orbit-diagram.png")
 
@@ -77,6 +79,7 @@ def closed_loop(tmp: Path):
         point = {"A_c": float(A[0]), "v_plus": 1.0e-4, "Lam": 10.0}
         page.click_map(point["A_c"], point["v_plus"])
         detail(page, point)
+        page.move_away()
         time.sleep(2.0)
         page.screenshot(OUT / "explorer-closed-loop.png")
 

@@ -20,7 +20,7 @@ AFFINE = {
     "run": {"steps": 300, "tail": 100},
     "grid": {"A_c": {"logspace": [-2, 0.5, 12]}, "K_c": {"linspace": [-14, -2, 7]}},
 }
-VANDERPOL = {  # a closed loop (thesis 5.1.4 Van der Pol oscillator), 0.4 s
+VANDERPOL = {  # a closed loop: the Van der Pol oscillator of thesis 4.3, 0.4 s
     "plant": {
         "name": "vanderpol",
         "m": 5.0,

@@ -484,7 +484,10 @@ class Explorer:
         where = ", ".join(
             f"{k} = {v:.6g}" for k, v in params.items() if k != axis and k != "_index" and k in self.s.view.axes
         )
-        self.diagram_status.object = f"<div>through {html.escape(where)}</div>"
+        info = html.escape(json.dumps({"axis": axis, "values": len(vals), "regimes": sorted({int(c) for c in reg})}))
+        self.diagram_status.object = (
+            f"<div>through {html.escape(where)}</div><pre class='rfpt-diagram' style='display:none'>{info}</pre>"
+        )
         self.diagram_pane.objects = [pn.pane.Bokeh(top), pn.pane.Bokeh(bottom)]
 
 
@@ -589,8 +592,9 @@ def closed_loop_summary(runs: dict, transient: int) -> dict:
 
 
 def _series(run: dict, key: str) -> np.ndarray:
-    if key == "error":  # |y_nominal - y|, floored for the log axis
-        return np.maximum(np.abs(np.asarray(run["y_nominal"]) - np.asarray(run["y"])), 1e-300)
+    if key == "error":  # |y_nominal - y|; exact zeros (before the start) are left out of the log axis
+        err = np.abs(np.asarray(run["y_nominal"], float) - np.asarray(run["y"], float))
+        return np.where(err > 0, err, np.nan)
     return np.asarray(run[key], float)
 
 
@@ -603,7 +607,7 @@ class ClosedLoopFigures:
         self.sources, figures = [], []
         for title, log, lines in CLOSED_LOOP_PANELS:
             fig = figure(
-                width=560, height=160, title=title, x_axis_label="t", y_axis_type="log" if log else "linear",
+                width=640, height=170, title=title, x_axis_label="t", y_axis_type="log" if log else "linear",
                 tools="pan,wheel_zoom,box_zoom,reset",
             )  # fmt: skip
             for label, run, key, dash, offset in lines:
@@ -614,8 +618,10 @@ class ClosedLoopFigures:
                     name = label if comps == 1 else f"{label}[{c}]"
                     fig.line("t", "y", source=src, line_dash=dash, color=color, legend_label=name)
                     self.sources.append((run, key, c, src))
-            fig.legend.label_text_font_size = "8pt"
-            fig.legend.click_policy = "hide"
+            legend = fig.legend[0]
+            legend.label_text_font_size, legend.click_policy = "8pt", "hide"
+            legend.spacing, legend.padding, legend.glyph_height = 0, 2, 12
+            fig.add_layout(legend, "right")  # beside the panel, not over the curves
             figures.append(pn.pane.Bokeh(fig))
         self.panel = pn.Column(*figures)
 

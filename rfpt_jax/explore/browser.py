@@ -191,6 +191,12 @@ class Page:
         ptr.pointer_up()
         chain.perform()
 
+    def move_away(self):
+        """Move the pointer to the page's top-left corner (no hover tooltip in a screenshot)."""
+        chain, ptr = self._pointer()
+        ptr.move_to_location(2, 2)
+        chain.perform()
+
     def map_range(self) -> tuple[float, float, float, float]:
         """The map's visible data window ``(x0, x1, y0, y1)``."""
         return tuple(

@@ -69,20 +69,36 @@ def explore(
     from rfpt_jax.explore.adapter import configure_devices, load_target
 
     try:
-        load_target(target, trust_plant_module=trust_plant_module)  # a bad target fails before JAX starts
+        loaded = load_target(target, trust_plant_module=trust_plant_module)  # a bad target fails before JAX starts
     except ConfigError as e:
         fail(e.problems[0])
     configure_devices()
+    import threading
+
+    from rfpt_jax.explore.session import Session
+
+    opened: dict = {}
+
+    def open_session():  # the first sweep runs while Panel and Bokeh are imported
+        try:
+            opened["session"] = Session.open(loaded, save_dir=save_dir, resolution=resolution)
+        except BaseException as e:  # noqa: BLE001 - re-raised below, in the main thread
+            opened["error"] = e
+
+    worker = threading.Thread(target=open_session, daemon=True)
+    worker.start()
     import panel as pn
 
     from rfpt_jax.explore.app import build
-    from rfpt_jax.explore.session import Session
 
-    session = Session.open(target, save_dir=save_dir, trust_plant_module=trust_plant_module, resolution=resolution)
+    worker.join()
+    if "error" in opened:
+        if isinstance(opened["error"], ConfigError):
+            fail(opened["error"].problems[0])
+        raise opened["error"]
+    session = opened["session"]
     if session.view.error:
         typer.echo(f"rfpt-explore: warning: {session.view.error} (shown in the page)", err=True)
-    import threading
-
     threading.Thread(target=session.warm_up, daemon=True).start()  # the first click then only runs
     origins = [f"{host}:{port}"] + ([f"localhost:{port}", f"127.0.0.1:{port}"] if host in LOOPBACK else [])
 

@@ -76,22 +76,31 @@ def click_to_detail(config: Path, save_dir: Path, clicks: int = 5) -> float:
     return statistics.median(times)
 
 
-def resweep(config: Path, save_dir: Path, resolution: int = 200) -> float:
+def resweep(config: Path, save_dir: Path, resolution: int = 200) -> tuple[float, float]:
+    """Median wall time and median process CPU time of a window's sweep."""
     s = _session(config, save_dir, home=False, run={"steps": 2000, "tail": 1000})
     windows = [((0.05 + 0.01 * k, 1.5), (-18.0 + k, -3.0)) for k in range(4)]
-    times = []
+    times, cpu = [], []
     for k, (xr, yr) in enumerate(windows):
         grid = s.window_grid("A_c", "K_c", xr, yr, {}, resolution)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         view = s.sweep_window(grid, generation=s.new_generation())
         assert not view.error, view.error
         if k:
             times.append(time.perf_counter() - t0)
-    return statistics.median(times)
+            cpu.append(time.process_time() - c0)
+    return statistics.median(times), statistics.median(cpu)
 
 
-def first_page(config: Path, save_dir: Path) -> tuple[float, float]:
-    """Seconds from starting ``rfpt-explore`` to the map in the browser; and to a click's detail."""
+def _cpu_seconds(pid: int) -> float:
+    """User + system CPU time of a process so far (Linux)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def first_page(config: Path, save_dir: Path) -> tuple[float, float, float]:
+    """Seconds from starting ``rfpt-explore`` to the map in the browser (and the server's CPU
+    seconds until then); median seconds from a click to its detail in the page."""
     from rfpt_jax.explore.browser import Page, Server
 
     env = dict(os.environ, RFPT_JAX_CACHE="off", PYTHONPATH=str(ROOT))
@@ -100,6 +109,7 @@ def first_page(config: Path, save_dir: Path) -> tuple[float, float]:
     with Server(config.resolve(), "--save-dir", str(save_dir), cwd=save_dir, timeout=300) as server:
         with Page(server.url, timeout=300) as page:
             loaded = time.perf_counter() - t0
+            server_cpu = _cpu_seconds(server.proc.pid)
             view = page.json("rfpt-view")
             A = np.geomspace(view["A_c"]["min"], view["A_c"]["max"], view["A_c"]["n"])
             K = np.linspace(view["K_c"]["min"], view["K_c"]["max"], view["K_c"]["n"])
@@ -116,7 +126,7 @@ def first_page(config: Path, save_dir: Path) -> tuple[float, float]:
                     time.sleep(0.02)
                 if k:
                     times.append(time.perf_counter() - t1)
-    return loaded, statistics.median(times)
+    return loaded, server_cpu, statistics.median(times)
 
 
 def main():
@@ -134,10 +144,11 @@ def main():
         affine, tora = ROOT / "configs" / "affine.yaml", ROOT / "configs" / "tora.yaml"
         print(f"click to detail, affine (server side): {click_to_detail(affine, tmp):.3f} s (target 0.3 s)", flush=True)
         print(f"click to detail, tora (server side): {click_to_detail(tora, tmp):.3f} s (target 1 s)", flush=True)
-        print(f"re-sweep 200 x 200 x 2000 steps, affine: {resweep(affine, tmp):.2f} s (target 3 s)", flush=True)
+        wall, cpu = resweep(affine, tmp)
+        print(f"re-sweep 200 x 200 x 2000 steps, affine: {wall:.2f} s, {cpu:.2f} CPU s (target 3 s)", flush=True)
         if not args.no_browser and Path("/usr/bin/chromium").exists():
-            loaded, click = first_page(affine, tmp)
-            print(f"first page from cold, affine: {loaded:.1f} s (target 10 s)")
+            loaded, server_cpu, click = first_page(affine, tmp)
+            print(f"first page from cold, affine: {loaded:.1f} s, server {server_cpu:.1f} CPU s (target 10 s)")
             print(f"click to detail in the browser, affine: {click:.3f} s (target 0.3 s)")
 
 

@@ -229,3 +229,61 @@ def test_a_stored_plant_module_is_not_loaded_without_trust(config, tmp_path):
 def test_explore_is_the_public_api_name():
     assert callable(rj.explore) and "explore" in rj.__all__
     assert inspect.signature(rj.explore).parameters.keys() >= {"target", "save_dir", "trust_plant_module"}
+
+
+def _until(predicate, timeout=120):
+    import time
+
+    deadline = time.monotonic() + timeout
+    while not predicate():
+        assert time.monotonic() < deadline, "the page did not update in time"
+        time.sleep(0.05)
+
+
+def _shown(pane, css_class):
+    import html
+    import json
+    import re
+
+    m = re.search(rf"<pre class='{css_class}'[^>]*>(.*?)</pre>", pane.object or "", re.S)
+    return json.loads(html.unescape(m.group(1))) if m else None
+
+
+def test_page_callbacks_without_a_browser(session):
+    from types import SimpleNamespace
+
+    from rfpt_jax.explore.app import Explorer
+
+    page = Explorer(session.fork())  # no server: updates from worker threads apply at once
+    assert page.x.value == "A_c" and page.y.value == "K_c" and [w.name for w in page.sliders] == ["Lam"]
+    page.field.value = "lyapunov"  # another field: the same figure, new colours
+    assert page.image.glyph.color_mapper.low < 0 < page.image.glyph.color_mapper.high
+    # a click: the nearest grid point's values at once, then its detail
+    page._on_tap(SimpleNamespace(x=0.3, y=-6.1))
+    _until(lambda: (_shown(page.point_info, "rfpt-point") or {}).get("detail"))
+    shown = _shown(page.point_info, "rfpt-point")
+    index = page.s.lookup({"A_c": 0.3, "K_c": -6.1}, {"Lam": 0})
+    assert shown["index"] == list(index) and shown["values"]["regime"] == page.s.view.data["regime"][index]
+    assert shown["detail"]["steps"] == 300 and shown["detail"]["r_star"] == [4.0]
+    # a box zoom: the window at the page's resolution
+    page.resolution.value = 5
+    page._on_zoom(SimpleNamespace(x0=0.1, x1=1.0, y0=-9.0, y1=-3.0))
+    _until(lambda: _shown(page.status, "rfpt-view")["A_c"]["n"] == 5)
+    view = _shown(page.status, "rfpt-view")
+    assert view["A_c"] == {"min": pytest.approx(0.1), "max": pytest.approx(1.0), "n": 5}
+    assert view["K_c"] == {"min": -9.0, "max": -3.0, "n": 5} and view["Lam"]["n"] == 1
+    # the same window again (e.g. a zoom reported twice) does not start a sweep
+    before = page.s._generation
+    page._on_zoom(SimpleNamespace(x0=0.1 / 10**0.125, x1=10**0.125, y0=-9.75, y1=-2.25))
+    assert page.s._generation == before
+    # save, with a refused name and then a good one
+    page.save_name.value = "../outside"
+    page._on_save()
+    _until(lambda: _shown(page.save_status, "rfpt-saved"))
+    assert "refused" in _shown(page.save_status, "rfpt-saved")["error"]
+    page.save_name.value = "window"
+    page._on_save()
+    _until(lambda: "config" in (_shown(page.save_status, "rfpt-saved") or {}))
+    assert rj.load_result(page.s.save_dir / "window.h5").data["regime"].shape == (5, 5, 1)
+    page._on_reset()
+    assert page.s.view is page.s.home

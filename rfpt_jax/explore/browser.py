@@ -206,27 +206,23 @@ class Page:
             )
         )
 
-    def press(self, label: str):
-        """Click the button whose text is ``label``."""
+    def _click_last(self, condition: str, arg: str, what: str):
+        """Click the last element (shadow roots included) for which the JS ``condition`` on ``e`` holds."""
         found = self.driver.execute_script(
-            _WALK
-            + "const b = walk(document, []).filter(e => e.tagName === 'BUTTON' && e.textContent.trim() === arguments[0]);"
-            "if (!b.length) return false; b[b.length - 1].click(); return true;",
-            label,
+            _WALK + f"const m = walk(document, []).filter(e => {condition});"
+            "if (!m.length) return false; m[m.length - 1].click(); return true;",
+            arg,
         )
         if not found:
-            raise LookupError(f"no button {label!r} in the page")
+            raise LookupError(f"no {what} {arg!r} in the page")
+
+    def press(self, label: str):
+        """Click the button whose text is ``label``."""
+        self._click_last("e.tagName === 'BUTTON' && e.textContent.trim() === arguments[0]", label, "button")
 
     def click_text(self, text: str):
         """Click the innermost element whose text is ``text`` (e.g. a tab title)."""
-        found = self.driver.execute_script(
-            _WALK
-            + "const m = walk(document, []).filter(e => e.children.length === 0 && e.textContent.trim() === arguments[0]);"
-            "if (!m.length) return false; m[m.length - 1].click(); return true;",
-            text,
-        )
-        if not found:
-            raise LookupError(f"no element with text {text!r} in the page")
+        self._click_last("e.children.length === 0 && e.textContent.trim() === arguments[0]", text, "element with text")
 
     def type_into(self, placeholder: str, text: str):
         """Type ``text`` into the input with ``placeholder`` and commit it (Enter)."""

@@ -226,9 +226,13 @@ def test_a_stored_plant_module_is_not_loaded_without_trust(config, tmp_path):
     assert marker.read_text() == "loaded"
 
 
-def test_explore_is_the_public_api_name():
+def test_explore_is_the_public_api_name(config, tmp_path):
+    import panel as pn
+
     assert callable(rj.explore) and "explore" in rj.__all__
     assert inspect.signature(rj.explore).parameters.keys() >= {"target", "save_dir", "trust_plant_module"}
+    page = rj.explore(config, save_dir=tmp_path)  # what Jupyter displays inline
+    assert isinstance(page, pn.viewable.Viewable)
 
 
 def _until(predicate, timeout=120):

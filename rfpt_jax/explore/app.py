@@ -176,6 +176,9 @@ class Explorer:
             self.status.object = f"<p style='color:#a33'>{html.escape(view.error)}</p>"
             return
         x, y = self.x.value, self._y_axis()
+        if x is None:
+            self.status.object = "<p>This target has no grid axes: nothing to map.</p>"
+            return
         if rebuild or getattr(self, "fig", None) is None:
             self._make_sliders()
             self.fig = self._figure(view, x, y)

@@ -369,25 +369,29 @@ class Explorer:
         self.marker.data = {"x": [pv["point"][x]], "y": [pv["point"][y] if y else 0.5]}
         self._detail_generation += 1
         generation = self._detail_generation
-        self.point_info.object = self._point_html(pv, None, computing=self.s.live)
         self.diagram_go.disabled = not self.s.live or self.s.closed_loop
         if not self.s.live:
+            self.point_info.object = self._point_html(pv, None)
             return
+        if not self.s.closed_loop:  # an orbit takes milliseconds once compiled: one update of the page
+            self._show_detail(generation, pv, *self._detail_or_error(view, index))
+            return
+        self.point_info.object = self._point_html(pv, None, computing=True)
 
         def work():
-            try:
-                payload = self._compute_detail(view, index)
-                err = None
-            except Exception as e:  # noqa: BLE001 - a failing detail is shown in the page
-                payload, err = None, f"{type(e).__name__}: {e}"
-                traceback.print_exc()
+            payload, err = self._detail_or_error(view, index)
             self._later(lambda: self._show_detail(generation, pv, payload, err))
 
         threading.Thread(target=work, daemon=True).start()
 
-    def _compute_detail(self, view: View, index):
-        kind, result = self.s.detail(index, view)
-        return kind, result, self.s.problem(view)
+    def _detail_or_error(self, view: View, index):
+        """``(payload, None)`` or ``(None, message)``: a failing detail is shown in the page."""
+        try:
+            kind, result = self.s.detail(index, view)
+            return (kind, result, self.s.problem(view)), None
+        except Exception as e:  # noqa: BLE001
+            traceback.print_exc()
+            return None, f"{type(e).__name__}: {e}"
 
     def _point_html(self, pv: dict, summary: Optional[dict], computing: bool = False) -> str:
         rows = "".join(

@@ -61,6 +61,18 @@ def setup_module():
     assert not missing, f"{missing} missing: apt-get install chromium chromium-driver (.ci/run does)"
 
 
+def _fetch(url: str) -> int:
+    """HTTP status of a GET (bounded)."""
+    import urllib.error
+    import urllib.request
+
+    try:
+        with urllib.request.urlopen(url, timeout=10) as r:
+            return r.status
+    except urllib.error.HTTPError as e:
+        return e.code
+
+
 def _detail(page, point=None):
     def ready():
         j = page.json("rfpt-point")
@@ -147,6 +159,9 @@ def test_file_session_click_shows_the_file_values(tmp_path):
         )
         for k in ("regime", "lyapunov", "period", "r_final"):
             assert shown["values"][k] == pytest.approx(float(res.data[k][i, j]), nan_ok=True, rel=0, abs=0), k
+        # the server hands out no files of its own choosing: not the target, not any other path
+        for path in ("etc/passwd", "static/../../../../etc/passwd", "%2e%2e/%2e%2e/etc/passwd", "reference.h5"):
+            assert _fetch(server.url + path) in (403, 404), path
 
 
 def test_closed_loop_detail_shows_both_runs(tmp_path):

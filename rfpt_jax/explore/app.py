@@ -41,6 +41,7 @@ REGIME_COLORS = ["#2c7fb8", "#7fcdbb", "#fdae61", "#d7191c", "#404040", "#984ea3
 REGIME_LABELS = ["monotone", "precursor", "periodic", "chaotic", "divergent", "spurious"]
 MISSING_COLOR = "#ffffff"  # points not computed (an incomplete file): regime -1
 MAX_LINE_POINTS = 4000  #: samples per detail line (longer series are strided)
+CONTROL_WIDTH = 250  #: pixels of the widgets left of the map
 
 
 def _fmt(v) -> str:
@@ -119,9 +120,11 @@ class Explorer:
             f"<div>{kind}</div>{note}",
             sizing_mode="stretch_width",
         )
+        for w in (self.field, self.x, self.y, self.resolution, self.save_name):
+            w.width = CONTROL_WIDTH
         controls = pn.Column(
             self.field, self.x, self.y, self.sliders, self.resolution, self.reset, self.save_name, self.save,
-            self.save_status, width=300,
+            self.save_status, width=CONTROL_WIDTH + 20,
         )  # fmt: skip
         diagram = pn.Column(
             pn.Row(self.diagram_axis, self.diagram_mode), self.diagram_go, self.diagram_status, self.diagram_pane
@@ -160,7 +163,9 @@ class Explorer:
             if a in plotted or len(v) < 1:
                 continue
             opts = [float(x) for x in v]
-            w = pn.widgets.DiscreteSlider(name=a, options=opts, value=opts[0], disabled=len(opts) == 1)
+            w = pn.widgets.DiscreteSlider(
+                name=a, options=opts, value=opts[0], disabled=len(opts) == 1, width=CONTROL_WIDTH
+            )
             w.param.watch(lambda e: self.redraw(rebuild=False), "value")
             widgets.append(w)
         self.sliders.objects = widgets

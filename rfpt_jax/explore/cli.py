@@ -65,6 +65,11 @@ def explore(
     problem = port_problem(host, port)
     if problem:
         fail(problem)
+    import importlib.util
+
+    missing = [m for m in ("panel", "bokeh") if importlib.util.find_spec(m) is None]
+    if missing:
+        fail(f"{' and '.join(missing)} not installed: pip install 'rfpt-jax[explore]'")
     from rfpt_jax.config.schema import ConfigError
     from rfpt_jax.explore.adapter import configure_devices, load_target
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 import copy
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Optional
+from typing import Any, Callable, Optional
 
 import numpy as np
 
@@ -38,7 +38,7 @@ class Target:
     kind: str
     raw: dict  # the config as a mapping (written back, with a new grid, by "save this view")
     resolved: Optional[ResolvedConfig]
-    result: Optional[object] = None  # rfpt_jax.io.storage.Result of a file session
+    result: Any = None  # rfpt_jax.io.storage.Result of a file session
     problem_note: str = ""
 
 

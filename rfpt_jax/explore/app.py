@@ -13,12 +13,12 @@ import json
 import math
 import threading
 import traceback
-from typing import Optional
+from typing import Any, Optional
 
 import numpy as np
 import panel as pn
 from bokeh.events import RangesUpdate, Tap
-from bokeh.models import (
+from bokeh.models import (  # type: ignore[attr-defined]
     BasicTicker,
     ColorBar,
     ColumnDataSource,
@@ -61,7 +61,7 @@ class Explorer:
 
     def __init__(self, session: Session):
         self.s = session
-        self.doc = None
+        self.doc: Any = None
         self.point_index: Optional[tuple] = None
         self._detail_generation = 0
         self.open_figures: Optional[OpenLoopFigures] = None
@@ -148,7 +148,8 @@ class Explorer:
 
     def _fixed(self) -> dict[str, int]:
         view = self.s.view
-        out = {}
+        out: dict[str, int] = {}
+        w: Any
         for w in self.sliders:
             values = view.axes.get(w.name)
             if values is not None:
@@ -198,7 +199,7 @@ class Explorer:
         ys = view.axes[y] if y else np.zeros(1)
         x0, x1 = cell_edges(xs, view.log.get(x, False))
         y0, y1 = cell_edges(ys, view.log.get(y, False)) if y else (0.0, 1.0)
-        data = {"x": [x0], "y": [y0], "dw": [x1 - x0], "dh": [y1 - y0]}
+        data: dict[str, Any] = {"x": [x0], "y": [y0], "dw": [x1 - x0], "dh": [y1 - y0]}
         data["image"] = [np.asarray(self.s.slice2d(self.field.value, x, y, fixed, view), float)]
         for name in self.s.fields(view):
             data[name] = [np.asarray(self.s.slice2d(name, x, y, fixed, view), float)]
@@ -590,7 +591,7 @@ CLOSED_LOOP_PANELS = (
 def closed_loop_summary(runs: dict, transient: int) -> dict:
     """Tracking RMS over the evaluation window (cycles ``>= transient``, before a divergence) and
     whether it diverged, per run: the numbers the map summarises for this point."""
-    summary = {}
+    summary: dict[str, Any] = {}
     for name, run in runs.items():
         frozen = np.asarray(run["frozen"], bool)
         err = np.abs(np.asarray(run["y_nominal"]) - np.asarray(run["y"])).reshape(len(frozen), -1)
@@ -632,7 +633,7 @@ class ClosedLoopFigures:
                     self.sources.append((run, key, c, src))
             legend = fig.legend[0]
             legend.label_text_font_size, legend.click_policy = "8pt", "hide"
-            legend.spacing, legend.padding, legend.glyph_height = 0, 2, 12
+            legend.spacing, legend.padding, legend.glyph_height = 0, 2, 12  # type: ignore[assignment]
             fig.add_layout(legend, "right")  # beside the panel, not over the curves
             figures.append(pn.pane.Bokeh(fig))
         self.panel = pn.Column(*figures)

@@ -16,7 +16,7 @@ import threading
 from collections import OrderedDict
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Optional
+from typing import Any, Callable, Optional
 
 import numpy as np
 import yaml
@@ -112,8 +112,8 @@ class Session:
     target: Target
     save_dir: Path
     resolution: int = 200
-    view: Optional[View] = None
-    home: Optional[View] = None
+    view: View = None  # type: ignore[assignment]  # set by open()
+    home: View = None  # type: ignore[assignment]  # set by open()
     _cache: OrderedDict = field(default_factory=OrderedDict)
     _generation: int = 0
     _lock: threading.Lock = field(default_factory=threading.Lock)
@@ -140,7 +140,7 @@ class Session:
 
     @property
     def closed_loop(self) -> bool:
-        return self.live and adapter.is_closed_loop(self.target.resolved)
+        return self.target.resolved is not None and adapter.is_closed_loop(self.target.resolved)
 
     def _initial_view(self) -> View:
         t = self.target
@@ -151,6 +151,7 @@ class Session:
             log = {k: log.get(k, is_log_spaced(v)) for k, v in axes.items()}
             return View(axes, log, dict(res.data))
         resolved = t.resolved
+        assert resolved is not None  # a config target always resolves
         axes = adapter.axes_of(resolved)
         log = {k: adapter.log_axes(resolved).get(k, False) for k in axes}
         try:
@@ -274,10 +275,12 @@ class Session:
         axis pinned to its current value (a one-value list)."""
         view = view or self.view
         n = int(resolution or self.resolution)
-        grid = {}
+        grid: dict[str, Any] = {}
         for a, values in view.axes.items():
             if a == x or (y is not None and a == y):
-                lo, hi = sorted(float(t) for t in (x_range if a == x else y_range))
+                window = x_range if a == x else y_range
+                assert window is not None
+                lo, hi = sorted(float(t) for t in window)
                 grid[a] = self._range(a, lo, hi, n, view.log.get(a, False))
             else:
                 grid[a] = [float(values[int(fixed.get(a, 0))])]
@@ -312,7 +315,7 @@ class Session:
         try:
             resolved = adapter.resolve(self.window_raw(grid), self.target.path.parent)
         except adapter.ConfigError as e:
-            axes = {}
+            axes: dict = {}
             return View(axes, {}, {}, grid=grid, error="; ".join(e.problems))
         axes = adapter.axes_of(resolved)
         log = {a: isinstance(grid.get(a), dict) and "logspace" in grid[a] for a in axes}

@@ -50,7 +50,7 @@ def _session(config: Path, save_dir: Path, home: bool = True, **overrides):
     target = adapter.load_target(path)  # no first sweep: the grid only
     resolved = target.resolved
     axes = adapter.axes_of(resolved)
-    view = View(axes, {k: resolved.cfg.log_axes().get(k, False) for k in axes}, {})
+    view = View(axes, {k: resolved.log_axes.get(k, False) for k in axes}, {})
     return Session(target=target, save_dir=save_dir, view=view, home=view)
 
 

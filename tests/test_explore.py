@@ -41,7 +41,7 @@ def test_window_grid_resamples_the_plotted_axes_and_pins_the_others(session):
     assert grid["A_c"] == {"logspace": [np.log10(0.05), np.log10(0.8), 5]}  # A_c is a logspace axis
     assert grid["K_c"] == {"linspace": [-9.0, -3.0, 5]}
     assert grid["Lam"] == [0.9]
-    axes = adapter.resolve(session.window_raw(grid)).cfg.axes()
+    axes = adapter.resolve(session.window_raw(grid)).axes
     np.testing.assert_allclose(axes["A_c"], np.geomspace(0.05, 0.8, 5), rtol=1e-12)
     np.testing.assert_allclose(axes["K_c"], np.linspace(-9, -3, 5))
     # a reversed drag and a window reaching below zero on a log axis still give a valid grid

@@ -7,13 +7,15 @@ a change of the public sweep API is a change here only.
 from __future__ import annotations
 
 import copy
+import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Optional
 
 import numpy as np
 
-from rfpt_jax.config.schema import ConfigError, ResolvedConfig, load_config, parse_config
+from rfpt_jax.config.plan import SweepPlan
+from rfpt_jax.config.schema import ConfigError, load_config, parse_config
 from rfpt_jax.io.storage import load_result
 
 #: points per chunk of the explorer's sweeps: a zoomed window at any resolution above it and the
@@ -37,7 +39,7 @@ class Target:
     path: Path
     kind: str
     raw: dict  # the config as a mapping (written back, with a new grid, by "save this view")
-    resolved: Optional[ResolvedConfig]
+    resolved: Optional[SweepPlan]
     result: Any = None  # rfpt_jax.io.storage.Result of a file session
     problem_note: str = ""
 
@@ -101,15 +103,15 @@ def _load_result_target(path: Path, trust: bool) -> Target:
     return Target(path=path, kind="result", raw=raw, resolved=resolved, result=result)
 
 
-def axes_of(resolved: ResolvedConfig) -> dict[str, np.ndarray]:
+def axes_of(resolved: SweepPlan) -> dict[str, np.ndarray]:
     """Grid axes as the result file stores them (a continuation axis last)."""
-    from rfpt_jax.sweep.continuation import plan
+    from rfpt_jax.sweep.continuation import file_layout
 
-    return dict(plan(resolved).file_axes)
+    return dict(file_layout(resolved).file_axes)
 
 
-def log_axes(resolved: ResolvedConfig) -> dict[str, bool]:
-    return resolved.cfg.log_axes()
+def log_axes(resolved: SweepPlan) -> dict[str, bool]:
+    return dict(resolved.log_axes)
 
 
 def with_grid(raw: dict, grid: dict, *, name: Optional[str] = None, output: Optional[str] = None) -> dict:
@@ -125,23 +127,23 @@ def with_grid(raw: dict, grid: dict, *, name: Optional[str] = None, output: Opti
     return out
 
 
-def resolve(raw: dict, base_dir: Optional[Path] = None) -> ResolvedConfig:
+def resolve(raw: dict, base_dir: Optional[Path] = None) -> SweepPlan:
     return parse_config(copy.deepcopy(raw), name=str(raw.get("name", "sweep")), base_dir=base_dir)
 
 
-def problem_of(resolved: ResolvedConfig):
+def problem_of(resolved: SweepPlan):
     """The per-point problem (open-loop map or closed loop) of a resolved config."""
-    return resolved.problem()
+    return resolved.problem
 
 
-def is_closed_loop(resolved: ResolvedConfig) -> bool:
+def is_closed_loop(resolved: SweepPlan) -> bool:
     from rfpt_jax.plants.registry import is_closed_loop as closed
 
     return bool(closed(resolved.plant))
 
 
 def sweep_grid(
-    resolved: ResolvedConfig,
+    resolved: SweepPlan,
     *,
     chunk: Optional[int] = None,
     progress: Optional[Callable[[int, int], None]] = None,
@@ -152,13 +154,13 @@ def sweep_grid(
     Arrays have the file's grid shape (:func:`axes_of`). ``progress(done, total)`` is called
     after every chunk; when ``cancelled()`` turns true the sweep stops with :class:`Cancelled`.
     """
-    from rfpt_jax.sweep.continuation import plan
+    from rfpt_jax.sweep.continuation import file_layout
     from rfpt_jax.sweep.driver import field_specs, local_devices, run_chunks
 
     chunk = chunk or CHUNK
-    sp = plan(resolved)
-    dtype = np.dtype(resolved.cfg.run.dtype)
-    specs = field_specs(resolved.problem(), sp.grid.base, dtype)
+    sp = file_layout(resolved)
+    dtype = resolved.dtype
+    specs = field_specs(resolved.problem, sp.grid.base, dtype)
     per = sp.per_point
     out = {k: np.empty((sp.grid.size * per, *s.trailing), s.dtype) for k, s in specs.items()}
     step = max(1, chunk // per)
@@ -180,19 +182,18 @@ def sweep_grid(
     return {k: v.reshape(shape + specs[k].trailing) for k, v in out.items()}
 
 
-def write_result(resolved: ResolvedConfig, path: Path) -> None:
+def write_result(resolved: SweepPlan, path: Path) -> None:
     """Sweep the config into a result file, as ``rfpt-sweep CONFIG --out PATH --force`` does, in
     chunks of :data:`CHUNK` points (the chunk size never changes a result; this one reuses the
     program compiled for the window)."""
     from rfpt_jax.sweep.runner import sweep_to_file
 
-    cfg = resolved.cfg.model_copy(update={"run": resolved.cfg.run.model_copy(update={"chunk": CHUNK})})
-    sweep_to_file(ResolvedConfig(cfg, resolved.plant, resolved.base), Path(path), force=True)
+    sweep_to_file(dataclasses.replace(resolved, chunk=CHUNK), Path(path), force=True)
 
 
-def configure_devices(resolved: Optional[ResolvedConfig] = None) -> None:
+def configure_devices(resolved: Optional[SweepPlan] = None) -> None:
     """One CPU device per core (or ``run.devices``), as ``rfpt-sweep`` does; before JAX is used."""
     from rfpt_jax.sweep.driver import configure_cpu_devices, enable_compilation_cache
 
-    configure_cpu_devices(resolved.cfg.run.devices if resolved is not None else None)
+    configure_cpu_devices(resolved.devices if resolved is not None else None)
     enable_compilation_cache()

@@ -356,7 +356,7 @@ class Session:
 
         view = view or self.view
         params, problem = self.params(index, view), self.problem(view)
-        dtype = np.dtype(self.resolved(view).cfg.run.dtype)
+        dtype = self.resolved(view).dtype
         if self.closed_loop:
             return "closed", detail.closed_loop(problem, params, dtype)
         return "open", detail.orbit(problem, params, dtype)

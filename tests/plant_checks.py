@@ -1,5 +1,6 @@
-"""Shared checks of the issue-6 plant tests: a perfect inverse model gives the prescribed error
-dynamics, and small trace statistics."""
+"""Shared checks of the plant tests: a perfect inverse model gives the prescribed error dynamics,
+small trace statistics, and the test-side facts about plants (which short runs are chaotic, where
+float32 is meaningless)."""
 
 from __future__ import annotations
 
@@ -43,7 +44,8 @@ def check_perfect_model(problem, params, t_end=1.5, rel=0.03):
     pl = problem.plant
     p = {k: np.float64(v) for k, v in params.items()}
     x0 = pl.initial_state(p, np.float64)
-    Y0 = np.asarray(pl.measured(x0, p) if hasattr(pl, "measured") else pl.outputs(x0, p))
+    model = problem.parts.model
+    Y0 = np.asarray(model.measurement.seen(x0, p))
     YN = np.asarray(problem.nominal.derivatives(np.float64(0.0), pl.order))
     E0 = YN[:, : pl.order] - Y0[:, : pl.order]
     cycles = int(round(t_end / problem.dt))
@@ -61,13 +63,39 @@ def check_perfect_model(problem, params, t_end=1.5, rel=0.03):
         tr = {k: np.asarray(v) for k, v in jax.jit(lambda q: cl.trace(q, adaptive))(params).items()}
         e = tr["y_nominal"] - tr["y"]
         f = tr["f"]
-        if hasattr(pl, "allocate"):  # r lives in the deformation space: compare the allocated f
-            f = np.asarray(jax.vmap(lambda x, y: pl.allocate(x, y, p))(tr["state"], tr["f"]))
+        # r lives in the deformation space: compare f mapped there (the identity without allocation)
+        f = np.asarray(jax.vmap(lambda x, y: model.allocation.to_d(x, y, p))(tr["state"], tr["f"]))
         np.testing.assert_allclose(f[1:], tr["r"][1:], rtol=1e-7, atol=1e-7 * np.max(np.abs(tr["r"])))
         dev = np.max(np.abs(e - ref)) / np.max(np.abs(ref))
         worst = max(worst, dev)
         assert dev < rel, (adaptive, dev)
     return worst
+
+
+#: plants (by class) whose short adaptive runs are chaotic: two runs of the same point agree only up
+#: to exponentially amplified rounding, so they are compared through their baseline (non-adaptive) runs
+CHAOTIC_STARTUP = {
+    # the start-up (model equilibrium != true one, y_N'' from the differentiator) has a largest
+    # Lyapunov exponent of +25 .. +170 /s over the first 0.4 s for A_c = 0.5 .. 2e-6; later ~ +1/s
+    "TwoMass": "start-up transient with lyapunov exponent ~ +50/s",
+    # with the printed A_c, K_c the adaptive loop is unstable in the discrete reading (map
+    # integrator vs coil lag, see the module docstring)
+    "WmrDC": "adaptive loop unstable with the printed settings",
+}
+
+
+def chaotic_startup(plant) -> str | None:
+    """Why short adaptive runs of ``plant`` are chaotic, or None."""
+    return CHAOTIC_STARTUP.get(type(plant).__name__)
+
+
+def float64_only(plant) -> str | None:
+    """Why float32 is meaningless for ``plant`` (None where it is fine): the polynomial
+    differentiator's 4th-derivative weights scale like 1/dt^4 = 1e12, so float32 rounding of q
+    (~1e-7) becomes an error of order 1e5 in the 4th derivative."""
+    if type(plant).__name__ == "Spring4" and plant.sensor == "polynomial":
+        return "polynomial differentiator: eps32 / dt^4 ~ 1e5"
+    return None
 
 
 _POINTS: dict = {}

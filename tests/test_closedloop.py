@@ -169,7 +169,7 @@ def test_carried_shared_terms_change_no_result(integrator, substeps):
             seen.append(shared is not None)
             return super().accelerations(q, qd, u, p, shared)
 
-    spy = Spy(q0=prob.plant.q0, qd0=prob.plant.qd0, q1_limit=prob.plant.q1_limit)
+    spy = Spy(q0=prob.plant.q0, qd0=prob.plant.qd0, param_names=prob.plant.param_names)
     cached = ClosedLoop(**dict(prob.__dict__, plant=spy))
     inline = NoSharedTerms(**prob.__dict__)
     pts = dict(

@@ -2,33 +2,49 @@
 
 A plant is tested through its shipped config (``configs/<name>.yaml``; the example through
 ``examples/duffing.yaml``) on a short run: shapes, finiteness, vmap equals a loop, jit equals
-eager, float32 close to float64.
+eager, float32 close to float64, allocation consistent with the control, and no recompilation
+for new parameter values.
 """
+
+from dataclasses import replace
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+import yaml
+from pydantic import ValidationError
 
 from rfpt_jax.plants.registry import PLANTS, is_closed_loop
+from rfpt_jax.plants.user import load_plant_module
 from rfpt_jax.sweep.driver import Grid, sweep_to_arrays
 from tests.cl_helpers import REPO, resolved
+from tests.plant_checks import chaotic_startup, float64_only
 
-CONFIGS = [f"configs/{n}.yaml" for n, m in PLANTS.items() if is_closed_loop(m.build(m.Config())[0])]
+CLOSED = [n for n, m in PLANTS.items() if is_closed_loop(m.build(m.Config())[0])]
+CONFIGS = [f"configs/{n}.yaml" for n in CLOSED]
 CONFIGS.append("examples/duffing.yaml")
 SLOW_CONFIGS = ["configs/aeroplane_lat.yaml"]  # the second subsystem of a registered plant
 SHORT = ("simulation.duration=0.4", "simulation.transient=0.1", "simulation.adapt_on=0.01", "traces=[]")
+#: one compiled point per problem structure (the problem is a static argument: equal problems share it)
+POINT = jax.jit(lambda prob, params: prob.point(params), static_argnums=0)
 
 
 def test_every_closed_loop_plant_has_a_config():
-    assert {"configs/tora.yaml", "configs/vanderpol.yaml"} <= set(CONFIGS)
+    """The registry's closed-loop plants are exactly the plants the shipped configs name (besides
+    the open-loop ``affine``), and each has a config of its own name."""
+    named = {yaml.safe_load((c).read_text())["plant"].get("name") for c in (REPO / "configs").glob("*.yaml")}
+    assert set(CLOSED) == named - {"affine"}
+    assert "affine" not in CLOSED and {"tora", "vanderpol", "wing"} <= set(CLOSED)
     for c in CONFIGS + SLOW_CONFIGS:
         assert (REPO / c).exists()
 
 
 @pytest.fixture(scope="module", params=CONFIGS + [pytest.param(c, marks=pytest.mark.slow) for c in SLOW_CONFIGS])
 def res(request):
-    return resolved(request.param, *SHORT, "grid={}")
+    r = resolved(request.param, *SHORT, "grid={}")
+    r.source = request.param
+    return r
 
 
 def test_interface_shapes_and_finiteness(res):
@@ -48,32 +64,108 @@ def test_interface_shapes_and_finiteness(res):
     assert tr["u_exerted"].shape == (res.problem().cycles, pl.n_u)
 
 
-def test_vmap_equals_loop_and_jit_equals_eager(res):
+def test_parameters_are_the_config_fields(res):
+    """Every float field of the plant's config is a parameter (declared once) and reaches the
+    loop: the base values are the config's."""
+    cfg = res.cfg.plant
+    floats = {k for k, v in cfg.items() if isinstance(v, float)}
+    assert set(res.plant.param_names) == floats
+    assert all(res.base[k] == cfg[k] for k in floats)
+
+
+def test_vmap_equals_loop(res):
+    """Six points swept (vmap, chunks) equal single jitted points: three ``A_c`` values with
+    adaptivity switched on early and late (after the run: only the baseline control acts). The
+    tolerance is rounding amplified by the point's own largest exponent over the run,
+    ``1e-15 exp(lambda T)`` (at least 1e-9); points amplifying it beyond 1e-3 (strong chaos, e.g.
+    the 2-DoF springs at 8000/s) are left out, and at least half of the points are compared."""
     prob = res.problem()
-    A = res.base["A_c"] * np.array([0.5, 1.0, 2.0])
-    grid = Grid({"A_c": A}, res.base)
-    swept = sweep_to_arrays(prob, grid, chunk=4)
-    jitted = jax.jit(prob.point)
+    axes = {"A_c": res.base["A_c"] * np.array([0.5, 1.0, 2.0]), "adapt_on": np.array([0.01, 1.0])}
+    swept = sweep_to_arrays(prob, Grid(axes, res.base), chunk=4)
+    duration = prob.cycles * prob.dt
     compared = 0
-    for i, a in enumerate(A):
-        one = jitted(dict(res.base, A_c=a, _index=i))  # the flat index keys a plant's noise stream
-        chaotic = int(one["regime"]) == 3 and int(swept["regime"][i]) == 3
-        if chaotic and getattr(res.plant, "chaotic_startup", None):
-            continue  # e.g. twomass's start-up: rounding differences grow like exp(lyapunov t)
+    for i, (a, on) in enumerate(np.array(np.meshgrid(*axes.values(), indexing="ij")).reshape(2, -1).T):
+        j = np.unravel_index(i, swept["regime"].shape)
+        params = dict(res.base, A_c=np.float64(a), adapt_on=np.float64(on), _index=np.int64(i))  # keys a noise stream
+        one = POINT(prob, params)
+        for k in ("tracking_rms_baseline", "response_error_rms_baseline"):
+            np.testing.assert_allclose(np.asarray(one[k]), swept[k][j], rtol=1e-9, atol=1e-12, err_msg=k)
+        growth = max(float(one["lyapunov"]), 0.0) * duration if np.isfinite(one["lyapunov"]) else 0.0
+        rtol = max(1e-9, 1e-15 * np.exp(min(growth, 100.0)))
+        if rtol > 1e-3:
+            continue
         compared += 1
-        # a strongly chaotic point (exponent > 10/s; the 2-DoF springs reach 8000/s at switch-on)
-        # amplifies the rounding differences of vmap vs a single call like exp(lambda t): loosely
-        strong = float(one["lyapunov"]) > 10.0
-        rtol = 1e-3 if strong else 1e-9
-        for k in ("tracking_rms", "control_rms") + (() if strong else ("A_c_final",)):  # voted A_c: chaotic
-            np.testing.assert_allclose(np.asarray(one[k]), swept[k][i], rtol=rtol, atol=1e-12)
-    assert compared >= 1 or getattr(res.plant, "chaotic_startup", None)
+        assert int(one["regime"]) == int(swept["regime"][j])
+        for k in ("tracking_rms", "control_rms", "A_c_final", "chatter_index", "diverged_at"):
+            np.testing.assert_allclose(np.asarray(one[k]), swept[k][j], rtol=rtol, atol=1e-12, err_msg=k)
+    assert compared >= 3, f"only {compared} points compared"
+
+
+def test_jit_equals_eager(res):
+    """The compiled point equals its op-by-op evaluation over 30 cycles with adaptivity on from
+    cycle 5: 15 cycles without and 15 with the tangents (the Lyapunov phase)."""
+    prob = res.problem()
+    short = replace(prob, cycles=30, transient=15)
+    params = dict(res.base, adapt_on=5 * prob.dt)
     with jax.disable_jit():
-        short = type(prob)(**{**prob.__dict__, "cycles": 8, "transient": 4})
-        eager = short.point(res.base)
-    jit_short = jax.jit(short.point)(res.base)
-    for k in ("tracking_rms", "control_rms", "lyapunov"):
-        np.testing.assert_allclose(np.asarray(eager[k]), np.asarray(jit_short[k]), rtol=1e-9, atol=1e-12)
+        eager = short.point(params)
+    jitted = jax.jit(short.point)(params)
+    assert int(jitted["diverged_at"]) == -1
+    for k in ("tracking_rms", "control_rms", "lyapunov", "deformation_slope", "A_c_final", "tracking_rms_baseline"):
+        np.testing.assert_allclose(np.asarray(eager[k]), np.asarray(jitted[k]), rtol=1e-9, atol=1e-12, err_msg=k)
+
+
+def _other_values(res) -> dict[str, float]:
+    """Every plant parameter moved by 1% (down, else up) where its config accepts the value."""
+    cfg = res.cfg.plant
+    if cfg.get("name"):
+        cfg_cls = PLANTS[cfg["name"]].Config
+    else:
+        cfg_cls = load_plant_module(cfg["module"], (REPO / res.source).parent).Config
+    out = {}
+    for k in res.plant.param_names:
+        for v in (cfg[k] * 0.99, cfg[k] * 1.01):
+            try:
+                cfg_cls.model_validate({**cfg, k: v})
+            except ValidationError:
+                continue
+            out[k] = v
+            break
+    return out
+
+
+def test_no_recompilation_for_new_parameter_values(res):
+    """A config with other plant parameter values builds an equal problem, and its point runs on
+    the same compiled program (parameters are data, never structure)."""
+    prob = res.problem()
+    POINT(prob, {k: np.float64(v) for k, v in res.base.items()})
+    n_compiled = POINT._cache_size()
+    moved = _other_values(res)
+    assert moved, "no parameter could be moved"
+    other = resolved(res.source, *SHORT, "grid={}", *(f"plant.{k}={v!r}" for k, v in moved.items()))
+    assert all(other.base[k] == v for k, v in moved.items())
+    assert other.problem() == prob and hash(other.problem()) == hash(prob)
+    POINT(other.problem(), {k: np.float64(v) for k, v in other.base.items()})
+    assert POINT._cache_size() == n_compiled
+
+
+ALLOCATING = [n for n in CLOSED if hasattr(PLANTS[n].build(PLANTS[n].Config())[0], "allocate")]
+
+
+@pytest.mark.parametrize("name", ALLOCATING)
+def test_allocation_is_consistent_with_the_control(name):
+    """``control_d(x, allocate(x, r)) == control(x, r)`` on random states and responses."""
+    m = PLANTS[name]
+    pl, base = m.build(m.Config())
+    p = {k: jnp.asarray(v) for k, v in base.items()}
+    rng = np.random.default_rng(1)
+    x0 = pl.initial_state(p, jnp.float64)
+    for _ in range(5):
+        x = x0 + 0.3 * jnp.asarray(rng.standard_normal(pl.n_x))
+        r = jnp.asarray(rng.standard_normal(pl.n_out)) * 2.0
+        r_d = pl.allocate(x, r, p)
+        assert r_d.shape == (pl.n_d,)
+        np.testing.assert_allclose(pl.control_d(x, r_d, p), pl.control(x, r, p), rtol=1e-12, atol=1e-12)
 
 
 SHARED = [n for n, m in PLANTS.items() if hasattr(m.build(m.Config())[0], "shared")]
@@ -98,7 +190,7 @@ def test_shared_terms_are_what_dynamics_computes_itself(name):
 
 def test_float32_close_to_float64(res):
     prob = res.problem()
-    why = getattr(res.plant, "float64_only", None) or getattr(res.plant, "chaotic_startup", None)
+    why = float64_only(res.plant) or chaotic_startup(res.plant)
     if why:  # e.g. 4th derivatives from 1 ms samples (eps32 / dt^4), or chaotic short runs
         pytest.skip(why)
     p64 = {k: np.float64(v) for k, v in res.base.items()}

@@ -66,3 +66,39 @@ def classify(diverged, period, at_solution, alternating, lyapunov, lyap_tol):
         ),
     )
     return code.astype(jnp.int8)
+
+
+def classify_closed_loop(frozen, lyap_cycle, chatter, slope, worse, lyap_tol, chatter_lo, chatter_hi):
+    """Regime code of a closed-loop point, rules in this order (elementwise under ``vmap``):
+
+    * ``divergent``: ``frozen`` (a state or control became non-finite, exceeded the bound, or left
+      the plant's valid region);
+    * ``chaotic``: bounded with the largest exponent ``lyap_cycle > lyap_tol`` (per cycle):
+      persistent chattering;
+    * ``periodic``: stable, but the control alternates persistently (``chatter > chatter_hi``) or
+      the deformation map is expanding (``|slope| >= 1``): bounded, non-chaotic chattering;
+    * ``spurious``: stable, not alternating (``chatter <= chatter_lo``), but the response error is
+      ``worse`` than without adaptation: the deformation locked on a wrong fixed point;
+    * ``precursor``: the deformation converges alternating (``slope < 0``) or the control alternates
+      intermittently (``chatter > chatter_lo``);
+    * ``monotone``: the deformation converges smoothly every cycle.
+    """
+    stable = lyap_cycle <= lyap_tol
+    spurious = worse & (chatter <= chatter_lo)
+    return jnp.where(
+        frozen,
+        Regime.DIVERGENT,
+        jnp.where(
+            ~stable,
+            Regime.CHAOTIC,
+            jnp.where(
+                (chatter > chatter_hi) | (jnp.abs(slope) >= 1.0),
+                Regime.PERIODIC,
+                jnp.where(
+                    spurious,
+                    Regime.SPURIOUS,
+                    jnp.where((slope < 0) | (chatter > chatter_lo), Regime.PRECURSOR, Regime.MONOTONE),
+                ),
+            ),
+        ),
+    )

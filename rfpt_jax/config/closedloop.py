@@ -20,12 +20,8 @@ from rfpt_jax.controllers.kinematics import (
 )
 from rfpt_jax.controllers.signal_config import NominalConfig, Sine, Spline  # noqa: F401  (config sections)
 from rfpt_jax.controllers.tuning import RULES, TUNING_DEFAULTS, TUNING_PARAMS
-from rfpt_jax.engine.closedloop import (
-    INTEGRATORS,
-    LOOP_PARAMS,
-    ClosedLoop,
-    plant_orders,
-)
+from rfpt_jax.engine.closedloop import INTEGRATORS, LOOP_PARAMS, ClosedLoop
+from rfpt_jax.plants.base import adapt, has_sensor, plant_orders
 
 SECTIONS = ("simulation", "kinematics", "tuning", "traces")
 
@@ -153,7 +149,7 @@ def check(cfg, plant, lines_for) -> list[str]:
             prescription_orders(cfg.kinematics.form, rhos, cfg.kinematics.order)
         except ValueError as e:
             problems.append(f"kinematics.order: {e}{lines_for(('kinematics', 'order'))}")
-    if cfg.simulation is not None and cfg.simulation.observe == "sensor" and not hasattr(plant, "measure"):
+    if cfg.simulation is not None and cfg.simulation.observe == "sensor" and not has_sensor(plant):
         problems.append("simulation.observe: sensor needs a plant with a measurement model (measure)")
     if cfg.simulation is not None and cfg.simulation.space == "force" and plant.n_u != plant.n_out:
         problems.append("simulation.space: force-space deformation needs as many inputs as controlled outputs")
@@ -179,8 +175,7 @@ def build_problem(cfg, plant) -> ClosedLoop:
     sim, kin = cfg.simulation, cfg.kinematics
     tun = cfg.tuning or TuningConfig()
     c = cfg.controller
-    if hasattr(plant, "with_cycle"):  # a plant whose controller needs the control cycle (backward differences)
-        plant = plant.with_cycle(sim.dt)
+    plant = adapt(plant, sim.dt, sim.space).plant  # with the control cycle bound (plant hook with_cycle)
     ns = prescription_orders(kin.form, plant_orders(plant), kin.order)
     return ClosedLoop(
         plant=plant,

@@ -31,6 +31,7 @@ from rfpt_jax.analysis.diagnostics import (
     ZeroOneState,
     ZeroOneTest,
 )
+from rfpt_jax.engine.tangent import freeze, renormalise
 
 
 class Tangent(NamedTuple):
@@ -108,24 +109,21 @@ def _advance(step, c: Carry, o: _Opts, phase=None) -> Carry:
         x_new, v_new = jax.jvp(lambda x: step(x, c.n), (c.x,), (t.v,))
     else:
         x_new = step(c.x, c.n)
-    was_frozen = c.frozen
     bad = ~_all_finite(x_new) | (inf_norm(x_new) > o.bound)
-    frozen = was_frozen | bad
+    frozen, diverged_at, x_next = freeze(c.frozen, bad, c.n + 1, c.diverged_at, c.x, x_new)
     floor = jnp.sqrt(jnp.finfo(c.x.dtype).eps) * (1.0 + inf_norm(c.x))
     if t is not None:
-        norm = _norm(v_new)
-        ok = (norm > 0) & jnp.isfinite(norm) & ~frozen
-        tiny = jnp.finfo(c.x.dtype).tiny
+        v, log_growth, ok = renormalise(v_new, _norm(v_new), t.v, t.log_growth, ~frozen)
         t = Tangent(
-            v=jnp.where(ok, v_new / jnp.where(ok, norm, 1.0), t.v),
-            log_growth=jnp.where(ok, t.log_growth + jnp.log(jnp.maximum(norm, tiny)), t.log_growth),
+            v=v,
+            log_growth=log_growth,
             flips=t.flips + (ok & (_dot(v_new, t.v) < 0)).astype(t.flips.dtype),
             spectrum=None if t.spectrum is None else dg.update_spectrum(t.spectrum, lin, ~frozen),
             zero_one=None if t.zero_one is None else dg.update_zero_one(t.zero_one, phase, x_new[0], ~frozen),
         )
     return Carry(
-        x=jnp.where(frozen, c.x, x_new),
-        diverged_at=jnp.where(bad & ~was_frozen, c.n + 1, c.diverged_at),
+        x=x_next,
+        diverged_at=diverged_at,
         n=c.n + 1,
         rate=dg.update_rate(c.rate, inf_norm(x_new - c.x), floor, ~frozen) if o.rate else c.rate,
         tan=t,

@@ -46,7 +46,7 @@ from pydantic import Field, model_validator
 
 from rfpt_jax.controllers.kinematics import NominalSpec
 from rfpt_jax.controllers.signal_config import NominalConfig
-from rfpt_jax.plants.base import PlantConfig
+from rfpt_jax.plants.base import Plant, PlantConfig, build_plant
 
 #: ``A_long`` as printed (L1392-1398), row by row
 A_LONG_PRINTED = (
@@ -133,7 +133,7 @@ class Config(PlantConfig):
 
 
 @dataclass(frozen=True)
-class _Linear:
+class _Linear(Plant):
     """What both subsystems share: the model matrices, the scaled deformation space, validity."""
 
     x0: tuple
@@ -142,7 +142,6 @@ class _Linear:
     n_u = 2
     n_out = 2
     n_d = 2
-    param_names = ("A_ratio", "B_ratio", "d_gain", "limit")
 
     def exact(self, dtype):
         return jnp.asarray(self.A, dtype), jnp.asarray(self.B, dtype)
@@ -254,9 +253,8 @@ class Lateral(_Linear):
 
 
 def build(cfg: Config):
-    base = cfg.scalars()
     if cfg.subsystem == "longitudinal":
-        plant = Longitudinal(x0=tuple(cfg.x0), scale=tuple(cfg.scale), disturbance=cfg.disturbance.spec())
-    else:
-        plant = Lateral(x0=tuple(cfg.x0), scale=tuple(cfg.scale))
-    return plant, {k: base[k] for k in _Linear.param_names}
+        return build_plant(
+            Longitudinal, cfg, x0=tuple(cfg.x0), scale=tuple(cfg.scale), disturbance=cfg.disturbance.spec()
+        )
+    return build_plant(Lateral, cfg, x0=tuple(cfg.x0), scale=tuple(cfg.scale))

@@ -27,7 +27,7 @@ import jax
 import jax.numpy as jnp
 from pydantic import Field
 
-from rfpt_jax.plants.base import PlantConfig
+from rfpt_jax.plants.base import Plant, PlantConfig, build_plant
 
 K_EXACT = (1.0, 1.0, 1.0, 1.0)
 K_MODEL = (0.8, 0.9, 0.7, 0.6)
@@ -40,7 +40,8 @@ def reaction_rates(A, B, X, Y, k):
     return -r1, -r2, r1 - r2 + r3 - k4 * X, r2 - r3
 
 
-class ChemicalPlant:
+@dataclass(frozen=True)
+class ChemicalPlant(Plant):
     """Mixin for a relative-degree-2 chemical plant: subclasses give ``rates(x, p, k)`` (the
     first derivatives of the outputs as functions of the state) and ``out_idx`` (the state
     indices of the outputs)."""
@@ -76,9 +77,13 @@ class ChemicalPlant:
     def model_response(self, x, u, p):
         """``(X'', Y'')`` of the controller's model at state ``x`` and input ``u``."""
         k = self.model_k(p)
-        x = self.hold(x, u, p) if hasattr(self, "hold") else x
+        x = self.model_state(x, u, p)
         xdot = self.model_dynamics(x, u, p, k)
         return jax.jvp(lambda x_: self.rates(x_, p, k), (x,), (xdot,))[1]
+
+    def model_state(self, x, u, p):
+        """The state the controller's model starts from at input ``u`` (a held-input plant: after its ``hold``)."""
+        return x
 
     def nonneg(self, x, xdot):
         """A concentration at 0 does not decrease (catalog P5 [GUESS])."""
@@ -125,7 +130,6 @@ class BrusselatorDosing(ChemicalPlant):
     out_idx = (2, 3)
     output_names = ("X", "Y")
     input_names = ("u_A", "u_B")
-    param_names = ("k1", "k2", "k3", "k4", "k1_model", "k2_model", "k3_model", "k4_model")
 
     def rates(self, x, p, k):
         A, B, X, Y = x
@@ -148,5 +152,4 @@ class BrusselatorDosing(ChemicalPlant):
 
 
 def build(cfg: Config):
-    base = cfg.scalars()
-    return BrusselatorDosing(x0=tuple(cfg.x0)), {k: base[k] for k in BrusselatorDosing.param_names}
+    return build_plant(BrusselatorDosing, cfg, x0=tuple(cfg.x0))

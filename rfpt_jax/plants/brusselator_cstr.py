@@ -36,6 +36,7 @@ import jax
 import jax.numpy as jnp
 from pydantic import Field
 
+from rfpt_jax.plants.base import build_plant
 from rfpt_jax.plants.brusselator import ChemicalPlant, RateConstants, reaction_rates
 
 
@@ -62,7 +63,6 @@ class BrusselatorCSTR(ChemicalPlant):
     out_idx = (2, 3)
     output_names = ("X", "Y")
     input_names = ("W_A", "W_B")
-    param_names = ("k1", "k2", "k3", "k4", "k1_model", "k2_model", "k3_model", "k4_model", "V", "rho_A", "rho_B")
 
     def initial_state(self, p, dtype):
         return jnp.asarray(tuple(self.x0) + tuple(self.W0), dtype)
@@ -91,6 +91,9 @@ class BrusselatorCSTR(ChemicalPlant):
     def dynamics(self, x, u, p):
         """(3.16) with the held inflows of the state (``u`` was stored by ``hold``)."""
         return self.nonneg(x, self._derivs(x, p, self.exact_k(p)))
+
+    def model_state(self, x, u, p):
+        return self.hold(x, u, p)
 
     def hold(self, x, u, p):
         return x.at[4:6].set(u)
@@ -131,5 +134,4 @@ class BrusselatorCSTR(ChemicalPlant):
 
 
 def build(cfg: Config):
-    base = cfg.scalars()
-    return BrusselatorCSTR(x0=tuple(cfg.x0), W0=tuple(cfg.W0)), {k: base[k] for k in BrusselatorCSTR.param_names}
+    return build_plant(BrusselatorCSTR, cfg, x0=tuple(cfg.x0), W0=tuple(cfg.W0))

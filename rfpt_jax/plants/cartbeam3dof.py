@@ -65,7 +65,6 @@ class CartBeam3DoF(MechanicalPlant):
     controlled = (0, 1, 2)
     coordinate_names = ("q1", "q2", "q3")
     input_names = ("Q1", "Q2", "Q3")
-    param_names = ("M", "m", "L", "Theta", "g", "M_ref", "m_ref", "L_ref", "Theta_ref", "g_ref", "noise")
 
     def mass_matrix(self, q, p):
         return _mass_and_bias(q, jnp.zeros(3, q.dtype), p["M"], p["m"], p["L"], p["Theta"], p["g"])[0]

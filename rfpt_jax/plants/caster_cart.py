@@ -84,20 +84,6 @@ class CasterCart(DrivenCart):
     dynamic_weights: bool = False
 
     output_names = ("qv", "R1", "R2")
-    param_names = dc_drive.MOTOR_PARAMS + (
-        "M",
-        "Th11",
-        "Th22",
-        "S1",
-        "S2",
-        "M_hat",
-        "Th11_hat",
-        "Th22_hat",
-        "S1_hat",
-        "S2_hat",
-        "kappa2",
-        "kappa3",
-    )
 
     def _speeds(self, w, p):
         J = dc_drive.drive_jacobian(p["r"], p["D"], YAW)

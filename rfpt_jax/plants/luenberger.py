@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import jax.numpy as jnp
 from pydantic import Field
 
-from rfpt_jax.plants.base import MechanicalConfig
+from rfpt_jax.plants.base import MechanicalConfig, Plant, build_plant
 
 
 class Config(MechanicalConfig):
@@ -40,7 +40,7 @@ class Config(MechanicalConfig):
 
 
 @dataclass(frozen=True)
-class LuenbergerOscillator:
+class LuenbergerOscillator(Plant):
     q0: tuple = (0.0,)
     qd0: tuple = (0.0,)
     xhat0: tuple = (0.0, 0.0)
@@ -51,7 +51,6 @@ class LuenbergerOscillator:
     n_u = 1
     output_names = ("q",)
     input_names = ("u",)
-    param_names = ("k", "b", "c", "L_obs", "odd_drag")
 
     def initial_state(self, p, dtype):
         return jnp.asarray(tuple(self.q0) + tuple(self.qd0) + tuple(self.xhat0), dtype)
@@ -82,6 +81,4 @@ class LuenbergerOscillator:
 
 
 def build(cfg: Config):
-    base = cfg.scalars()
-    plant = LuenbergerOscillator(q0=tuple(cfg.q0), qd0=tuple(cfg.qd0), xhat0=tuple(cfg.xhat0))
-    return plant, {k: base[k] for k in LuenbergerOscillator.param_names}
+    return build_plant(LuenbergerOscillator, cfg, q0=tuple(cfg.q0), qd0=tuple(cfg.qd0), xhat0=tuple(cfg.xhat0))

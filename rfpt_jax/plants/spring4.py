@@ -34,7 +34,7 @@ import jax.numpy as jnp
 from pydantic import Field, model_validator
 
 from rfpt_jax.controllers.differentiator import PolynomialDifferentiator
-from rfpt_jax.plants.base import PlantConfig
+from rfpt_jax.plants.base import Plant, PlantConfig, build_plant
 
 
 class Config(PlantConfig):
@@ -64,7 +64,7 @@ def binomial_coefficients(Omega):
 
 
 @dataclass(frozen=True)
-class Spring4:
+class Spring4(Plant):
     x0: tuple = (0.0, 0.0, 0.0, 0.0)
     sensor: str = "polynomial"
     diff: PolynomialDifferentiator = field(default_factory=PolynomialDifferentiator)
@@ -75,14 +75,6 @@ class Spring4:
     order = 4
     output_names = ("q",)
     input_names = ("F",)
-    param_names = ("m", "Omega", "m_hat", "Omega_mod")
-
-    @property
-    def float64_only(self):
-        """Why float32 is meaningless here (None where it is fine): the differentiator's
-        4th-derivative weights scale like 1/dt^4 = 1e12, so float32 rounding of q (~1e-7)
-        becomes an error of order 1e5 in the 4th derivative."""
-        return "polynomial differentiator: eps32 / dt^4 ~ 1e5" if self.sensor == "polynomial" else None
 
     def initial_state(self, p, dtype):
         return jnp.asarray(self.x0, dtype)
@@ -121,10 +113,10 @@ class Spring4:
 
 
 def build(cfg: Config):
-    plant = Spring4(
+    return build_plant(
+        Spring4,
+        cfg,
         x0=tuple(cfg.x0),
         sensor=cfg.sensor,
         diff=PolynomialDifferentiator(order=4, half_width=cfg.half_width, at=cfg.at),
     )
-    base = cfg.scalars()
-    return plant, {k: base[k] for k in Spring4.param_names}

@@ -67,26 +67,6 @@ class Springs2DoF(MechanicalPlant):
     controlled = (0, 1)
     coordinate_names = ("q1", "q2")
     input_names = ("Q1", "Q2")
-    param_names = (
-        "m1",
-        "m2",
-        "g",
-        "L1",
-        "L2",
-        "k1",
-        "k2",
-        "b1",
-        "b2",
-        "m1_hat",
-        "m2_hat",
-        "g_hat",
-        "L1_hat",
-        "L2_hat",
-        "k1_hat",
-        "k2_hat",
-        "b1_hat",
-        "b2_hat",
-    )
 
     def mass_matrix(self, q, p):
         return jnp.diag(jnp.stack([p["m1"] + 0.0 * q[0], p["m2"] + 0.0 * q[1]]))

@@ -54,13 +54,11 @@ class Config(MechanicalConfig):
 class Tora(MechanicalPlant):
     q0: tuple = (0.0, 0.0, 0.0)
     qd0: tuple = (0.0, 0.0, 0.0)
-    q1_limit: float = 1.4
 
     n_q = 3
     controlled = (1, 2)
     coordinate_names = ("q1", "q2", "q3")
     input_names = ("Q1", "Q2")
-    param_names = ("m", "M", "L", "Theta", "g", "m_ref", "M_ref", "Theta_ref")
 
     def mass_matrix(self, q, p):
         """(4.1) inertia matrix ``(3, 3)``."""
@@ -101,9 +99,8 @@ class Tora(MechanicalPlant):
         return jnp.stack([-(p["M_ref"] + p["m_ref"]) * r[1], p["Theta_ref"] * r[0]])
 
     def valid(self, q, qd, p):
-        return jnp.abs(q[0]) < self.q1_limit
+        return jnp.abs(q[0]) < p["q1_limit"]
 
 
 def build(cfg: Config):
-    plant, base = build_mechanical(Tora, cfg)
-    return Tora(q0=plant.q0, qd0=plant.qd0, q1_limit=cfg.q1_limit), base
+    return build_mechanical(Tora, cfg)

@@ -37,7 +37,7 @@ import jax.numpy as jnp
 from pydantic import Field
 
 from rfpt_jax.controllers.differentiator import PolynomialDifferentiator
-from rfpt_jax.plants.base import PlantConfig
+from rfpt_jax.plants.base import Plant, PlantConfig, build_plant
 
 
 class Config(PlantConfig):
@@ -82,7 +82,7 @@ def nominal_y(x, r, p):
 
 
 @dataclass(frozen=True)
-class TwoMass:
+class TwoMass(Plant):
     x0: tuple = (0.0, 0.0, 0.0)
     diff: PolynomialDifferentiator = field(default_factory=PolynomialDifferentiator)
 
@@ -92,26 +92,6 @@ class TwoMass:
     order = 2
     output_names = ("x1", "x2", "x3")
     input_names = ("F1", "F2", "F3")
-    param_names = (
-        "m_x",
-        "m_y",
-        "b",
-        "k",
-        "L0",
-        "g",
-        "m_x_hat",
-        "m_y_hat",
-        "b_hat",
-        "k_hat",
-        "L0_hat",
-        "g_hat",
-        "Lam_y",
-        "N_min",
-    )
-
-    #: the start-up (model equilibrium != true one, y_N'' from the differentiator) has a largest
-    #: Lyapunov exponent of +25 .. +170 /s over the first 0.4 s for A_c = 0.5 .. 2e-6; later ~ +1/s
-    chaotic_startup = "start-up transient with lyapunov exponent ~ +50/s"
 
     @staticmethod
     def split(x):
@@ -180,6 +160,6 @@ class TwoMass:
 def build(cfg: Config):
     if len(cfg.x0) != 3:
         raise ValueError("x0 needs 3 components")
-    plant = TwoMass(x0=tuple(cfg.x0), diff=PolynomialDifferentiator(order=4, half_width=cfg.half_width))
-    base = cfg.scalars()
-    return plant, {k: base[k] for k in TwoMass.param_names}
+    return build_plant(
+        TwoMass, cfg, x0=tuple(cfg.x0), diff=PolynomialDifferentiator(order=4, half_width=cfg.half_width)
+    )

@@ -41,7 +41,6 @@ class VanDerPol(MechanicalPlant):
     controlled = (0,)
     coordinate_names = ("q",)
     input_names = ("F",)
-    param_names = ("m", "k", "b", "w", "d", "m_hat", "k_hat", "b_hat")
 
     def mass_matrix(self, q, p):
         return jnp.reshape(p["m"] + 0.0 * q[0], (1, 1))

@@ -88,7 +88,6 @@ class Wing(MechanicalPlant):
     controlled = (2,)
     coordinate_names = ("h", "alpha", "beta")
     input_names = ("u",)
-    param_names = tuple(n for n in Config.model_fields if n not in ("name", "module", "q0", "qd0"))
 
     def mass_matrix(self, q, p):
         """(6.1) inertia matrix (symmetric)."""

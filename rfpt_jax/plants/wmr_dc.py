@@ -71,12 +71,7 @@ def wheel_torque_matrix(M, I, r, D):
 class WmrDC(DrivenCart):
     pose0: tuple = (0.0, 0.0, 0.0)
 
-    #: with the printed A_c, K_c the adaptive loop is unstable in our discrete reading (see the
-    #: module docstring and the README): short adaptive runs are chaotic
-    chaotic_startup = "adaptive loop unstable with the printed settings (map integrator vs coil lag)"
-
     output_names = ("x", "y", "theta")
-    param_names = dc_drive.MOTOR_PARAMS + ("M", "I", "M_hat", "I_hat")
 
     def effective_inertia(self, p):
         """``Th nu 1 + A/nu`` (positive definite with the corrected load sign)."""

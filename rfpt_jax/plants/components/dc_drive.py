@@ -16,10 +16,12 @@ q'`` and the steady-state voltage ``U = (R/K) Qe_Des + K nu q'`` (``Qe' = 0``).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import jax.numpy as jnp
 from pydantic import Field, model_validator
 
-from rfpt_jax.plants.base import PlantConfig
+from rfpt_jax.plants.base import Plant, PlantConfig, build_plant
 
 
 class CartConfig(PlantConfig):
@@ -46,7 +48,8 @@ class CartConfig(PlantConfig):
         return self
 
 
-class DrivenCart:
+@dataclass(frozen=True)
+class DrivenCart(Plant):
     """Mixin of the two-wheel carts (frozen dataclasses with a field ``pose0``): state ``(pose (3),
     qr', ql', Qe_r, Qe_l)``, inputs the voltages, the least-squares wheel accelerations
     (``allocate``) as the deformation space; subclasses define the kinematics, ``allocate`` and
@@ -71,8 +74,7 @@ class DrivenCart:
 
 def build_cart(cls, cfg: CartConfig, **fields):
     """``build`` of a :class:`DrivenCart`: the static initial pose, scalar params as base values."""
-    base = cfg.scalars()
-    return cls(pose0=tuple(cfg.pose0), **fields), {k: base[k] for k in cls.param_names}
+    return build_plant(cls, cfg, pose0=tuple(cfg.pose0), **fields)
 
 
 MOTOR_PARAMS = ("r", "D", "R", "L", "Th", "b", "K", "nu", "R_hat", "K_hat", "b_hat")

@@ -5,7 +5,8 @@ Exact:        m q'' + c q' + k q + k3 q^3 = F
 Approximate:  m_hat q'' + c_hat q' + k_hat q = F   (no cubic term)
 
 Run it with ``rfpt-sweep examples/duffing.yaml``: the config names this file with
-``plant: {module: ./duffing.py, ...}`` (resolved against the config's directory).
+``plant: {module: ./duffing.py, ...}`` (resolved against the config's directory). Every float
+field of ``Config`` is a parameter (a grid axis); ``build_mechanical`` passes their names to the plant.
 """
 
 from dataclasses import dataclass
@@ -35,7 +36,6 @@ class Duffing(MechanicalPlant):
     controlled = (0,)
     coordinate_names = ("q",)
     input_names = ("F",)
-    param_names = ("m", "c", "k", "k3", "m_hat", "c_hat", "k_hat")
 
     def accelerations(self, q, qd, u, p):
         return (u - p["c"] * qd - p["k"] * q - p["k3"] * q**3) / p["m"]

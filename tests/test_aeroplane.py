@@ -1,4 +1,4 @@
-"""Small aeroplane, linearised (thesis 6.1.2, catalog P12, U20, C16): the column-block reading of
+"""Small aeroplane, linearised (thesis 6.1.2): the column-block reading of
 A_long, exact inverse = prescribed error dynamics for the mixed orders of (6.3), the adaptive
 longitudinal error an order of magnitude smaller, precursor episodes of the lateral A_c tuning."""
 
@@ -15,7 +15,7 @@ from tests.plant_checks import check_perfect_model
 LONG, LAT = "configs/aeroplane.yaml", "configs/aeroplane_lat.yaml"
 NO_GRID = ("traces=[]", "grid={}")
 
-# catalog P12 reconstruction, entered independently of the module's reading
+# the reconstruction, entered independently of the module's reading
 CATALOG_A_LONG = np.array(
     [
         [-0.2197, 0.6002, -1.4882, -9.7967, -0.0001, 0.0108],
@@ -39,7 +39,7 @@ def test_column_block_reading_and_open_loop_modes_c16():
     want = [-4.43 - 10.1j, -4.43 + 10.1j, -2.90, -0.055 - 0.57j, -0.055 + 0.57j, 0.0]
     np.testing.assert_allclose(_sorted(ev), _sorted(np.array(want)), atol=0.01)
     assert np.linalg.eigvals(np.reshape(aeroplane.A_LONG_PRINTED, (6, 6))).real.max() > 8.0  # literal: unstable
-    # structure (catalog evidence): theta' = q, h' = sin u - cos w + Va theta, g ~ 9.82, throttle on Omega' only
+    # structure (evidence): theta' = q, h' = sin u - cos w + Va theta, g ~ 9.82, throttle on Omega' only
     assert A[3].tolist() == [0, 0, 1, 0, 0, 0]
     assert np.hypot(A[4, 0], A[4, 1]) == pytest.approx(1.0, abs=1e-3) and A[4, 3] == pytest.approx(23.0, abs=0.01)
     assert np.hypot(A[0, 3], A[1, 3]) == pytest.approx(9.818, abs=0.01)

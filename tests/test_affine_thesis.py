@@ -12,7 +12,7 @@ from tests.helpers import THESIS_41, deep_update, sweep
     [("rational", 1.0), ("tanh", 1.0), ("truncated", 0.5), ("truncated", 2.4)],
 )
 def test_analytic_slope_predicts_regime(sigmoid, eps):
-    """G'(r*) = 1 + (r* + K_c) B_c A_c s'(0) a (1 + Lam) (2.2 with the P-type h, catalog 5.2):
+    """G'(r*) = 1 + (r* + K_c) B_c A_c s'(0) a (1 + Lam) (2.2 with the P-type h):
     monotone for 0 < G' < 1, precursor for -1 < G' < 0, away from the boundaries."""
     raw = deep_update(
         THESIS_41,
@@ -54,7 +54,7 @@ def test_truncated_saturation_locks_on_trivial_fixed_point():
 
 
 def test_thesis_41_sequence():
-    """4.1 (C1): A_c = 0.2 monotone to r* = 4, 0.4 oscillating convergence, 2 bounded non-convergent."""
+    """4.1: A_c = 0.2 monotone to r* = 4, 0.4 oscillating convergence, 2 bounded non-convergent."""
     raw = deep_update(THESIS_41, {"grid": {"A_c": [0.2, 0.4, 2.0], "r0": [-10.0, -3.0, 0.0, 5.5]}})
     _, res = sweep(raw)
     reg = res["regime"]
@@ -66,7 +66,7 @@ def test_thesis_41_sequence():
 
 
 def test_thesis_41_divergence_beyond_trivial_fixed_point():
-    """C1: r0 > -K_c = 6 diverges (on the other side of the repulsive trivial fixed point)."""
+    """r0 > -K_c = 6 diverges (on the other side of the repulsive trivial fixed point)."""
     raw = deep_update(THESIS_41, {"grid": {"A_c": [0.2, 0.4, 2.0], "r0": [6.5, 20.0]}})
     _, res = sweep(raw)
     assert np.all(res["regime"] == Regime.DIVERGENT)
@@ -85,7 +85,7 @@ BOUNDED_42 = deep_update(
 
 @pytest.mark.parametrize("variant", ["bounded", "bounded_signed"])
 def test_thesis_42_precursor_sequence(variant):
-    """C3: K_s = 10, K_c = -1000, B_c = 1: 1e-4 monotone, 1e-3 precursor, 2e-3 bounded chattering."""
+    """K_s = 10, K_c = -1000, B_c = 1: 1e-4 monotone, 1e-3 precursor, 2e-3 bounded chattering."""
     raw = deep_update(BOUNDED_42, {"controller": {"variant": variant}, "grid": {"A_c": [1e-4, 1e-3, 2e-3]}})
     _, res = sweep(raw)
     reg = res["regime"]
@@ -112,7 +112,7 @@ def test_thesis_42_dangerous_settings_not_convergent(variant):
 
 
 def test_thesis_42_flat_attractor_reading_b2():
-    """Catalog 5.3 (reading B2): K_c = 1000, B_c = 1 settles on a flat fixed point of order -K_s
+    """The signed reading: K_c = 1000, B_c = 1 settles on a flat fixed point of order -K_s
     (about -26.5 at A_c = 1e-2, about -53 at 2e-3, Fig 4.14), which is a *spurious* fixed point."""
     raw = deep_update(BOUNDED_42, {"controller": {"K_c": 1000.0, "B_c": 1.0}, "grid": {"A_c": [1e-2, 2e-3]}})
     _, res = sweep(raw)

@@ -1,4 +1,4 @@
-"""Brusselators (thesis 3.2.3-3.2.8; catalog P5, P6, P7, C4, C5, C10, C11): perfect models, the
+"""Brusselators (thesis 3.2.3-3.2.8): perfect models, the
 truncated PID, the input-coupled inverse, the fractional kinematic block."""
 
 import jax

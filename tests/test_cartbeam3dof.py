@@ -1,4 +1,4 @@
-"""3-DoF cart + beam + hamper MRAC (thesis 3.1.3-3.1.4; catalog P4, C8): perfect model, precise
+"""3-DoF cart + beam + hamper MRAC (thesis 3.1.3-3.1.4): perfect model, precise
 tracking under noise, recalculated ~ reference forces, non-chaotic forces, seeded noise."""
 
 from dataclasses import replace
@@ -34,7 +34,7 @@ def test_precise_tracking_and_mrac_illusion_under_noise(res):
     on = tr["t"] >= 1.0
     rec = np.abs(tr["u_recalculated"] - tr["u_desired"])[on].mean(axis=0)
     exe = np.abs(tr["u_exerted"] - tr["u_desired"])[on].mean(axis=0)
-    assert np.all(rec < 0.4 * exe), (rec, exe)  # C8: recalculated ~ reference (measured 0.19-0.29 x exerted)
+    assert np.all(rec < 0.4 * exe), (rec, exe)  # recalculated ~ reference (measured 0.19-0.29 x exerted)
     # force fluctuation: second difference small against the force level (no chaotic force pattern)
     Q = tr["u_exerted"][on]
     # measured 5-13 % with noise 0.1 (the noise drives it; 0.4 % without noise)

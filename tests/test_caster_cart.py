@@ -1,4 +1,4 @@
-"""Caster-supported cart with an offset mass centre and DC motors (thesis 6.4, catalog P16, U24):
+"""Caster-supported cart with an offset mass centre and DC motors (thesis 6.4):
 Newton-Euler check of the offset-CoM model, the least-squares allocation (6.56)-(6.58), the exact
 order-reduced model, and the order-reduced adaptive tracking of the axle midpoint."""
 
@@ -67,7 +67,7 @@ def test_offset_mass_centre_dynamics_newton_euler_and_positive_inertia():
 
 @pytest.mark.parametrize("k2,k3", [(1.0, 1.0), (0.3, 2.0)])
 def test_least_squares_allocation_6_56(k2, k3):
-    """(6.49) minimised numerically (kappa1 cancels, kappa2/kappa3 matter: C14); the realized
+    """(6.49) minimised numerically (kappa1 cancels, kappa2/kappa3 matter); the realized
     ``xi''`` maps back to the realized wheel accelerations for any weights."""
     p = dict(P, kappa2=jnp.asarray(k2), kappa3=jnp.asarray(k3))
     rng = np.random.default_rng(0)

@@ -1,4 +1,4 @@
-"""Closed-loop engine: TORA physics, perfect-model closed forms, thesis claims (C8, C9, C12),
+"""Closed-loop engine: TORA physics, perfect-model closed forms, thesis claims,
 Lyapunov signs, tuning against chattering."""
 
 from dataclasses import dataclass

@@ -1,4 +1,4 @@
-"""Nonlinear oscillator with a Luenberger observer (thesis 5.2; catalog P10, C13)."""
+"""Nonlinear oscillator with a Luenberger observer (thesis 5.2)."""
 
 import jax
 import jax.numpy as jnp

@@ -1,4 +1,4 @@
-"""4th-order SISO plant through a spring (thesis 6.3.1, C18) with the polynomial differentiator."""
+"""4th-order SISO plant through a spring (thesis 6.3.1) with the polynomial differentiator."""
 
 import jax
 import jax.numpy as jnp

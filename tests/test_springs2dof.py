@@ -1,4 +1,4 @@
-"""2-DoF nonlinear springs (thesis 3.1.1-3.1.2, 5.1.2; catalog P3, C6, C7): response Jacobian, perfect
+"""2-DoF nonlinear springs (thesis 3.1.1-3.1.2, 5.1.2): response Jacobian, perfect
 model, voting in the non-convergent regime, K_s limitation, truncated sigmoid."""
 
 from dataclasses import replace
@@ -47,7 +47,7 @@ def test_nonconvergent_regime_is_chaotic_but_tracks(runs):
     assert np.isnan(out["tracking_rms_baseline"]).all()  # the rough model alone (PID) diverges
     tr = trace(u)
     jumps = jump_rms(tr["r"][tr["t"] >= 1.0])
-    assert jumps[0] > 2.5 * jumps[1], jumps  # C7: chattering concentrates in q1''Req (measured 3.9x; 5.3x on 10 s)
+    assert jumps[0] > 2.5 * jumps[1], jumps  # chattering concentrates in q1''Req (measured 3.9x; 5.3x on 10 s)
     w = tr["weights"][tr["t"] >= 1.0]
     assert np.all(w.mean(axis=0) > 0.1)  # every grid value takes part in the vote
 

@@ -1,4 +1,4 @@
-"""Two point masses and a directional spring (thesis 6.3.2, C19)."""
+"""Two point masses and a directional spring (thesis 6.3.2)."""
 
 import jax.numpy as jnp
 import numpy as np

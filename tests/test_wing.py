@@ -1,4 +1,4 @@
-"""Aeroelastic wing section (thesis 6.1.1, C17): physical sanity of the corrected parameters,
+"""Aeroelastic wing section (thesis 6.1.1): physical sanity of the corrected parameters,
 MRAC illusion and damping of the flap swinging."""
 
 from dataclasses import dataclass

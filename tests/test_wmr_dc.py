@@ -1,4 +1,4 @@
-"""Wheeled mobile robot with DC motors (thesis 6.2, C14): physics with the corrected load sign,
+"""Wheeled mobile robot with DC motors (thesis 6.2): physics with the corrected load sign,
 kappa-free least-squares allocation, order-reduced non-adaptive tracking."""
 
 import jax

@@ -1,11 +1,11 @@
-"""Polynomial differentiator of thesis 6.3.1.3 ((6.16); catalog P14, U22, claim C15).
+"""Polynomial differentiator of thesis 6.3.1.3 ((6.16)).
 
 An order-``n`` polynomial ``g(z) = sum_s c_s z^s`` is fitted by least squares to the last
 ``2 N_p + 1`` samples of a signal taken every ``dt``, on the rescaled time axis
 ``z in {-N_p, ..., N_p}`` (``z = N_p`` is the latest sample, ``z = N_p - xi`` for the sample
 ``xi`` cycles ago). The derivatives ``0..n`` are ``f^(k)(t - (N_p - z) dt) = g^(k)(z) / dt^k``,
 evaluated at ``z = N_p`` (``at="latest"``: no delay, larger window bias) or at the centre
-``z = 0`` (``at="center"``: "for maintaining the initial philosophy", L1701; the estimate is
+``z = 0`` (``at="center"``: "for maintaining the initial philosophy"; the estimate is
 ``N_p dt`` old). Everything higher than order ``n`` is treated as noise.
 
 The fit is a fixed linear map: ``c = (V^T V)^-1 V^T y`` with ``V_jk = z_j^k``, so the

@@ -1,6 +1,6 @@
 """The kinematic block: nominal trajectories and the PID-type error prescription.
 
-**Error prescription** (thesis (3.4), (6.6), (6.17), (6.20); catalog section 3). With the tracking
+**Error prescription** (thesis (3.4), (6.6), (6.17), (6.20)). With the tracking
 error ``e = y_N - y`` of a controlled output whose ``rho``-th derivative is the controlled
 response (``rho = 2`` for mechanical systems: the response is an acceleration) and
 ``e^(-1) := Int_0^t e``, the prescription ``(Lam + d/dt)^n e^(rho - n) = 0`` gives the desired
@@ -25,10 +25,10 @@ Forms (``kinematics.form``): ``pid``: ``n = rho + 1`` (for ``rho = 2`` this is
 held constant outside them), optionally multiplied by the smooth start
 ``w(t) = 1 - exp(-t/tau) (1 + t/tau + (t/tau)^2 / 2)`` (``w = w' = w'' = 0`` at ``t = 0``).
 This is our reading of "a nominal trajectory converging from zero to a third order spline
-function of time" (thesis 4.1.1.2, L794; the knots are not given: catalog U15).
+function of time" (thesis 4.1.1.2; the knots are not given).
 All derivatives are analytic (no nested autodiff, no repeated transcendental functions).
 
-**Fractional-order D term** (3.26; catalog 3, P7, C4; ``kinematics.form: fractional``, ``rho = 2``):
+**Fractional-order D term** (3.26; ``kinematics.form: fractional``, ``rho = 2``):
 the PID prescription with ``3 Lam e'`` replaced by ``3 Lam^(2 - alpha) D^alpha e``, the
 Grünwald-Letnikov sum ``D^alpha e_n ~ dt^-alpha sum_{j<J} c_j e_{n-j}`` over the errors of the last
 ``J`` control cycles (``e_{n-j} = 0`` before ``t = 0``), ``c_j = (-1)^j binom(alpha, j)``: the

@@ -7,13 +7,13 @@ response error is ``h = f - r_des`` (index convention of (3.25): the response to
 input is compared with the new desired value). The solution ``r*`` (``f(r*) = r_des``) is a
 fixed point of every map.
 
-Variants (catalog section 1):
+Variants:
 
 * ``siso`` (2.1): ``(r + K_c)(1 + B_c sig(A_c h)) - K_c``, componentwise for vector ``r``.
 * ``mimo`` (2.3): ``(1 + Bt) r + Bt K_c e``, ``Bt = B_c sig(A_c |h|)``, ``e = h/|h|``.
-* ``bounded`` (3.5)/(3.25) taken literally (catalog reading B1):
+* ``bounded`` (3.5)/(3.25) taken literally:
   ``(1 + Bt) r + K_s sig(Bt K_c / K_s) e``; in 1-D ``e = sign(h)``.
-* ``bounded_signed``, the signed SISO reading (catalog U2, reading B2), componentwise:
+* ``bounded_signed``, the signed SISO reading, componentwise:
   ``r (1 + B_c sig(A_c h)) + K_s sig(K_c B_c sig(A_c h) / K_s)``.
 * ``additive`` (3.39) in its vector form (3.45) with the full ``H(x) = x(1 + B sig x) + K B sig x``:
   ``r + H(A_c |h|) e``. Choice: in 1-D this is ``r + sign(h) H(A|h|)``, which differs from the
@@ -83,7 +83,7 @@ def bounded(r, f, r_des, p: RFPTParams, sig: Sigmoid):
 
 
 def bounded_signed(r, f, r_des, p: RFPTParams, sig: Sigmoid):
-    """Signed SISO reading of (3.5) (catalog U2, B2), componentwise:
+    """Signed SISO reading of (3.5), componentwise:
     ``G = r (1 + B_c sig(A_c h)) + K_s sig(K_c B_c sig(A_c h) / K_s)``."""
     h = f - r_des
     b_tilde = p.B_c * sig.sig(p.A_c * h, p.eps)

@@ -6,7 +6,7 @@ Each sigmoid is monotone, odd, with range (-1, 1) and ``sig(0) = 0`` (thesis L59
 through ``ratio`` avoids the 0/0 at the fixed point ``h = 0`` and keeps forward-mode
 derivatives (used for Lyapunov exponents) finite there.
 
-Names: ``rational`` is x/(1+|x|) (catalog S1), ``tanh``, and ``truncated`` is the truncated
+Names: ``rational`` is x/(1+|x|), ``tanh``, and ``truncated`` is the truncated
 linear sigmoid (5.1) with half-width ``eps`` (``sig'(0) = 1/eps``).
 """
 

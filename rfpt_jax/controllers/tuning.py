@@ -1,4 +1,4 @@
-"""A_c tuning rules as pure state updates (catalog section 2; thesis 4.1.1.1 and 4.2/4.3).
+"""A_c tuning rules as pure state updates (thesis 4.1.1.1 and 4.2/4.3).
 
 Every rule keeps a :class:`TuneState` (the current ``A_c`` and an observer) and is updated once
 per control cycle by ``update(state, z, p, dt, on)``: ``z`` is the observed signal, ``p`` the
@@ -16,7 +16,7 @@ Rules (``tuning.rule``):
 * ``precursor`` (4.5), observed signal: the exerted control ``Q``. Forgetting integral
   ``Fhat_n = (1 - beta) sum_s beta^s F_{n-s}``, recursively ``Fhat_n = beta Fhat_{n-1} + (1 - beta) F_n``.
   ``A_c' = +v_plus`` if ``Fhat_n - F_thr >= 0`` and ``A_c < A_c_max``, else ``-c_v v_plus``.
-  Resolution of catalog U6: (i) the increase branch is bounded by ``A_c_max`` (the printed
+  Our resolution: (i) the increase branch is bounded by ``A_c_max`` (the printed
   ``A_c <= A_c_ini`` would make ``A_c_max`` pointless); (ii) ``A_c'`` is a rate: per cycle
   ``A_c += dt A_c'`` (thesis dt = 1 ms: +1e-7 up, -3e-7 down); (iii) ``A_c`` is clamped to
   ``[A_c_min_ratio, A_c_max_ratio] * A_c_ini`` (thesis ``A_c_max = 10 A_c_ini``; the floor
@@ -24,10 +24,10 @@ Rules (``tuning.rule``):
   ``A_c`` decreases, as intended (cautious).
 * ``emerging`` (4.6)/(4.9), observed signal: the deformed input ``r``.
   ``B_{n+1} = beta_B B_n + F_n`` (no ``(1 - beta)`` factor, as printed);
-  ``A_c -= 3 dA_c`` if ``B <= B_thr`` else ``A_c += dA_c`` (per cycle), clamped as above (U7: the
+  ``A_c -= 3 dA_c`` if ``B <= B_thr`` else ``A_c += dA_c`` (per cycle), clamped as above (the
   rule needs a floor because a quiet ``r`` gives ``B -> 0 <= B_thr``).
 
-* ``voting`` (the "fuzzy grid" of several ``A_c`` values, Fig 2.1/3.12; catalog 2.5 option (b),
+* ``voting`` (the "fuzzy grid" of several ``A_c`` values, Fig 2.1/3.12; one reading,
   a project design: the weighting rule of [42] is not in the thesis). Every cycle each grid value
   ``A_i`` proposes ``P_i = G(r_{n-1}, f_{n-1}, r_Des_n; A_i)`` and the applied input is the vote
   ``r_n = sum_i w_i P_i`` (``w_i >= 0``, ``sum w_i = 1``). The weights come from forgetting-filtered

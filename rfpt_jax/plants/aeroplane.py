@@ -1,19 +1,19 @@
 """Small aeroplane, linearised: two decoupled LTI subsystems ``x' = A x + B u_c`` (thesis 6.1.2,
-(6.3); catalog P12, U20, claim C16). ``plant.subsystem`` picks one (one RFPT controller each).
+(6.3)). ``plant.subsystem`` picks one (one RFPT controller each).
 
-**Matrices.** The printed ``A_long`` is garbled (U20): read as MATLAB column blocks, the first 24
+**Matrices.** The printed ``A_long`` is garbled: read as MATLAB column blocks, the first 24
 printed numbers are columns 1-4 row by row and the last two printed rows are columns 5 and 6
-(:func:`longitudinal_matrix`; catalog reconstruction: ``theta' = q``, ``h' = sin(th) u - cos(th) w
+(:func:`longitudinal_matrix`; our reconstruction: ``theta' = q``, ``h' = sin(th) u - cos(th) w
 + Va theta`` with ``Va = 23``, ``-g cos(th) = -9.7967``; eigenvalues short period ``-4.43 +- 10.1i``,
-phugoid ``-0.055 +- 0.57i``, ``-2.90`` and ``~0`` (the height), C16; the literal reading has
+phugoid ``-0.055 +- 0.57i``, ``-2.90`` and ``~0`` (the height); the literal reading has
 ``+8.2 +- 16.4i``). ``A_lat`` as printed (eigenvalues ``-19.7``, ``-1.32 +- 5.60i``, spiral
 ``+0.061``, heading 0).
 
 **Longitudinal** (``x = (u, w, q, theta, h, Omega)``, inputs elevator and throttle; controlled
 ``u`` with the response ``u''`` and ``w`` with ``w'``, ``orders = (2, 1)``: (6.3) is ``(Lam +
 d/dt)^3 Int e_u = 0`` and ``(Lam + d/dt)^2 Int e_w = 0``, i.e. ``kinematics.form: pid``). The
-throttle acts on ``Omega'`` only, so ``u''`` (the time derivative of row 1) brings it in (L1424).
-Our reading of the under-determined inverse (U20): the elevator ``e_n`` solves row 2 at ``w'_Req``
+throttle acts on ``Omega'`` only, so ``u''`` (the time derivative of row 1) brings it in.
+Our reading of the under-determined inverse: the elevator ``e_n`` solves row 2 at ``w'_Req``
 (``w' = A_2 x + B_21 e``), its rate is the backward difference ``(e_n - e_{n-1}) / dt`` ("the
 elevator signal can be integrated from an initial estimation according to its time-derivative"),
 and the throttle solves the differentiated row 1 at ``u''_Req``:
@@ -29,9 +29,9 @@ cut, so it adds no neutral Lyapunov direction).
 responses ``v', r'``): a 2x2 solve of rows ``v, r`` of the model.
 
 **Model** (cases of 6.1.2.3/6.1.2.4): ``A^ = A_ratio A``, ``B^ = B_ratio B`` (0.8/0.8 or
-0.9/1). **Scaling** ("the smaller components were multiplied by a factor of 50", L1441, U20
-guess): the map deforms ``(s_1 r_1, s_2 r_2)`` with ``scale = (s_1, s_2)`` (the engine's
-allocation hook, ``control_d`` unscales); default ``(1, 50)`` on ``w'`` resp. ``r'``.
+0.9/1). **Scaling** ("the smaller components were multiplied by a factor of 50";
+which components is our guess): the map deforms ``(s_1 r_1, s_2 r_2)`` with ``scale = (s_1, s_2)`` (the
+engine's allocation hook, ``control_d`` unscales); default ``(1, 50)`` on ``w'`` resp. ``r'``.
 """
 
 from __future__ import annotations
@@ -48,7 +48,7 @@ from rfpt_jax.controllers.kinematics import NominalSpec
 from rfpt_jax.controllers.signal_config import NominalConfig
 from rfpt_jax.plants.base import Plant, PlantConfig, build_plant
 
-#: ``A_long`` as printed (L1392-1398), row by row
+#: ``A_long`` as printed, row by row
 A_LONG_PRINTED = (
     -0.2197,
     +0.6002,
@@ -99,7 +99,7 @@ B_LAT = ((-1.2510, 3.1931), (-109.8373, 1.9763), (-4.3307, -20.1754), (0.0, 0.0)
 
 
 def longitudinal_matrix(printed=A_LONG_PRINTED) -> np.ndarray:
-    """U20: the printed 36 numbers as MATLAB column blocks: the first 24 are columns 1-4 row by
+    """The printed 36 numbers as MATLAB column blocks: the first 24 are columns 1-4 row by
     row, the next 6 column 5, the last 6 column 6."""
     v = np.asarray(printed, float)
     A = np.zeros((6, 6))
@@ -114,7 +114,7 @@ class Config(PlantConfig):
     subsystem: Literal["longitudinal", "lateral"] = "longitudinal"
     A_ratio: float = Field(0.8, gt=0, description="model A^ = A_ratio A (case 1: 0.8, case 2: 0.9)")
     B_ratio: float = Field(0.8, gt=0, description="model B^ = B_ratio B (case 1: 0.8, case 2: 1)")
-    scale: list[float] = Field([1.0, 50.0], description="factors of the two deformed components (L1441: 50)")
+    scale: list[float] = Field([1.0, 50.0], description="factors of the two deformed components (thesis 6.1.2: 50)")
     d_gain: float = Field(1.0, description="throttle disturbance multiplier (longitudinal; 0: none)")
     disturbance: NominalConfig = Field(NominalConfig(), description="shape of the throttle disturbance d(t)")
     x0: Optional[list[float]] = None  # initial deviation from trim (6 resp. 5 components)
@@ -210,7 +210,7 @@ class Longitudinal(_Linear):
 
     def control(self, x, r, p):
         """Row 2 of the model at ``w'_Req`` -> elevator; differentiated row 1 at ``u''_Req`` ->
-        throttle (U20 reading, module docstring); ``x[7]`` is the previous elevator."""
+        throttle (our reading, module docstring); ``x[7]`` is the previous elevator."""
         A, B = self.model(p, x.dtype)
         s = x[:6]
         e = (r[1] - A[1] @ s) / B[1, 0]

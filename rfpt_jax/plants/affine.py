@@ -1,4 +1,4 @@
-"""Affine response plant of thesis sections 4.1 and 4.2 (catalog P1, P2).
+"""Affine response plant of thesis sections 4.1 and 4.2.
 
 Scalar form ``f(r) = a r + b`` (thesis: ``a = b = 1``) and vector form ``f(r) = a M r + b`` with a
 user-given matrix ``M`` (to explore symmetric, skew and indefinite Jacobians, section 3.3). The

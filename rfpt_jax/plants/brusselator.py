@@ -1,4 +1,4 @@
-"""Brusselator with decoupled dosing, 2nd-order control (thesis 3.2.3; catalog P5, U12, C11).
+"""Brusselator with decoupled dosing, 2nd-order control (thesis 3.2.3).
 
 State ``(A, B, X, Y)`` [mole/L]; inputs the dosing rates ``u_A, u_B >= 0`` [mole/(L s)];
 controlled outputs ``X, Y``. **Exact plant** (3.8) (the text cites "(3.10)"), ``k1..k4 = 1``::
@@ -9,10 +9,10 @@ controlled outputs ``X, Y``. **Exact plant** (3.8) (the text cites "(3.10)"), ``
 ``u`` enters only ``A', B'``, so ``X, Y`` are of relative degree 2: the controlled response is
 ``(X'', Y'')``, computed along the state derivative (``response``: the directional derivative of
 ``(X', Y')``). **Model**: the same with ``k~ = (0.8, 0.9, 0.7, 0.6)``; ``(X'', Y'')`` is affine in
-``u`` (catalog P5: ``X'' = k1 u_A - k2 X u_B + cX``, ``Y'' = k2 X u_B + cY``), its inverse is solved
+``u`` (``X'' = k1 u_A - k2 X u_B + cX``, ``Y'' = k2 X u_B + cY``), its inverse is solved
 exactly and then **truncated**: ``u < 0 -> 0`` (3.2.3 "completed with truncations for the negative
 values"). Concentrations: a derivative that would make a zero concentration negative is set to 0
-and Euler substeps are projected onto ``>= 0`` (catalog [GUESS]). ``df/dr ~ [[1.25, 0.139], [0, 1.111]]``
+and Euler substeps are projected onto ``>= 0`` (our choice). ``df/dr ~ [[1.25, 0.139], [0, 1.111]]``
 (unclipped): ``B_c = -1`` with ``K_c > 0``.
 
 :class:`ChemicalPlant` holds what both Brusselators share (outputs and response of a
@@ -86,7 +86,7 @@ class ChemicalPlant(Plant):
         return x
 
     def nonneg(self, x, xdot):
-        """A concentration at 0 does not decrease (catalog P5 [GUESS])."""
+        """A concentration at 0 does not decrease (our choice)."""
         c, cd = x[: self.n_conc], xdot[: self.n_conc]
         return xdot.at[: self.n_conc].set(jnp.where((c <= 0) & (cd < 0), 0.0, cd))
 

@@ -1,10 +1,9 @@
-"""Brusselator with input coupling (dilution) in a CSTR (thesis 3.2.4-3.2.6; catalog P6, U13, C10).
+"""Brusselator with input coupling (dilution) in a CSTR (thesis 3.2.4-3.2.6).
 
 State ``(A, B, X, Y, W_A, W_B)``: concentrations [mole/L] and the held inflows [L/s] (zero-order
 hold, ``W_A' = W_B' = 0`` within a cycle, stored by ``hold`` at the start of each cycle: the
 output derivatives ``X', Y'`` depend on the inflows through the dilution). Inflows of reagents
-with inlet concentrations ``rho_A, rho_B``; the egress ``W = W_A + W_B`` keeps ``V`` constant
-(L454). **Plant** (3.16)::
+with inlet concentrations ``rho_A, rho_B``; the egress ``W = W_A + W_B`` keeps ``V`` constant. **Plant** (3.16)::
 
     A' = -k1 A + (rho_A - A) W_A / V - A W_B / V
     B' = -k2 B X + (rho_B - B) W_B / V - B W_A / V
@@ -14,16 +13,16 @@ with inlet concentrations ``rho_A, rho_B``; the egress ``W = W_A + W_B`` keeps `
 exact ``k = 1``, model ``k~ = (0.8, 0.9, 0.7, 0.6)``. ``X', Y'`` contain only ``W_A + W_B``: 2nd-order
 control of ``(X'', Y'')`` ("response": the directional derivative of ``(X', Y')`` with ``W`` held).
 
-**Inverse model** (catalog P6, in place of the garbled (3.17)-(3.23)): with ``S = W_A + W_B``,
+**Inverse model** (in place of the garbled (3.17)-(3.23)): with ``S = W_A + W_B``,
 ``X'' = cX + aX . W + X S^2 / V^2`` and ``Y'' = cY + aY . W + Y S^2 / V^2`` (``c, a``: value and
 gradient at ``W = 0``, taken by forward-mode differentiation of the model, which is exactly the
-catalog's ``aX, bX, cX, ...``); ``Y X'' - X Y''`` is affine in ``W`` (C10) and gives
-``W_B = p - q W_A``; substituted into ``Y''``: ``a2 W_A^2 + a1 W_A + a0 = 0``, the ``+`` root (L489).
-Fallbacks (n.g., U13): a negative discriminant is clamped at 0 (``discriminant`` reports it);
+our ``aX, bX, cX, ...``); ``Y X'' - X Y''`` is affine in ``W`` and gives
+``W_B = p - q W_A``; substituted into ``Y''``: ``a2 W_A^2 + a1 W_A + a0 = 0``, the ``+`` root.
+Fallbacks (n.g.): a negative discriminant is clamped at 0 (``discriminant`` reports it);
 ``|a2|`` tiny uses the linear root; then both inflows are cut below 0.
 
-Open (U13), our choices: ``V = 1 L``, ``rho_A = rho_B = 10 mole/L`` (about 10x the working
-concentrations); initial ``A = B = 0``, ``X = 0.5``, ``Y = 0.2`` (L514), inflows 0 before ``t = 0``
+Open, our choices: ``V = 1 L``, ``rho_A = rho_B = 10 mole/L`` (about 10x the working
+concentrations); initial ``A = B = 0``, ``X = 0.5``, ``Y = 0.2``, inflows 0 before ``t = 0``
 (``W0``). The kinematic block sees ``X', Y'`` with the inflows of the previous cycle (what a
 sensor sees before the new inflow acts), so a jump of the inflows shifts the error derivative.
 """
@@ -99,7 +98,7 @@ class BrusselatorCSTR(ChemicalPlant):
         return x.at[4:6].set(u)
 
     def _quadratic(self, x, r, p):
-        """Coefficients of the catalog-P6 inverse: ``(q, pp, a2, a1, a0)``."""
+        """Coefficients of the inverse: ``(q, pp, a2, a1, a0)``."""
         f = lambda W: self.model_response(x, W, p)  # noqa: E731
         W0 = jnp.zeros(2, x.dtype)
         c, (dfW) = jax.jvp(f, (W0,), (jnp.array([1.0, 0.0], x.dtype),))
@@ -116,7 +115,7 @@ class BrusselatorCSTR(ChemicalPlant):
         return q, pp, a2, a1, a0
 
     def discriminant(self, x, r, p):
-        """``a1^2 - 4 a2 a0`` of the quadratic for ``W_A`` (negative: no real inflow, C10)."""
+        """``a1^2 - 4 a2 a0`` of the quadratic for ``W_A`` (negative: no real inflow)."""
         _, _, a2, a1, a0 = self._quadratic(x, r, p)
         return a1 * a1 - 4.0 * a2 * a0
 

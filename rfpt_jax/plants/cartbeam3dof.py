@@ -1,18 +1,18 @@
-"""3-DoF cart, beam and hamper, fully actuated, RFPT-based MRAC (thesis 3.1.3-3.1.4; catalog P4, U11).
+"""3-DoF cart, beam and hamper, fully actuated, RFPT-based MRAC (thesis 3.1.3-3.1.4).
 
 Coordinates: beam rotation ``q1`` [rad], hamper rotation ``q2`` [rad] (its mass centre on its
 axle), cart ``q3`` [m]; inputs ``Q1, Q2`` [N m], ``Q3`` [N]; all three controlled.
 
-**Dynamics** (3.6) (the text at L233 cites (4.1); the matrix is the same)::
+**Dynamics** (3.6) (the text cites (4.1); the matrix is the same)::
 
     [[m L^2 + Th, Th, m L c], [Th, Th, 0], [m L c, 0, m + M]] q'' + [-m L g s, 0, -m L s q1'^2] = Q
 
 (``s, c = sin q1, cos q1``). Actual ``M = 30``, ``m = 10``, ``L = 2``, ``Th = 20``, ``g = 10``;
 **reference model** (same form) ``M^ = 60``, ``m^ = 20``, ``L^ = 2.5``, ``Th^ = 50``, ``g^ = 8``,
-used as the controller's inverse model ``Q = M^(q) r + bias^(q, q')`` (MRAC reading of catalog
-1.7), so ``df/dr = M(q)^-1 M^(q)`` (eigenvalues about 3.23, 2.5, 1.93 at ``q1 = 0``).
+used as the controller's inverse model ``Q = M^(q) r + bias^(q, q')`` (the MRAC reading),
+so ``df/dr = M(q)^-1 M^(q)`` (eigenvalues about 3.23, 2.5, 1.93 at ``q1 = 0``).
 
-**Noisy observation** (3.1.3: "zero mean", distribution and level not given, U11): the controller
+**Noisy observation** (3.1.3: "zero mean", distribution and level not given): the controller
 sees ``f + noise * N(0, 1)`` per component and cycle (``observe_noise``), drawn with the key
 ``fold_in(fold_in(key(run.seed), grid index), cycle)``: independent of chunking and resuming.
 """

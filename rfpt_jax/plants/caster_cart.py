@@ -1,5 +1,5 @@
 """Caster-supported cart with two DC-motor-driven wheels and an offset mass centre, order-reduced
-RFPT control of the axle midpoint (thesis 6.4, (6.31), (6.37), (6.40)-(6.58); catalog P16, U24).
+RFPT control of the axle midpoint (thesis 6.4, (6.31), (6.37), (6.40)-(6.58)).
 
 State ``(qv, R1, R2, qr', ql', Qe_r, Qe_l)``: the orientation, the axle midpoint ``R`` (the
 tracked point; the mass centre is elsewhere), the wheel speeds and the motors' electromagnetic
@@ -10,7 +10,7 @@ inputs). The plant is of 3rd order from ``U`` to ``xi`` (the coils), the control
 ``R1' = v sin qv``, ``R2' = -v cos qv``, ``qv' = omega``, ``v = r (qr' + ql')/2``,
 ``omega = -(r/D)(qr' - ql')/2``; the axle lies along ``x1`` at ``qv = 0``.
 
-**Exact dynamics**: (6.39) is garbled (U24); we use the catalog's first-principles offset-CoM model
+**Exact dynamics**: (6.39) is garbled; we use a first-principles offset-CoM model
 (re-derived here by Newton-Euler): with the mass centre at ``a`` along the heading and ``b`` along
 the axle (towards the right wheel) in the body frame, ``F = (T_r + T_l)/r``, ``tau = D (T_l - T_r)/r``
 (the right wheel sits at ``+D`` along the axle, so it turns the cart towards ``-qv``)::
@@ -21,10 +21,10 @@ the axle (towards the right wheel) in the body frame, ``F = (T_r + T_l)/r``, ``t
 ``M_c = [[M, -M b], [-M b, I_c + M (a^2 + b^2)]]`` is positive definite (``det = M (I_c + M a^2)``).
 The offset ``(S1, S2)`` of 6.4.5 is given in the initial position (``qv = 0``: heading ``-x2``, axle
 ``+x1``), hence ``a = -S2``, ``b = S1``; ``I_c = Th11 + Th22`` (planar body, perpendicular axes;
-catalog GUESS). Motors: :mod:`rfpt_jax.plants.components.dc_drive` (as the 6.2 robot, load sign corrected).
+our choice). Motors: :mod:`rfpt_jax.plants.components.dc_drive` (as the 6.2 robot, load sign corrected).
 
 **Controller**: the kinematic block on ``xi`` gives ``xi''_Des`` (PID (6.43), PD (6.44) with
-``Lam^2``, U24); (6.56)-(6.58) (with the ``r`` factor the printed (6.56) lacks, U24) give the
+``Lam^2``); (6.56)-(6.58) (with the ``r`` factor the printed (6.56) lacks) give the
 least-squares wheel accelerations (:meth:`allocate`; ``kappa1`` cancels; static weights
 ``kappa2, kappa3`` or the dynamic ``kappa20 sin^2 qv``, ``kappa30 cos^2 qv``); the RFPT map deforms
 them (deformation space = wheel accelerations, like ``wmr_dc``); the model (mass centre on the axle

@@ -1,20 +1,20 @@
 """Nonlinear oscillator with a Luenberger observer; only ``q`` is measured (thesis 5.2,
-(5.3)-(5.12); catalog P10, U18, C13).
+(5.3)-(5.12)).
 
 **Exact plant** (5.3): ``q'' = -k q - b q' - c q'^2 + u`` (the drag as printed, ``c q'^2``; set
-``odd_drag = 1`` for ``c q' |q'|``, U18), ``k = 100``, ``b = 10``, ``c`` in {0, 3, 6}.
+``odd_drag = 1`` for ``c q' |q'|``), ``k = 100``, ``b = 10``, ``c`` in {0, 3, 6}.
 **Model** (5.4)/(5.5): ``x' = A x + B u``, ``A = [[0, 1], [-k, -b]]``, ``B = [0, 1]^T``, ``C = [1, 0]``.
 **Observer** (5.10), part of the plant state ``(q, q', q^, q^')``:
 ``x^' = A x^ + B u + L (x - x^)`` with scalar ``L = 24``; the full difference ``x - x^`` needs
-``x2 = y'`` ("one derivation", U18). Estimation error ``e' = (A - L I) e`` (5.11), poles (5.12)
-``mu^2 + (b + 2L) mu + L (b + L) + k = 0``: ``-29 +- 8.66i``. Choice (U18): the observer is driven
+``x2 = y'`` ("one derivation"). Estimation error ``e' = (A - L I) e`` (5.11), poles (5.12)
+``mu^2 + (b + 2L) mu + L (b + L) + k = 0``: ``-29 +- 8.66i``. Choice: the observer is driven
 by the *applied* input ``u``.
 **Controller**: the kinematic block sees the estimate (``measured``); with ``kinematics.form: pd``,
 ``Lam = -lambda_1 = 12`` and no nominal feed-forward (``kinematics.feedforward: false``) the
 non-adaptive controller ``u = r_Des + k q^ + b q^'`` is exactly (5.7)
 ``u = uN + K (xN - x^)`` with ``uN = k x1N + b x2N`` (5.6), ``K1 = lambda_1^2 - k = 44``,
-``K2 = -b - 2 lambda_1 = 14`` (C13). The adaptive one deforms this "response of the approximate
-linear model" (L1232): ``df/dr = 1``.
+``K2 = -b - 2 lambda_1 = 14``. The adaptive one deforms this "response of the approximate
+linear model": ``df/dr = 1``.
 """
 
 from __future__ import annotations

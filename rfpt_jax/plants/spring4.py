@@ -1,10 +1,9 @@
-"""4th-order SISO system: a mass driven through a spring (thesis 6.3.1, (6.14)-(6.17); catalog
-P14, U22, claim C18).
+"""4th-order SISO system: a mass driven through a spring (thesis 6.3.1, (6.14)-(6.17)).
 
 State ``x = (q, q', q'', q''')``; input ``F``; controlled output ``q`` with response
 ``rho = 4``: ``q''''``.
 
-**Exact** (6.14), with the printed "a2 q'" read as ``a2 q''`` (U22)::
+**Exact** (6.14), with the printed "a2 q'" read as ``a2 q''``::
 
     q'''' = (-a3 q''' - a2 q'' - a1 q' - a0 q + F) / m,   a_k = C(4, k) Omega^(4-k)
 
@@ -12,7 +11,7 @@ State ``x = (q, q', q'', q''')``; input ``F``; controlled output ``q`` with resp
 Thesis: ``Omega = 1``, ``m = 1``.
 
 **Approximate inverse** (6.15): ``F = m~ r + a3~ q''' + a2~ q'' + a1~ q' + a0~ q`` with the same
-binomial pattern in ``Omega_mod = 2`` and ``m~ = 3``: ``df/dr = m~/m = 3`` (C18; with
+binomial pattern in ``Omega_mod = 2`` and ``m~ = 3``: ``df/dr = m~/m = 3`` (with
 ``K_c = -1e9``, ``A_c = 1e-10`` the map slope is ``G'(r*) ~ 1 - 1e-10 1e9 3 = 0.7``).
 
 **Measurement** (``sensor``): ``exact`` (the state itself) or ``polynomial``: only ``q`` is
@@ -21,7 +20,7 @@ read, once per cycle, and the polynomial differentiator (:mod:`rfpt_jax.controll
 kinematic block (6.17) and the inverse model (6.15) then use the estimates, and with
 ``simulation.observe: sensor`` the RFPT map also sees the estimated ``q''''``. Where the
 estimate is evaluated (``at``: ``latest`` point of the window or its ``center``, the thesis's
-"initial philosophy" with an ``N_p dt`` delay) is open (U22); ``latest`` is our default (the
+"initial philosophy" with an ``N_p dt`` delay) is open; ``latest`` is our default (the
 delayed centre estimate inside a 5th-order loop with ``Lam = 10/s`` costs phase margin).
 """
 

@@ -1,4 +1,4 @@
-"""2-DoF vertically coupled nonlinear springs (thesis 3.1.1-3.1.2, 5.1.2; catalog P3, U10, U17).
+"""2-DoF vertically coupled nonlinear springs (thesis 3.1.1-3.1.2, 5.1.2).
 
 Coordinates ``q1, q2`` [m] (vertical positions, gravity along ``+q``), inputs ``Q1, Q2`` [N],
 both controlled (fully actuated).
@@ -17,9 +17,9 @@ with ``m1 = 20``, ``m2 = 30``, ``g = 9.81``, ``L1 = 0.4``, ``L2 = 0.8``, ``k1 = 
     Q1 = m1~ (r1 - g~) + k1~ (q1 - L1~)^5 - k2~ (q2 - q1 - L2~)^5 + b1~ q1'
     Q2 = m2~ (r2 - g~) + k2~ (q2 - q1 - L2~)^5 + b2~ q2'
 
-so ``df/dr = diag(m1~/m1, m2~/m2) = diag(2, 4/3)`` for every state (claim C6).
+so ``df/dr = diag(m1~/m1, m2~/m2) = diag(2, 4/3)`` for every state.
 
-Open in the thesis (U10), our choices (in ``configs/springs2dof*.yaml``): ``dt = 1 ms`` Euler, PID
+Open in the thesis, our choices (in ``configs/springs2dof*.yaml``): ``dt = 1 ms`` Euler, PID
 kinematics with ``Lam = 6/s``, a sinusoidal nominal about the static equilibrium of the exact plant
 (``q1 = 2.0``, ``q2 = 3.94`` m), initial state at rest at that equilibrium, 10 s (= 10^4 cycles).
 """

@@ -1,11 +1,10 @@
-"""TORA-like 2-DoF underactuated plant with an RFPT-based MRAC controller (thesis 4.1.1, 5.1.3;
-catalog P8).
+"""TORA-like 2-DoF underactuated plant with an RFPT-based MRAC controller (thesis 4.1.1, 5.1.3).
 
 Coordinates: beam ``q1`` [rad] (the actively driven axle with internal dynamics), dial ``q2``
 [rad], cart ``q3`` [m]; inputs ``Q1, Q2`` [N m]; ``Q3 = 0``; controlled outputs ``q2, q3``.
 
 **Exact plant**: the full (4.1) with ``Q3 = 0`` (not the reduced (4.3), whose second row omits
-``Theta tan(q1) q1'^2``, catalog U15)::
+``Theta tan(q1) q1'^2``)::
 
     [[m L^2 + Th, Th, m L c], [Th, Th, 0], [m L c, 0, m + M]] q'' + [-m L g s, 0, -m L s q1'^2] = [Q1, Q2, 0]
 
@@ -16,11 +15,11 @@ definite for every ``q1`` (its determinant is ``Th m L^2 (M + m sin^2 q1)``); th
 model (4.3) is singular at ``cos q1 = 0``, so states with ``|q1| >= q1_limit`` count as divergence.
 Row 3 is the conservation of horizontal momentum: ``m L sin q1 + (m + M) q3 = const + const t``.
 
-**Reference model** (4.4), used as the controller's inverse model (the MRAC reading of catalog 1.7):
-``Q2 = Th_ref q2''``, ``Q1 = -(M_ref + m_ref) q3''`` (printed mixing of a torque and a force kept, U15).
+**Reference model** (4.4), used as the controller's inverse model (the MRAC reading):
+``Q2 = Th_ref q2''``, ``Q1 = -(M_ref + m_ref) q3''`` (printed mixing of a torque and a force kept).
 
 Parameters (thesis): ``m = 20``, ``M = 30``, ``L = 2``, ``Theta = 20``, ``m_ref = 15``,
-``M_ref = 25``, ``Theta_ref = 16``, ``q1(0) = 0``. ``g`` is not given (U15): **we use 9.81**.
+``M_ref = 25``, ``Theta_ref = 16``, ``q1(0) = 0``. ``g`` is not given: **we use 9.81**.
 At ``q1 = 0`` the response Jacobian ``df/dr`` has eigenvalues about 1.43 and 0.37 (both positive,
 so ``B_c K_c < 0`` is the convergent sign choice).
 """

@@ -1,5 +1,5 @@
 """4th-order MIMO system: two point masses coupled by a directional spring (thesis 6.3.2,
-(6.18)-(6.25); catalog P15, U23, claim C19).
+(6.18)-(6.25)).
 
 State ``(x, y, x', y')`` (12; ``x, y`` in R^3); input ``F`` (3, on ``m_y``); controlled output
 ``x`` (3) with the response ``x''``. The relative order of ``x`` with respect to ``F`` is 4.
@@ -14,7 +14,7 @@ State ``(x, y, x', y')`` (12; ``x, y`` in R^3); input ``F`` (3, on ``m_y``); con
 deformed ``r``; then, with the model parameters:
 
 1. (6.21)-(6.23): ``c = r - g^``, ``y_N = x + alpha c`` with ``alpha = (m_x^ + k^ L0^/||c||)/k^``
-   (the ``alpha > 0`` branch: stretched spring, ``y`` on the side the force needs; U23 - the
+   (the ``alpha > 0`` branch: stretched spring, ``y`` on the side the force needs; the
    ``alpha < 0`` branch would compress the spring and needs ``m_x^ < k^ L0^/||c||``);
 2. ``y_N'`` and ``y_N''`` from the polynomial differentiator (:mod:`rfpt_jax.controllers.differentiator`,
    order 4, ``2 half_width + 1`` points, evaluated at the latest point) over the history of

@@ -3,7 +3,9 @@
 The module must define the same interface as the registered plant modules: ``Config`` (a
 pydantic model accepting the ``plant:`` section, e.g. a subclass of
 :class:`rfpt_jax.plants.base.MechanicalConfig`) and ``build(cfg) -> (plant, base_params)``,
-where ``plant`` implements :mod:`rfpt_jax.plants.base`. A path ending in ``.py`` is resolved
+where ``plant`` implements :mod:`rfpt_jax.plants.base`: its parameters are the float fields of
+``Config`` (declared once; :func:`rfpt_jax.plants.base.build_plant` or ``build_mechanical`` pass
+their names to the plant, and ``base_params`` holds their values). A path ending in ``.py`` is resolved
 against the config file's directory, then the working directory; anything else is imported.
 """
 

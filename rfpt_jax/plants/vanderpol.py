@@ -1,11 +1,11 @@
-"""Van der Pol oscillator with a tanh spring, 1 DoF (thesis 4.3; catalog P9).
+"""Van der Pol oscillator with a tanh spring, 1 DoF (thesis 4.3).
 
 **Exact** (4.7): ``m q'' + k tanh(q/w) + b (q^2 - d) q' = F`` with ``k = 1``, ``b = 2``,
 ``m = 5``, ``w = 5``, ``d = 2``.
 **Approximate model** (4.8): ``m_hat q'' + k_hat q + b_hat q' = F`` with ``m_hat = 1``,
 ``b_hat = 20``, ``k_hat = 10``; its inverse ``F = m_hat r + k_hat q + b_hat q'`` computes the
 control from the required acceleration ``r``. ``df/dr = m_hat/m = 0.2``.
-Initial state: not given (U16); default ``q(0) = 0``, ``q'(0) = 0`` (set ``q0``/``qd0``).
+Initial state: not given; default ``q(0) = 0``, ``q'(0) = 0`` (set ``q0``/``qd0``).
 """
 
 from __future__ import annotations

@@ -1,11 +1,11 @@
 """Aeroelastic wing section: plunge ``h``, pitch ``alpha``, trailing-edge flap ``beta`` (thesis
-6.1.1, (6.1), (6.2); catalog P11, U19, claim C17).
+6.1.1, (6.1), (6.2)).
 
 Coordinates ``q = (h [m], alpha [rad], beta [rad])``; input ``u`` [rad], the flap servo command;
-controlled output ``beta`` (only ``beta, beta', beta''`` are measurable, L1292).
+controlled output ``beta`` (only ``beta, beta', beta''`` are measurable.
 
 **Exact plant** (6.1), with ``M`` multiplying the *second* derivatives (the printed first
-derivatives are a typo, U19)::
+derivatives are a typo)::
 
     M q'' + C(U) q' + K(U, alpha) q = (0, 0, k_bs) u
 
@@ -19,12 +19,12 @@ derivatives are a typo, U19)::
          [0,   k_a(alpha) - rho b^2 S Cma U^2, -rho b^2 S Cmb U^2],
          [0,   0, k_bs]]
 
-**Printed values that give absurd dynamics, and our reading** (catalog reconstruction, U19):
+**Printed values that give absurd dynamics, and our reading** (our reconstruction):
 ``k_a(alpha) = 25.55 - 103.19 alpha + 543.24 alpha^2`` (printed "25.55103.19 alpha": a lost minus),
 ``I_b = 1e-5`` (printed 1e5) and ``c_bs = 4.182e-4`` (printed 4.182e4): with the printed values
 the servo's natural frequency would be ``sqrt(k_bs / I_b) ~ 3e-4 rad/s`` and its time constant
 ``I_b / c_bs`` hours; with ours the flap servo has ``sqrt(k_bs/I_b) = 27.7 rad/s`` and damping
-ratio 0.75. Then (C17) the linearised open loop is stable at ``U = 10 m/s`` (largest real part
+ratio 0.75. Then the linearised open loop is stable at ``U = 10 m/s`` (largest real part
 -0.03/s) and flutters at ``U = 14.1 m/s`` (+0.99/s); ``M`` is positive definite (tested).
 
 **Controller model** (6.2): the flap row alone, ``I~ beta'' + c~ beta' + k~ beta = k~ u``:

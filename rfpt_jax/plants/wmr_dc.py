@@ -1,5 +1,5 @@
 """Wheeled mobile robot driven by two DC motors, with an order-reduced RFPT controller (thesis 6.2,
-(6.4)-(6.13); catalog P13, 1.5, U21, claim C14).
+(6.4)-(6.13)).
 
 State ``(x, y, theta, qr', ql', Qe_r, Qe_l)``: the pose of the axle centre, the wheel speeds
 [rad/s] and the motors' electromagnetic torques [N m]; inputs the voltages ``(U_r, U_l)``;
@@ -10,7 +10,7 @@ controlled outputs ``X = (x, y, theta)`` (three outputs, two inputs: underactuat
 * kinematics (6.4)/(6.5): ``x' = r/2 (qr' + ql') cos th``, ``y' = r/2 (qr' + ql') sin th``,
   ``th' = r/(2D) (qr' - ql')``;
 * cart (6.9): ``M r^2/2 (qr'' + ql'') = T_r + T_l``, ``I r^2/(2 D^2) (qr'' - ql'') = T_r - T_l``;
-* motors (6.10), literal gear placement, **load sign corrected** (U21: the printed ``+T/nu``
+* motors (6.10), literal gear placement, **load sign corrected** (the printed ``+T/nu``
   makes the effective inertia ``Th nu - M r^2/(2 nu)`` negative):
   ``Th nu q'' = Qe - T/nu - b nu q'``, ``Qe' = (-R Qe - K^2 nu q' + K U) / L``.
   With the wheel torques of (6.9) this is the 2x2 system ``(Th nu 1 + A/nu) q'' = Qe - b nu q'``,
@@ -18,8 +18,8 @@ controlled outputs ``X = (x, y, theta)`` (three outputs, two inputs: underactuat
   definite (tested). The coil time constant is ``L/R = 0.5 s``: the plant is of 3rd order from
   ``U`` to the pose.
 
-**Controller** (order reduction, catalog 1.5): (6.6) PID on ``X`` gives ``X''_Des``; (6.7)
-least squares over the wheel accelerations (the solution does not depend on ``kappa``, C14):
+**Controller** (order reduction): (6.6) PID on ``X`` gives ``X''_Des``; (6.7)
+least squares over the wheel accelerations (the solution does not depend on ``kappa``):
 ``s = qr'' + ql'' = (2/r)(cos th x'' + sin th y'')`` (the centripetal terms cancel),
 ``d = qr'' - ql'' = (2D/r) th''`` (:meth:`allocate`); the RFPT map (6.12) deforms these wheel
 accelerations (the engine's allocation feature: deformation space = wheel accelerations, the
@@ -53,7 +53,7 @@ from rfpt_jax.plants.components.dc_drive import CartConfig, DrivenCart, build_ca
 
 
 class Config(CartConfig):
-    """``plant: {name: wmr_dc, ...}``; defaults are the thesis values (load sign: ours, U21)."""
+    """``plant: {name: wmr_dc, ...}``; defaults are the thesis values (load sign: ours)."""
 
     M: float = Field(20.0, gt=0)
     I: float = Field(10.0, gt=0)

@@ -1,5 +1,5 @@
 """Two DC-motor-driven wheels of a cart: the pieces the wheeled robots share (thesis (6.9)-(6.11),
-(6.36)-(6.38); catalog P13, P16, U21).
+(6.36)-(6.38)).
 
 **Wheel-space cart inertia.** The wheel speeds ``w = (qr', ql')`` give the forward speed ``v`` and
 the yaw rate ``omega`` through ``(v, omega) = J w``, ``J = [[r/2, r/2], [s r/(2D), -s r/(2D)]]``
@@ -7,7 +7,7 @@ the yaw rate ``omega`` through ``(v, omega) = J w``, ``J = [[r/2, r/2], [s r/(2D
 (``F, tau`` the traction force and yaw torque, ``c`` the velocity terms) needs the wheel torques
 ``T = J^T (M_c J w' - c)`` (virtual work: ``F v + tau omega = T . w``).
 
-**Motors** (identical, (6.10)/(6.36) with the load sign corrected, U21): ``Th nu q'' = Qe - T/nu -
+**Motors** (identical, (6.10)/(6.36) with the load sign corrected): ``Th nu q'' = Qe - T/nu -
 b nu q'``, ``Qe' = (-R Qe - K^2 nu q' + K U) / L``. With the cart: ``(Th nu 1 + A/nu) q'' = Qe -
 b nu q' + J^T c / nu``, ``A = J^T M_c J`` (positive definite for a positive definite ``M_c``).
 **Controller side** (the order reduction, (6.11)/(6.37)): ``Qe_Des = Th nu q''_Des + T/nu + b nu
@@ -77,9 +77,6 @@ def build_cart(cls, cfg: CartConfig, **fields):
     return build_plant(cls, cfg, pose0=tuple(cfg.pose0), **fields)
 
 
-MOTOR_PARAMS = ("r", "D", "R", "L", "Th", "b", "K", "nu", "R_hat", "K_hat", "b_hat")
-
-
 def drive_jacobian(r, D, yaw_sign: float):
     """``J`` with ``(v, omega) = J (qr', ql')``."""
     a, c = 0.5 * r, yaw_sign * 0.5 * r / D
@@ -92,7 +89,7 @@ def wheel_inertia(M_c, J):
 
 
 def effective_inertia(A, p):
-    """``Th nu 1 + A/nu`` (positive definite with the corrected load sign, U21)."""
+    """``Th nu 1 + A/nu`` (positive definite with the corrected load sign)."""
     return p["Th"] * p["nu"] * jnp.eye(2, dtype=A.dtype) + A / p["nu"]
 
 

@@ -149,20 +149,28 @@ def test_no_recompilation_for_new_parameter_values(res):
     assert POINT._cache_size() == n_compiled
 
 
+def _built(name):
+    m = PLANTS[name]
+    pl, base = m.build(m.Config())
+    return pl, {k: jnp.asarray(v) for k, v in base.items()}
+
+
+def _random(pl, p, n, scale, count=5):
+    """``count`` random states near the initial one, each with a random vector of ``n`` components."""
+    rng = np.random.default_rng(0)
+    x0 = pl.initial_state(p, jnp.float64)
+    for _ in range(count):
+        yield x0 + 0.3 * jnp.asarray(rng.standard_normal(pl.n_x)), jnp.asarray(rng.standard_normal(n)) * scale
+
+
 ALLOCATING = [n for n in CLOSED if hasattr(PLANTS[n].build(PLANTS[n].Config())[0], "allocate")]
 
 
 @pytest.mark.parametrize("name", ALLOCATING)
 def test_allocation_is_consistent_with_the_control(name):
     """``control_d(x, allocate(x, r)) == control(x, r)`` on random states and responses."""
-    m = PLANTS[name]
-    pl, base = m.build(m.Config())
-    p = {k: jnp.asarray(v) for k, v in base.items()}
-    rng = np.random.default_rng(1)
-    x0 = pl.initial_state(p, jnp.float64)
-    for _ in range(5):
-        x = x0 + 0.3 * jnp.asarray(rng.standard_normal(pl.n_x))
-        r = jnp.asarray(rng.standard_normal(pl.n_out)) * 2.0
+    pl, p = _built(name)
+    for x, r in _random(pl, p, pl.n_out, 2.0):
         r_d = pl.allocate(x, r, p)
         assert r_d.shape == (pl.n_d,)
         np.testing.assert_allclose(pl.control_d(x, r_d, p), pl.control(x, r, p), rtol=1e-12, atol=1e-12)
@@ -175,14 +183,8 @@ SHARED = [n for n, m in PLANTS.items() if hasattr(m.build(m.Config())[0], "share
 def test_shared_terms_are_what_dynamics_computes_itself(name):
     """A plant's optional ``shared(x, p)`` terms (evaluated once per cycle by the engine) give
     the same ``x'`` as the dynamics evaluating them itself, on random states and inputs."""
-    m = PLANTS[name]
-    pl, base = m.build(m.Config())
-    p = {k: jnp.asarray(v) for k, v in base.items()}
-    rng = np.random.default_rng(0)
-    x0 = pl.initial_state(p, jnp.float64)
-    for _ in range(5):
-        x = x0 + 0.3 * jnp.asarray(rng.standard_normal(pl.n_x))
-        u = jnp.asarray(rng.standard_normal(pl.n_u)) * 10.0
+    pl, p = _built(name)
+    for x, u in _random(pl, p, pl.n_u, 10.0):
         np.testing.assert_allclose(
             pl.dynamics(x, u, p, shared=pl.shared(x, p)), pl.dynamics(x, u, p), rtol=1e-14, atol=1e-14
         )
@@ -199,3 +201,20 @@ def test_float32_close_to_float64(res):
     assert o32["tracking_rms"].dtype == jnp.float32
     for k in ("tracking_rms", "control_rms"):
         np.testing.assert_allclose(np.asarray(o32[k]), np.asarray(o64[k]), rtol=2e-2, atol=1e-6)
+
+
+def test_a_users_plant_declares_its_parameters_once(tmp_path):
+    """A user's plant lists its parameters only as ``Config`` fields; a stale class-level
+    ``param_names`` (here without ``k3``) is overridden by the fields, so every field reaches the
+    dynamics and can be a grid axis."""
+    src = (REPO / "examples" / "duffing.py").read_text()
+    marker = '    input_names = ("F",)\n'
+    assert marker in src
+    (tmp_path / "duffing_stale.py").write_text(src.replace(marker, marker + '    param_names = ("m", "c", "k")\n'))
+    config = (REPO / "examples" / "duffing.yaml").read_text().replace("./duffing.py", "./duffing_stale.py")
+    (tmp_path / "duffing_stale.yaml").write_text(config)
+    res = resolved(str(tmp_path / "duffing_stale.yaml"), *SHORT, "grid={k3: [1.0, 20.0]}")
+    assert set(res.plant.param_names) == {"m", "c", "k", "k3", "m_hat", "c_hat", "k_hat"}
+    out = sweep_to_arrays(res.problem(), Grid({"k3": np.array([1.0, 20.0])}, res.base), chunk=2)
+    assert np.all(np.isfinite(out["tracking_rms"]))
+    assert out["tracking_rms_baseline"][0, 0] != out["tracking_rms_baseline"][1, 0]  # k3 acts on the plant

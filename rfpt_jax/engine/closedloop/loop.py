@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import lru_cache, partial
 from typing import Any, Callable, NamedTuple, Optional
 
 import jax
@@ -76,6 +76,7 @@ class Parts(NamedTuple):
     observe_mean: bool  # observe: mean (the change of y^(rho - 1) over the cycle)
     observe_sensor: bool  # observe: sensor (the map sees the sensor's estimated response)
     tune_on_control: bool  # the tuning rule observes the exerted control (else the deformed input)
+    tune: Callable  # the tuning rule's update (state, z, p, dt, on) -> (state, F)
 
 
 @lru_cache(maxsize=None)
@@ -94,6 +95,7 @@ def resolve(cl: ClosedLoop) -> Parts:
         observe_mean=cl.observe == "mean",
         observe_sensor=cl.observe == "sensor",
         tune_on_control=tuning.OBSERVED[cl.tuning] == "control",
+        tune=partial(tuning.update, cl.tuning),
     )
 
 
@@ -218,7 +220,7 @@ class ClosedLoop:
         f_d = alloc.to_d(xc, f, p)
         z = u if parts.tune_on_control else r
         if adaptive:
-            tune, F_tune = tuning.update(self.tuning, tune0, z, p, self.dt, on)
+            tune, F_tune = parts.tune(tune0, z, p, self.dt, on)
         else:
             tune, F_tune = s.tune, jnp.zeros((), r.dtype)
         F_u, du = tuning.observe(u, s.u_prev, s.du_prev)

@@ -244,3 +244,42 @@ def test_run_diverging_before_the_transient_has_nan_averages():
     for k in ("tracking_rms", "tracking_max", "response_error_rms", "control_rms", "fluctuation_rms", "chatter_index"):
         assert np.all(np.isnan(out[k][0, bad])), k
         assert np.all(np.isfinite(out[k][0, good])), k
+
+
+def test_adapter_resolves_the_optional_hooks_once():
+    """The plant adapter: defaults for a plant without hooks, the documented interactions
+    (``shared`` ignored with a ``hold``, ``space: force`` before ``allocate``, ``measure`` and
+    ``measured`` exclusive) and the control cycle bound by ``with_cycle``."""
+    from rfpt_jax.plants import aeroplane, brusselator_cstr, luenberger, spring4
+    from rfpt_jax.plants.base import Allocated, Exact, ForceSpace, Observer, OutputSpace, Sensor, adapt
+
+    bare = adapt(tora.build(tora.Config())[0], 1e-3)
+    assert type(bare.measurement) is Exact and type(bare.allocation) is OutputSpace
+    assert bare.shared is not None and bare.orders == (2, 2)
+    x = jnp.arange(6.0)
+    assert bare.hold(x, None, {}) is x and bare.project(x, {}) is x
+    assert type(adapt(luenberger.build(luenberger.Config())[0], 1e-3).measurement) is Observer
+    assert type(adapt(spring4.build(spring4.Config())[0], 1e-3).measurement) is Sensor
+    assert adapt(brusselator_cstr.build(brusselator_cstr.Config())[0], 1e-3).shared is None  # no shared terms
+    plane = aeroplane.build(aeroplane.Config())[0]
+    assert adapt(plane, 2e-3).plant.dt == 2e-3 and adapt(plane, 2e-3).orders == (2, 1)
+    assert type(adapt(plane, 1e-3).allocation) is Allocated
+    assert type(adapt(plane, 1e-3, "force").allocation) is ForceSpace
+
+    @dataclass(frozen=True)
+    class HeldTora(tora.Tora):
+        def hold(self, x, u, p):
+            return x
+
+    assert adapt(HeldTora(), 1e-3).shared is None  # the held state may change what shared reads
+
+    @dataclass(frozen=True)
+    class Both(luenberger.LuenbergerOscillator):
+        def sensor_init(self, x0, p, dtype):
+            return x0
+
+        def measure(self, m, x, p, dt, r_prev, u_prev):
+            return m, self.outputs(x, p), x
+
+    with pytest.raises(ValueError, match="both measure and measured"):
+        adapt(Both(), 1e-3)

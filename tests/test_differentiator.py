@@ -1,4 +1,4 @@
-"""Polynomial differentiator of thesis 6.3.1.3 (C15): exact on polynomials, sine amplitudes
+"""Polynomial differentiator of thesis 6.3.1.3: exact on polynomials, sine amplitudes
 omega^k, better than chained differences on an Euler-integrated signal; as a measurement model."""
 
 import numpy as np

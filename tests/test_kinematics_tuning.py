@@ -58,7 +58,7 @@ P = dict(tuning.TUNING_DEFAULTS, A_c=1e-7)
 def test_precursor_rule_4_5():
     s = tuning.init(P, 2, jnp.float64)
     z = jnp.zeros(2)
-    # steadily growing signal: F > F_thr -> A_c += dt v_plus per cycle (U6 ii), capped at 10 A_c_ini
+    # steadily growing signal: F > F_thr -> A_c += dt v_plus per cycle, capped at 10 A_c_ini
     for n in range(200):
         s, _ = tuning.update("precursor", s, z + n * jnp.array([1.0, 0.5]), P, 1e-3, True)
     assert float(s.A_c) == pytest.approx(1e-6)

@@ -1,4 +1,4 @@
-"""RFPT maps and sigmoids against their closed forms (catalog sections 1.0-1.4)."""
+"""RFPT maps and sigmoids against their closed forms (thesis (2.1), (2.3), (3.5), (3.25))."""
 
 import jax
 import jax.numpy as jnp
@@ -40,7 +40,7 @@ def test_fixed_point_nan_free_and_differentiable(variant, dim):
 
 
 def test_siso_closed_form_and_derivative():
-    """(2.1) and its derivative dG/dr at fixed f-r_des (catalog 1.1)."""
+    """(2.1) and its derivative dG/dr at fixed f-r_des."""
     sig = get_sigmoid("rational")
     r, h = 3.0, 0.7
     x = P.A_c * h
@@ -62,7 +62,7 @@ def test_mimo_in_1d_is_not_siso():
 
 @pytest.mark.parametrize("variant", ["bounded"])
 def test_bounded_step_bound(variant):
-    """C20: |r_{n+1} - (1 + Bt) r_n| < K_s for the literal bounded map, any h."""
+    """|r_{n+1} - (1 + Bt) r_n| < K_s for the literal bounded map, any h."""
     sig = get_sigmoid("rational")
     key = jax.random.PRNGKey(0)
     r = jax.random.normal(key, (500, 3)) * 100
@@ -76,7 +76,7 @@ def test_bounded_step_bound(variant):
 
 @pytest.mark.parametrize("variant", ["additive", "additive_simple"])
 def test_additive_jacobian_at_fixed_point(variant):
-    """C21 (corrects the printed (3.47)): dG/dr = I + A (1 + K B) J at the fixed point."""
+    """The printed (3.47) corrected: dG/dr = I + A (1 + K B) J at the fixed point."""
     sig = get_sigmoid("rational")
     J = jnp.array([[2.0, 0.3], [-0.1, 1.5]])
     r_star = jnp.array([0.4, -0.2])

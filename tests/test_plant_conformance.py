@@ -197,7 +197,7 @@ def test_float32_close_to_float64(res):
         pytest.skip(why)
     p64 = {k: np.float64(v) for k, v in res.base.items()}
     p32 = {k: np.float32(v) for k, v in res.base.items()}
-    o64, o32 = jax.jit(prob.point)(p64), jax.jit(prob.point)(p32)
+    o64, o32 = POINT(prob, p64), POINT(prob, p32)  # float64: the program compiled above
     assert o32["tracking_rms"].dtype == jnp.float32
     for k in ("tracking_rms", "control_rms"):
         np.testing.assert_allclose(np.asarray(o32[k]), np.asarray(o64[k]), rtol=2e-2, atol=1e-6)

@@ -16,15 +16,21 @@ def tree_norm(t):
     return jnp.sqrt(sum(jnp.sum(leaf * leaf) for leaf in jax.tree_util.tree_leaves(t)))
 
 
-def renormalise(v_new, norm, v, log_growth, ok):
+def renormalise(v_new, norm, v, log_growth, ok, reciprocal: bool = False):
     """Renormalise the propagated tangent ``v_new`` (of norm ``norm``) where ``ok`` and the norm
     is positive and finite (else keep ``v`` and ``log_growth``); returns ``(v, log_growth,
-    good)``, ``good`` the mask of the accepted steps."""
+    good)``, ``good`` the mask of the accepted steps. ``reciprocal``: multiply by ``1 / norm``
+    (one division for a pytree of many components) instead of dividing each component; the
+    two differ in the last bit, so each caller keeps its own."""
     good = ok & (norm > 0) & jnp.isfinite(norm)
     tiny = jnp.finfo(norm.dtype).tiny
     log_growth = jnp.where(good, log_growth + jnp.log(jnp.maximum(norm, tiny)), log_growth)
     scale = jnp.where(good, norm, 1.0)
-    v = jax.tree_util.tree_map(lambda old, new: jnp.where(good, new / scale, old), v, v_new)
+    if reciprocal:
+        inv = 1.0 / scale
+        v = jax.tree_util.tree_map(lambda old, new: jnp.where(good, new * inv, old), v, v_new)
+    else:
+        v = jax.tree_util.tree_map(lambda old, new: jnp.where(good, new / scale, old), v, v_new)
     return v, log_growth, good
 
 

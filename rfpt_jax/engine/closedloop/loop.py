@@ -335,7 +335,7 @@ class ClosedLoop:
             tan, slope = c.tangent, c.slope
             if with_tangent:
                 ok = ~frozen
-                v, log_growth, _ = renormalise(v_new, tree_norm(v_new), tan.v, tan.log_growth, ok)
+                v, log_growth, _ = renormalise(v_new, tree_norm(v_new), tan.v, tan.log_growth, ok, reciprocal=True)
                 tan = StateTangent(v, log_growth)
                 # power iteration on the frozen-state deformation map (signed dominant multiplier)
                 g = self.deformation_map(s.x, obs["r_des"], p, obs["A_c"], obs["x_ctrl"], shared)

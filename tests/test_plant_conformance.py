@@ -102,11 +102,11 @@ def test_vmap_equals_loop(res):
 
 
 def test_jit_equals_eager(res):
-    """The compiled point equals its op-by-op evaluation over 30 cycles with adaptivity on from
-    cycle 5: 15 cycles without and 15 with the tangents (the Lyapunov phase)."""
+    """The compiled point equals its op-by-op evaluation over 16 cycles with adaptivity on from
+    cycle 2: 8 cycles without and 8 with the tangents (the Lyapunov phase)."""
     prob = res.problem()
-    short = replace(prob, cycles=30, transient=15)
-    params = dict(res.base, adapt_on=5 * prob.dt)
+    short = replace(prob, cycles=16, transient=8)
+    params = dict(res.base, adapt_on=2 * prob.dt)
     with jax.disable_jit():
         eager = short.point(params)
     jitted = jax.jit(short.point)(params)

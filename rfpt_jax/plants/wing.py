@@ -2,7 +2,7 @@
 6.1.1, (6.1), (6.2)).
 
 Coordinates ``q = (h [m], alpha [rad], beta [rad])``; input ``u`` [rad], the flap servo command;
-controlled output ``beta`` (only ``beta, beta', beta''`` are measurable.
+controlled output ``beta`` (only ``beta, beta', beta''`` are measurable).
 
 **Exact plant** (6.1), with ``M`` multiplying the *second* derivatives (the printed first
 derivatives are a typo)::

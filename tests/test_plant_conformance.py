@@ -86,7 +86,7 @@ def test_vmap_equals_loop(res):
     compared = 0
     for i, (a, on) in enumerate(np.array(np.meshgrid(*axes.values(), indexing="ij")).reshape(2, -1).T):
         j = np.unravel_index(i, swept["regime"].shape)
-        params = dict(res.base, A_c=np.float64(a), adapt_on=np.float64(on), _index=np.int64(i))  # keys a noise stream
+        params = dict(_point_params(res.base), A_c=np.float64(a), adapt_on=np.float64(on), _index=np.int64(i))
         one = POINT(prob, params)
         for k in ("tracking_rms_baseline", "response_error_rms_baseline"):
             np.testing.assert_allclose(np.asarray(one[k]), swept[k][j], rtol=1e-9, atol=1e-12, err_msg=k)
@@ -115,6 +115,11 @@ def test_jit_equals_eager(res):
         np.testing.assert_allclose(np.asarray(eager[k]), np.asarray(jitted[k]), rtol=1e-9, atol=1e-12, err_msg=k)
 
 
+def _point_params(base, dtype=np.float64):
+    """One point's parameters as :data:`POINT` gets them everywhere here (with the grid index)."""
+    return {**{k: dtype(v) for k, v in base.items()}, "_index": np.int64(0)}
+
+
 def _other_values(res) -> dict[str, float]:
     """Every plant parameter moved by 1% (down, else up) where its config accepts the value."""
     cfg = res.cfg.plant
@@ -138,14 +143,14 @@ def test_no_recompilation_for_new_parameter_values(res):
     """A config with other plant parameter values builds an equal problem, and its point runs on
     the same compiled program (parameters are data, never structure)."""
     prob = res.problem()
-    POINT(prob, {k: np.float64(v) for k, v in res.base.items()})
+    POINT(prob, _point_params(res.base))  # the program the vmap test compiled
     n_compiled = POINT._cache_size()
     moved = _other_values(res)
     assert moved, "no parameter could be moved"
     other = resolved(res.source, *SHORT, "grid={}", *(f"plant.{k}={v!r}" for k, v in moved.items()))
     assert all(other.base[k] == v for k, v in moved.items())
     assert other.problem() == prob and hash(other.problem()) == hash(prob)
-    POINT(other.problem(), {k: np.float64(v) for k, v in other.base.items()})
+    POINT(other.problem(), _point_params(other.base))
     assert POINT._cache_size() == n_compiled
 
 
@@ -195,8 +200,7 @@ def test_float32_close_to_float64(res):
     why = float64_only(res.plant) or chaotic_startup(res.plant)
     if why:  # e.g. 4th derivatives from 1 ms samples (eps32 / dt^4), or chaotic short runs
         pytest.skip(why)
-    p64 = {k: np.float64(v) for k, v in res.base.items()}
-    p32 = {k: np.float32(v) for k, v in res.base.items()}
+    p64, p32 = _point_params(res.base), _point_params(res.base, np.float32)
     o64, o32 = POINT(prob, p64), POINT(prob, p32)  # float64: the program compiled above
     assert o32["tracking_rms"].dtype == jnp.float32
     for k in ("tracking_rms", "control_rms"):

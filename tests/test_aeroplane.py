@@ -15,7 +15,7 @@ from tests.plant_checks import check_perfect_model
 LONG, LAT = "configs/aeroplane.yaml", "configs/aeroplane_lat.yaml"
 NO_GRID = ("traces=[]", "grid={}")
 
-# the column-block reading of the printed matrix, entered independently of the module's reading
+# the reconstruction, entered independently of the module's reading
 CATALOG_A_LONG = np.array(
     [
         [-0.2197, 0.6002, -1.4882, -9.7967, -0.0001, 0.0108],
@@ -39,7 +39,7 @@ def test_column_block_reading_and_open_loop_modes():
     want = [-4.43 - 10.1j, -4.43 + 10.1j, -2.90, -0.055 - 0.57j, -0.055 + 0.57j, 0.0]
     np.testing.assert_allclose(_sorted(ev), _sorted(np.array(want)), atol=0.01)
     assert np.linalg.eigvals(np.reshape(aeroplane.A_LONG_PRINTED, (6, 6))).real.max() > 8.0  # literal: unstable
-    # structure: theta' = q, h' = sin u - cos w + Va theta, g ~ 9.82, throttle on Omega' only
+    # structure (evidence): theta' = q, h' = sin u - cos w + Va theta, g ~ 9.82, throttle on Omega' only
     assert A[3].tolist() == [0, 0, 1, 0, 0, 0]
     assert np.hypot(A[4, 0], A[4, 1]) == pytest.approx(1.0, abs=1e-3) and A[4, 3] == pytest.approx(23.0, abs=0.01)
     assert np.hypot(A[0, 3], A[1, 3]) == pytest.approx(9.818, abs=0.01)

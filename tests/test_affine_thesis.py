@@ -66,7 +66,7 @@ def test_thesis_41_sequence():
 
 
 def test_thesis_41_divergence_beyond_trivial_fixed_point():
-    """4.1: r0 > -K_c = 6 diverges (on the other side of the repulsive trivial fixed point)."""
+    """r0 > -K_c = 6 diverges (on the other side of the repulsive trivial fixed point)."""
     raw = deep_update(THESIS_41, {"grid": {"A_c": [0.2, 0.4, 2.0], "r0": [6.5, 20.0]}})
     _, res = sweep(raw)
     assert np.all(res["regime"] == Regime.DIVERGENT)
@@ -85,7 +85,7 @@ BOUNDED_42 = deep_update(
 
 @pytest.mark.parametrize("variant", ["bounded", "bounded_signed"])
 def test_thesis_42_precursor_sequence(variant):
-    """4.2: K_s = 10, K_c = -1000, B_c = 1: 1e-4 monotone, 1e-3 precursor, 2e-3 bounded chattering."""
+    """K_s = 10, K_c = -1000, B_c = 1: 1e-4 monotone, 1e-3 precursor, 2e-3 bounded chattering."""
     raw = deep_update(BOUNDED_42, {"controller": {"variant": variant}, "grid": {"A_c": [1e-4, 1e-3, 2e-3]}})
     _, res = sweep(raw)
     reg = res["regime"]
@@ -111,8 +111,8 @@ def test_thesis_42_dangerous_settings_not_convergent(variant):
     assert not np.any(np.isin(dangerous, [Regime.MONOTONE, Regime.PRECURSOR]))
 
 
-def test_thesis_42_flat_attractor_signed_reading():
-    """4.2 (signed 1-D reading): K_c = 1000, B_c = 1 settles on a flat fixed point of order -K_s
+def test_thesis_42_flat_attractor_reading_b2():
+    """The signed reading: K_c = 1000, B_c = 1 settles on a flat fixed point of order -K_s
     (about -26.5 at A_c = 1e-2, about -53 at 2e-3, Fig 4.14), which is a *spurious* fixed point."""
     raw = deep_update(BOUNDED_42, {"controller": {"K_c": 1000.0, "B_c": 1.0}, "grid": {"A_c": [1e-2, 2e-3]}})
     _, res = sweep(raw)

@@ -21,7 +21,7 @@ import hashlib
 import json
 import math
 from pathlib import Path
-from typing import Annotated, Any, Literal, Optional, Union
+from typing import Annotated, Any, Literal, Optional, Sequence, Union
 
 import numpy as np
 import yaml
@@ -138,8 +138,11 @@ class Range(BaseModel):
 
     def values(self) -> np.ndarray:
         if self.linspace is not None:
-            return np.linspace(*self.linspace[:2], self.linspace[2])
-        return np.logspace(*self.logspace[:2], self.logspace[2])
+            start, stop, n = self.linspace
+            return np.linspace(start, stop, n)
+        assert self.logspace is not None  # one of the two, checked on validation
+        start, stop, n = self.logspace
+        return np.logspace(start, stop, n)
 
 
 GridValue = Annotated[
@@ -417,7 +420,7 @@ def _base_params(cfg: SweepConfig, plant_base: dict[str, float], closed: bool) -
     return base
 
 
-def load_config(path: str | Path, overrides: list[str] = ()) -> SweepPlan:
+def load_config(path: str | Path, overrides: Sequence[str] = ()) -> SweepPlan:
     """Read a YAML config file, apply ``overrides`` (``KEY=VALUE``, as ``--set``), validate it and
     resolve it into a :class:`SweepPlan`; raises :class:`ConfigError` with one line per problem."""
     path = Path(path)

@@ -28,7 +28,7 @@ This is our reading of "a nominal trajectory converging from zero to a third ord
 function of time" (thesis 4.1.1.2; the knots are not given).
 All derivatives are analytic (no nested autodiff, no repeated transcendental functions).
 
-**Fractional-order D term** (thesis 3.2.7, (3.26); ``kinematics.form: fractional``, ``rho = 2``):
+**Fractional-order D term** (3.26; ``kinematics.form: fractional``, ``rho = 2``):
 the PID prescription with ``3 Lam e'`` replaced by ``3 Lam^(2 - alpha) D^alpha e``, the
 Grünwald-Letnikov sum ``D^alpha e_n ~ dt^-alpha sum_{j<J} c_j e_{n-j}`` over the errors of the last
 ``J`` control cycles (``e_{n-j} = 0`` before ``t = 0``), ``c_j = (-1)^j binom(alpha, j)``: the

@@ -3,7 +3,7 @@
 
 **Matrices.** The printed ``A_long`` is garbled: read as MATLAB column blocks, the first 24
 printed numbers are columns 1-4 row by row and the last two printed rows are columns 5 and 6
-(:func:`longitudinal_matrix`; its structure: ``theta' = q``, ``h' = sin(th) u - cos(th) w
+(:func:`longitudinal_matrix`; our reconstruction: ``theta' = q``, ``h' = sin(th) u - cos(th) w
 + Va theta`` with ``Va = 23``, ``-g cos(th) = -9.7967``; eigenvalues short period ``-4.43 +- 10.1i``,
 phugoid ``-0.055 +- 0.57i``, ``-2.90`` and ``~0`` (the height); the literal reading has
 ``+8.2 +- 16.4i``). ``A_lat`` as printed (eigenvalues ``-19.7``, ``-1.32 +- 5.60i``, spiral
@@ -29,9 +29,9 @@ cut, so it adds no neutral Lyapunov direction).
 responses ``v', r'``): a 2x2 solve of rows ``v, r`` of the model.
 
 **Model** (cases of 6.1.2.3/6.1.2.4): ``A^ = A_ratio A``, ``B^ = B_ratio B`` (0.8/0.8 or
-0.9/1). **Scaling** ("the smaller components were multiplied by a factor of 50", 6.1.2;
-our reading): the map deforms ``(s_1 r_1, s_2 r_2)`` with ``scale = (s_1, s_2)`` (the engine's
-allocation hook, ``control_d`` unscales); default ``(1, 50)`` on ``w'`` resp. ``r'``.
+0.9/1). **Scaling** ("the smaller components were multiplied by a factor of 50";
+which components is our guess): the map deforms ``(s_1 r_1, s_2 r_2)`` with ``scale = (s_1, s_2)`` (the
+engine's allocation hook, ``control_d`` unscales); default ``(1, 50)`` on ``w'`` resp. ``r'``.
 """
 
 from __future__ import annotations
@@ -46,7 +46,7 @@ from pydantic import Field, model_validator
 
 from rfpt_jax.controllers.kinematics import NominalSpec
 from rfpt_jax.controllers.signal_config import NominalConfig
-from rfpt_jax.plants.base import PlantConfig
+from rfpt_jax.plants.base import Plant, PlantConfig, build_plant
 
 #: ``A_long`` as printed, row by row
 A_LONG_PRINTED = (
@@ -133,7 +133,7 @@ class Config(PlantConfig):
 
 
 @dataclass(frozen=True)
-class _Linear:
+class _Linear(Plant):
     """What both subsystems share: the model matrices, the scaled deformation space, validity."""
 
     x0: tuple
@@ -142,7 +142,6 @@ class _Linear:
     n_u = 2
     n_out = 2
     n_d = 2
-    param_names = ("A_ratio", "B_ratio", "d_gain", "limit")
 
     def exact(self, dtype):
         return jnp.asarray(self.A, dtype), jnp.asarray(self.B, dtype)
@@ -254,9 +253,8 @@ class Lateral(_Linear):
 
 
 def build(cfg: Config):
-    base = cfg.scalars()
     if cfg.subsystem == "longitudinal":
-        plant = Longitudinal(x0=tuple(cfg.x0), scale=tuple(cfg.scale), disturbance=cfg.disturbance.spec())  # type: ignore[arg-type]
-    else:
-        plant = Lateral(x0=tuple(cfg.x0), scale=tuple(cfg.scale))  # type: ignore[assignment, arg-type]
-    return plant, {k: base[k] for k in _Linear.param_names}
+        return build_plant(
+            Longitudinal, cfg, x0=tuple(cfg.x0 or ()), scale=tuple(cfg.scale or ()), disturbance=cfg.disturbance.spec()
+        )
+    return build_plant(Lateral, cfg, x0=tuple(cfg.x0 or ()), scale=tuple(cfg.scale or ()))

@@ -13,10 +13,10 @@ with inlet concentrations ``rho_A, rho_B``; the egress ``W = W_A + W_B`` keeps `
 exact ``k = 1``, model ``k~ = (0.8, 0.9, 0.7, 0.6)``. ``X', Y'`` contain only ``W_A + W_B``: 2nd-order
 control of ``(X'', Y'')`` ("response": the directional derivative of ``(X', Y')`` with ``W`` held).
 
-**Inverse model** (derived again in place of the garbled (3.17)-(3.23)): with ``S = W_A + W_B``,
+**Inverse model** (in place of the garbled (3.17)-(3.23)): with ``S = W_A + W_B``,
 ``X'' = cX + aX . W + X S^2 / V^2`` and ``Y'' = cY + aY . W + Y S^2 / V^2`` (``c, a``: value and
 gradient at ``W = 0``, taken by forward-mode differentiation of the model, which is exactly the
-thesis's ``aX, bX, cX, ...``); ``Y X'' - X Y''`` is affine in ``W`` and gives
+our ``aX, bX, cX, ...``); ``Y X'' - X Y''`` is affine in ``W`` and gives
 ``W_B = p - q W_A``; substituted into ``Y''``: ``a2 W_A^2 + a1 W_A + a0 = 0``, the ``+`` root.
 Fallbacks (n.g.): a negative discriminant is clamped at 0 (``discriminant`` reports it);
 ``|a2|`` tiny uses the linear root; then both inflows are cut below 0.
@@ -35,6 +35,7 @@ import jax
 import jax.numpy as jnp
 from pydantic import Field
 
+from rfpt_jax.plants.base import build_plant
 from rfpt_jax.plants.brusselator import ChemicalPlant, RateConstants, reaction_rates
 
 
@@ -61,7 +62,6 @@ class BrusselatorCSTR(ChemicalPlant):
     out_idx = (2, 3)
     output_names = ("X", "Y")
     input_names = ("W_A", "W_B")
-    param_names = ("k1", "k2", "k3", "k4", "k1_model", "k2_model", "k3_model", "k4_model", "V", "rho_A", "rho_B")
 
     def initial_state(self, p, dtype):
         return jnp.asarray(tuple(self.x0) + tuple(self.W0), dtype)
@@ -90,6 +90,9 @@ class BrusselatorCSTR(ChemicalPlant):
     def dynamics(self, x, u, p):
         """(3.16) with the held inflows of the state (``u`` was stored by ``hold``)."""
         return self.nonneg(x, self._derivs(x, p, self.exact_k(p)))
+
+    def model_state(self, x, u, p):
+        return self.hold(x, u, p)
 
     def hold(self, x, u, p):
         return x.at[4:6].set(u)
@@ -130,5 +133,4 @@ class BrusselatorCSTR(ChemicalPlant):
 
 
 def build(cfg: Config):
-    base = cfg.scalars()
-    return BrusselatorCSTR(x0=tuple(cfg.x0), W0=tuple(cfg.W0)), {k: base[k] for k in BrusselatorCSTR.param_names}
+    return build_plant(BrusselatorCSTR, cfg, x0=tuple(cfg.x0), W0=tuple(cfg.W0))

@@ -20,7 +20,8 @@ the axle (towards the right wheel) in the body frame, ``F = (T_r + T_l)/r``, ``t
 
 ``M_c = [[M, -M b], [-M b, I_c + M (a^2 + b^2)]]`` is positive definite (``det = M (I_c + M a^2)``).
 The offset ``(S1, S2)`` of 6.4.5 is given in the initial position (``qv = 0``: heading ``-x2``, axle
-``+x1``), hence ``a = -S2``, ``b = S1``; ``I_c = Th11 + Th22`` (planar body, perpendicular axes). Motors: :mod:`rfpt_jax.plants.components.dc_drive` (as the 6.2 robot, load sign corrected).
+``+x1``), hence ``a = -S2``, ``b = S1``; ``I_c = Th11 + Th22`` (planar body, perpendicular axes;
+our choice). Motors: :mod:`rfpt_jax.plants.components.dc_drive` (as the 6.2 robot, load sign corrected).
 
 **Controller**: the kinematic block on ``xi`` gives ``xi''_Des`` (PID (6.43), PD (6.44) with
 ``Lam^2``); (6.56)-(6.58) (with the ``r`` factor the printed (6.56) lacks) give the
@@ -83,20 +84,6 @@ class CasterCart(DrivenCart):
     dynamic_weights: bool = False
 
     output_names = ("qv", "R1", "R2")
-    param_names = dc_drive.MOTOR_PARAMS + (
-        "M",
-        "Th11",
-        "Th22",
-        "S1",
-        "S2",
-        "M_hat",
-        "Th11_hat",
-        "Th22_hat",
-        "S1_hat",
-        "S2_hat",
-        "kappa2",
-        "kappa3",
-    )
 
     def _speeds(self, w, p):
         J = dc_drive.drive_jacobian(p["r"], p["D"], YAW)

@@ -1,5 +1,4 @@
-"""4th-order SISO system: a mass driven through a spring (thesis 6.3.1,
-(6.14)-(6.17)).
+"""4th-order SISO system: a mass driven through a spring (thesis 6.3.1, (6.14)-(6.17)).
 
 State ``x = (q, q', q'', q''')``; input ``F``; controlled output ``q`` with response
 ``rho = 4``: ``q''''``.
@@ -12,7 +11,7 @@ State ``x = (q, q', q'', q''')``; input ``F``; controlled output ``q`` with resp
 Thesis: ``Omega = 1``, ``m = 1``.
 
 **Approximate inverse** (6.15): ``F = m~ r + a3~ q''' + a2~ q'' + a1~ q' + a0~ q`` with the same
-binomial pattern in ``Omega_mod = 2`` and ``m~ = 3``: ``df/dr = m~/m = 3`` (as 6.3.1 states; with
+binomial pattern in ``Omega_mod = 2`` and ``m~ = 3``: ``df/dr = m~/m = 3`` (with
 ``K_c = -1e9``, ``A_c = 1e-10`` the map slope is ``G'(r*) ~ 1 - 1e-10 1e9 3 = 0.7``).
 
 **Measurement** (``sensor``): ``exact`` (the state itself) or ``polynomial``: only ``q`` is
@@ -34,7 +33,7 @@ import jax.numpy as jnp
 from pydantic import Field, model_validator
 
 from rfpt_jax.controllers.differentiator import PolynomialDifferentiator
-from rfpt_jax.plants.base import PlantConfig
+from rfpt_jax.plants.base import Plant, PlantConfig, build_plant
 
 
 class Config(PlantConfig):
@@ -64,7 +63,7 @@ def binomial_coefficients(Omega):
 
 
 @dataclass(frozen=True)
-class Spring4:
+class Spring4(Plant):
     x0: tuple = (0.0, 0.0, 0.0, 0.0)
     sensor: str = "polynomial"
     diff: PolynomialDifferentiator = field(default_factory=PolynomialDifferentiator)
@@ -75,14 +74,6 @@ class Spring4:
     order = 4
     output_names = ("q",)
     input_names = ("F",)
-    param_names = ("m", "Omega", "m_hat", "Omega_mod")
-
-    @property
-    def float64_only(self):
-        """Why float32 is meaningless here (None where it is fine): the differentiator's
-        4th-derivative weights scale like 1/dt^4 = 1e12, so float32 rounding of q (~1e-7)
-        becomes an error of order 1e5 in the 4th derivative."""
-        return "polynomial differentiator: eps32 / dt^4 ~ 1e5" if self.sensor == "polynomial" else None
 
     def initial_state(self, p, dtype):
         return jnp.asarray(self.x0, dtype)
@@ -121,10 +112,10 @@ class Spring4:
 
 
 def build(cfg: Config):
-    plant = Spring4(
-        x0=tuple(cfg.x0),  # type: ignore[arg-type]
+    return build_plant(
+        Spring4,
+        cfg,
+        x0=tuple(cfg.x0 or ()),
         sensor=cfg.sensor,
         diff=PolynomialDifferentiator(order=4, half_width=cfg.half_width, at=cfg.at),
     )
-    base = cfg.scalars()
-    return plant, {k: base[k] for k in Spring4.param_names}

@@ -15,7 +15,7 @@ definite for every ``q1`` (its determinant is ``Th m L^2 (M + m sin^2 q1)``); th
 model (4.3) is singular at ``cos q1 = 0``, so states with ``|q1| >= q1_limit`` count as divergence.
 Row 3 is the conservation of horizontal momentum: ``m L sin q1 + (m + M) q3 = const + const t``.
 
-**Reference model** (4.4), used as the controller's inverse model (MRAC, thesis 4.1.1):
+**Reference model** (4.4), used as the controller's inverse model (the MRAC reading):
 ``Q2 = Th_ref q2''``, ``Q1 = -(M_ref + m_ref) q3''`` (printed mixing of a torque and a force kept).
 
 Parameters (thesis): ``m = 20``, ``M = 30``, ``L = 2``, ``Theta = 20``, ``m_ref = 15``,
@@ -53,13 +53,11 @@ class Config(MechanicalConfig):
 class Tora(MechanicalPlant):
     q0: tuple = (0.0, 0.0, 0.0)
     qd0: tuple = (0.0, 0.0, 0.0)
-    q1_limit: float = 1.4
 
     n_q = 3
     controlled = (1, 2)
     coordinate_names = ("q1", "q2", "q3")
     input_names = ("Q1", "Q2")
-    param_names = ("m", "M", "L", "Theta", "g", "m_ref", "M_ref", "Theta_ref")
 
     def mass_matrix(self, q, p):
         """(4.1) inertia matrix ``(3, 3)``."""
@@ -100,9 +98,8 @@ class Tora(MechanicalPlant):
         return jnp.stack([-(p["M_ref"] + p["m_ref"]) * r[1], p["Theta_ref"] * r[0]])
 
     def valid(self, q, qd, p):
-        return jnp.abs(q[0]) < self.q1_limit
+        return jnp.abs(q[0]) < p["q1_limit"]
 
 
 def build(cfg: Config):
-    plant, base = build_mechanical(Tora, cfg)
-    return Tora(q0=plant.q0, qd0=plant.qd0, q1_limit=cfg.q1_limit), base
+    return build_mechanical(Tora, cfg)

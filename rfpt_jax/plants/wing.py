@@ -19,7 +19,7 @@ derivatives are a typo)::
          [0,   k_a(alpha) - rho b^2 S Cma U^2, -rho b^2 S Cmb U^2],
          [0,   0, k_bs]]
 
-**Printed values that give absurd dynamics, and our reading**:
+**Printed values that give absurd dynamics, and our reading** (our reconstruction):
 ``k_a(alpha) = 25.55 - 103.19 alpha + 543.24 alpha^2`` (printed "25.55103.19 alpha": a lost minus),
 ``I_b = 1e-5`` (printed 1e5) and ``c_bs = 4.182e-4`` (printed 4.182e4): with the printed values
 the servo's natural frequency would be ``sqrt(k_bs / I_b) ~ 3e-4 rad/s`` and its time constant
@@ -88,7 +88,6 @@ class Wing(MechanicalPlant):
     controlled = (2,)
     coordinate_names = ("h", "alpha", "beta")
     input_names = ("u",)
-    param_names = tuple(n for n in Config.model_fields if n not in ("name", "module", "q0", "qd0"))
 
     def mass_matrix(self, q, p):
         """(6.1) inertia matrix (symmetric)."""

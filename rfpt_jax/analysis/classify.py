@@ -34,8 +34,6 @@ from __future__ import annotations
 import enum
 import json
 
-import jax.numpy as jnp
-
 
 class Regime(enum.IntEnum):
     MONOTONE = 0
@@ -51,7 +49,12 @@ CODES_JSON = json.dumps({str(k): v for k, v in REGIME_NAMES.items()})
 
 
 def classify(diverged, period, at_solution, alternating, lyapunov, lyap_tol):
-    """Regime code (int8) from per-point diagnostics; works elementwise under ``vmap``."""
+    """Regime code (int8) from per-point diagnostics; works elementwise under ``vmap``.
+
+    JAX is imported here, not with the module: readers of the codes (files, plots) stay NumPy-only.
+    """
+    import jax.numpy as jnp
+
     stable = lyapunov <= lyap_tol
     converged_to_solution = (period == 1) & at_solution & stable
     spurious = (period == 1) & ~at_solution

@@ -37,6 +37,7 @@ import h5py
 import numpy as np
 
 from rfpt_jax.analysis.classify import CODES_JSON
+from rfpt_jax.io import cf
 
 FILL = {"i": -1, "u": 0, "f": np.nan}
 LIBVER = ("earliest", "v114")  # no superblock status flags: files survive a killed writer
@@ -140,18 +141,23 @@ class ResultFile:
         self.fields = fields
         self.f = h5py.File(self.path, "w", libver=LIBVER)
         f = self.f
+        units = cf.units_from_config(_yaml(attrs.get("config")))
         for name, values in axes.items():
             ds = f.create_dataset(name, data=np.asarray(values, np.float64))
             ds.make_scale(name)
+            cf.write_attributes(ds, cf.variable_attributes(name, units))
         extra_dims = {}
         for spec in fields.values():
             for d, n in zip(spec.trailing_dims, spec.trailing):
                 extra_dims[d] = n
         for d, n in extra_dims.items():
-            f.create_dataset(d, data=np.arange(n, dtype=np.int32)).make_scale(d)
-        f.create_dataset("chunk", data=np.arange(n_chunks, dtype=np.int32)).make_scale("chunk")
+            ds = f.create_dataset(d, data=np.arange(n, dtype=np.int32))
+            ds.make_scale(d)
+            cf.write_attributes(ds, cf.variable_attributes(d, units))
+        # bookkeeping: netCDF dimensions without variables (xarray does not list them)
+        cf.dimension_only(f.create_dataset("chunk", data=np.arange(n_chunks, dtype=np.int32)))
         done = f.create_dataset("chunks_done", shape=(n_chunks,), dtype="u1", fillvalue=0, dcpl=early_allocation())
-        done.dims[0].attach_scale(f["chunk"])
+        cf.dimension_only(done)
         done.attrs["chunk_size"] = chunk_size
         dims = list(axes)
         for name, spec in fields.items():
@@ -167,6 +173,7 @@ class ResultFile:
             )
             for i, d in enumerate(dims + list(spec.trailing_dims)):
                 ds.dims[i].attach_scale(f[d])
+            cf.write_attributes(ds, cf.variable_attributes(name, units))
         f["regime"].attrs["codes"] = CODES_JSON
         for k, v in attrs.items():
             f.attrs[k] = v
@@ -205,6 +212,15 @@ class ResultFile:
     def close(self):
         if self.f.id.valid:
             self.f.close()
+
+
+def _yaml(text) -> dict:
+    import yaml
+
+    try:
+        return (yaml.safe_load(text) or {}) if text else {}
+    except yaml.YAMLError:
+        return {}
 
 
 def early_allocation():

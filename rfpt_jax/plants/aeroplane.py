@@ -177,6 +177,7 @@ class Longitudinal(_Linear):
     orders = (2, 1)
     output_names = ("u", "w")
     input_names = ("elevator", "throttle")
+    units = {"t": "s", "u": "m/s", "w": "m/s", "elevator": "rad", "throttle": "1"}
 
     def with_cycle(self, dt):
         return replace(self, dt=float(dt))
@@ -231,6 +232,7 @@ class Lateral(_Linear):
     order = 1
     output_names = ("v", "r")
     input_names = ("aileron", "rudder")
+    units = {"t": "s", "v": "m/s", "r": "rad/s", "aileron": "rad", "rudder": "rad"}
     rows = (0, 2)
 
     def initial_state(self, p, dtype):

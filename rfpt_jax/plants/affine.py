@@ -73,6 +73,7 @@ class Affine:
 
     #: scalar parameters that can be grid axes
     param_names = ("a", "b", "r_nom", "r0", "noise")
+    units = {"r": "1"}  # the affine map is dimensionless; time is the iteration count
 
     @property
     def dim(self) -> int:

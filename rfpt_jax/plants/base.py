@@ -39,6 +39,10 @@ Optional speed-up (results unchanged):
                                                         cycle start (``ClosedLoop.shared_terms``); ``dynamics`` must
                                                         accept ``shared=None`` (evaluate them itself)
 
+``units``                                               optional class attribute: CF unit strings (``"1"``:
+                                                        dimensionless) of ``t`` and of the coordinate, output and
+                                                        input names; written into result files and figure axes
+
 ``chaotic_startup``                                     optional: a reason string where short runs are chaotic
                                                         (runs agree only up to exponentially amplified rounding)
 
@@ -102,6 +106,7 @@ class MechanicalPlant:
     ``inverse_model`` (and optionally ``valid(q, qd, p)``)."""
 
     order: ClassVar[int] = 2
+    units: ClassVar[dict[str, str]] = {"t": "s"}
     n_q: ClassVar[int]
     controlled: ClassVar[tuple[int, ...]]
     coordinate_names: ClassVar[tuple[str, ...]]

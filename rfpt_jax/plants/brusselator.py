@@ -125,6 +125,7 @@ class BrusselatorDosing(ChemicalPlant):
     out_idx = (2, 3)
     output_names = ("X", "Y")
     input_names = ("u_A", "u_B")
+    units = {"t": "s", "X": "mol/L", "Y": "mol/L", "u_A": "mol/(L s)", "u_B": "mol/(L s)"}
     param_names = ("k1", "k2", "k3", "k4", "k1_model", "k2_model", "k3_model", "k4_model")
 
     def rates(self, x, p, k):

@@ -62,6 +62,7 @@ class BrusselatorCSTR(ChemicalPlant):
     out_idx = (2, 3)
     output_names = ("X", "Y")
     input_names = ("W_A", "W_B")
+    units = {"t": "s", "X": "mol/L", "Y": "mol/L", "W_A": "L/s", "W_B": "L/s"}
     param_names = ("k1", "k2", "k3", "k4", "k1_model", "k2_model", "k3_model", "k4_model", "V", "rho_A", "rho_B")
 
     def initial_state(self, p, dtype):

@@ -65,6 +65,7 @@ class CartBeam3DoF(MechanicalPlant):
     controlled = (0, 1, 2)
     coordinate_names = ("q1", "q2", "q3")
     input_names = ("Q1", "Q2", "Q3")
+    units = {"t": "s", "q1": "rad", "q2": "rad", "q3": "m", "Q1": "N m", "Q2": "N m", "Q3": "N"}
     param_names = ("M", "m", "L", "Theta", "g", "M_ref", "m_ref", "L_ref", "Theta_ref", "g_ref", "noise")
 
     def mass_matrix(self, q, p):

@@ -84,6 +84,7 @@ class CasterCart(DrivenCart):
     dynamic_weights: bool = False
 
     output_names = ("qv", "R1", "R2")
+    units = {"t": "s", "qv": "rad", "R1": "m", "R2": "m", "U_r": "V", "U_l": "V"}
     param_names = dc_drive.MOTOR_PARAMS + (
         "M",
         "Th11",

@@ -51,6 +51,7 @@ class LuenbergerOscillator:
     n_u = 1
     output_names = ("q",)
     input_names = ("u",)
+    units = {"t": "s", "q": "1", "u": "1"}  # the thesis gives no units
     param_names = ("k", "b", "c", "L_obs", "odd_drag")
 
     def initial_state(self, p, dtype):

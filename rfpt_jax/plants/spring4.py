@@ -75,6 +75,7 @@ class Spring4:
     order = 4
     output_names = ("q",)
     input_names = ("F",)
+    units = {"t": "s", "q": "m", "F": "N"}
     param_names = ("m", "Omega", "m_hat", "Omega_mod")
 
     @property

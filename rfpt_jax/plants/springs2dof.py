@@ -67,6 +67,7 @@ class Springs2DoF(MechanicalPlant):
     controlled = (0, 1)
     coordinate_names = ("q1", "q2")
     input_names = ("Q1", "Q2")
+    units = {"t": "s", "q1": "m", "q2": "m", "Q1": "N", "Q2": "N"}
     param_names = (
         "m1",
         "m2",

@@ -60,6 +60,7 @@ class Tora(MechanicalPlant):
     controlled = (1, 2)
     coordinate_names = ("q1", "q2", "q3")
     input_names = ("Q1", "Q2")
+    units = {"t": "s", "q1": "rad", "q2": "rad", "q3": "m", "Q1": "N m", "Q2": "N m"}
     param_names = ("m", "M", "L", "Theta", "g", "m_ref", "M_ref", "Theta_ref")
 
     def mass_matrix(self, q, p):

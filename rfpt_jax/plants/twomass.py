@@ -92,6 +92,7 @@ class TwoMass:
     order = 2
     output_names = ("x1", "x2", "x3")
     input_names = ("F1", "F2", "F3")
+    units = {"t": "s", "x1": "m", "x2": "m", "x3": "m", "F1": "N", "F2": "N", "F3": "N"}
     param_names = (
         "m_x",
         "m_y",

@@ -41,6 +41,7 @@ class VanDerPol(MechanicalPlant):
     controlled = (0,)
     coordinate_names = ("q",)
     input_names = ("F",)
+    units = {"t": "s", "q": "1", "F": "1"}  # the thesis gives no units
     param_names = ("m", "k", "b", "w", "d", "m_hat", "k_hat", "b_hat")
 
     def mass_matrix(self, q, p):

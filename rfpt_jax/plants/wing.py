@@ -88,6 +88,7 @@ class Wing(MechanicalPlant):
     controlled = (2,)
     coordinate_names = ("h", "alpha", "beta")
     input_names = ("u",)
+    units = {"t": "s", "h": "m", "alpha": "rad", "beta": "rad", "u": "rad"}
     param_names = tuple(n for n in Config.model_fields if n not in ("name", "module", "q0", "qd0"))
 
     def mass_matrix(self, q, p):

@@ -77,6 +77,7 @@ class WmrDC(DrivenCart):
 
     output_names = ("x", "y", "theta")
     param_names = dc_drive.MOTOR_PARAMS + ("M", "I", "M_hat", "I_hat")
+    units = {"t": "s", "x": "m", "y": "m", "theta": "rad", "U_r": "V", "U_l": "V"}
 
     def effective_inertia(self, p):
         """``Th nu 1 + A/nu`` (positive definite with the corrected load sign)."""

@@ -6,14 +6,23 @@ axis values (nearest grid values), and one dataset per series of
 :meth:`rfpt_jax.engine.closedloop.ClosedLoop.trace` (first axis ``cycle``); the baseline (non-adaptive)
 run of the same point adds ``y_baseline``, ``r_des_baseline``, ``f_baseline``, ``u_exerted_baseline`` and
 ``frozen_baseline`` (after a divergence a run is frozen: its series hold the last valid state).
+Each group is a netCDF group (``xarray.open_dataset(path, engine="h5netcdf", group="traces/0")``):
+``t`` is its time dimension (with units), the components are dimensions ``output``, ``input`` and
+``state_component`` holding the plant's names, every series has ``long_name`` and, where single
+valued, ``units``; the group ``traces`` lists the units per output, response and input
+(``output_units``, ``response_units``, ``input_units``, JSON) and ``time_units``.
 """
 
 from __future__ import annotations
 
 import json
+from typing import Optional
 
+import h5py
 import jax
 import numpy as np
+
+from rfpt_jax.io import cf
 
 BASELINE_KEYS = ("y", "r_des", "f", "u_exerted", "frozen")
 
@@ -62,8 +71,11 @@ def write_traces(h5file, problem, grid, traces, dtype=np.float64) -> None:
         del h5file["traces"]
     group = h5file.create_group("traces")
     pl = problem.plant
+    units = cf.plant_units(pl)
     group.attrs["outputs"] = json.dumps(list(pl.output_names))
     group.attrs["inputs"] = json.dumps(list(pl.input_names))
+    for k, v in cf.units_json(units).items():
+        group.attrs[k] = v
     for i, (flat, values) in enumerate(trace_points(traces, grid.axes)):
         params = {k: float(v[0]) for k, v in grid.params(flat, 1, np.float64).items()}
         series = compute_trace(problem, params, dtype)
@@ -72,6 +84,56 @@ def write_traces(h5file, problem, grid, traces, dtype=np.float64) -> None:
         g.attrs["grid_index"] = flat
         for k, v in values.items():
             g.attrs[k] = v
-        for k, v in series.items():
-            g.create_dataset(k, data=v, compression="lzf" if v.size > 4096 else None)
+        write_series(g, series, pl, units)
     h5file.flush()
+
+
+def state_names(plant) -> list[str]:
+    """Names of the plant state's components: coordinates and their rates for a mechanical
+    plant, ``x0, x1, ...`` otherwise."""
+    coords = tuple(getattr(plant, "coordinate_names", ()) or ())
+    if coords and 2 * len(coords) == plant.n_x:
+        return [*coords, *(f"{c}_dot" for c in coords)]
+    return [f"x{i}" for i in range(plant.n_x)]
+
+
+def write_series(group, series: dict[str, np.ndarray], plant, units) -> None:
+    """The series of one trace as netCDF variables: dimension ``t`` (the time, a dimension scale
+    with units), ``output`` / ``input`` / ``state_component`` labelled by the plant's names, CF
+    ``long_name`` and ``units`` on every series."""
+    n = len(series["t"])
+    labels = {
+        "output": list(plant.output_names),
+        "input": list(plant.input_names),
+        "state_component": state_names(plant),
+    }
+    for k, v in series.items():
+        group.create_dataset(k, data=v, compression="lzf" if v.size > 4096 else None)
+    group["t"].make_scale("t")
+    for dim, names in labels.items():
+        group.create_dataset(dim, data=np.array(names, dtype=object), dtype=h5py.string_dtype()).make_scale(dim)
+        group[dim].attrs["long_name"] = {"output": "controlled output", "input": "input"}.get(dim, "state component")
+    for k, v in series.items():
+        ds = group[k]
+        cf.write_attributes(ds, cf.variable_attributes(k, units, cf.SERIES))
+        if k == "t":
+            continue
+        if v.ndim >= 1 and v.shape[0] == n:
+            ds.dims[0].attach_scale(group["t"])
+        for axis in range(1, v.ndim):
+            dim = _dimension(k, v.shape[axis], labels)
+            if dim is None:
+                name = f"{k}_dim{axis}"
+                group.create_dataset(name, data=np.arange(v.shape[axis], dtype=np.int32)).make_scale(name)
+                dim = name
+            ds.dims[axis].attach_scale(group[dim])
+
+
+def _dimension(key: str, size: int, labels: dict) -> Optional[str]:
+    if key == "state":
+        candidates = ["state_component"]
+    elif key.startswith("u_"):
+        candidates = ["input"]
+    else:
+        candidates = ["output"]
+    return next((d for d in candidates if len(labels[d]) == size), None)

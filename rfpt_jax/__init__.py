@@ -5,6 +5,7 @@ The public API (``import rfpt_jax as rj``)::
     resolved = rj.load_config("configs/affine.yaml", ["controller.Lam=0.5"])
     summary = rj.sweep_to_file(resolved, "sweeps/affine.h5", force=True)
     result = rj.load_result("sweeps/affine.h5")
+    ds = rj.open_dataset("sweeps/affine.h5")          # xarray.Dataset with CF attributes
     fig = rj.plot.regime_map("sweeps/affine.h5")
 
 Layers, lowest first (each imports only those below it): :mod:`~rfpt_jax.constraints` and
@@ -49,6 +50,7 @@ _API = {
     "Grid": "rfpt_jax.sweep.driver",
     "sweep_to_arrays": "rfpt_jax.sweep.driver",
     "load_result": "rfpt_jax.io.storage",
+    "open_dataset": "rfpt_jax.io.dataset",
     "read_trace": "rfpt_jax.io.traces",
     "PlantConfig": "rfpt_jax.plants.base",
     "MechanicalConfig": "rfpt_jax.plants.base",
@@ -79,6 +81,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from rfpt_jax import analysis, config, controllers, engine, io, plants, plot, sweep  # noqa: F401
     from rfpt_jax.analysis.classify import REGIME_NAMES, Regime  # noqa: F401
     from rfpt_jax.config.schema import ConfigError, load_config, parse_config  # noqa: F401
+    from rfpt_jax.io.dataset import open_dataset  # noqa: F401
     from rfpt_jax.io.storage import load_result  # noqa: F401
     from rfpt_jax.io.traces import read_trace  # noqa: F401
     from rfpt_jax.plants.base import (  # noqa: F401

@@ -283,6 +283,15 @@ class Result:
     chunks_done: np.ndarray
     codes: dict[int, str] = field(default_factory=dict)
 
+    def __repr__(self) -> str:
+        axes = ", ".join(f"{k}[{len(v)}]" for k, v in self.axes.items())
+        fields = ", ".join(f"{k}{list(v.shape[len(self.axes) :]) or ''}" for k, v in self.data.items())
+        done = f"{int(np.count_nonzero(self.chunks_done))}/{len(self.chunks_done)} chunks"
+        name = self.config.get("name") or (self.config.get("plant") or {}).get("name", "?")
+        return (
+            f"Result({name!r}, axes: {axes}; {'complete' if self.complete else 'incomplete'}, {done}; fields: {fields})"
+        )
+
 
 def load_result(path, fields=None) -> Result:
     """Read a result file written by ``rfpt-sweep`` into NumPy arrays.

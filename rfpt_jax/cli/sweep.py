@@ -1,9 +1,11 @@
-"""``rfpt-sweep CONFIG [--out PATH] [--set KEY=VALUE ...] [--resume] [--force] [--shard I/N]``: run a parameter sweep.
+"""``rfpt-sweep CONFIG [--out PATH] [--set KEY=VALUE ...] [--resume] [--force] [--shard I/N] [--dry-run]``: run a parameter sweep.
 
 ``rfpt-sweep merge PARTS... -o FILE`` stitches the part files of a sharded sweep into one result
-file (:mod:`rfpt_jax.io.parts`). ``main`` dispatches on the first argument being ``merge``, so
-``rfpt-sweep CONFIG ...`` keeps working as a single command (a config file named ``merge`` is
-given as ``./merge``).
+file (:mod:`rfpt_jax.io.parts`); ``rfpt-sweep list`` lists plants, map variants, sigmoids, tuning
+rules and kinematic forms; ``rfpt-sweep info FILE`` describes a result file
+(:mod:`rfpt_jax.cli.discover`). ``main`` dispatches on the first argument being ``merge``,
+``list`` or ``info``, so ``rfpt-sweep CONFIG ...`` keeps working as a single command (a config
+file named like a subcommand is given as ``./list``).
 
 Exit codes: 0 done (or already complete), 2 bad input or refused output file (one line per
 problem on stderr, no traceback unless ``--debug``), 130/143 interrupted by SIGINT/SIGTERM (the
@@ -21,8 +23,21 @@ from typing import List, Optional
 
 import typer
 
-app = typer.Typer(add_completion=False, pretty_exceptions_enable=False, help=__doc__)
-merge_app = typer.Typer(add_completion=False, pretty_exceptions_enable=False)
+HELP = """Sweep the grid of CONFIG (a YAML file) and write regimes, Lyapunov exponents and
+attractors to an HDF5 result file.
+
+Other commands: rfpt-sweep list (plants, variants, sigmoids, tuning rules, kinematic forms),
+rfpt-sweep info FILE (what a result file holds), rfpt-sweep merge PARTS... -o FILE (join the
+part files of a sharded sweep). A config file named like a command is given as ./list.
+
+Exit codes: 0 done, 2 bad input (one line per problem), 130/143 interrupted (finished chunks
+are kept; continue with --resume), 1 internal error."""
+
+app = typer.Typer(add_completion=True, pretty_exceptions_enable=False, rich_markup_mode=None)
+merge_app = typer.Typer(add_completion=False, pretty_exceptions_enable=False, rich_markup_mode=None)
+list_app = typer.Typer(add_completion=False, pretty_exceptions_enable=False, rich_markup_mode=None)
+info_app = typer.Typer(add_completion=False, pretty_exceptions_enable=False, rich_markup_mode=None)
+SUBCOMMANDS = {"merge": merge_app, "list": list_app, "info": info_app}
 
 
 def fail(problems, prog: str = "rfpt-sweep") -> None:
@@ -31,23 +46,30 @@ def fail(problems, prog: str = "rfpt-sweep") -> None:
     raise typer.Exit(2)
 
 
-def _version(value: bool):
-    if value:
-        from rfpt_jax.version import package_version
+def version_option(prog: str):
+    """A ``--version`` option printing ``PROG VERSION``."""
 
-        typer.echo(f"rfpt-sweep {package_version()}")
-        raise typer.Exit()
+    def show(value: bool):
+        if value:
+            from rfpt_jax.version import package_version
+
+            typer.echo(f"{prog} {package_version()}")
+            raise typer.Exit()
+
+    return typer.Option(False, "--version", callback=show, is_eager=True, help="print the version and exit")
 
 
-@app.command()
+@app.command(help=HELP)
 def sweep(
-    config: Path = typer.Argument(..., help="YAML sweep config, e.g. configs/affine.yaml"),
+    config: Path = typer.Argument(..., help="YAML sweep config, e.g. configs/affine.yaml", metavar="CONFIG"),
     out: Optional[Path] = typer.Option(
-        None, "--out", "-o", help="result file (default: config's output, else sweeps/<name>.h5)"
+        None, "--out", "-o", metavar="PATH", help="result file (default: config's output, else sweeps/NAME.h5)"
     ),
-    set_: List[str] = typer.Option([], "--set", help="override a config value, e.g. --set controller.A_c=0.3"),
+    set_: List[str] = typer.Option(
+        [], "--set", metavar="KEY=VALUE", help="override a config value, e.g. --set controller.A_c=0.3"
+    ),
     devices: Optional[int] = typer.Option(
-        None, help="number of CPU devices (default: config run.devices, else one per core)"
+        None, metavar="N", help="number of CPU devices (default: config run.devices, else one per core)"
     ),
     resume: bool = typer.Option(
         False, "--resume", help="continue an interrupted sweep in the same output file (same config)"
@@ -56,24 +78,33 @@ def sweep(
     shard: Optional[str] = typer.Option(
         None,
         "--shard",
+        metavar="I/N",
         help="compute only share I of N (I = 0..N-1) into OUT.part-I-of-N.h5; join with rfpt-sweep merge",
     ),
     coordinator: Optional[str] = typer.Option(
         None,
         "--coordinator",
+        metavar="HOST:PORT",
         help="SPMD job: jax.distributed coordinator HOST:PORT ('auto': detect from the cluster environment); each process sweeps its shard, process 0 merges",
     ),
     num_processes: Optional[int] = typer.Option(
-        None, "--num-processes", help="SPMD job: number of processes (with --coordinator)"
+        None, "--num-processes", metavar="N", help="SPMD job: number of processes (with --coordinator)"
     ),
     process_id: Optional[int] = typer.Option(
-        None, "--process-id", help="SPMD job: this process's id 0..N-1 (with --coordinator)"
+        None, "--process-id", metavar="I", help="SPMD job: this process's id 0..N-1 (with --coordinator)"
+    ),
+    dry_run: bool = typer.Option(
+        False,
+        "--dry-run",
+        help="print points, chunks, steps, estimated file size and time (from a short probe); write nothing",
     ),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="no progress bar"),
     debug: bool = typer.Option(False, "--debug", help="show tracebacks"),
-    version: bool = typer.Option(False, "--version", callback=_version, is_eager=True, help="print the version"),
+    version: bool = version_option("rfpt-sweep"),
 ):
     """Sweep the grid of CONFIG and write regimes, Lyapunov exponents and attractors to HDF5."""
+    if dry_run:
+        return _dry_run(config, out, set_, devices, debug)
     from rfpt_jax.config.schema import ConfigError
     from rfpt_jax.sweep.runner import Interrupted, SweepRefused
 
@@ -120,6 +151,21 @@ def _fail_on(e: Exception, debug: bool):
         )
     typer.echo(f"rfpt-sweep: internal error: {type(e).__name__}: {e} (rerun with --debug for the traceback)", err=True)
     raise typer.Exit(1)
+
+
+def _dry_run(config, out, set_, devices, debug):
+    from rfpt_jax.config.schema import load_config
+
+    try:
+        resolved = load_config(config, set_)
+        from rfpt_jax.cli.discover import dry_run_text
+        from rfpt_jax.sweep.driver import configure_cpu_devices, local_devices
+        from rfpt_jax.sweep.runner import default_output
+
+        configure_cpu_devices(devices or resolved.cfg.run.devices)
+        typer.echo(dry_run_text(resolved, out or default_output(resolved), len(local_devices())))
+    except Exception as e:
+        _fail_on(e, debug)
 
 
 def _sweep(config, out, set_, devices, resume, force, quiet, shard_text, spmd):
@@ -189,10 +235,13 @@ def _initialize_distributed(coordinator: str, n_proc, proc_id) -> tuple[int, int
 
 @merge_app.command()
 def merge(
-    parts: List[Path] = typer.Argument(..., help="part files (rfpt-sweep CONFIG --shard I/N), in any order"),
-    out: Path = typer.Option(..., "--out", "-o", help="merged result file"),
+    parts: List[Path] = typer.Argument(
+        ..., metavar="PARTS...", help="part files (rfpt-sweep CONFIG --shard I/N), in any order"
+    ),
+    out: Path = typer.Option(..., "--out", "-o", metavar="FILE", help="merged result file"),
     force: bool = typer.Option(False, "--force", help="overwrite an existing output file"),
     debug: bool = typer.Option(False, "--debug", help="show tracebacks"),
+    version: bool = version_option("rfpt-sweep"),
 ):
     """Stitch the part files of a sharded sweep into one result file (bit-identical to one run)."""
     from rfpt_jax.io.parts import merge_parts
@@ -202,6 +251,32 @@ def merge(
     except Exception as e:
         _fail_on(e, debug)
     typer.echo(f"Merged {len(parts)} parts into {out}")
+
+
+@list_app.command("list")
+def list_(version: bool = version_option("rfpt-sweep")):
+    """List the plants (thesis section, open or closed loop, parameters with defaults and units),
+    map variants, sigmoids, tuning rules and kinematic forms a config can name."""
+    from rfpt_jax.cli.discover import list_text
+
+    typer.echo(list_text())
+
+
+@info_app.command()
+def info(
+    file: Path = typer.Argument(..., help="result file written by rfpt-sweep", metavar="FILE"),
+    version: bool = version_option("rfpt-sweep"),
+):
+    """Describe a result file: grid, completeness, regime counts, versions, creation and wall
+    time, traces, refinement levels and the resolved config."""
+    from rfpt_jax.cli.discover import info_text
+
+    if not file.is_file():
+        fail([f"result file {str(file)!r} does not exist" if not file.exists() else f"{str(file)!r} is not a file"])
+    try:
+        typer.echo(info_text(file))
+    except (OSError, ValueError, KeyError) as e:
+        fail([f"{file}: not an rfpt-sweep result file ({e})"])
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None):
@@ -251,8 +326,8 @@ def main(argv=None):
     import sys
 
     argv = sys.argv[1:] if argv is None else list(argv)
-    if argv[:1] == ["merge"]:
-        merge_app(argv[1:], prog_name="rfpt-sweep merge")
+    if argv[:1] and argv[0] in SUBCOMMANDS:
+        SUBCOMMANDS[argv[0]](argv[1:], prog_name=f"rfpt-sweep {argv[0]}")
     else:
         app(argv, prog_name="rfpt-sweep")
 

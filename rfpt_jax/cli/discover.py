@@ -1,0 +1,221 @@
+"""What ``rfpt-sweep list``, ``rfpt-sweep info FILE`` and ``rfpt-sweep CONFIG --dry-run`` print."""
+
+from __future__ import annotations
+
+import re
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+SIGMOID_TEXT = {
+    "rational": "x / (1 + |x|)",
+    "tanh": "tanh(x)",
+    "truncated": "truncated linear, thesis (5.1): x / eps clipped to [-1, 1]",
+}
+RULE_TEXT = {
+    "fixed": "A_c constant (the controller's A_c)",
+    "precursor": "precursor observer and forgetting integral, thesis 4.1.1.1, (4.5)",
+    "emerging": "emerging-oscillation rule, thesis (4.9)",
+    "voting": "weighted vote of a grid of A_c values, thesis Fig 2.1",
+}
+FORM_TEXT = {
+    "pid": "PID prescription with (d/dt + Lam)^(rho+1) of the integrated error",
+    "pd": "PD prescription with (d/dt + Lam)^rho",
+    "p": "proportional prescription",
+    "fractional": "PID with a fractional-order D term, thesis (3.26)",
+}
+_THESIS = re.compile(r"thesis (?:sections? )?(\d+(?:\.\d+)+(?:(?:, | and )\d+(?:\.\d+)+)*)")
+_TICKS = re.compile(r"``([^`]*)``")
+
+
+def _plain(text: str) -> str:
+    """reST inline literals as plain text."""
+    return _TICKS.sub(r"\1", text or "").strip()
+
+
+def _first_line(doc: str) -> str:
+    text = _plain((doc or "").strip().split("\n\n")[0])
+    return " ".join(re.sub(r"\s*\(catalog[^)]*\)", "", text).split())
+
+
+def plant_rows():
+    """``(name, thesis sections, loop, [(param, default, units, description)])`` per registered plant."""
+    from rfpt_jax.io.cf import parameter_descriptions
+    from rfpt_jax.plants.registry import PLANTS
+
+    rows = []
+    for name, module in PLANTS.items():
+        doc = module.__doc__ or ""
+        sections = ", ".join(dict.fromkeys(_THESIS.findall(doc.split("\n\n")[0].replace("\n", " ")))) or "-"
+        described = parameter_descriptions(module.Config)
+        params = []
+        for field, info in module.Config.model_fields.items():
+            default = info.default
+            if field in ("name", "module") or not isinstance(default, (int, float)) or isinstance(default, bool):
+                continue
+            long_name, unit = described.get(field, (field, None))
+            params.append((field, default, unit or "", "" if long_name == field else long_name))
+        rows.append((name, sections, "open loop" if name == "affine" else "closed loop", params))
+    return rows
+
+
+def list_text() -> str:
+    """Plants, map variants, sigmoids, tuning rules and kinematic forms, as plain text."""
+    from rfpt_jax.controllers.kinematics import FORMS
+    from rfpt_jax.controllers.maps import MAPS
+    from rfpt_jax.controllers.sigmoids import SIGMOIDS
+    from rfpt_jax.controllers.tuning import RULES
+
+    out = ["Plants (plant.name; parameters: default [units]):"]
+    for name, sections, loop, params in plant_rows():
+        out.append(f"  {name:<17} thesis {sections}; {loop}")
+        for field, default, unit, text in params:
+            unit = f" [{unit}]" if unit else ""
+            out.append(f"      {field} = {default:g}{unit}" + (f"  {text}" if text else ""))
+    out.append("Map variants (controller.variant):")
+    out += [f"  {k:<17} {_first_line(f.__doc__)}" for k, f in MAPS.items()]
+    out.append("Sigmoids (controller.sigmoid):")
+    out += [f"  {k:<17} {SIGMOID_TEXT.get(k, '')}" for k in SIGMOIDS]
+    out.append("Tuning rules (tuning.rule, closed loop):")
+    out += [f"  {k:<17} {RULE_TEXT.get(k, '')}" for k in RULES]
+    out.append("Kinematic forms (kinematics.form, closed loop):")
+    out += [f"  {k:<17} {FORM_TEXT.get(k, '')}" for k in FORMS]
+    return "\n".join(out)
+
+
+def info_text(path) -> str:
+    """What a result file holds: grid, completeness, regimes, versions, times, traces, config."""
+    import h5py
+    import yaml
+
+    from rfpt_jax.io.levels import level_count
+    from rfpt_jax.io.storage import file_status, load_result
+
+    status = file_status(path)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = load_result(path, fields=["regime"])
+    with h5py.File(path, "r") as f:
+        traces = sorted(f["traces"]) if "traces" in f else []
+        levels = level_count(f)
+    a = res.attrs
+    reg = res.data["regime"]
+    n_done, n_chunks = status.n_done, len(status.chunks_done)
+    cfg = yaml.safe_load(a["config"])
+    grid = " x ".join(f"{k}[{len(v)}]" for k, v in res.axes.items())
+    out = [
+        f"{path}: {cfg.get('name', '?')} (plant {cfg.get('plant', {}).get('name', '?')})",
+        f"  grid: {grid} = {reg.size} points",
+    ]
+    for k, v in res.axes.items():
+        out.append(f"    {k}: {len(v)} values from {v.min():g} to {v.max():g}")
+    state = "complete" if status.complete else "INCOMPLETE (resume with rfpt-sweep CONFIG --resume)"
+    out.append(f"  completeness: {state}; {n_done} of {n_chunks} chunks ({status.chunk_size} points each)")
+    if status.shard:
+        out.append(f"  part file: shard {status.shard}")
+    counts = ", ".join(f"{name} {int(np.sum(reg == k))}" for k, name in res.codes.items())
+    out.append(f"  regimes: {counts}" + (f", missing {int(np.sum(reg < 0))}" if np.any(reg < 0) else ""))
+    out.append(f"  refinement levels: {levels}; traces: {len(traces)}")
+    out.append(
+        f"  versions: rfpt-jax {a.get('rfpt_jax_version', '?')}, jax {a.get('jax_version', '?')}; dtype {a.get('dtype', '?')}"
+    )
+    wall = float(a.get("wall_time_s", np.nan))
+    out.append(
+        f"  created: {a.get('created', '?')}; wall time: " + (f"{wall:.1f} s" if np.isfinite(wall) else "not finished")
+    )
+    out.append(f"  device: {a.get('device_kind', '?')} x {a.get('device_count', '?')}; config hash {a['config_hash']}")
+    out.append("  config:")
+    out += [f"    {line}" for line in str(a["config"]).rstrip().splitlines()]
+    return "\n".join(out)
+
+
+def estimate_bytes(specs, points: int, axes: dict, trace_shapes=()) -> int:
+    """Bytes of the result datasets, the axes and the traces of a sweep (uncompressed)."""
+    per_point = sum(np.dtype(s.dtype).itemsize * int(np.prod(s.trailing, dtype=np.int64)) for s in specs.values())
+    trace = sum(int(np.prod(shape, dtype=np.int64)) * np.dtype(dt).itemsize for shape, dt in trace_shapes)
+    return int(per_point * points + 8 * sum(len(v) for v in axes.values()) + trace)
+
+
+def _size(n: float) -> str:
+    for unit in ("B", "kB", "MB", "GB", "TB"):
+        if n < 1000 or unit == "TB":
+            return f"{n:.0f} {unit}" if unit == "B" else f"{n:.1f} {unit}"
+        n /= 1000.0
+
+
+def _duration(s: float) -> str:
+    if s < 120:
+        return f"{s:.1f} s"
+    if s < 7200:
+        return f"{s / 60:.1f} min"
+    return f"{s / 3600:.1f} h"
+
+
+def dry_run_text(resolved, out: Path, n_devices: int, probe: bool = True) -> str:
+    """Points, chunks, steps, file size and a time estimate (from a probe of a few points) of a
+    sweep, computing nothing into a file."""
+    import jax
+
+    from rfpt_jax.plants.registry import is_closed_loop
+    from rfpt_jax.sweep.continuation import plan
+    from rfpt_jax.sweep.driver import chunk_layout, field_specs, run_chunks
+    from rfpt_jax.sweep.traces import BASELINE_KEYS
+
+    cfg = resolved.cfg
+    dtype = np.dtype(cfg.run.dtype)
+    sp = plan(resolved)
+    problem, grid, per = sp.problem, sp.grid, sp.per_point
+    specs = field_specs(resolved.problem(), grid.base, dtype)
+    chunk, n_chunks = chunk_layout(grid.size, max(1, cfg.run.chunk // per))
+    steps = getattr(problem, "steps", cfg.run.steps)
+    points = grid.size * per
+    closed = is_closed_loop(getattr(resolved.problem(), "plant", None))
+    trace_shapes = []
+    if closed and cfg.traces:
+        params = {k: jax.ShapeDtypeStruct((), dtype) for k in grid.base}
+        shapes = jax.eval_shape(lambda p: resolved.problem().trace(p, True), params)
+        one = [(v.shape, v.dtype) for v in shapes.values()]
+        one += [(shapes[k].shape, shapes[k].dtype) for k in BASELINE_KEYS if k in shapes]
+        trace_shapes = one * len(cfg.traces)
+    size = estimate_bytes(specs, points, sp.file_axes, trace_shapes)
+    grid_text = " x ".join(f"{k}[{len(v)}]" for k, v in sp.file_axes.items())
+    lines = [
+        f"dry run: {cfg.name} -> {out} (nothing is written)",
+        f"  points: {points} ({grid_text})",
+        f"  chunks: {n_chunks} of {chunk * per} points; devices: {n_devices}",
+        f"  steps per point: {steps}" + (f"; traces: {len(cfg.traces)}" if cfg.traces else ""),
+        f"  estimated file size: {_size(size)} (uncompressed)",
+    ]
+    if cfg.refine is not None:
+        lines.append("  refinement: extra points at regime boundaries (not included in the estimates)")
+    if probe:
+        n = min(grid.size, n_devices * (32 if closed else 256))
+        sample = _Sample(grid, np.linspace(0, grid.size - 1, n).round().astype(np.int64))
+        timings = []
+        for _ in range(2):  # the first run includes compilation
+            t0 = time.perf_counter()
+            run_chunks(problem, sample, chunk=n, dtype=dtype, n_devices=n_devices, on_chunk=lambda *a: None, todo=[0])
+            timings.append(time.perf_counter() - t0)
+        compile_s = max(timings[0] - timings[1], 0.0)
+        estimate = timings[1] / n * grid.size + compile_s
+        lines.append(
+            f"  estimated time: {_duration(estimate)} (probe: {n} points spread over the grid in "
+            f"{timings[1]:.2f} s after {compile_s:.1f} s compilation)"
+        )
+    return "\n".join(lines)
+
+
+class _Sample:
+    """The points ``indices`` of a grid, as a grid of their own (for the probe of a dry run)."""
+
+    def __init__(self, grid, indices: np.ndarray):
+        self.grid, self.indices = grid, indices
+        self.size = len(indices)
+        self.base = grid.base
+
+    def params(self, start: int, n: int, dtype) -> dict[str, np.ndarray]:
+        picked = self.indices[np.minimum(np.arange(start, start + n), self.size - 1)]
+        rows = [self.grid.params(int(i), 1, dtype) for i in picked]
+        return {k: np.concatenate([r[k] for r in rows]) for k in rows[0]}

@@ -76,13 +76,13 @@ def test_tora_yaml_end_to_end(tmp_path):
         assert bool(f.attrs["complete"])
     # rfpt-plot trace groups the engine's series in the thesis panels (Figs 4.5-4.9)
     fig = plot.trace(tmp_path / "t.h5", name="0")
-    labels = [a.get_ylabel() for a in fig.axes]
-    assert labels[:4] == ["trajectory", "tracking error", "response", "force"], labels
+    labels = [a.get_ylabel().split(" [")[0] for a in fig.axes]
+    assert labels[:4] == ["trajectory", "|tracking error|", "response", "force"], labels
     assert labels.index("adaptive A_c") < labels.index("forgetting integral"), labels
     with h5py.File(tmp_path / "t.h5") as f:
         inputs = json.loads(f["traces"].attrs["inputs"])
-    force = {t.get_text() for t in fig.axes[3].get_legend().get_texts()}
-    assert force == {f"{k}[{i}]" for k in ("u_desired", "u_recalculated", "u_exerted") for i in inputs}
+    force = {t.get_text() for t in fig.axes[3].get_legend().get_texts()} - {"adaptation on", "evaluation window"}
+    assert force == {f"{i} {k}" for k in ("desired", "recalculated", "exerted") for i in inputs}
     name, series, attrs = plot.load_trace(tmp_path / "t.h5", {"A_c": 1e-5})
     assert name == "0" and series["u_exerted"].shape == (1500, 2) and attrs["A_c"] == pytest.approx(1e-5)
     fig = plot.trace(tmp_path / "t.h5", datasets=["A_c", "F_hat"])

@@ -1,4 +1,5 @@
-"""rfpt-plot and rfpt_jax.plot.figures: every plot kind on a small real sweep, and one-line errors."""
+"""rfpt-plot and rfpt_jax.plot.figures: every plot kind on small real sweeps (labels, units, scales,
+panel counts), one-line errors, and no JAX in rfpt-plot."""
 
 import subprocess
 import sys
@@ -6,11 +7,14 @@ import sys
 import h5py
 import numpy as np
 import pytest
+from matplotlib.collections import PatchCollection, PolyCollection
+from matplotlib.colors import TwoSlopeNorm
 
 from rfpt_jax import plot
 from rfpt_jax.config.schema import parse_config
 from rfpt_jax.sweep.runner import sweep_to_file
 from tests.helpers import THESIS_41, deep_update
+from tests.small_files import tora_file
 
 
 @pytest.fixture(scope="module")
@@ -44,6 +48,7 @@ def result(tmp_path_factory):
             g["force_exerted"] = np.c_[np.cos(t), -np.cos(t)]  # two components
             g["A_c"] = np.full_like(t, A)
             g["forgetting_integral"] = np.exp(-t)
+    tora_file(d)
     return d
 
 
@@ -67,11 +72,12 @@ def is_png(path):
         ["regime", "s.h5", "--x", "A_c", "--y", "K_c", "--select", "Lam=0.9"],
         ["lyapunov", "s.h5", "--select", "Lam=0.9"],
         ["bifurcation", "s.h5", "--x", "A_c", "--select", "K_c=-6,Lam=0.9"],
-        ["attractor", "s.h5", "--point", "A_c=2,K_c=-6,Lam=0.9"],
+        ["attractor", "s.h5", "--point", "A_c=2,K_c=-6,Lam=0.9", "--nearest"],
         ["attractor", "v.h5", "--point", "A_c=2"],
         ["trace", "t.h5", "--point", "A_c=2"],
+        ["trace", "tora.h5", "--panels", "trajectory,state"],
     ],
-    ids=["regime", "lyapunov", "bifurcation", "attractor1d", "attractor2d", "trace"],
+    ids=["regime", "lyapunov", "bifurcation", "attractor1d", "attractor2d", "trace", "trace-panels"],
 )
 def test_every_kind_writes_a_png(result, args):
     out = result / f"{args[0]}_{args[1]}.png"
@@ -95,6 +101,8 @@ BAD = [
     (["bifurcation", "v.h5", "--component", "5"], "component 5 out of range"),
     (["trace", "s.h5"], "no traces/ group"),
     (["trace", "t.h5", "--name", "nope"], "trace 'nope' is not in"),
+    (["regime", "s.h5", "--select", "Lam=0.95"], "Lam = 0.95 is not a grid value of Lam; nearest: 0.9"),
+    (["trace", "tora.h5", "--name", "0", "--panels", "nope"], "no panel 'nope'"),
 ]
 
 
@@ -115,23 +123,168 @@ def test_bifurcation_needs_store_tail(tmp_path):
     assert p.returncode == 2 and "store_tail" in p.stderr
 
 
-def test_library_functions_return_figures(result):
-    """The same functions for notebooks; trace picks the group nearest to the point and skips
-    missing datasets (no response panel in the synthetic trace)."""
+def test_selection_snaps_only_with_nearest(result):
+    p = cli("regime", "s.h5", "--select", "Lam=0.95", "--nearest", "-o", "n.png", cwd=result)
+    assert p.returncode == 0 and "note: Lam = 0.95 is not a grid value: using the nearest, Lam = 0.9" in p.stderr
+
+
+def test_map_axes_units_scales_categories_and_title(result):
     data = plot.load(result / "s.h5")
     assert set(data.axes) == {"A_c", "K_c", "Lam"}
     assert plot.is_log_spaced(data.axes["A_c"]) and not plot.is_log_spaced(data.axes["K_c"])
-    fig = plot.trace(result / "t.h5", {"A_c": 0.12})
-    assert "slow" in fig._suptitle.get_text()
-    assert [a.get_ylabel() for a in fig.axes] == ["trajectory", "force", "adaptive A_c", "forgetting integral"]
     fig = plot.regime_map(data, "K_c", "A_c", {"Lam": 0.9})
-    assert fig.axes[0].get_yscale() == "log" and fig.axes[0].get_xscale() == "linear"
+    ax = fig.axes[0]
+    assert ax.get_yscale() == "log" and ax.get_ylabel() == "A_c [1]"  # 24 values: continuous, log spaced
+    # 4 values: categories with equal cells and the values as ticks
+    assert ax.get_xscale() == "linear" and ax.get_xlabel() == "K_c [1]"
+    assert [t.get_text() for t in ax.get_xticklabels()] == ["-10", "-8", "-6", "-4"]
+    np.testing.assert_allclose(ax.get_xticks(), [0, 1, 2, 3])
     assert len(fig.legends[0].get_texts()) == 6
+    title = ax.get_title()
+    for part in ("affine", "siso map", "rational sigmoid", "600 steps", "Lam = 0.9"):
+        assert part in title, (part, title)
 
 
-def test_trace_groups_the_closed_loop_datasets(tmp_path):
-    """A real closed-loop trace (the names ClosedLoop.trace writes) is drawn in the thesis panels,
-    with the derived tracking error y_nominal - y of both runs; ``panels`` picks and orders them."""
+def test_few_valued_closed_loop_axes_are_categories(result):
+    fig = plot.regime_map(result / "tora.h5", "A_c", "v_plus", {"K_c": -1e4, "B_c": 1.0})
+    ax = fig.axes[0]
+    assert [t.get_text() for t in ax.get_yticklabels()] == ["0", "0.0001"]
+    assert [t.get_text() for t in ax.get_xticklabels()] == ["1e-07", "1e-05", "0.001"]
+    title = ax.get_title()
+    for part in ("tora", "mimo map", "rational sigmoid", "1000 cycles of 0.001 s", "K_c = -10000", "B_c = 1"):
+        assert part in title, (part, title)
+
+
+def test_lyapunov_map_two_slope_norm_from_bounded_percentiles():
+    rng = np.random.default_rng(0)
+    lam = np.concatenate([rng.uniform(-7.0, -0.5, 80), rng.uniform(0.2, 0.3, 20)]).reshape(10, 10)
+    reg = np.where(lam > 0, 3, 0).astype(np.int8)
+    lam[0, 0], reg[0, 0] = 500.0, 4  # a divergent point's exponent does not set the range
+    data = plot.from_arrays(
+        {"A_c": np.linspace(0.1, 1, 10), "K_c": np.linspace(-10, -1, 10)}, {"lyapunov": lam, "regime": reg}
+    )
+    fig = plot.lyapunov_map(data)
+    mesh = fig.axes[0].collections[0]
+    norm = mesh.norm
+    assert isinstance(norm, TwoSlopeNorm) and norm.vcenter == 0.0
+    bounded = lam[reg != 4]
+    assert norm.vmin == pytest.approx(np.percentile(bounded, 2)) and norm.vmax == pytest.approx(
+        np.percentile(bounded, 98)
+    )
+    assert norm(0.25) > 0.9 and norm(-7.0) <= 0.0  # weak chaos is near full red beside strongly negative exponents
+    assert "largest Lyapunov exponent" in fig.axes[1].get_ylabel()
+
+
+def test_lyapunov_map_units(result):
+    fig = plot.lyapunov_map(result / "tora.h5", "A_c", "v_plus", {"K_c": -1e4, "B_c": 1.0})
+    assert "[1/s]" in fig.axes[1].get_ylabel() and isinstance(fig.axes[0].collections[0].norm, TwoSlopeNorm)
+
+
+def test_incomplete_data_is_hatched_with_a_note(result, tmp_path):
+    import shutil
+
+    path = tmp_path / "part.h5"
+    shutil.copy(result / "s.h5", path)
+    with h5py.File(path, "r+") as f:  # as a killed sweep leaves it: a chunk not written
+        f["regime"][:5, :, :] = -1
+        f["lyapunov"][:5, :, :] = np.nan
+        f["chunks_done"][0] = 0
+        f.attrs["complete"] = False
+    for fig in (plot.regime_map(path, select={"Lam": 0.9}), plot.lyapunov_map(path, select={"Lam": 0.9})):
+        hatched = [c for c in fig.axes[0].collections if isinstance(c, PatchCollection)]
+        assert len(hatched) == 1 and hatched[0].get_hatch() == "///" and len(hatched[0].get_paths()) == 5 * 4
+        assert any("incomplete sweep: 20 of 96 points" in t.get_text() for t in fig.texts)
+
+
+def test_bifurcation_and_attractor_labels(result):
+    fig = plot.bifurcation_diagram(result / "s.h5", "A_c", {"K_c": -6.0, "Lam": 0.9})
+    assert fig.axes[-1].get_xlabel() == "A_c [1]" and fig.axes[-1].get_xscale() == "log"
+    assert fig.axes[0].get_ylabel() == "r (tail iterates) [1]" and fig.axes[1].get_ylabel() == "Lyapunov exp. [1]"
+    assert "affine, siso map" in fig.axes[0].get_title()
+    fig = plot.attractor(result / "v.h5", {"A_c": 2.0})
+    assert fig.axes[0].get_xlabel() == "r[0] [1]" and fig.axes[0].get_ylabel() == "r[1] [1]"
+
+
+def test_trace_default_panels_labels_units_and_marks(result):
+    path = result / "tora.h5"
+    fig = plot.trace(path, name="0")  # A_c tuned by the precursor rule
+    axes = fig.axes
+    assert len(axes) == 6
+    labels = [a.get_ylabel() for a in axes]
+    assert labels == [
+        "trajectory [q2: rad, q3: m]",
+        "|tracking error| [q2: rad, q3: m]",
+        "response [q2: rad/s^2, q3: m/s^2]",
+        "force [N m]",
+        "adaptive A_c",
+        "forgetting integral",
+    ]
+    assert axes[-1].get_xlabel() == "t [s]"
+    assert axes[1].get_yscale() == "log" and axes[0].get_yscale() == "linear"
+    legend = [t.get_text() for t in axes[0].get_legend().get_texts()]
+    assert {"q2 nominal", "q3 adaptive", "q2 non-adaptive", "adaptation on", "evaluation window"} <= set(legend)
+    assert {t.get_text() for t in axes[3].get_legend().get_texts()} >= {"Q1 desired", "Q2 recalculated", "Q1 exerted"}
+    # adaptation start (simulation.adapt_on = 0.2 s) and the evaluation window (t >= transient = 0.5 s)
+    assert [ln.get_xdata()[0] for ln in axes[0].get_lines() if ln.get_label() == "adaptation on"] == [0.2]
+    window = [p for p in axes[0].patches if p.get_label() == "evaluation window"]
+    assert len(window) == 1 and window[0].get_x() == pytest.approx(0.5)
+    title = fig._suptitle.get_text()
+    assert "tora, mimo map, rational sigmoid, 1000 cycles" in title and "trace 0" in title
+
+
+def test_trace_without_tuning_has_no_A_c_panels(tmp_path):
+    from tests.small_files import TORA_SMALL
+
+    path = tmp_path / "fixed.h5"
+    from tests.cl_helpers import resolved
+
+    sweep_to_file(resolved("configs/tora.yaml", *TORA_SMALL, "tuning.rule=fixed", "traces=[{A_c: 1.0e-5}]"), path)
+    fig = plot.trace(path)
+    assert [a.get_ylabel().split(" [")[0] for a in fig.axes] == ["trajectory", "|tracking error|", "response", "force"]
+
+
+def test_trace_leaves_out_constants_and_draws_alternation_as_envelope(tmp_path):
+    path = tmp_path / "alt.h5"
+    t = np.arange(5000) * 1e-3
+    with h5py.File(path, "w") as f:
+        g = f.create_group("traces/0")
+        f["traces"].attrs.update(
+            outputs='["q"]', inputs='["u"]', output_units='["m"]', input_units='["N"]', time_units="s"
+        )
+        g["t"] = t
+        g["y_nominal"] = np.sin(t)[:, None]
+        g["y"] = np.sin(t)[:, None]
+        g["y_baseline"] = np.full((len(t), 1), 0.5)  # constant: left out
+        g["u_exerted"] = (8e3 * (-1.0) ** np.arange(len(t)))[:, None]  # period-2 chattering
+        g["u_desired"] = np.cos(t)[:, None]
+    fig = plot.trace(path)
+    labels = {a.get_ylabel(): a for a in fig.axes}
+    assert set(labels) == {"trajectory [m]", "|tracking error| [m]", "force [N]"}
+    traj = [t.get_text() for t in labels["trajectory [m]"].get_legend().get_texts()]
+    assert traj == ["q nominal", "q adaptive"]
+    force = labels["force [N]"]
+    envelopes = [c for c in force.collections if isinstance(c, PolyCollection)]
+    assert len(envelopes) == 1 and envelopes[0].get_label() == "u exerted (envelope)"
+    assert [ln.get_label() for ln in force.get_lines()] == ["u desired"]
+
+
+def test_trace_choice_without_point_is_listed(result):
+    p = cli("trace", "tora.h5", "-o", "c.png", cwd=result)
+    assert p.returncode == 0, p.stderr
+    assert "note: traces: 0 (A_c = 1e-07" in p.stderr and "; 2 (A_c = " in p.stderr
+    assert "no --point or --name: using trace 0 (the first whose adaptive run did not diverge)" in p.stderr
+
+
+def test_library_trace_on_generic_names(result):
+    fig = plot.trace(result / "t.h5", {"A_c": 0.12})
+    assert "trace slow" in fig._suptitle.get_text()
+    assert [a.get_ylabel() for a in fig.axes] == ["trajectory", "force"]  # constant A_c: not tuned, left out
+    fig = plot.trace(result / "t.h5", {"A_c": 0.12}, panels=("adaptive A_c", "forgetting integral"))
+    assert [a.get_ylabel() for a in fig.axes] == ["adaptive A_c", "forgetting integral"]
+
+
+def test_trace_panels_on_request_and_read_back(tmp_path):
+    """A real closed-loop trace; ``panels`` picks and orders panels; read_trace gives the series."""
     from rfpt_jax.config.schema import load_config
     from rfpt_jax.io.traces import read_trace
     from rfpt_jax.sweep.driver import Grid
@@ -146,31 +299,49 @@ def test_trace_groups_the_closed_loop_datasets(tmp_path):
     with h5py.File(path, "w") as f:
         write_traces(f, res.problem(), Grid(res.cfg.axes(), res.base), res.cfg.traces)
         g = f["traces/0"]
-        err, err_b = (g["y_nominal"][()] - g[k][()] for k in ("y", "y_baseline"))
-    fig = plot.trace(path)
-    labels = [a.get_ylabel() for a in fig.axes]
-    assert labels[:7] == [
-        "trajectory",
-        "tracking error",
-        "response",
-        "force",
-        "non-adaptive response",
-        "non-adaptive force",
-        "adaptive A_c",
+        err, err_b = (np.abs(g["y_nominal"][()] - g[k][()]) for k in ("y", "y_baseline"))
+    fig = plot.trace(path, panels=("force", "tracking error", "non-adaptive force", "state"))
+    assert [a.get_ylabel() for a in fig.axes] == [
+        "force [1]",
+        "|tracking error| [1]",
+        "non-adaptive force [1]",
+        "state",
     ]
-    assert not {"y", "y_nominal", "r_des", "u_exerted", "F_hat"} & set(labels)
     lines = {ln.get_label(): ln.get_ydata() for ln in fig.axes[1].get_lines()}
-    np.testing.assert_array_equal(lines["error"], err[:, 0])
-    np.testing.assert_array_equal(lines["error_baseline"], err_b[:, 0])
-    fig = plot.trace(path, panels=("force", "tracking error"))
-    assert [a.get_ylabel() for a in fig.axes] == ["force", "tracking error"]
-    assert {ln.get_label() for ln in fig.axes[0].get_lines()} == {"u_desired", "u_recalculated", "u_exerted"}
+    np.testing.assert_array_equal(lines["q adaptive"], np.where(err[:, 0] > 0, err[:, 0], np.nan))
+    np.testing.assert_array_equal(lines["q non-adaptive"], np.where(err_b[:, 0] > 0, err_b[:, 0], np.nan))
     with pytest.raises(plot.PlotError, match="no panel 'nope'"):
         plot.trace(path, panels=("nope",))
-    # read back for notebooks: the same series as computing the trace of that point directly
     back, direct = read_trace(path), compute_trace(res.problem(), dict(res.base, c=3.0))
-    assert back.pop("point") == {"c": 3.0} and set(back) == set(direct)
+    assert back.pop("point") == {"c": 3.0} and set(direct) <= set(back)
     for k, v in direct.items():
         np.testing.assert_array_equal(back[k], v)
     with pytest.raises(KeyError, match="no trace 1"):
         read_trace(path, 1)
+
+
+def test_rfpt_plot_never_imports_jax(result):
+    code = (
+        "import sys\n"
+        "from rfpt_jax.cli.plot import main\n"
+        "for argv in (['regime', 's.h5', '-o', 'x.png', '--select', 'Lam=0.9'], ['trace', 'tora.h5', '-o', 'y.png'],\n"
+        "             ['lyapunov', 's.h5', '-o', 'z.png']):\n"
+        "    sys.argv = ['rfpt-plot', *argv]\n"
+        "    try:\n"
+        "        main()\n"
+        "    except SystemExit as e:\n"
+        "        assert not e.code, e.code\n"
+        "bad = sorted(m for m in sys.modules if m == 'jax' or m.startswith(('jax.', 'jaxlib', 'rfpt_jax.sweep', 'rfpt_jax.engine')))\n"
+        "print('JAX-FREE' if not bad else bad)\n"
+    )
+    p = subprocess.run([sys.executable, "-c", code], cwd=result, capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.strip().splitlines()[-1] == "JAX-FREE"
+
+
+def test_rfpt_plot_version_and_plain_help(result):
+    p = cli("--version", cwd=result)
+    assert p.returncode == 0 and p.stdout.startswith("rfpt-plot ")
+    for args in (["--help"], ["trace", "--help"], ["regime", "--help"]):
+        p = cli(*args, cwd=result)
+        assert p.returncode == 0 and "``" not in p.stdout and "<bool>" not in p.stdout, args

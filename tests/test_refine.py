@@ -181,7 +181,7 @@ def test_rfpt_plot_regime_draws_the_finest_map(affine, tmp_path):
         assert ("refined" in ax.get_title()) == (level != 0)
     ax = plot.regime_map(data, "A_c", "K_c").axes[0]
     assert np.array_equal(ax.collections[0].get_array().T, direct[16]["regime"])
-    assert ax.get_title() == "refined 16x (2 levels)"
+    assert ax.get_title().endswith("regimes refined 16x (2 levels)")
     r = CliRunner().invoke(app, ["regime", str(path), "-o", str(tmp_path / "r.png")])
     assert r.exit_code == 0 and (tmp_path / "r.png").stat().st_size > 2000, r.output
     r = CliRunner().invoke(app, ["regime", str(path), "--level", "3", "-o", str(tmp_path / "r.png")])

@@ -2,7 +2,9 @@
 
 Kinds: ``regime``, ``lyapunov`` (maps over two axes), ``bifurcation`` (tail iterates against one
 axis), ``attractor`` (the tail of one point), ``trace`` (closed-loop time series). Axes not
-plotted and not given with ``--select`` are fixed at their first value (a note on stderr says so).
+plotted and not given with ``--select`` are fixed at their first value (a note on stderr says so);
+a selected value must be a grid value unless ``--nearest`` is given. Reading and drawing never
+import JAX.
 """
 
 from __future__ import annotations
@@ -12,21 +14,38 @@ from typing import List, Optional
 
 import typer
 
-from rfpt_jax.cli.sweep import fail
+from rfpt_jax.cli.sweep import fail, version_option
 
-app = typer.Typer(add_completion=False, pretty_exceptions_enable=False, help=__doc__, no_args_is_help=True)
+HELP = """Figures of rfpt-sweep result files, written as PNG.
+
+Kinds: regime and lyapunov (maps over two axes), bifurcation (tail iterates against one axis),
+attractor (the tail of one point), trace (closed-loop time series). Axes that are not plotted
+and not given with --select are fixed at their first value (a note on stderr says so); a
+selected value must be a grid value unless --nearest is given."""
+
+app = typer.Typer(
+    add_completion=True, pretty_exceptions_enable=False, help=HELP, no_args_is_help=True, rich_markup_mode=None
+)
 PROG = "rfpt-plot"
 
-FILE = typer.Argument(..., help="result file written by rfpt-sweep")
-OUT = typer.Option(None, "--out", "-o", help="PNG to write (default: <file stem>_<kind>.png next to FILE)")
-SELECT = typer.Option(
-    [], "--select", "-s", help="fix other axes, e.g. --select Lam=0.9 or K_c=-6,B_c=1 (nearest value)"
+FILE = typer.Argument(..., help="result file written by rfpt-sweep", metavar="FILE")
+OUT = typer.Option(
+    None, "--out", "-o", metavar="PNG", help="PNG to write (default: FILE's stem + _KIND.png next to FILE)"
 )
-POINT = typer.Option([], "--point", "-p", help="grid point, e.g. --point A_c=2,K_c=-6 (nearest values)")
-DPI = typer.Option(150, help="resolution of the PNG")
+SELECT = typer.Option(
+    [], "--select", "-s", metavar="AXIS=VALUE", help="fix other axes at grid values, e.g. --select Lam=0.9,K_c=-6"
+)
+POINT = typer.Option([], "--point", "-p", metavar="AXIS=VALUE", help="grid point, e.g. --point A_c=2,K_c=-6")
+NEAREST = typer.Option(False, "--nearest", help="snap --select/--point values to the nearest grid value")
+DPI = typer.Option(150, metavar="N", help="resolution of the PNG")
 
 
-def _run(kind: str, file: Path, out: Optional[Path], dpi: int, draw, plotted=None, select=None):
+@app.callback()
+def _main(version: bool = version_option(PROG)):
+    """Figures of rfpt-sweep result files."""
+
+
+def _run(kind: str, file: Path, out: Optional[Path], dpi: int, draw, plotted=None, select=None, nearest=False):
     """Parse, note unselected axes, draw, save; every user error becomes one line, exit 2."""
     import matplotlib
 
@@ -37,7 +56,7 @@ def _run(kind: str, file: Path, out: Optional[Path], dpi: int, draw, plotted=Non
         sel = plot.parse_assignments(select)
         if plotted is not None:
             data = plot.load(file)
-            _, notes = plot.select_indices(data, [p for p in plotted(data) if p], sel)
+            _, notes = plot.select_indices(data, [p for p in plotted(data) if p], sel, nearest)
             for n in notes:
                 typer.echo(f"{PROG}: note: {n}", err=True)
         else:
@@ -65,41 +84,47 @@ def map_axes(x, y):
 @app.command()
 def regime(
     file: Path = FILE,
-    x: Optional[str] = typer.Option(None, help="horizontal axis (default: first grid axis)"),
-    y: Optional[str] = typer.Option(None, help="vertical axis (default: next grid axis)"),
+    x: Optional[str] = typer.Option(None, metavar="AXIS", help="horizontal axis (default: first grid axis)"),
+    y: Optional[str] = typer.Option(None, metavar="AXIS", help="vertical axis (default: next grid axis)"),
     select: List[str] = SELECT,
+    nearest: bool = NEAREST,
     out: Optional[Path] = OUT,
     dpi: int = DPI,
-    level: Optional[int] = typer.Option(None, help="refinement level (default: the finest in the file; 0: coarse)"),
+    level: Optional[int] = typer.Option(
+        None, metavar="K", help="refinement level (default: the finest in the file; 0: coarse)"
+    ),
 ):
     """Regime map over two axes (categorical colours, legend naming the six regimes); the finest
     refined map where the sweep used refine:."""
     from rfpt_jax.plot.figures import regime_map
 
-    _run("regime", file, out, dpi, lambda d, s: regime_map(d, x, y, s, level), map_axes(x, y), select)
+    _run("regime", file, out, dpi, lambda d, s: regime_map(d, x, y, s, level, nearest), map_axes(x, y), select, nearest)
 
 
 @app.command()
 def lyapunov(
     file: Path = FILE,
-    x: Optional[str] = typer.Option(None, help="horizontal axis"),
-    y: Optional[str] = typer.Option(None, help="vertical axis"),
+    x: Optional[str] = typer.Option(None, metavar="AXIS", help="horizontal axis"),
+    y: Optional[str] = typer.Option(None, metavar="AXIS", help="vertical axis"),
     select: List[str] = SELECT,
+    nearest: bool = NEAREST,
     out: Optional[Path] = OUT,
     dpi: int = DPI,
 ):
-    """Largest Lyapunov exponent over two axes (diverging colours centred on 0)."""
+    """Largest Lyapunov exponent over two axes (two-slope colours centred on 0, range from
+    percentiles of the bounded points)."""
     from rfpt_jax.plot.figures import lyapunov_map
 
-    _run("lyapunov", file, out, dpi, lambda d, s: lyapunov_map(d, x, y, s), map_axes(x, y), select)
+    _run("lyapunov", file, out, dpi, lambda d, s: lyapunov_map(d, x, y, s, nearest), map_axes(x, y), select, nearest)
 
 
 @app.command()
 def bifurcation(
     file: Path = FILE,
-    x: Optional[str] = typer.Option(None, help="parameter axis (default: first grid axis)"),
+    x: Optional[str] = typer.Option(None, metavar="AXIS", help="parameter axis (default: first grid axis)"),
     select: List[str] = SELECT,
-    component: int = typer.Option(0, help="component of vector r"),
+    nearest: bool = NEAREST,
+    component: int = typer.Option(0, metavar="I", help="component of vector r"),
     out: Optional[Path] = OUT,
     dpi: int = DPI,
 ):
@@ -111,32 +136,51 @@ def bifurcation(
         file,
         out,
         dpi,
-        lambda d, s: bifurcation_diagram(d, x, s, component),
+        lambda d, s: bifurcation_diagram(d, x, s, component, nearest=nearest),
         lambda d: [x or next(iter(d.axes), None)],
         select,
+        nearest,
     )
 
 
 @app.command()
-def attractor(file: Path = FILE, point: List[str] = POINT, out: Optional[Path] = OUT, dpi: int = DPI):
-    """The tail of one point: r[0] vs r[1], or r_{n+1} vs r_n for scalar r (needs run.store_tail)."""
+def attractor(
+    file: Path = FILE, point: List[str] = POINT, nearest: bool = NEAREST, out: Optional[Path] = OUT, dpi: int = DPI
+):
+    """The tail of one point: r[0] vs r[1], or r_(n+1) vs r_n for scalar r (needs run.store_tail)."""
     from rfpt_jax.plot.figures import attractor as draw
 
-    _run("attractor", file, out, dpi, lambda d, s: draw(d, s), lambda d: [], point)
+    _run("attractor", file, out, dpi, lambda d, s: draw(d, s, nearest=nearest), lambda d: [], point, nearest)
 
 
 @app.command()
 def trace(
     file: Path = FILE,
     point: List[str] = POINT,
-    name: Optional[str] = typer.Option(None, help="trace group name under traces/"),
+    name: Optional[str] = typer.Option(None, metavar="NAME", help="trace group name under traces/"),
+    panels: Optional[str] = typer.Option(
+        None,
+        metavar="P1,P2,...",
+        help="panels in order, e.g. 'trajectory,tracking error,state' (others: non-adaptive response, "
+        "non-adaptive force, tuning observer, diverged (frozen), or a dataset name)",
+    ),
     out: Optional[Path] = OUT,
     dpi: int = DPI,
 ):
-    """Closed-loop time-series panels of traces/<name>/ (the one nearest to --point)."""
+    """Closed-loop time series of traces/NAME (the one nearest to --point; without either, the
+    first whose adaptive run did not diverge, the others listed on stderr)."""
+    from rfpt_jax.plot.figures import choose_trace
     from rfpt_jax.plot.figures import trace as draw
 
-    _run("trace", file, out, dpi, lambda d, s: draw(d, s, name), None, point)
+    chosen_panels = tuple(p.strip() for p in panels.split(",") if p.strip()) if panels else None
+
+    def run(d, s):
+        chosen, notes = choose_trace(d, s, name)
+        for n in notes:
+            typer.echo(f"{PROG}: note: {n}", err=True)
+        return draw(d, None, chosen, panels=chosen_panels)
+
+    _run("trace", file, out, dpi, run, None, point)
 
 
 def main():

@@ -63,7 +63,7 @@ PARAMETERS = {
     "eps": ("sigmoid parameter epsilon", "1"),
     "Lam": ("kinematic block Lambda", "1/time"),
     "alpha": ("order of the fractional kinematic block", "1"),
-    "v_plus": ("A_c increase rate v+ of the tuning rule", "1/time"),
+    "v_plus": ("A_c increase rate v+ of the tuning rule", None),
     "c_v": ("tuning constant c_v", "1"),
     "F_thr": ("precursor threshold F_thr", None),
     "beta": ("tuning constant beta", "1"),

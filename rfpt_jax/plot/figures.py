@@ -327,7 +327,9 @@ class _Axis:
         """Scale, ticks and label of the ``which`` ("x" or "y") axis of ``ax``."""
         getattr(ax, f"set_{which}label")(label)
         if self.categorical:
-            getattr(ax, f"set_{which}ticks")(self.centres, [f"{v:g}" for v in self.values])
+            labels = [f"{v:.3g}" for v in self.values]
+            crowded = which == "x" and sum(len(t) for t in labels) > 40
+            getattr(ax, f"set_{which}ticks")(self.centres, labels, rotation=30 if crowded else 0)
         elif self.log:
             getattr(ax, f"set_{which}scale")("log")
 
@@ -700,24 +702,26 @@ ENVELOPE_BINS = 800
 
 
 def _draw_series(ax, t, y, label, color, log: bool = False):
-    """A line, or for dense alternation (period-2 chattering) the min-max envelope over bins."""
+    """A line, or for dense alternation (period-2 chattering) the min-max envelope over bins: a
+    series that reverses direction on more than :data:`ENVELOPE_ALTERNATION` of its steps and whose
+    band is visibly wide (median over bins above 1 % of its range)."""
     if log:
         y = np.where(y > 0, y, np.nan)
     if len(y) > 2 * ENVELOPE_BINS and alternation(y) > ENVELOPE_ALTERNATION:
-        n = len(y) // ENVELOPE_BINS * ENVELOPE_BINS
-        yb, tb = y[:n].reshape(ENVELOPE_BINS, -1), t[:n].reshape(ENVELOPE_BINS, -1)[:, 0]
+        edges = np.linspace(0, len(y), ENVELOPE_BINS + 1).astype(np.int64)
+        lo, hi = np.fmin.reduceat(y, edges[:-1]), np.fmax.reduceat(y, edges[:-1])
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)  # bins of NaN only (log scale)
-            lo, hi = np.nanmin(yb, axis=1), np.nanmax(yb, axis=1)
-        ax.fill_between(tb, lo, hi, color=color, alpha=0.45, linewidth=0, label=f"{label} (envelope)")
-        return
+            band, span = np.nanmedian(hi - lo), np.nanmax(hi) - np.nanmin(lo)
+        if np.isfinite(band) and band > 0.01 * span:
+            tb = t[(edges[:-1] + edges[1:] - 1) // 2]
+            ax.fill_between(tb, lo, hi, color=color, alpha=0.45, linewidth=0, label=f"{label} (envelope)")
+            return
     ax.plot(t[: len(y)], y, lw=0.8, color=color, label=label)
 
 
-def _tuned(series: dict, config: dict) -> bool:
-    rule = (config.get("tuning") or {}).get("rule")
-    if rule is not None:
-        return rule != "fixed"
+def _tuned(series: dict) -> bool:
+    """Whether ``A_c`` changed during the run (a tuning rule with a nonzero rate)."""
     return "A_c" in series and not _is_constant(series["A_c"])
 
 
@@ -761,7 +765,7 @@ def trace(
     extra = [k for k in sorted(series) if k not in listed and series[k].shape[:1] == t.shape]
     if panels is None:
         chosen_panels = [p for p in DEFAULT_PANELS if p in available]
-        if not _tuned(series, cfg):
+        if not _tuned(series):
             chosen_panels = [p for p in chosen_panels if p not in ("adaptive A_c", "forgetting integral")]
         if datasets is not None:  # the datasets asked for, wherever they are
             chosen_panels = [*available, *extra]

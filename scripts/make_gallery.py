@@ -87,7 +87,7 @@ FIGURES = [
         "affine_map",
         "regime",
         {"x": "A_c", "y": "K_c"},
-        "thesis 4.1, (2.1): the six regimes over A_c and K_c.",
+        "Thesis 4.1, (2.1): the six regimes over A_c and K_c.",
     ),
     (
         "affine_lyapunov",
@@ -119,7 +119,7 @@ FIGURES = [
         "tora",
         "regime",
         {"x": "A_c", "y": "v_plus", "select": {"Lam": 10.0}},
-        "thesis 4.1.1: fixed A_c (v_plus = 0) against the precursor rule (4.5); few-valued axes are drawn as categories.",
+        "Thesis 4.1.1: fixed A_c (v_plus = 0) against the precursor rule (4.5); few-valued axes are drawn as categories.",
     ),
     (
         "tora_lyapunov",
@@ -143,7 +143,7 @@ FIGURES = [
         "vanderpol",
         "regime",
         {"x": "A_c", "y": "K_s"},
-        "thesis 4.3: the bounded map (3.5) with K_s = 100 against an effectively unbounded K_s = 1e9.",
+        "Thesis 4.3: the bounded map (3.5) with K_s = 100 against an effectively unbounded K_s = 1e9.",
     ),
     (
         "vanderpol_lyapunov",
@@ -219,6 +219,11 @@ def page() -> str:
     for image, title, source, kind, options, text in FIGURES:
         lines += [f"## {title}", "", text, "", f"![{title}](img/gallery/{image}.png)", ""]
         lines += ["```bash", command(kind, source, options), "```", ""]
+    lines += ["## The sweeps behind the figures", "", "```bash"]
+    for name, config, overrides in OPEN_LOOP + CLOSED_LOOP:
+        sets = " ".join(f"--set '{o}'" for o in overrides)
+        lines.append(f"rfpt-sweep {config} {sets} -o sweeps/{name}.h5")
+    lines += ["```", ""]
     return "\n".join(lines)
 
 

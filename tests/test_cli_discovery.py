@@ -1,5 +1,6 @@
 """rfpt-sweep list / info / --dry-run / --version / --help as a new user sees them."""
 
+import re
 import subprocess
 import sys
 
@@ -46,7 +47,7 @@ def test_list_names_plants_with_sections_loops_parameters_and_every_option(capsy
         start = next(i for i, line in enumerate(lines) if line.startswith(section))
         listed = {line.split()[0] for line in lines[start + 1 : start + 1 + len(names)]}
         assert listed == set(names), section
-    assert "catalog" not in out and "``" not in out
+    assert "``" not in out and not re.search(r"\([a-z]* ?[A-Z]\d+", out)
 
 
 def test_info_describes_a_file(capsys, tora):

@@ -28,6 +28,7 @@ FORM_TEXT = {
 }
 _THESIS = re.compile(r"thesis (?:sections? )?(\d+(?:\.\d+)+(?:(?:, | and )\d+(?:\.\d+)+)*)")
 _TICKS = re.compile(r"``([^`]*)``")
+_CODES = re.compile(r"\s*\((?:[a-z]+ )?[A-Z]\d+(?:, [A-Z]\d+)*\)")  # bookkeeping codes such as "(X1, Y2)"
 
 
 def _plain(text: str) -> str:
@@ -37,7 +38,7 @@ def _plain(text: str) -> str:
 
 def _first_line(doc: str) -> str:
     text = _plain((doc or "").strip().split("\n\n")[0])
-    return " ".join(re.sub(r"\s*\(catalog[^)]*\)", "", text).split())
+    return " ".join(_CODES.sub("", text).split())
 
 
 def plant_rows():

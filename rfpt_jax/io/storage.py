@@ -5,6 +5,10 @@ datasets with the grid shape (plus trailing dimensions such as ``tail_step`` and
 have index scales of their own); ``chunks_done`` (uint8 per chunk of the flattened grid, written
 after that chunk's data is flushed); root attributes ``config`` (resolved YAML), ``config_hash``,
 ``rfpt_jax_version``, ``jax_version``, ``dtype``, ``created``, ``wall_time_s``, ``complete``.
+Every axis and result carries CF ``long_name`` and, where physical, ``units``; ``regime`` has
+``flag_values``/``flag_meanings`` besides its JSON ``codes`` (:mod:`rfpt_jax.io.cf`); ``chunk`` and
+``chunks_done`` are netCDF dimensions without variables, so ``xarray`` does not list them
+(:func:`rfpt_jax.io.dataset.open_dataset`).
 
 Storage: grid datasets are chunked (HDF5 chunks of about :data:`STORAGE_CHUNK` elements covering
 consecutive rows of the flattened grid, :func:`storage_chunks`). Crash safety: in a full result

@@ -313,7 +313,7 @@ def test_trace_panels_on_request_and_read_back(tmp_path):
     with pytest.raises(plot.PlotError, match="no panel 'nope'"):
         plot.trace(path, panels=("nope",))
     back, direct = read_trace(path), compute_trace(res.problem(), dict(res.base, c=3.0))
-    assert back.pop("point") == {"c": 3.0} and set(direct) <= set(back)
+    assert back.pop("point") == {"c": 3.0} and set(back) == set(direct)
     for k, v in direct.items():
         np.testing.assert_array_equal(back[k], v)
     with pytest.raises(KeyError, match="no trace 1"):

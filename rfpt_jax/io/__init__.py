@@ -1,4 +1,5 @@
 """Result files (HDF5): the layout and its writer (:mod:`~rfpt_jax.io.storage`), shards and
-merging (:mod:`~rfpt_jax.io.parts`), refinement levels (:mod:`~rfpt_jax.io.levels`) and traces
-(:mod:`~rfpt_jax.io.traces`). NumPy and h5py only: reading a file never imports JAX.
+merging (:mod:`~rfpt_jax.io.parts`), refinement levels (:mod:`~rfpt_jax.io.levels`), traces
+(:mod:`~rfpt_jax.io.traces`), CF metadata (:mod:`~rfpt_jax.io.cf`) and files as xarray Datasets
+(:mod:`~rfpt_jax.io.dataset`). NumPy, h5py and xarray only: reading a file never imports JAX.
 """

@@ -15,6 +15,7 @@ def read_trace(path, index: int = 0) -> dict[str, np.ndarray]:
         if f"traces/{index}" not in f:
             raise KeyError(f"{path} has no trace {index} (traces: {', '.join(f.get('traces', {})) or 'none'})")
         g = f[f"traces/{index}"]
-        out = {k: v[()] for k, v in g.items()}
+        # the series; not the component labels (dimension scales ``output``, ``input``, ...)
+        out = {k: v[()] for k, v in g.items() if k == "t" or not v.is_scale}
         out["point"] = {k: float(v) for k, v in g.attrs.items() if k not in ("params", "grid_index")}
     return out

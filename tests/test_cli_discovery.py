@@ -118,3 +118,18 @@ def test_a_config_named_like_a_command_is_given_as_a_path(tmp_path):
         timeout=120,
     )
     assert r.returncode == 2 and "nonexistent" in r.stderr  # read as a config, not the list command
+
+
+def test_info_of_an_incomplete_file(capsys, tora, tmp_path):
+    import shutil
+
+    import h5py
+
+    path = tmp_path / "part.h5"
+    shutil.copy(tora, path)
+    with h5py.File(path, "r+") as f:  # as a killed sweep leaves it
+        f["chunks_done"][0] = 0
+        f["regime"][0] = -1
+        f.attrs["complete"] = False
+    code, out, _ = run(capsys, "info", str(path))
+    assert code == 0 and "completeness: INCOMPLETE" in out and "0 of 1 chunks" in out and "missing 8" in out

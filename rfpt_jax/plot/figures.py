@@ -370,9 +370,7 @@ def _hatch_missing(fig, ax, xa: _Axis, ya: _Axis, missing: np.ndarray):
         for i, j in zip(*np.nonzero(missing))
     ]
     ax.add_collection(PatchCollection(cells, facecolor="none", edgecolor="#999999", hatch="///", linewidth=0))
-    fig.text(
-        0.01,
-        0.005,
+    fig.supxlabel(  # a figure label: the constrained layout makes room for it
         f"incomplete sweep: {int(missing.sum())} of {missing.size} points of this slice not computed "
         "(hatched); continue it with rfpt-sweep CONFIG --resume",
         fontsize=7,
@@ -656,7 +654,7 @@ def load_trace(
     return chosen, series, attrs
 
 
-def _trace_meta(path) -> dict:
+def _trace_meta(path, name: str) -> dict:
     """Names, units and timing of the traces of a file (group and root attributes)."""
     import yaml
 
@@ -667,6 +665,8 @@ def _trace_meta(path) -> dict:
             for k in ("outputs", "inputs", "output_units", "response_units", "input_units")
         }
         meta["time_units"] = a.get("time_units", "")
+        g = f["traces"][name]
+        meta["states"] = [v.decode() for v in g["state_component"][()]] if "state_component" in g else []
         try:
             meta["config"] = yaml.safe_load(f.attrs.get("config", "")) or {}
         except yaml.YAMLError:
@@ -744,7 +744,7 @@ def trace(
     alternation is drawn as its envelope; the adaptation start and the evaluation window are marked.
     """
     chosen, series, attrs = load_trace(data, point, name)
-    meta = _trace_meta(data)
+    meta = _trace_meta(data, chosen)
     cfg = meta["config"]
     if datasets is not None:
         unknown = [d for d in datasets if d not in series]
@@ -787,8 +787,8 @@ def trace(
         lines = []
         for d in ds:
             y = series[d].reshape(len(series[d]), -1)
-            comp = roles.get(role, ([], []))[0] if role in roles else []
-            if title == "state" or len(comp) != y.shape[1]:
+            comp = meta["states"] if d == "state" else roles.get(role, ([], []))[0]
+            if len(comp) != y.shape[1]:
                 comp = [str(c) for c in range(y.shape[1])] if y.shape[1] > 1 else [""]
             for c, cname in enumerate(comp):
                 if _is_constant(y[:, c]) and (panels is None or title in DEFAULT_PANELS):

@@ -6,6 +6,7 @@ The public API (``import rfpt_jax as rj``)::
     result = rj.sweep_in_memory(plan)           # arrays: result.axes, result.fields["regime"]
     summary = rj.sweep_to_file(plan, "sweeps/affine.h5", force=True)
     stored = rj.load_result("sweeps/affine.h5")
+    ds = rj.open_dataset("sweeps/affine.h5")    # xarray.Dataset with CF attributes
     fig = rj.plot.regime_map("sweeps/affine.h5")  # or rj.plot.regime_map(result)
 
 * configs: :func:`load_config` / :func:`parse_config` -> :class:`SweepPlan` (problem, grid, base
@@ -78,6 +79,7 @@ _API = {
     "compute_trace": "rfpt_jax.sweep.traces",
     "trace_run": "rfpt_jax.sweep.traces",
     "load_result": "rfpt_jax.io.storage",
+    "open_dataset": "rfpt_jax.io.dataset",
     "read_trace": "rfpt_jax.io.traces",
     "fractional_coefficients": "rfpt_jax.controllers.kinematics",
     "PolynomialDifferentiator": "rfpt_jax.controllers.differentiator",
@@ -124,6 +126,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from rfpt_jax.config.schema import load_config, parse_config  # noqa: F401
     from rfpt_jax.controllers.differentiator import PolynomialDifferentiator, chained_differences  # noqa: F401
     from rfpt_jax.controllers.kinematics import fractional_coefficients  # noqa: F401
+    from rfpt_jax.io.dataset import open_dataset  # noqa: F401
     from rfpt_jax.io.storage import load_result  # noqa: F401
     from rfpt_jax.io.traces import read_trace  # noqa: F401
     from rfpt_jax.plants.base import (  # noqa: F401

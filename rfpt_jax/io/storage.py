@@ -5,6 +5,10 @@ datasets with the grid shape (plus trailing dimensions such as ``tail_step`` and
 have index scales of their own); ``chunks_done`` (uint8 per chunk of the flattened grid, written
 after that chunk's data is flushed); root attributes ``config`` (resolved YAML), ``config_hash``,
 ``rfpt_jax_version``, ``jax_version``, ``dtype``, ``created``, ``wall_time_s``, ``complete``.
+Every axis and result carries CF ``long_name`` and, where physical, ``units``; ``regime`` has
+``flag_values``/``flag_meanings`` besides its JSON ``codes`` (:mod:`rfpt_jax.io.cf`); ``chunk`` and
+``chunks_done`` are netCDF dimensions without variables, so ``xarray`` does not list them
+(:func:`rfpt_jax.io.dataset.open_dataset`).
 
 Storage: grid datasets are chunked (HDF5 chunks of about :data:`STORAGE_CHUNK` elements covering
 consecutive rows of the flattened grid, :func:`storage_chunks`). Crash safety: in a full result
@@ -57,6 +61,7 @@ import h5py
 import numpy as np
 
 from rfpt_jax.analysis.classify import CODES_JSON
+from rfpt_jax.io import cf
 from rfpt_jax.io.lock import OutputError, holder_alive, lock_holder
 
 FILL = {"i": -1, "u": 0, "f": np.nan}
@@ -253,18 +258,23 @@ class ResultFile:
 
     def _create(self, axes, n_chunks, chunk_size, attrs, sparse):
         f, fields = self.f, self.fields
+        units = cf.units_from_config(_yaml(attrs.get("config")))
         for name, values in axes.items():
             ds = f.create_dataset(name, data=np.asarray(values, np.float64))
             ds.make_scale(name)
+            cf.write_attributes(ds, cf.variable_attributes(name, units))
         extra_dims = {}
         for spec in fields.values():
             for d, n in zip(spec.trailing_dims, spec.trailing):
                 extra_dims[d] = n
         for d, n in extra_dims.items():
-            f.create_dataset(d, data=np.arange(n, dtype=np.int32)).make_scale(d)
-        f.create_dataset("chunk", data=np.arange(n_chunks, dtype=np.int32)).make_scale("chunk")
+            ds = f.create_dataset(d, data=np.arange(n, dtype=np.int32))
+            ds.make_scale(d)
+            cf.write_attributes(ds, cf.variable_attributes(d, units))
+        # bookkeeping: netCDF dimensions without variables (xarray does not list them)
+        cf.dimension_only(f.create_dataset("chunk", data=np.arange(n_chunks, dtype=np.int32)))
         done = f.create_dataset("chunks_done", shape=(n_chunks,), dtype="u1", fillvalue=0, dcpl=early_allocation())
-        done.dims[0].attach_scale(f["chunk"])
+        cf.dimension_only(done)
         done.attrs["chunk_size"] = chunk_size
         dims = list(axes)
         for name, spec in fields.items():
@@ -280,6 +290,7 @@ class ResultFile:
             )
             for i, d in enumerate(dims + list(spec.trailing_dims)):
                 ds.dims[i].attach_scale(f[d])
+            cf.write_attributes(ds, cf.variable_attributes(name, units))
         f["regime"].attrs["codes"] = CODES_JSON
         for k, v in attrs.items():
             f.attrs[k] = v
@@ -333,6 +344,15 @@ def allocate(ds) -> None:
     raw = np.full(chunks, ds.fillvalue, ds.dtype).tobytes()
     for offset in itertools.product(*(range(0, n, c) for n, c in zip(ds.shape, chunks))):
         ds.id.write_direct_chunk(offset, raw)
+
+
+def _yaml(text) -> dict:
+    import yaml
+
+    try:
+        return (yaml.safe_load(text) or {}) if text else {}
+    except yaml.YAMLError:
+        return {}
 
 
 def early_allocation():
@@ -455,6 +475,15 @@ class Result:
     complete: bool
     chunks_done: np.ndarray
     codes: dict[int, str] = field(default_factory=dict)
+
+    def __repr__(self) -> str:
+        axes = ", ".join(f"{k}[{len(v)}]" for k, v in self.axes.items())
+        fields = ", ".join(f"{k}{list(v.shape[len(self.axes) :]) or ''}" for k, v in self.data.items())
+        done = f"{int(np.count_nonzero(self.chunks_done))}/{len(self.chunks_done)} chunks"
+        name = self.config.get("name") or (self.config.get("plant") or {}).get("name", "?")
+        return (
+            f"Result({name!r}, axes: {axes}; {'complete' if self.complete else 'incomplete'}, {done}; fields: {fields})"
+        )
 
 
 def load_result(path, fields=None) -> Result:

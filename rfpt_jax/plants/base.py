@@ -65,7 +65,9 @@ Input limits (e.g. non-negative inflows) belong to the plant's ``control``.
 
 :class:`MechanicalPlant` derives the required members from ``accelerations(q, q', u, p)``
 (exact) and ``inverse_model(q, q', r, p)`` (approximate / reference), with ``x = (q, q')``.
-Class-level metadata of a plant (names, dimensions, units) are class attributes of its class.
+Class-level metadata of a plant (names, dimensions, units) are class attributes of its class;
+``units`` maps ``t`` and the coordinate, output and input names to CF unit strings (``"1"``:
+dimensionless), written into result files and onto figure axes (default ``{"t": "s"}``).
 """
 
 from __future__ import annotations
@@ -350,6 +352,7 @@ class MechanicalPlant(Plant):
     ``inverse_model`` (and optionally ``valid(q, qd, p)``)."""
 
     order: ClassVar[int] = 2
+    units: ClassVar[dict[str, str]] = {"t": "s"}
     n_q: ClassVar[int]
     controlled: ClassVar[tuple[int, ...]]
     coordinate_names: ClassVar[tuple[str, ...]]

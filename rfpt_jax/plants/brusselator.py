@@ -130,6 +130,7 @@ class BrusselatorDosing(ChemicalPlant):
     out_idx = (2, 3)
     output_names = ("X", "Y")
     input_names = ("u_A", "u_B")
+    units = {"t": "s", "X": "mol/L", "Y": "mol/L", "u_A": "mol/(L s)", "u_B": "mol/(L s)"}
 
     def rates(self, x, p, k):
         A, B, X, Y = x

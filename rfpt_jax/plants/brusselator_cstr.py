@@ -62,6 +62,7 @@ class BrusselatorCSTR(ChemicalPlant):
     out_idx = (2, 3)
     output_names = ("X", "Y")
     input_names = ("W_A", "W_B")
+    units = {"t": "s", "X": "mol/L", "Y": "mol/L", "W_A": "L/s", "W_B": "L/s"}
 
     def initial_state(self, p, dtype):
         return jnp.asarray(tuple(self.x0) + tuple(self.W0), dtype)

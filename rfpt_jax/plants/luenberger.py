@@ -51,6 +51,7 @@ class LuenbergerOscillator(Plant):
     n_u = 1
     output_names = ("q",)
     input_names = ("u",)
+    units = {"t": "s", "q": "1", "u": "1"}  # the thesis gives no units
 
     def initial_state(self, p, dtype):
         return jnp.asarray(tuple(self.q0) + tuple(self.qd0) + tuple(self.xhat0), dtype)

@@ -74,6 +74,7 @@ class Spring4(Plant):
     order = 4
     output_names = ("q",)
     input_names = ("F",)
+    units = {"t": "s", "q": "m", "F": "N"}
 
     def initial_state(self, p, dtype):
         return jnp.asarray(self.x0, dtype)

@@ -67,6 +67,7 @@ class Springs2DoF(MechanicalPlant):
     controlled = (0, 1)
     coordinate_names = ("q1", "q2")
     input_names = ("Q1", "Q2")
+    units = {"t": "s", "q1": "m", "q2": "m", "Q1": "N", "Q2": "N"}
 
     def mass_matrix(self, q, p):
         return jnp.diag(jnp.stack([p["m1"] + 0.0 * q[0], p["m2"] + 0.0 * q[1]]))

@@ -41,6 +41,7 @@ class VanDerPol(MechanicalPlant):
     controlled = (0,)
     coordinate_names = ("q",)
     input_names = ("F",)
+    units = {"t": "s", "q": "1", "F": "1"}  # the thesis gives no units
 
     def mass_matrix(self, q, p):
         return jnp.reshape(p["m"] + 0.0 * q[0], (1, 1))

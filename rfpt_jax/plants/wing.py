@@ -88,6 +88,7 @@ class Wing(MechanicalPlant):
     controlled = (2,)
     coordinate_names = ("h", "alpha", "beta")
     input_names = ("u",)
+    units = {"t": "s", "h": "m", "alpha": "rad", "beta": "rad", "u": "rad"}
 
     def mass_matrix(self, q, p):
         """(6.1) inertia matrix (symmetric)."""

@@ -72,6 +72,7 @@ class WmrDC(DrivenCart):
     pose0: tuple = (0.0, 0.0, 0.0)
 
     output_names = ("x", "y", "theta")
+    units = {"t": "s", "x": "m", "y": "m", "theta": "rad", "U_r": "V", "U_l": "V"}
 
     def effective_inertia(self, p):
         """``Th nu 1 + A/nu`` (positive definite with the corrected load sign)."""

@@ -1,15 +1,16 @@
 """Extra orbit diagnostics accumulated inside the fused rollout of :mod:`rfpt_jax.engine.orbit`.
 
-All three are running accumulations carried through ``lax.scan``; none records a trajectory, so
-memory per point is bounded and independent of ``steps`` and ``tail``.
+The spectrum and the rate are running accumulations carried through ``lax.scan``; the 0-1 test
+reads the observable recorded over the tail. Memory per point is bounded and independent of
+``steps``.
 
 * **0-1 test for chaos** (Gottwald & Melbourne, Proc. R. Soc. A 460 (2004) 603; correlation
   method of SIAM J. Appl. Dyn. Syst. 8 (2009) 129). For the observable ``phi_j`` (first component
   of ``x``) over the tail ``j = 1..tail`` and a few fixed frequencies ``c``, the translation
   variables ``p_c(n) = sum_j phi_j cos(j c)``, ``q_c(n) = sum_j phi_j sin(j c)`` are accumulated
-  every step (``cos(j c), sin(j c)`` come from a constant table scanned with the tail, no trig
-  in the loop) and *sampled* every ``s = tail // samples`` steps (outputs of an outer scan over
-  blocks of ``s`` steps, so nothing is copied per step). At the end the mean of ``phi`` (also
+  step by step from the recorded observable (``cos(j c), sin(j c)`` come from a constant table,
+  no trig in the loop) and *sampled* every ``s = tail // samples`` steps (outputs of an outer
+  scan over blocks of ``s`` steps). At the end the mean of ``phi`` (also
   accumulated) is removed exactly, ``p_c - E(phi) sum_j cos(j c)``, which makes the oscillatory
   correction ``V_osc`` of the 2009 paper vanish; the mean-square displacement
   ``M_c(m) = (1/N') sum_{k<N'} |P(k+m) - P(k)|^2`` is formed for lags ``m = 1 .. n_cut``
@@ -18,8 +19,9 @@ memory per point is bounded and independent of ``steps`` and ``tail``.
   1 for chaotic (diffusive ``p, q``), near 0 for regular motion (bounded ``p, q``). Where every
   ``M_c`` stays below ``n_cut s (sqrt(eps)(1 + |E phi|))^2`` (a fixed point, whose ``p, q`` only
   random-walk by rounding) ``K = 0``. The rollout computes ``K`` only for bounded orbits without
-  a detected period (a cycle is regular: ``K = 0``), and skips it for whole batches that have
-  none. Memory: ``2 * len(c) * samples`` floats per point (640 by default).
+  a detected period (a cycle is regular: ``K = 0``), in a compacted second pass over only those
+  points (:mod:`rfpt_jax.engine.orbit`). Memory: the observable over the tail and
+  ``2 * len(c) * samples`` floats (640 by default) per point of that pass.
 * **Lyapunov spectrum** (Benettin et al. 1980; ChaosTools ``lyapunovspectrum``): ``d`` tangent
   vectors ``J Q`` (one ``jax.linearize`` per step, applied to the columns) re-orthonormalised by
   QR every step; the exponents are the means of ``log |diag R|``. A static option, costing a
@@ -118,10 +120,33 @@ def update_spectrum(s: SpectrumState, lin, ok) -> SpectrumState:
     )
 
 
-def update_zero_one(s: ZeroOneState, phase, phi, ok) -> ZeroOneState:
-    """Accumulate ``p_c, q_c`` by one tail step; ``phase`` is that step's row of
-    :func:`zero_one_phases` (the caller samples ``pq`` every ``stride``)."""
-    return ZeroOneState(pq=jnp.where(ok, s.pq + phi * phase, s.pq), phi=jnp.where(ok, s.phi + phi, s.phi))
+def zero_one_accumulate(series, zo: ZeroOneTest, dtype) -> tuple[ZeroOneState, jax.Array]:
+    """``p_c, q_c`` of the observable ``series`` (``phi_1 .. phi_tail``), accumulated step by step
+    and sampled every ``stride`` steps (:func:`zero_one_samples`): the final state and the samples
+    ``(n_full, 2, n_c)``."""
+    tail = series.shape[0]
+    stride, n_full = zero_one_samples(zo, tail)
+    phases = zero_one_phases(zo, tail, dtype)
+    head = n_full * stride
+
+    def add(s, step):
+        phi, phase = step
+        return ZeroOneState(pq=s.pq + phi * phase, phi=s.phi + phi), None
+
+    def block(s, steps):
+        s, _ = jax.lax.scan(add, s, steps)
+        return s, s.pq
+
+    blocks = (series[:head].reshape(n_full, stride), phases[:head].reshape(n_full, stride, *phases.shape[1:]))
+    s, samples = jax.lax.scan(block, init_zero_one(zo, dtype), blocks)
+    rest = jax.lax.scan(lambda total, phi: (total + phi, None), s.phi, series[head:])[0]  # the mean needs every step
+    return s._replace(phi=rest), samples
+
+
+def zero_one_from_series(series, zo: ZeroOneTest, dtype):
+    """The 0-1 statistic ``K`` of the observable ``series`` over the tail (``(tail,)``)."""
+    s, samples = zero_one_accumulate(series, zo, dtype)
+    return zero_one_statistic(s, samples, zo, series.shape[0], dtype)
 
 
 def _ordered_sum(x):

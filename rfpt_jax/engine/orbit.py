@@ -25,12 +25,7 @@ import jax
 import jax.numpy as jnp
 
 from rfpt_jax.analysis import diagnostics as dg
-from rfpt_jax.analysis.diagnostics import (
-    RateState,
-    SpectrumState,
-    ZeroOneState,
-    ZeroOneTest,
-)
+from rfpt_jax.analysis.diagnostics import RateState, SpectrumState, ZeroOneTest
 
 
 class Tangent(NamedTuple):
@@ -41,7 +36,6 @@ class Tangent(NamedTuple):
     log_growth: jax.Array  # sum of log |J v| over the tail
     flips: jax.Array  # tail steps at which the tangent reversed direction (v_{n+1} . v_n < 0)
     spectrum: Optional[SpectrumState]  # tangent frame of the Lyapunov spectrum, if requested
-    zero_one: Optional[ZeroOneState]  # 0-1 test accumulators, if requested
 
 
 class Carry(NamedTuple):
@@ -97,9 +91,8 @@ def _dot(a, b):
     return a[0] * b[0] if a.shape[-1] == 1 else jnp.vdot(a, b)
 
 
-def _advance(step, c: Carry, o: _Opts, phase=None) -> Carry:
-    """One step; on the tail (``c.tan`` present) also the tangent and the tail diagnostics
-    (``phase``: this tail step's row of the 0-1 test's phase table)."""
+def _advance(step, c: Carry, o: _Opts) -> Carry:
+    """One step; on the tail (``c.tan`` present) also the tangent and its diagnostics."""
     t, lin = c.tan, None
     if t is not None and t.spectrum is not None:  # Lyapunov spectrum: the whole linearisation
         x_new, lin = jax.linearize(lambda x: step(x, c.n), c.x)
@@ -121,7 +114,6 @@ def _advance(step, c: Carry, o: _Opts, phase=None) -> Carry:
             log_growth=jnp.where(ok, t.log_growth + jnp.log(jnp.maximum(norm, tiny)), t.log_growth),
             flips=t.flips + (ok & (_dot(v_new, t.v) < 0)).astype(t.flips.dtype),
             spectrum=None if t.spectrum is None else dg.update_spectrum(t.spectrum, lin, ~frozen),
-            zero_one=None if t.zero_one is None else dg.update_zero_one(t.zero_one, phase, x_new[0], ~frozen),
         )
     return Carry(
         x=jnp.where(frozen, c.x, x_new),
@@ -132,58 +124,26 @@ def _advance(step, c: Carry, o: _Opts, phase=None) -> Carry:
     )
 
 
-def _roll(step, c: Carry, length: int, record: bool, opts: _Opts, phases=None):
-    """``length`` steps; returns the carry and, if ``record``, the iterates ``(length, d)``.
-    ``phases``: the 0-1 test's phase table rows of these steps (tail only)."""
+def _roll(step, c: Carry, length: int, opts: _Opts, emit: Optional[Callable[[jax.Array], jax.Array]] = None):
+    """``length`` steps; returns the carry and, if ``emit``, ``emit(x)`` of each new iterate
+    (stacked along a new first axis)."""
     if length <= 0:
-        return c, (jnp.zeros((0, c.x.shape[0]), c.x.dtype) if record else None)
+        return c, (None if emit is None else jnp.zeros((0, *jax.eval_shape(emit, c.x).shape), c.x.dtype))
 
-    def body(c, phase):
-        c = _advance(step, c, opts, phase)
-        return c, (c.x if record else None)
+    def body(c, _):
+        c = _advance(step, c, opts)
+        return c, (None if emit is None else emit(c.x))
 
-    return jax.lax.scan(body, c, phases, length=length)
-
-
-def _roll_blocks(step, c: Carry, phases, record: bool, opts: _Opts):
-    """Blocks of tail steps (``phases``: ``(blocks, block, 2, n_c)``); emits the 0-1 test's
-    ``p_c, q_c`` after each block (as scan outputs, written once per block) and, if ``record``,
-    the iterates."""
-    d = c.x.shape[0]
-    if phases.shape[0] == 0:
-        return c, c.tan.zero_one.pq[None][:0], (jnp.zeros((0, d), c.x.dtype) if record else None)
-
-    def body(c, block_phases):
-        c, xs = _roll(step, c, block_phases.shape[0], record, opts, block_phases)
-        return c, (c.tan.zero_one.pq, xs)
-
-    c, (pq, xs) = jax.lax.scan(body, c, phases)
-    return c, pq, (xs.reshape(-1, d) if record else None)
+    return jax.lax.scan(body, c, None, length=length)
 
 
 def _tail(step, c: Carry, tail: int, recorded: int, opts: _Opts):
-    """Roll the tail, recording its last ``recorded`` iterates; returns (carry, 0-1 samples, iterates).
-
-    With the 0-1 test, steps ``1 .. n_full * stride`` run as blocks of ``stride`` steps (``p_c,
-    q_c`` are sampled at each block's end), the remaining steps as a plain scan; each part is
-    split where the recorded range begins, so only the last ``recorded`` iterates are written.
-    """
-    first_recorded = tail - recorded  # 0-based tail step of the first recorded iterate
-    if not opts.zero_one:
-        c, _ = _roll(step, c, first_recorded, False, opts)
-        c, xs = _roll(step, c, recorded, True, opts)
-        return c, None, xs
-    stride, n_full = dg.zero_one_samples(opts.zero_one, tail)
-    phases = dg.zero_one_phases(opts.zero_one, tail, c.x.dtype)
-    blocks = phases[: n_full * stride].reshape(n_full, stride, *phases.shape[1:])
-    quiet_blocks = min(n_full, first_recorded // stride)
-    c, pq_a, _ = _roll_blocks(step, c, blocks[:quiet_blocks], False, opts)
-    c, pq_b, xs_b = _roll_blocks(step, c, blocks[quiet_blocks:], True, opts)
-    rest = phases[n_full * stride :]
-    quiet_rest = max(0, first_recorded - n_full * stride)
-    c, _ = _roll(step, c, quiet_rest, False, opts, rest[:quiet_rest])
-    c, xs_c = _roll(step, c, rest.shape[0] - quiet_rest, True, opts, rest[quiet_rest:])
-    return c, jnp.concatenate([pq_a, pq_b]), jnp.concatenate([xs_b, xs_c])[-recorded:]
+    """Roll the tail; returns (carry, the observable ``x[0]`` of every tail step if the 0-1 test
+    is on (else None), the last ``recorded`` iterates ``(recorded, d)``)."""
+    quiet = tail - recorded  # tail steps before the first recorded iterate
+    c, head = _roll(step, c, quiet, opts, (lambda x: x[0]) if opts.zero_one else None)
+    c, xs = _roll(step, c, recorded, opts, lambda x: x)
+    return c, (jnp.concatenate([head, xs[:, 0]]) if opts.zero_one else None), xs
 
 
 def _transient(step, c: Carry, length: int, opts: _Opts, block: int):
@@ -196,8 +156,8 @@ def _transient(step, c: Carry, length: int, opts: _Opts, block: int):
     converged or divergent points stop early while chunks with chaotic points run to the end.
     """
     if block <= 0 or length < block:
-        return _roll(step, c, length, False, opts)[0]
-    c, _ = _roll(step, c, length % block, False, opts)
+        return _roll(step, c, length, opts)[0]
+    c, _ = _roll(step, c, length % block, opts)
 
     def settled(c):
         x2 = step(step(c.x, c.n), c.n + 1)
@@ -205,7 +165,7 @@ def _transient(step, c: Carry, length: int, opts: _Opts, block: int):
 
     def body(state):
         i, c, _ = state
-        c, _ = _roll(step, c, block, False, opts)
+        c, _ = _roll(step, c, block, opts)
         return i + 1, c, settled(c)
 
     def cond(state):
@@ -226,14 +186,13 @@ def initial_carry(x0) -> Carry:
     )
 
 
-def initial_tangent(x0, spectrum: bool = False, zero_one: Optional[ZeroOneTest] = None) -> Tangent:
+def initial_tangent(x0, spectrum: bool = False) -> Tangent:
     dim = x0.shape[0]
     return Tangent(
         v=jnp.full((dim,), 1.0 / jnp.sqrt(dim), x0.dtype),
         log_growth=jnp.zeros((), x0.dtype),
         flips=jnp.zeros((), jnp.int32),
         spectrum=dg.init_spectrum(x0) if spectrum else None,
-        zero_one=dg.init_zero_one(zero_one, x0.dtype) if zero_one else None,
     )
 
 
@@ -261,19 +220,50 @@ def detect_period(window, max_period: int, tol: float, samples: int = 8):
     return period, step_error
 
 
-def _where_needed(need, compute, operands, otherwise):
-    """``compute(*operands)`` where ``need``, else ``otherwise``. Under ``vmap`` a one-pass
-    ``while_loop`` runs ``compute`` only when some point of the batch needs it, so batches of
-    converged, periodic or divergent points skip it (a plain ``where`` would evaluate it always).
-    The operands go through an optimisation barrier together with the loop state, so that XLA
-    can neither hoist ``compute`` out of the loop nor has to carry them through it."""
+#: points per group of the compacted second pass (:func:`_where_needed`)
+COMPACT_GROUP = 256
 
-    def body(state):
-        flag, _ = state
-        ops, flag = jax.lax.optimization_barrier((operands, flag))
-        return jnp.zeros_like(flag), compute(*ops)
 
-    return jax.lax.while_loop(lambda s: s[0], body, (need, otherwise))[1]
+def _where_needed(need, compute: Callable, operands: tuple, otherwise, group: int = COMPACT_GROUP):
+    """Per point ``compute(*operands)`` where ``need``, else ``otherwise``.
+
+    Under ``vmap`` this is a compacted second pass: the indices of the points that need it are
+    packed to the front and ``compute`` runs (vmapped) on groups of ``group`` of them, gathered
+    from the batch and scattered back, so its cost scales with the number of points that need
+    it (a plain ``where`` would evaluate it for every point), and the working set of a group
+    stays in cache. ``compute`` is elementwise over points, so a point's result does not depend
+    on the other points of its group (the padding of the last group repeats a needed point and
+    is dropped)."""
+
+    @jax.custom_batching.custom_vmap
+    def single(need, operands, otherwise):
+        return jax.lax.cond(need, lambda: compute(*operands), lambda: otherwise)
+
+    @single.def_vmap
+    def batched(size, in_batched, need, operands, otherwise):
+        def full(a, is_batched):
+            return a if is_batched else jnp.broadcast_to(a, (size, *jnp.shape(a)))
+
+        need, operands, otherwise = jax.tree_util.tree_map(full, (need, operands, otherwise), tuple(in_batched))
+        width = min(group, size)
+        count = jnp.sum(need.astype(jnp.int32))
+        slot = jnp.where(need, jnp.cumsum(need.astype(jnp.int32)) - 1, size + width)  # packed position
+        order = jnp.zeros(size + width, jnp.int32).at[slot].set(jnp.arange(size, dtype=jnp.int32), mode="drop")
+
+        def body(state):
+            i, out = state
+            members = jax.lax.dynamic_slice_in_dim(order, i * width, width)
+            valid = i * width + jnp.arange(width) < count
+            members = jnp.where(valid, members, order[0])
+            result = jax.vmap(compute)(*jax.tree_util.tree_map(lambda a: a[members], operands))
+            dest = jnp.where(valid, members, size)
+            return i + 1, jax.tree_util.tree_map(lambda o, r: o.at[dest].set(r, mode="drop"), out, result)
+
+        groups = (count + width - 1) // width
+        _, out = jax.lax.while_loop(lambda s: s[0] < groups, body, (jnp.zeros((), jnp.int32), otherwise))
+        return out, jax.tree_util.tree_map(lambda _: True, out)
+
+    return single(need, operands, otherwise)
 
 
 def rollout(
@@ -309,8 +299,8 @@ def rollout(
     recorded = tail if store_tail else window
     opts = _Opts(bound, zero_one, rate)
     c = _transient(step, initial_carry(x0), steps - tail, opts, early_exit)
-    c = c._replace(tan=initial_tangent(x0, spectrum, zero_one))
-    c, samples, xs = _tail(step, c, tail, recorded, opts)
+    c = c._replace(tan=initial_tangent(x0, spectrum))
+    c, series, xs = _tail(step, c, tail, recorded, opts)
     win = xs[-window:]
     period, step_error = detect_period(win, max_period, tol)
     period = jnp.where(c.frozen, 0, period)
@@ -322,8 +312,8 @@ def rollout(
         if zero_one is None
         else _where_needed(
             ~c.frozen & (period == 0),
-            lambda state, samples: dg.zero_one_statistic(state, samples, zero_one, tail, x0.dtype),
-            (c.tan.zero_one, samples),
+            lambda series: dg.zero_one_from_series(series, zero_one, x0.dtype),
+            (series,),
             jnp.where(c.frozen, jnp.nan, 0.0).astype(x0.dtype),
         )
     )  # a cycle is regular: K = 0

@@ -1,6 +1,6 @@
 """``rfpt-sweep CONFIG [--out PATH] [--set KEY=VALUE ...] [--resume] [--force] [--shard I/N]``: run a parameter sweep.
 
-``rfpt-sweep merge PARTS... -o FILE`` stitches the part files of a sharded sweep into one result
+``rfpt-sweep merge [--virtual] PARTS... -o FILE`` stitches the part files of a sharded sweep into one result
 file (:mod:`rfpt_jax.io.parts`). ``main`` dispatches on the first argument being ``merge``, so
 ``rfpt-sweep CONFIG ...`` keeps working as a single command (a config file named ``merge`` is
 given as ``./merge``).
@@ -192,16 +192,19 @@ def merge(
     parts: List[Path] = typer.Argument(..., help="part files (rfpt-sweep CONFIG --shard I/N), in any order"),
     out: Path = typer.Option(..., "--out", "-o", help="merged result file"),
     force: bool = typer.Option(False, "--force", help="overwrite an existing output file"),
+    virtual: bool = typer.Option(
+        False, "--virtual", help="write HDF5 virtual datasets over the parts instead of copying (parts must stay put)"
+    ),
     debug: bool = typer.Option(False, "--debug", help="show tracebacks"),
 ):
     """Stitch the part files of a sharded sweep into one result file (bit-identical to one run)."""
     from rfpt_jax.io.parts import merge_parts
 
     try:
-        merge_parts(parts, out, force=force)
+        merge_parts(parts, out, force=force, virtual=virtual)
     except Exception as e:
         _fail_on(e, debug)
-    typer.echo(f"Merged {len(parts)} parts into {out}")
+    typer.echo(f"{'Virtually merged' if virtual else 'Merged'} {len(parts)} parts into {out}")
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None):

@@ -8,7 +8,7 @@ Format (see README)::
     grid:
       A_c: {logspace: [-2, 1, 301]}     # or {linspace: [start, stop, n]} or a list of values
       K_c: {linspace: [-20, -2, 19]}
-    output: sweeps/affine.h5
+    output: sweeps/affine.h5           # or {path: sweeps/affine.h5, fields: [regime, {lyapunov: float32}]}
 
 Every problem is reported as a :class:`ConfigError` holding one line per problem
 (``field.path: message (line N)``); nothing else escapes :func:`load_config`.
@@ -155,6 +155,48 @@ GridValue = Annotated[
 ]
 
 
+STORE_DTYPES = ("float32", "float64")  #: dtypes a float field may be stored as (output.fields)
+
+
+class OutputConfig(BaseModel):
+    """``output:`` as a mapping: ``{path: FILE, fields: [regime, {lyapunov: float32}]}``. ``fields``
+    (default: every field) names the stored results, each a name or ``{name: dtype}`` to store a
+    float field as ``float32`` (or ``float64``); ``regime`` is required (readers, plots and
+    refinement read it)."""
+
+    model_config = _strict()
+    path: Optional[str] = None
+    fields: Optional[list[Union[str, dict[str, Literal[STORE_DTYPES]]]]] = Field(None, min_length=1)  # type: ignore[valid-type]
+
+    @field_validator("fields")
+    @classmethod
+    def _field_names(cls, fields):
+        if fields is None:
+            return fields
+        names = []
+        for item in fields:
+            if isinstance(item, dict) and len(item) != 1:
+                raise ValueError(f"each entry is a field name or {{name: dtype}} with one name, got {item}")
+            names.append(item if isinstance(item, str) else next(iter(item)))
+        if "regime" not in names:
+            raise ValueError("must include regime (readers, plots and refinement read it)")
+        if len(set(names)) < len(names):
+            raise ValueError(f"a field is named twice: {names}")
+        return fields
+
+    def stored(self) -> Optional[dict[str, Optional[str]]]:
+        """Field name -> storage dtype (``None``: as computed), or ``None`` for every field."""
+        if self.fields is None:
+            return None
+        return dict(((f, None) if isinstance(f, str) else next(iter(f.items()))) for f in self.fields)
+
+
+OutputValue = Annotated[
+    Union[Annotated[str, Tag("output-path")], Annotated[OutputConfig, Tag("output-mapping")]],
+    Discriminator(lambda v: "output-path" if isinstance(v, str) else "output-mapping"),
+]
+
+
 class SweepConfig(BaseModel):
     model_config = _strict()
     name: str = "sweep"
@@ -163,7 +205,7 @@ class SweepConfig(BaseModel):
     run: RunConfig = RunConfig()
     classify: ClassifyConfig = ClassifyConfig()
     grid: dict[str, GridValue] = {}
-    output: Optional[str] = None
+    output: Optional[OutputValue] = None  # a path, or {path, fields} (OutputConfig)
     # closed-loop plants only (rfpt_jax.config.closedloop)
     simulation: Optional[clc.SimulationConfig] = None
     kinematics: Optional[clc.KinematicsConfig] = None
@@ -182,6 +224,13 @@ class SweepConfig(BaseModel):
     def axes(self) -> dict[str, np.ndarray]:
         """Grid axes in the order written; their cartesian product is the grid."""
         return {k: (v.values() if isinstance(v, Range) else np.asarray(v, float)) for k, v in self.grid.items()}
+
+    def output_path(self) -> Optional[str]:
+        return self.output if isinstance(self.output, str) else (self.output.path if self.output else None)
+
+    def output_fields(self) -> Optional[dict[str, Optional[str]]]:
+        """Stored fields of a lean output (:meth:`OutputConfig.stored`); ``None``: every field."""
+        return self.output.stored() if isinstance(self.output, OutputConfig) else None
 
     def log_axes(self) -> dict[str, bool]:
         """Which grid axes are ``logspace`` ranges (refinement interpolates them geometrically)."""
@@ -260,7 +309,7 @@ def _fmt_loc(loc) -> str:
     return ".".join(part(x) for x in loc) or "<config>"
 
 
-_UNION_TAGS = {"range", "values", "float", "int", "list[float]", "list[list[float]]"}
+_UNION_TAGS = {"range", "values", "float", "int", "list[float]", "list[list[float]]", "output-path", "output-mapping"}
 
 
 def _short(value, limit: int = 60) -> str:

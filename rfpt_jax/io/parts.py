@@ -11,11 +11,21 @@ A part file is resumable like any result file and is ``complete`` once its share
 one standard result file, bit-identical to a single-process run, after checking that they come
 from the same config (``config_hash``) and chunk layout, are complete, and cover every chunk
 exactly once. Memory stays bounded by one chunk.
+
+``rfpt-sweep merge --virtual PARTS... -o FILE`` writes instead a small file of HDF5 *virtual
+datasets* that map each chunk range of the grid to the part holding it: nothing is copied (the
+file holds the axes, ``chunks_done`` and the attributes, root attribute ``virtual``), and every
+reader (:func:`rfpt_jax.io.storage.load_result`, ``rfpt-plot``) sees the same datasets and
+bit-identical values. Constraint: the parts must stay where they are (their names are stored
+relative to the merged file's directory, so the directory may move as a whole);
+:func:`rfpt_jax.io.storage.load_result` refuses a virtual file whose parts are missing (HDF5
+itself would read fill values).
 """
 
 from __future__ import annotations
 
 import json
+import os
 import re
 from pathlib import Path
 from typing import Sequence
@@ -23,7 +33,7 @@ from typing import Sequence
 import h5py
 import numpy as np
 
-from rfpt_jax.io.storage import FieldSpec, ResultFile, file_status, read_flat
+from rfpt_jax.io.storage import FieldSpec, ResultFile, file_status, flat_range_slices, read_flat
 
 SHARD_ATTR = "shard"
 _SHARD_RE = re.compile(r"^\s*(\d+)\s*/\s*(\d+)\s*$")
@@ -110,8 +120,35 @@ def check_parts(parts: Sequence[Path]):
     return statuses
 
 
-def merge_parts(parts: Sequence[Path], out: Path, *, force: bool = False) -> Path:
-    """Stitch complete part files into the standard result file ``out`` (a copy)."""
+def virtual_layouts(parts: Sequence[Path], statuses, out: Path, fields: dict[str, FieldSpec], shape, chunk: int):
+    """Per field, an HDF5 virtual layout that maps every chunk of the grid to the part holding
+    it (runs of consecutive chunks as at most ``2 * ndim`` hyperslabs each); sources are named
+    relative to ``out``'s directory."""
+    size = int(np.prod(shape, dtype=np.int64))
+    spans = []  # (source name, flat start, flat stop)
+    for p, s in zip(parts, statuses):
+        name = os.path.relpath(Path(p).resolve(), Path(out).resolve().parent)
+        done = np.flatnonzero(s.chunks_done)
+        breaks = np.flatnonzero(np.diff(done) != 1) + 1
+        for run in np.split(done, breaks):
+            if len(run):
+                spans.append((name, int(run[0]) * chunk, min((int(run[-1]) + 1) * chunk, size)))
+    layouts = {}
+    for field, spec in fields.items():
+        full = tuple(shape) + spec.trailing
+        layout = h5py.VirtualLayout(shape=full, dtype=np.dtype(spec.dtype))
+        for name, start, stop in spans:
+            source = h5py.VirtualSource(name, field, shape=full)
+            for idx, _, _ in flat_range_slices(start, stop, tuple(shape)):
+                layout[idx] = source[idx]
+        layouts[field] = layout
+    return layouts
+
+
+def merge_parts(parts: Sequence[Path], out: Path, *, force: bool = False, virtual: bool = False) -> Path:
+    """Stitch complete part files into the standard result file ``out``: a copy, or with
+    ``virtual`` a file of HDF5 virtual datasets over the parts (no data copied; the same
+    reader API and values, but the parts must stay where they are, see the module docstring)."""
     parts, out = [Path(p) for p in parts], Path(out)
     if any(out.resolve() == p.resolve() for p in parts if p.exists()):
         raise MergeRefused(f"the output {out} is one of the parts")
@@ -126,6 +163,8 @@ def merge_parts(parts: Sequence[Path], out: Path, *, force: bool = False) -> Pat
         attrs = {k: v for k, v in f0.attrs.items() if k not in (SHARD_ATTR, "complete", "created", "wall_time_s")}
     size = int(np.prod(shape, dtype=np.int64))
     out.parent.mkdir(parents=True, exist_ok=True)
+    if virtual:
+        return _merge_virtual(parts, statuses, out, axes, fields, attrs, shape, chunk, n_chunks)
     rf = ResultFile(out, axes, fields, n_chunks=n_chunks, chunk_size=chunk, attrs=attrs)
     try:
         wall = 0.0
@@ -138,6 +177,28 @@ def merge_parts(parts: Sequence[Path], out: Path, *, force: bool = False) -> Pat
                     f.copy(f["traces"], rf.f, "traces")
                 wall += float(f.attrs.get("wall_time_s", np.nan))
         rf.f.attrs["merged_from"] = json.dumps([p.name for p in parts])
+        rf.finish(wall_time_s=wall)
+    except BaseException:
+        rf.close()
+        out.unlink(missing_ok=True)
+        raise
+    rf.close()
+    return out
+
+
+def _merge_virtual(parts, statuses, out, axes, fields, attrs, shape, chunk, n_chunks) -> Path:
+    layouts = virtual_layouts(parts, statuses, out, fields, shape, chunk)
+    rf = ResultFile(out, axes, fields, n_chunks=n_chunks, chunk_size=chunk, attrs=attrs, virtual=layouts)
+    try:
+        wall = 0.0
+        for p in parts:
+            with h5py.File(p, "r") as f:
+                if "traces" in f and "traces" not in rf.f:
+                    f.copy(f["traces"], rf.f, "traces")
+                wall += float(f.attrs.get("wall_time_s", np.nan))
+        rf.f["chunks_done"][:] = 1
+        rf.f.attrs["merged_from"] = json.dumps([p.name for p in parts])
+        rf.f.attrs["virtual"] = True
         rf.finish(wall_time_s=wall)
     except BaseException:
         rf.close()

@@ -32,6 +32,7 @@ import json
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Optional
 
 import h5py
 import numpy as np
@@ -120,8 +121,26 @@ class FieldSpec:
     trailing_dims: tuple[str, ...] = ()
 
 
+def select_fields(specs: dict[str, FieldSpec], stored) -> dict[str, FieldSpec]:
+    """The fields of a lean result file: ``stored`` maps field name -> storage dtype (``None``: as
+    computed; ``float32`` or ``float64`` for float fields), ``None`` keeps every field. Raises
+    ``ValueError`` (one line) for an unknown name or a dtype on a non-float field."""
+    if stored is None:
+        return dict(specs)
+    out = {}
+    for name, dtype in stored.items():
+        if name not in specs:
+            raise ValueError(f"output.fields: unknown field {name!r}; this sweep computes {', '.join(specs)}")
+        spec = specs[name]
+        if dtype is not None and np.dtype(spec.dtype).kind != "f":
+            raise ValueError(f"output.fields: {name} is stored as {spec.dtype}; a dtype applies to float fields only")
+        out[name] = spec if dtype is None else FieldSpec(dtype, spec.trailing, spec.trailing_dims)
+    return out
+
+
 class ResultFile:
-    """Writer for one sweep result file."""
+    """Writer for one sweep result file (of the fields in ``fields``: a lean file stores a subset
+    of the computed results, :func:`select_fields`, converted to each field's dtype)."""
 
     def __init__(
         self,
@@ -133,8 +152,11 @@ class ResultFile:
         chunk_size: int,
         attrs: dict,
         sparse: bool = False,
+        virtual: Optional[dict[str, h5py.VirtualLayout]] = None,
     ):
-        """``sparse``: allocate HDF5 chunks when written (part files), not all at creation."""
+        """``sparse``: allocate HDF5 chunks when written (part files), not all at creation;
+        ``virtual``: field name -> layout over other files (a virtual merge,
+        :func:`rfpt_jax.io.parts.merge_parts`), nothing is stored here."""
         self.path = Path(path)
         self.shape = tuple(len(v) for v in axes.values())
         self.fields = fields
@@ -157,14 +179,17 @@ class ResultFile:
         for name, spec in fields.items():
             dt = np.dtype(spec.dtype)
             shape = self.shape + spec.trailing
-            ds = f.create_dataset(
-                name,
-                shape=shape,
-                dtype=dt,
-                fillvalue=FILL[dt.kind],
-                chunks=storage_chunks(shape) if shape else None,
-                dcpl=None if sparse and shape else early_allocation(),
-            )
+            if virtual is not None:
+                ds = f.create_virtual_dataset(name, virtual[name], fillvalue=FILL[dt.kind])
+            else:
+                ds = f.create_dataset(
+                    name,
+                    shape=shape,
+                    dtype=dt,
+                    fillvalue=FILL[dt.kind],
+                    chunks=storage_chunks(shape) if shape else None,
+                    dcpl=None if sparse and shape else early_allocation(),
+                )
             for i, d in enumerate(dims + list(spec.trailing_dims)):
                 ds.dims[i].attach_scale(f[d])
         f["regime"].attrs["codes"] = CODES_JSON
@@ -185,8 +210,10 @@ class ResultFile:
         return self
 
     def write(self, start: int, stop: int, results: dict[str, np.ndarray], chunk_index: int):
-        """Write the flat range ``[start, stop)`` of every field, flush, then mark the chunk done."""
+        """Write the flat range ``[start, stop)`` of every stored field, flush, then mark the chunk done."""
         for name, values in results.items():
+            if name not in self.fields:  # not stored in a lean file
+                continue
             ds = self.f[name]
             tr = self.fields[name].trailing
             for idx, off, blk in flat_range_slices(start, stop, self.shape):
@@ -285,6 +312,11 @@ def load_result(path, fields=None) -> Result:
 
     with h5py.File(path, "r") as f:
         status = file_status(path)
+        missing = missing_sources(f, path)
+        if missing:
+            raise OSError(
+                f"{path}: a virtual merge whose part {missing[0]} is missing (parts must stay where they were merged)"
+            )
         dims = [d.label or list(d.keys())[0] for d in f["regime"].dims]
         axes = {name: f[name][()] for name in dims}
         if fields is None:
@@ -301,6 +333,17 @@ def load_result(path, fields=None) -> Result:
             stacklevel=2,
         )
     return Result(axes, data, attrs, yaml.safe_load(attrs["config"]), status.complete, status.chunks_done, codes)
+
+
+def missing_sources(f: h5py.File, path) -> list[str]:
+    """Source files of the virtual datasets of an open result file that do not exist (relative
+    names are resolved against the file's directory, as HDF5 does); ``[]`` for a plain file."""
+    ds = f.get("regime")
+    if ds is None or not ds.is_virtual:
+        return []
+    here = Path(path).parent
+    names = {v.file_name for v in ds.virtual_sources() if v.file_name != "."}
+    return sorted(n for n in names if not (here / n).exists())
 
 
 def read_summary(path) -> dict:

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import contextlib
 import json
-from typing import Callable
+from typing import Callable, Optional
 
 import numpy as np
 
@@ -72,9 +72,11 @@ def sweep_levels(
     dtype,
     n_devices: int,
     deferred: Callable = contextlib.nullcontext,
+    specs: Optional[dict] = None,
 ) -> int:
     """Compute (or finish) refinement levels ``1 .. levels`` of an open result file whose coarse
-    ``regime`` is complete; ``deferred()``: a context in which writes are not interrupted.
+    ``regime`` is complete; ``deferred()``: a context in which writes are not interrupted;
+    ``specs``: the stored fields (those of the coarse file; default every field).
     Returns the number of refined points stored."""
     with deferred():
         if GROUP in h5 and "fine_index" in h5[GROUP]:  # the one-level layout: start over
@@ -84,7 +86,7 @@ def sweep_levels(
             {"factor": factor, "levels": levels, "log_axes": json.dumps(sorted(k for k, v in log.items() if v))}
         )
     maps = LevelMaps(h5["regime"][()], factor)
-    specs = field_specs(problem, grid.base, dtype)
+    specs = specs or field_specs(problem, grid.base, dtype)
     total = 0
     for level in range(1, levels + 1):
         name, K = f"level{level}", factor**level
@@ -104,8 +106,8 @@ def sweep_levels(
 
             def write(i, start, stop, res, g=g, done=done):
                 with deferred():
-                    for k, v in res.items():
-                        g[k][start:stop] = v
+                    for k in specs:
+                        g[k][start:stop] = res[k]
                     h5.flush()
                     done[i] = 1
                     h5.flush()

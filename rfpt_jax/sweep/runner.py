@@ -29,7 +29,7 @@ from rfpt_jax.analysis.classify import REGIME_NAMES
 from rfpt_jax.analysis.precision import float32_warnings
 from rfpt_jax.config.schema import ResolvedConfig
 from rfpt_jax.io.parts import SHARD_ATTR, shard_chunks
-from rfpt_jax.io.storage import FileStatus, ResultFile, file_status, read_flat
+from rfpt_jax.io.storage import FileStatus, ResultFile, file_status, read_flat, select_fields
 from rfpt_jax.sweep.driver import chunk_layout, field_specs, local_devices, run_chunks
 from rfpt_jax.version import package_version
 
@@ -91,7 +91,7 @@ class SweepSummary:
 
 def default_output(resolved: ResolvedConfig) -> Path:
     cfg = resolved.cfg
-    return Path(cfg.output) if cfg.output else Path("sweeps") / f"{cfg.name}.h5"
+    return Path(cfg.output_path() or Path("sweeps") / f"{cfg.name}.h5")
 
 
 def check_existing(out: Path, config_hash: str, *, resume: bool, force: bool) -> Optional[FileStatus]:
@@ -186,7 +186,10 @@ def sweep_to_file(
         return summary
     for msg in float32_warnings(resolved):
         warnings.warn(msg, Float32RangeWarning, stacklevel=2)
-    specs = field_specs(resolved.problem(), grid.base, dtype)
+    try:  # a lean output stores only the fields the config names
+        specs = select_fields(field_specs(resolved.problem(), grid.base, dtype), cfg.output_fields())
+    except ValueError as e:
+        raise SweepRefused(str(e)) from None
     # chunks count computed points; the file's chunk_size counts file points (chunk * per)
     if status is None:
         chunk, n_chunks = chunk_layout(grid.size, max(1, cfg.run.chunk // per))
@@ -251,7 +254,7 @@ def sweep_to_file(
                 progress=tick,
             )
             if cfg.refine is not None:  # regime boundaries at factor x the resolution (rfpt_jax.sweep.refine)
-                summary.refined_points = _refine(rf.f, problem, grid, cfg, dtype, n_devices, stop)
+                summary.refined_points = _refine(rf.f, problem, grid, cfg, dtype, n_devices, stop, specs)
             if cfg.traces and (
                 shard is None or shard[0] == 0
             ):  # closed loop: full time series of a few grid points (rfpt_jax.sweep.traces)
@@ -276,7 +279,7 @@ def sweep_to_file(
     return summary
 
 
-def _refine(h5, problem, grid, cfg, dtype, n_devices, stop) -> int:
+def _refine(h5, problem, grid, cfg, dtype, n_devices, stop, specs) -> int:
     """Sweep (or finish) the refinement levels of the boundary points (:mod:`rfpt_jax.sweep.refine`)."""
     from rfpt_jax.sweep.refine import sweep_levels
 
@@ -291,6 +294,7 @@ def _refine(h5, problem, grid, cfg, dtype, n_devices, stop) -> int:
         dtype=dtype,
         n_devices=n_devices,
         deferred=stop.deferred,
+        specs=specs,
     )
 
 

@@ -125,6 +125,49 @@ def test_merge_is_bit_identical_in_any_order(sweeps, capsys):
         assert ds["regime"].dims == ("A_c", "K_c", "noise")
 
 
+def test_virtual_merge_reads_bit_identical_without_copying(sweeps, tmp_path):
+    """``merge --virtual``: the same datasets and bytes as the single-process run and the copying
+    merge through every reader (h5py, load_result from another directory, xarray), in a file
+    that holds no result data; moving the whole directory keeps it readable, a missing part
+    is refused in one line."""
+    import shutil
+
+    from rfpt_jax.io.storage import load_result
+
+    d = tmp_path / "run"
+    d.mkdir()
+    for i in range(3):
+        shutil.copy(sweeps / f"all.part-{i}-of-3.h5", d)
+    p = cli("merge", "--virtual", *(f"all.part-{i}-of-3.h5" for i in (1, 2, 0)), "-o", "virtual.h5", cwd=d)
+    assert p.returncode == 0 and "Virtually merged 3 parts" in p.stdout, p.stderr
+    assert_identical(d / "virtual.h5", sweeps / "ref.h5")
+    with h5py.File(d / "virtual.h5") as f:
+        assert f["regime"].is_virtual and bool(f.attrs["virtual"])
+        assert sum(f[k].id.get_storage_size() for k in f if isinstance(f[k], h5py.Dataset) and f[k].is_virtual) == 0
+    assert (d / "virtual.h5").stat().st_size < 0.5 * (sweeps / "ref.h5").stat().st_size  # metadata only
+    moved = tmp_path / "moved"
+    shutil.move(d, moved)
+    ref, res = load_result(sweeps / "ref.h5"), load_result(moved / "virtual.h5")
+    assert sorted(res.data) == sorted(ref.data) and res.complete
+    for k, v in ref.data.items():
+        assert res.data[k].tobytes() == v.tobytes(), k
+    import xarray as xr
+
+    with xr.open_dataset(moved / "virtual.h5", engine="h5netcdf") as ds:
+        assert ds["regime"].dims == ("A_c", "K_c", "noise")
+        assert np.array_equal(ds["regime"].values, ref.data["regime"])
+    (moved / "all.part-2-of-3.h5").unlink()
+    with pytest.raises(OSError, match="all.part-2-of-3.h5 is missing"):
+        load_result(moved / "virtual.h5")
+    p = subprocess.run(
+        [sys.executable, "-m", "rfpt_jax.cli.plot", "regime", "virtual.h5", "-o", "r.png"],
+        cwd=moved,
+        capture_output=True,
+        text=True,
+    )
+    assert p.returncode == 2 and "is missing" in p.stderr and "Traceback" not in p.stderr, p.stderr
+
+
 def test_merge_refusals_are_one_line(sweeps, tmp_path):
     p0, p1, p2 = (sweeps / f"all.part-{i}-of-3.h5" for i in range(3))
     other = tmp_path / "other.yaml"

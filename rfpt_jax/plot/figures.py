@@ -111,6 +111,11 @@ def load(path) -> SweepData:
     with _open(path) as f:
         if "regime" not in f:
             raise PlotError(f"{str(path)!r} is not an rfpt-sweep result file (no 'regime' dataset)")
+        from rfpt_jax.io.storage import missing_sources
+
+        missing = missing_sources(f, path)
+        if missing:
+            raise PlotError(f"{path}: a virtual merge whose part {missing[0]} is missing (parts must stay in place)")
         reg = f["regime"]
         names = [reg.dims[i].keys()[0] if reg.dims[i].keys() else f"dim{i}" for i in range(reg.ndim)]
         axes = {n: f[n][()].astype(float) for n in names}

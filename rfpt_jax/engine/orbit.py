@@ -42,7 +42,7 @@ class Carry(NamedTuple):
     x: jax.Array  # current state, (d,)
     diverged_at: jax.Array  # step of divergence (exceeded the bound or became non-finite), -1 if none
     n: jax.Array  # step counter
-    rate: RateState  # convergence-rate accumulator (whole run)
+    rate: Optional[RateState] = None  # convergence-rate accumulator (the replay of converged points only)
     tan: Optional[Tangent] = None  # tail accumulators (None during the transient)
 
     @property
@@ -63,13 +63,12 @@ class Orbit(NamedTuple):
     alternating: jax.Array  # bool: the tangent reversed direction on more than half of the tail steps
     zero_one: jax.Array  # 0-1 test statistic K over the tail (NaN if diverged or disabled)
     spectrum: jax.Array  # Lyapunov spectrum, descending, (k,) with k = d if requested else 0
-    rate: jax.Array  # fitted contraction factor of |x_{n+1} - x_n| (see rfpt_jax.analysis.diagnostics)
+    rate: jax.Array  # fitted contraction factor of |x_{n+1} - x_n| if period == 1, else NaN (rfpt_jax.analysis.diagnostics)
 
 
 class _Opts(NamedTuple):
     bound: float
     zero_one: Optional[ZeroOneTest]
-    rate: bool = True
 
 
 # Reductions over a length-1 axis break XLA's loop fusion on CPU (2x slower scan bodies for
@@ -104,7 +103,6 @@ def _advance(step, c: Carry, o: _Opts) -> Carry:
     was_frozen = c.frozen
     bad = ~_all_finite(x_new) | (inf_norm(x_new) > o.bound)
     frozen = was_frozen | bad
-    floor = jnp.sqrt(jnp.finfo(c.x.dtype).eps) * (1.0 + inf_norm(c.x))
     if t is not None:
         norm = _norm(v_new)
         ok = (norm > 0) & jnp.isfinite(norm) & ~frozen
@@ -119,9 +117,14 @@ def _advance(step, c: Carry, o: _Opts) -> Carry:
         x=jnp.where(frozen, c.x, x_new),
         diverged_at=jnp.where(bad & ~was_frozen, c.n + 1, c.diverged_at),
         n=c.n + 1,
-        rate=dg.update_rate(c.rate, inf_norm(x_new - c.x), floor, ~frozen) if o.rate else c.rate,
+        rate=None if c.rate is None else dg.update_rate(c.rate, inf_norm(x_new - c.x), _rate_floor(c.x), ~frozen),
         tan=t,
     )
+
+
+def _rate_floor(x):
+    """Rounding floor of the step sizes of the convergence rate: ``sqrt(eps) (1 + |x|)``."""
+    return jnp.sqrt(jnp.finfo(x.dtype).eps) * (1.0 + inf_norm(x))
 
 
 def _roll(step, c: Carry, length: int, opts: _Opts, emit: Optional[Callable[[jax.Array], jax.Array]] = None):
@@ -176,13 +179,13 @@ def _transient(step, c: Carry, length: int, opts: _Opts, block: int):
     return c
 
 
-def initial_carry(x0) -> Carry:
+def initial_carry(x0, rate: bool = False) -> Carry:
     finite = jnp.all(jnp.isfinite(x0))
     return Carry(
         x=x0,
         diverged_at=jnp.where(finite, -1, 0).astype(jnp.int32),
         n=jnp.zeros((), jnp.int32),
-        rate=dg.init_rate(x0.dtype),
+        rate=dg.init_rate(x0.dtype) if rate else None,
     )
 
 
@@ -224,37 +227,45 @@ def detect_period(window, max_period: int, tol: float, samples: int = 8):
 COMPACT_GROUP = 256
 
 
-def _where_needed(need, compute: Callable, operands: tuple, otherwise, group: int = COMPACT_GROUP):
+def _where_needed(need, compute: Callable, operands: tuple, otherwise, order=None, group: int = COMPACT_GROUP):
     """Per point ``compute(*operands)`` where ``need``, else ``otherwise``.
 
     Under ``vmap`` this is a compacted second pass: the indices of the points that need it are
-    packed to the front and ``compute`` runs (vmapped) on groups of ``group`` of them, gathered
-    from the batch and scattered back, so its cost scales with the number of points that need
-    it (a plain ``where`` would evaluate it for every point), and the working set of a group
-    stays in cache. ``compute`` is elementwise over points, so a point's result does not depend
-    on the other points of its group (the padding of the last group repeats a needed point and
-    is dropped)."""
+    packed to the front (sorted by ``order`` if given, so that points of similar cost share a
+    group) and ``compute`` runs (vmapped) on groups of ``group`` of them, gathered from the
+    batch and scattered back, so its cost scales with the number of points that need it (a
+    plain ``where`` would evaluate it for every point), and the working set of a group stays in
+    cache. ``compute`` is elementwise over points, so a point's result does not depend on the
+    other points of its group (the padding of the last group repeats a needed point and is
+    dropped)."""
+    order = jnp.zeros((), jnp.float32) if order is None else order
 
     @jax.custom_batching.custom_vmap
-    def single(need, operands, otherwise):
+    def single(need, operands, otherwise, order):
         return jax.lax.cond(need, lambda: compute(*operands), lambda: otherwise)
 
     @single.def_vmap
-    def batched(size, in_batched, need, operands, otherwise):
+    def batched(size, in_batched, need, operands, otherwise, order):
         def full(a, is_batched):
             return a if is_batched else jnp.broadcast_to(a, (size, *jnp.shape(a)))
 
-        need, operands, otherwise = jax.tree_util.tree_map(full, (need, operands, otherwise), tuple(in_batched))
+        need, operands, otherwise, order = jax.tree_util.tree_map(
+            full, (need, operands, otherwise, order), tuple(in_batched)
+        )
         width = min(group, size)
         count = jnp.sum(need.astype(jnp.int32))
-        slot = jnp.where(need, jnp.cumsum(need.astype(jnp.int32)) - 1, size + width)  # packed position
-        order = jnp.zeros(size + width, jnp.int32).at[slot].set(jnp.arange(size, dtype=jnp.int32), mode="drop")
+        if in_batched[3]:  # needed points by increasing ``order``, then the others
+            packed = jnp.argsort(jnp.where(need, order, jnp.inf), stable=True).astype(jnp.int32)
+        else:  # needed points in batch order
+            slot = jnp.where(need, jnp.cumsum(need.astype(jnp.int32)) - 1, size)
+            packed = jnp.zeros(size, jnp.int32).at[slot].set(jnp.arange(size, dtype=jnp.int32), mode="drop")
+        queue = jnp.concatenate([packed, jnp.zeros(width, jnp.int32)])  # room for the last group's slice
 
         def body(state):
             i, out = state
-            members = jax.lax.dynamic_slice_in_dim(order, i * width, width)
+            members = jax.lax.dynamic_slice_in_dim(queue, i * width, width)
             valid = i * width + jnp.arange(width) < count
-            members = jnp.where(valid, members, order[0])
+            members = jnp.where(valid, members, queue[0])
             result = jax.vmap(compute)(*jax.tree_util.tree_map(lambda a: a[members], operands))
             dest = jnp.where(valid, members, size)
             return i + 1, jax.tree_util.tree_map(lambda o, r: o.at[dest].set(r, mode="drop"), out, result)
@@ -263,7 +274,7 @@ def _where_needed(need, compute: Callable, operands: tuple, otherwise, group: in
         _, out = jax.lax.while_loop(lambda s: s[0] < groups, body, (jnp.zeros((), jnp.int32), otherwise))
         return out, jax.tree_util.tree_map(lambda _: True, out)
 
-    return single(need, operands, otherwise)
+    return single(need, operands, otherwise, order)
 
 
 def rollout(
@@ -297,7 +308,7 @@ def rollout(
         step = (lambda f: lambda x, n: f(x))(step)
     window = min(tail, max_period + 8)
     recorded = tail if store_tail else window
-    opts = _Opts(bound, zero_one, rate)
+    opts = _Opts(bound, zero_one)
     c = _transient(step, initial_carry(x0), steps - tail, opts, early_exit)
     c = c._replace(tan=initial_tangent(x0, spectrum))
     c, series, xs = _tail(step, c, tail, recorded, opts)
@@ -328,5 +339,31 @@ def rollout(
         alternating,
         zero_one_k,
         spec,
-        dg.convergence_rate(c.rate) if rate else nan,
+        _replayed_rate(step, x0, steps, bound, early_exit or REPLAY_BLOCK, c.frozen, period, lyapunov, win)
+        if rate
+        else nan,
     )
+
+
+#: block length of the settled-orbit check of the convergence-rate replay when ``early_exit`` is off
+REPLAY_BLOCK = 64
+
+
+def _replayed_rate(step, x0, steps: int, bound: float, block: int, frozen, period, lyapunov, window):
+    """Convergence rate of the converged points (``period == 1``), NaN elsewhere: their whole run
+    replayed from ``x0`` without tangent but with the rate accumulator, in a compacted pass
+    (:func:`_where_needed`) that stops once its points sit on a floating-point fixed point or
+    2-cycle (:func:`_transient`; exact). Points are grouped by how soon they settle: by exponent
+    (``log |G'(r*)|``), those that had not settled bitwise by the end of the run last. The step's
+    closed-over values (the point's parameters) become explicit operands of that pass."""
+    settled = jnp.all(window[-1] == window[-3]) if window.shape[0] >= 3 else jnp.zeros((), bool)
+    soon = jnp.where(settled, lyapunov, jnp.finfo(lyapunov.dtype).max)
+    converted, consts = jax.closure_convert(step, x0, jnp.zeros((), jnp.int32))
+
+    def replay(x0, *consts):
+        orbit_step = lambda x, n: converted(x, n, *consts)  # noqa: E731
+        c = _transient(orbit_step, initial_carry(x0, rate=True), steps, _Opts(bound, None), block)
+        return dg.convergence_rate(c.rate)
+
+    nan = jnp.full((), jnp.nan, x0.dtype)
+    return _where_needed(~frozen & (period == 1), replay, (x0, *consts), nan, order=soon)

@@ -63,7 +63,9 @@ class Orbit(NamedTuple):
     alternating: jax.Array  # bool: the tangent reversed direction on more than half of the tail steps
     zero_one: jax.Array  # 0-1 test statistic K over the tail (NaN if diverged or disabled)
     spectrum: jax.Array  # Lyapunov spectrum, descending, (k,) with k = d if requested else 0
-    rate: jax.Array  # fitted contraction factor of |x_{n+1} - x_n| if period == 1, else NaN (rfpt_jax.analysis.diagnostics)
+    rate: (
+        jax.Array
+    )  # fitted contraction factor of |x_{n+1} - x_n| if period == 1, else NaN (rfpt_jax.analysis.diagnostics)
 
 
 class _Opts(NamedTuple):
@@ -358,12 +360,13 @@ def _replayed_rate(step, x0, steps: int, bound: float, block: int, frozen, perio
     closed-over values (the point's parameters) become explicit operands of that pass."""
     settled = jnp.all(window[-1] == window[-3]) if window.shape[0] >= 3 else jnp.zeros((), bool)
     soon = jnp.where(settled, lyapunov, jnp.finfo(lyapunov.dtype).max)
-    converted, consts = jax.closure_convert(step, x0, jnp.zeros((), jnp.int32))
+    # every closed-over value (floats, integers, random keys) becomes an operand of the pass
+    traced = jax.make_jaxpr(step)(x0, jnp.zeros((), jnp.int32))
 
     def replay(x0, *consts):
-        orbit_step = lambda x, n: converted(x, n, *consts)  # noqa: E731
+        orbit_step = lambda x, n: jax.core.eval_jaxpr(traced.jaxpr, consts, x, n)[0]  # noqa: E731
         c = _transient(orbit_step, initial_carry(x0, rate=True), steps, _Opts(bound, None), block)
         return dg.convergence_rate(c.rate)
 
     nan = jnp.full((), jnp.nan, x0.dtype)
-    return _where_needed(~frozen & (period == 1), replay, (x0, *consts), nan, order=soon)
+    return _where_needed(~frozen & (period == 1), replay, (x0, *traced.consts), nan, order=soon)

@@ -69,7 +69,7 @@ def run(args) -> list[dict]:
             group.append(
                 measure(script, "--engine", "jax", "--devices", str(CORES), "--early-exit", *common, repeat=args.repeat)
             )
-            for lean in (["--no-zero-one"], ["--no-zero-one", "--no-rate"]):  # issue 3's diagnostics off
+            for lean in (["--no-zero-one"], ["--no-zero-one", "--no-rate"]):  # the 0-1 test, then also the rate, off
                 group.append(
                     measure(script, "--engine", "jax", "--devices", str(CORES), *lean, *common, repeat=args.repeat)
                 )

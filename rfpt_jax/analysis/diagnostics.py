@@ -31,8 +31,9 @@ reads the observable recorded over the tail. Memory per point is bounded and ind
   ``sqrt(eps)(1 + |r|)``, over the whole run. Near a fixed point the ratio tends to the spectral
   radius of ``G'(r*)``, in 1-D ``|G'(r*)|`` (thesis (2.2), section 4.1: ``1 - 3.8 A_c`` at
   ``K_c = -6``), so it measures from the trajectory what the tangent gives as
-  ``exp(lyapunov)``. The loop only keeps the two step sizes (no log, no division per step:
-  this runs during the transient, where every operation counts); the ratio is formed at the end.
+  ``exp(lyapunov)``. The loop only keeps the two step sizes (no log, no division per step);
+  the ratio is formed at the end. The rollout accumulates it only for converged orbits, in a
+  replay of their run (:mod:`rfpt_jax.engine.orbit`).
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """Open-loop RFPT iteration ``r_{n+1} = G(r_n, f(r_n), r_des(f(r_n)))`` (thesis 4.1, 4.2).
 
 This is the per-grid-point computation of the response-map sweeps: the RFPT map closed over a
-plant's response function and the P-type desired response (thesis 4.1, L738)
+plant's response function and the P-type desired response (thesis 4.1)
 ``r_des = r_nom + Lam (r_nom - f_n)``, rolled by :func:`rfpt_jax.engine.orbit.rollout` and classified by
 :func:`rfpt_jax.analysis.classify.classify`.
 """

@@ -9,9 +9,11 @@ mean of ``log |J v|`` (natural log per iteration), and the fraction of steps at 
 tangent reverses direction (``v_{n+1} . v_n < 0``) tells whether the motion alternates: at a
 stable fixed point this is the sign of the dominant eigenvalue of the Jacobian (``G'(r*) < 0`` in
 1-D), i.e. whether the final approach oscillates. Nothing but the map and the divergence check
-runs during the transient besides the step sizes of the convergence rate. The same pass
-accumulates the diagnostics of :mod:`rfpt_jax.analysis.diagnostics` (0-1 test statistic, optional
-Lyapunov spectrum, convergence rate) with bounded memory. A point whose ``|x|`` exceeds
+runs during the transient. The tail also computes the optional Lyapunov spectrum and records
+the observable of the 0-1 test; the 0-1 statistic (bounded aperiodic orbits) and the convergence
+rate (converged orbits, by replaying their run) of :mod:`rfpt_jax.analysis.diagnostics` run
+afterwards in compacted passes over only the points that need them (:func:`_where_needed`),
+with bounded memory. A point whose ``|x|`` exceeds
 ``bound`` or becomes non-finite is frozen from then on (masked), so nothing downstream sees
 NaN: a NaN or Inf produced by the map is data (``frozen``, ``diverged_at``), it never raises and,
 under ``vmap``, never touches other points.

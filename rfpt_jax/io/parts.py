@@ -163,42 +163,22 @@ def merge_parts(parts: Sequence[Path], out: Path, *, force: bool = False, virtua
         attrs = {k: v for k, v in f0.attrs.items() if k not in (SHARD_ATTR, "complete", "created", "wall_time_s")}
     size = int(np.prod(shape, dtype=np.int64))
     out.parent.mkdir(parents=True, exist_ok=True)
-    if virtual:
-        return _merge_virtual(parts, statuses, out, axes, fields, attrs, shape, chunk, n_chunks)
-    rf = ResultFile(out, axes, fields, n_chunks=n_chunks, chunk_size=chunk, attrs=attrs)
+    layouts = virtual_layouts(parts, statuses, out, fields, shape, chunk) if virtual else None
+    rf = ResultFile(out, axes, fields, n_chunks=n_chunks, chunk_size=chunk, attrs=attrs, virtual=layouts)
     try:
         wall = 0.0
         for p, s in zip(parts, statuses):
             with h5py.File(p, "r") as f:
-                for i in np.flatnonzero(s.chunks_done):
+                for i in [] if virtual else np.flatnonzero(s.chunks_done):
                     start, stop = int(i) * chunk, min((int(i) + 1) * chunk, size)
                     rf.write(start, stop, {k: read_flat(f[k], start, stop, shape) for k in fields}, int(i))
                 if "traces" in f and "traces" not in rf.f:
                     f.copy(f["traces"], rf.f, "traces")
                 wall += float(f.attrs.get("wall_time_s", np.nan))
+        if virtual:
+            rf.f["chunks_done"][:] = 1
+            rf.f.attrs["virtual"] = True
         rf.f.attrs["merged_from"] = json.dumps([p.name for p in parts])
-        rf.finish(wall_time_s=wall)
-    except BaseException:
-        rf.close()
-        out.unlink(missing_ok=True)
-        raise
-    rf.close()
-    return out
-
-
-def _merge_virtual(parts, statuses, out, axes, fields, attrs, shape, chunk, n_chunks) -> Path:
-    layouts = virtual_layouts(parts, statuses, out, fields, shape, chunk)
-    rf = ResultFile(out, axes, fields, n_chunks=n_chunks, chunk_size=chunk, attrs=attrs, virtual=layouts)
-    try:
-        wall = 0.0
-        for p in parts:
-            with h5py.File(p, "r") as f:
-                if "traces" in f and "traces" not in rf.f:
-                    f.copy(f["traces"], rf.f, "traces")
-                wall += float(f.attrs.get("wall_time_s", np.nan))
-        rf.f["chunks_done"][:] = 1
-        rf.f.attrs["merged_from"] = json.dumps([p.name for p in parts])
-        rf.f.attrs["virtual"] = True
         rf.finish(wall_time_s=wall)
     except BaseException:
         rf.close()

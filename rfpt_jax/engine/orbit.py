@@ -228,7 +228,7 @@ def detect_period(window, max_period: int, tol: float, samples: int = 8):
 
 
 #: points per group of the compacted second pass (:func:`_where_needed`)
-COMPACT_GROUP = 256
+COMPACT_GROUP = 128
 
 
 def _where_needed(need, compute: Callable, operands: tuple, otherwise, order=None, group: int = COMPACT_GROUP):

@@ -41,7 +41,7 @@ def _run(kind: str, file: Path, out: Optional[Path], dpi: int, draw, plotted=Non
             for n in notes:
                 typer.echo(f"{PROG}: note: {n}", err=True)
         else:
-            data = file
+            data = file  # type: ignore[assignment]
         fig = draw(data, sel)
     except plot.PlotError as e:
         fail([str(e)], PROG)
@@ -139,7 +139,14 @@ def trace(
     _run("trace", file, out, dpi, lambda d, s: draw(d, s, name), None, point)
 
 
+def _show_warning(message, category, filename, lineno, file=None, line=None):
+    typer.echo(f"{PROG}: warning: {message}", err=True)
+
+
 def main():
+    import warnings
+
+    warnings.showwarning = _show_warning  # one line per warning (e.g. an incomplete result file)
     app(prog_name=PROG)
 
 

@@ -10,7 +10,8 @@ A part file is resumable like any result file and is ``complete`` once its share
 ``rfpt-sweep merge PARTS... -o FILE`` (:func:`merge_parts`) copies the parts, chunk by chunk, into
 one standard result file, bit-identical to a single-process run, after checking that they come
 from the same config (``config_hash``) and chunk layout, are complete, and cover every chunk
-exactly once. Memory stays bounded by one chunk.
+exactly once. Memory stays bounded by one chunk. The merge holds the lock of its output
+(:mod:`rfpt_jax.io.lock`): a second merge into the same file is refused and leaves it untouched.
 
 ``rfpt-sweep merge --virtual PARTS... -o FILE`` writes instead a small file of HDF5 *virtual
 datasets* that map each chunk range of the grid to the part holding it: nothing is copied (the
@@ -33,7 +34,16 @@ from typing import Sequence
 import h5py
 import numpy as np
 
-from rfpt_jax.io.storage import FieldSpec, ResultFile, file_status, flat_range_slices, read_flat
+from rfpt_jax.io.lock import locks_output
+from rfpt_jax.io.storage import (
+    FieldSpec,
+    ResultFile,
+    ResultFileError,
+    file_status,
+    flat_range_slices,
+    open_result,
+    read_flat,
+)
 
 SHARD_ATTR = "shard"
 _SHARD_RE = re.compile(r"^\s*(\d+)\s*/\s*(\d+)\s*$")
@@ -75,7 +85,7 @@ def _fields(f: h5py.File) -> dict[str, FieldSpec]:
 
 
 def _ranges(idx: np.ndarray) -> str:
-    idx = list(map(int, idx))
+    idx = list(map(int, idx))  # type: ignore[assignment]
     spans, first = [], 0
     for k in range(1, len(idx) + 1):
         if k == len(idx) or idx[k] != idx[k - 1] + 1:
@@ -145,10 +155,12 @@ def virtual_layouts(parts: Sequence[Path], statuses, out: Path, fields: dict[str
     return layouts
 
 
+@locks_output("out")
 def merge_parts(parts: Sequence[Path], out: Path, *, force: bool = False, virtual: bool = False) -> Path:
     """Stitch complete part files into the standard result file ``out``: a copy, or with
     ``virtual`` a file of HDF5 virtual datasets over the parts (no data copied; the same
-    reader API and values, but the parts must stay where they are, see the module docstring)."""
+    reader API and values, but the parts must stay where they are, see the module docstring), holding the lock of ``out``
+    (:mod:`rfpt_jax.io.lock`); a part that cannot be read is :class:`MergeRefused`."""
     parts, out = [Path(p) for p in parts], Path(out)
     if any(out.resolve() == p.resolve() for p in parts if p.exists()):
         raise MergeRefused(f"the output {out} is one of the parts")
@@ -156,7 +168,7 @@ def merge_parts(parts: Sequence[Path], out: Path, *, force: bool = False, virtua
     if out.exists() and not force:
         raise MergeRefused(f"{out} exists; use --force to overwrite it")
     chunk, n_chunks = statuses[0].chunk_size, len(statuses[0].chunks_done)
-    with h5py.File(parts[0], "r") as f0:
+    with open_result(parts[0]) as f0:
         shape = f0["regime"].shape
         axes = {name: f0[name][()] for name in (d.label or next(iter(d.keys())) for d in f0["regime"].dims)}
         fields = _fields(f0)
@@ -168,7 +180,7 @@ def merge_parts(parts: Sequence[Path], out: Path, *, force: bool = False, virtua
     try:
         wall = 0.0
         for p, s in zip(parts, statuses):
-            with h5py.File(p, "r") as f:
+            with open_result(p) as f:
                 for i in [] if virtual else np.flatnonzero(s.chunks_done):
                     start, stop = int(i) * chunk, min((int(i) + 1) * chunk, size)
                     rf.write(start, stop, {k: read_flat(f[k], start, stop, shape) for k in fields}, int(i))
@@ -180,6 +192,10 @@ def merge_parts(parts: Sequence[Path], out: Path, *, force: bool = False, virtua
             rf.f.attrs["virtual"] = True
         rf.f.attrs["merged_from"] = json.dumps([p.name for p in parts])
         rf.finish(wall_time_s=wall)
+    except ResultFileError as e:  # a part was damaged after it was checked
+        rf.close()
+        out.unlink(missing_ok=True)
+        raise MergeRefused(str(e)) from None
     except BaseException:
         rf.close()
         out.unlink(missing_ok=True)

@@ -132,7 +132,7 @@ def test_virtual_merge_reads_bit_identical_without_copying(sweeps, tmp_path):
     is refused in one line."""
     import shutil
 
-    from rfpt_jax.io.storage import load_result
+    from rfpt_jax.io.storage import ResultFileError, load_result
 
     d = tmp_path / "run"
     d.mkdir()
@@ -157,7 +157,7 @@ def test_virtual_merge_reads_bit_identical_without_copying(sweeps, tmp_path):
         assert ds["regime"].dims == ("A_c", "K_c", "noise")
         assert np.array_equal(ds["regime"].values, ref.data["regime"])
     (moved / "all.part-2-of-3.h5").unlink()
-    with pytest.raises(OSError, match="all.part-2-of-3.h5 is missing"):
+    with pytest.raises(ResultFileError, match="all.part-2-of-3.h5 is missing"):
         load_result(moved / "virtual.h5")
     p = subprocess.run(
         [sys.executable, "-m", "rfpt_jax.cli.plot", "regime", "virtual.h5", "-o", "r.png"],

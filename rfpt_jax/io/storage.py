@@ -506,7 +506,7 @@ def load_result(path, fields=None) -> Result:
     with open_result(path) as f:
         missing = missing_sources(f, path)
         if missing:
-            raise OSError(
+            raise ResultFileError(
                 f"{path}: a virtual merge whose part {missing[0]} is missing (parts must stay where they were merged)"
             )
         dims = [d.label or list(d.keys())[0] for d in f["regime"].dims]

@@ -1,6 +1,6 @@
 """``rfpt-sweep CONFIG [--out PATH] [--set KEY=VALUE ...] [--resume] [--force] [--shard I/N] [--dry-run]``: run a parameter sweep.
 
-``rfpt-sweep merge PARTS... -o FILE`` stitches the part files of a sharded sweep into one result
+``rfpt-sweep merge [--virtual] PARTS... -o FILE`` stitches the part files of a sharded sweep into one result
 file (:mod:`rfpt_jax.io.parts`); ``rfpt-sweep list`` lists plants, map variants, sigmoids, tuning
 rules and kinematic forms; ``rfpt-sweep info FILE`` describes a result file
 (:mod:`rfpt_jax.cli.discover`). ``main`` dispatches on the first argument being ``merge``,
@@ -242,6 +242,9 @@ def merge(
     ),
     out: Path = typer.Option(..., "--out", "-o", metavar="FILE", help="merged result file"),
     force: bool = typer.Option(False, "--force", help="overwrite an existing output file"),
+    virtual: bool = typer.Option(
+        False, "--virtual", help="write HDF5 virtual datasets over the parts instead of copying (parts must stay put)"
+    ),
     debug: bool = typer.Option(False, "--debug", help="show tracebacks"),
     version: bool = version_option("rfpt-sweep"),
 ):
@@ -251,13 +254,13 @@ def merge(
     try:
         with warnings.catch_warnings():
             warnings.showwarning = _show_warning
-            merge_parts(parts, out, force=force)
+            merge_parts(parts, out, force=force, virtual=virtual)
     except KeyboardInterrupt:
         typer.echo(f"rfpt-sweep merge: interrupted; {out} was not written", err=True)
         raise typer.Exit(130) from None
     except Exception as e:
         _fail_on(e, debug)
-    typer.echo(f"Merged {len(parts)} parts into {out}")
+    typer.echo(f"{'Virtually merged' if virtual else 'Merged'} {len(parts)} parts into {out}")
 
 
 @list_app.command("list")

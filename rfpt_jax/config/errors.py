@@ -58,7 +58,7 @@ def format_loc(loc) -> str:
 
 
 #: pydantic's names of union members, left out of reported locations
-_UNION_TAGS = {"range", "values", "float", "int", "list[float]", "list[list[float]]"}
+_UNION_TAGS = {"range", "values", "float", "int", "list[float]", "list[list[float]]", "output-path", "output-mapping"}
 
 
 def _short(value, limit: int = 60) -> str:

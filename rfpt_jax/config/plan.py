@@ -61,7 +61,9 @@ class SweepPlan:
             :class:`~rfpt_jax.engine.closedloop.ClosedLoop` for closed-loop plants).
         grid: the :class:`~rfpt_jax.config.grid.Grid` of the ``grid:`` section over :attr:`base`.
         log_axes: which axes are ``logspace`` ranges (refinement interpolates them geometrically).
-        output: the result file (``output:``, default ``sweeps/<name>.h5``).
+        output: the result file (``output:`` or ``output.path``, default ``sweeps/<name>.h5``).
+        fields: the stored fields of a lean output (name -> storage dtype, ``None``: as computed),
+            or ``None`` for every field (``output.fields``).
         config_hash: SHA-256 of the config without the layout keys (``--resume`` compares it).
         config_yaml: the config as stored in the result file.
         dtype: ``float64`` or ``float32`` (``run.dtype``).
@@ -81,6 +83,7 @@ class SweepPlan:
     grid: Grid
     log_axes: Mapping[str, bool]
     output: Path
+    fields: Optional[Mapping[str, Optional[str]]]
     config_hash: str
     config_yaml: str
     dtype: np.dtype
@@ -151,7 +154,8 @@ def build_plan(cfg: "SweepConfig", plant, base: dict[str, float]) -> SweepPlan:
         problem=problem,
         grid=grid,
         log_axes=MappingProxyType(cfg.log_axes()),
-        output=Path(cfg.output) if cfg.output else Path("sweeps") / f"{cfg.name}.h5",
+        output=Path(cfg.output_path() or Path("sweeps") / f"{cfg.name}.h5"),
+        fields=None if cfg.output_fields() is None else MappingProxyType(dict(cfg.output_fields() or {})),
         config_hash=cfg.hash(),
         config_yaml=cfg.to_yaml(),
         dtype=np.dtype(run.dtype),

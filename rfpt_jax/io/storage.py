@@ -56,6 +56,7 @@ import shutil
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Optional
 
 import h5py
 import numpy as np
@@ -169,6 +170,23 @@ class FieldSpec:
     trailing_dims: tuple[str, ...] = ()
 
 
+def select_fields(specs: dict[str, FieldSpec], stored) -> dict[str, FieldSpec]:
+    """The fields of a lean result file: ``stored`` maps field name -> storage dtype (``None``: as
+    computed; ``float32`` or ``float64`` for float fields), ``None`` keeps every field. Raises
+    ``ValueError`` (one line) for an unknown name or a dtype on a non-float field."""
+    if stored is None:
+        return dict(specs)
+    out = {}
+    for name, dtype in stored.items():
+        if name not in specs:
+            raise ValueError(f"output.fields: unknown field {name!r}; this sweep computes {', '.join(specs)}")
+        spec = specs[name]
+        if dtype is not None and np.dtype(spec.dtype).kind != "f":
+            raise ValueError(f"output.fields: {name} is stored as {spec.dtype}; a dtype applies to float fields only")
+        out[name] = spec if dtype is None else FieldSpec(dtype, spec.trailing, spec.trailing_dims)
+    return out
+
+
 def _n_chunks(shape: tuple[int, ...], chunks: tuple[int, ...]) -> int:
     return int(np.prod([-(-n // c) for n, c in zip(shape, chunks)], dtype=np.int64))
 
@@ -221,7 +239,9 @@ def check_space(path, needed: int, reclaimed: int = 0) -> None:
 
 
 class ResultFile:
-    """Writer for one sweep result file (creation: see the module docstring)."""
+    """Writer for one sweep result file (creation: see the module docstring), of the fields in
+    ``fields``: a lean file stores a subset of the computed results (:func:`select_fields`),
+    converted to each field's dtype."""
 
     def __init__(
         self,
@@ -234,20 +254,24 @@ class ResultFile:
         attrs: dict,
         sparse: bool = False,
         share: float = 1.0,
+        virtual: Optional[dict[str, h5py.VirtualLayout]] = None,
     ):
         """``sparse``: allocate HDF5 chunks when written (part files), not all at creation;
-        ``share``: the fraction of the grid's chunks a sparse file will hold (for the size check).
+        ``share``: the fraction of the grid's chunks a sparse file will hold (for the size check);
+        ``virtual``: field name -> layout over other files (a virtual merge,
+        :func:`rfpt_jax.io.parts.merge_parts`), nothing is stored here.
         Replaces an existing ``path``; raises :class:`NoSpace` before writing if it cannot fit."""
         self.path = Path(path)
         self.shape = tuple(len(v) for v in axes.values())
         self.fields = fields
         replaced = self.path.stat().st_size if self.path.is_file() else 0
-        check_space(self.path, estimate_size(self.shape, fields, share if sparse else 1.0), replaced)
+        share = 0.0 if virtual is not None else share if sparse else 1.0  # a virtual file holds no data
+        check_space(self.path, estimate_size(self.shape, fields, share), replaced)
         self.path.unlink(missing_ok=True)
         tmp = creating_path(self.path)
         self.f = h5py.File(tmp, "w", libver=LIBVER)
         try:
-            self._create(axes, n_chunks, chunk_size, attrs, sparse)
+            self._create(axes, n_chunks, chunk_size, attrs, sparse, virtual)
             self.f.close()
             os.replace(tmp, self.path)
         except BaseException:  # SIGINT while allocating, disk full, ...: no half-created file stays
@@ -256,7 +280,7 @@ class ResultFile:
             raise
         self.f = h5py.File(self.path, "r+")
 
-    def _create(self, axes, n_chunks, chunk_size, attrs, sparse):
+    def _create(self, axes, n_chunks, chunk_size, attrs, sparse, virtual):
         f, fields = self.f, self.fields
         units = cf.units_from_config(_yaml(attrs.get("config")))
         for name, values in axes.items():
@@ -280,14 +304,17 @@ class ResultFile:
         for name, spec in fields.items():
             dt = np.dtype(spec.dtype)
             shape = self.shape + spec.trailing
-            ds = f.create_dataset(
-                name,
-                shape=shape,
-                dtype=dt,
-                fillvalue=FILL[dt.kind],
-                chunks=storage_chunks(shape) if shape else None,
-                dcpl=None if shape else early_allocation(),
-            )
+            if virtual is not None:
+                ds = f.create_virtual_dataset(name, virtual[name], fillvalue=FILL[dt.kind])
+            else:
+                ds = f.create_dataset(
+                    name,
+                    shape=shape,
+                    dtype=dt,
+                    fillvalue=FILL[dt.kind],
+                    chunks=storage_chunks(shape) if shape else None,
+                    dcpl=None if shape else early_allocation(),
+                )
             for i, d in enumerate(dims + list(spec.trailing_dims)):
                 ds.dims[i].attach_scale(f[d])
             cf.write_attributes(ds, cf.variable_attributes(name, units))
@@ -297,7 +324,7 @@ class ResultFile:
         f.attrs["complete"] = False
         f.attrs["created"] = _dt.datetime.now(_dt.timezone.utc).isoformat()
         f.attrs["wall_time_s"] = np.nan  # created now so that finishing only rewrites values
-        if not sparse:
+        if not sparse and virtual is None:
             for name in fields:
                 if f[name].chunks:
                     allocate(f[name])
@@ -313,8 +340,10 @@ class ResultFile:
         return self
 
     def write(self, start: int, stop: int, results: dict[str, np.ndarray], chunk_index: int):
-        """Write the flat range ``[start, stop)`` of every field, flush, then mark the chunk done."""
+        """Write the flat range ``[start, stop)`` of every stored field, flush, then mark the chunk done."""
         for name, values in results.items():
+            if name not in self.fields:  # not stored in a lean file
+                continue
             ds = self.f[name]
             tr = self.fields[name].trailing
             for idx, off, blk in flat_range_slices(start, stop, self.shape):
@@ -504,6 +533,11 @@ def load_result(path, fields=None) -> Result:
 
     status = file_status(path)
     with open_result(path) as f:
+        missing = missing_sources(f, path)
+        if missing:
+            raise ResultFileError(
+                f"{path}: a virtual merge whose part {missing[0]} is missing (parts must stay where they were merged)"
+            )
         dims = [d.label or list(d.keys())[0] for d in f["regime"].dims]
         axes = {name: f[name][()] for name in dims}
         if fields is None:
@@ -524,6 +558,17 @@ def load_result(path, fields=None) -> Result:
             stacklevel=2,
         )
     return Result(axes, data, attrs, config, status.complete, status.chunks_done, codes)
+
+
+def missing_sources(f: h5py.File, path) -> list[str]:
+    """Source files of the virtual datasets of an open result file that do not exist (relative
+    names are resolved against the file's directory, as HDF5 does); ``[]`` for a plain file."""
+    ds = f.get("regime")
+    if ds is None or not ds.is_virtual:
+        return []
+    here = Path(path).parent
+    names = {v.file_name for v in ds.virtual_sources() if v.file_name != "."}
+    return sorted(n for n in names if not (here / n).exists())
 
 
 def read_summary(path) -> dict:

@@ -29,7 +29,7 @@ from rfpt_jax.analysis.classify import REGIME_NAMES
 from rfpt_jax.config.plan import SweepPlan
 from rfpt_jax.io.lock import output_lock
 from rfpt_jax.io.parts import SHARD_ATTR, shard_chunks
-from rfpt_jax.io.storage import FileStatus, ResultFile, file_status, read_flat
+from rfpt_jax.io.storage import FileStatus, ResultFile, file_status, read_flat, select_fields
 from rfpt_jax.sweep.continuation import FileLayout, file_layout
 from rfpt_jax.sweep.driver import chunk_layout, field_specs, local_devices, run_chunks
 from rfpt_jax.sweep.refine import sweep_levels
@@ -196,7 +196,10 @@ def _sweep_holding_lock(plan: SweepPlan, out: Path, n_devices, progress, resume,
         return summary
     for msg in plan.warnings:
         warnings.warn(msg, Float32RangeWarning, stacklevel=2)
-    specs = field_specs(plan.problem, layout.grid.base, plan.dtype)
+    try:  # a lean output stores only the fields the config names
+        specs = select_fields(field_specs(plan.problem, layout.grid.base, plan.dtype), plan.fields)
+    except ValueError as e:
+        raise SweepRefused(str(e)) from None
     chunks = _chunk_plan(plan, layout, status, shard, out)
     if status is None:
         out.parent.mkdir(parents=True, exist_ok=True)
@@ -320,6 +323,7 @@ def _compute(
                 dtype=plan.dtype,
                 n_devices=n_devices,
                 deferred=stop.deferred,
+                specs=rf.fields,
             )
         if plan.traces and (shard is None or shard[0] == 0):  # closed loop: time series of a few points
             with stop.deferred():

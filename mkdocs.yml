@@ -20,6 +20,7 @@ theme:
 
 hooks:
   - docs/hooks.py
+  - scripts/make_gallery.py
 
 exclude_docs: |
   hooks.py

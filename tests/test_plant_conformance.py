@@ -42,9 +42,17 @@ def test_every_closed_loop_plant_has_a_config():
 
 @pytest.fixture(scope="module", params=CONFIGS + [pytest.param(c, marks=pytest.mark.slow) for c in SLOW_CONFIGS])
 def res(request):
-    r = resolved(request.param, *SHORT, "grid={}")
-    r.source = request.param
-    return r
+    return Case(resolved(request.param, *SHORT, "grid={}"), request.param)
+
+
+class Case:
+    """A plant's resolved plan (its attributes) and the config file it came from (``source``)."""
+
+    def __init__(self, plan, source: str):
+        self.plan, self.source = plan, source
+
+    def __getattr__(self, name):
+        return getattr(self.plan, name)
 
 
 def test_interface_shapes_and_finiteness(res):

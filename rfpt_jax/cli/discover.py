@@ -132,18 +132,13 @@ def info_text(path) -> str:
     return "\n".join(out)
 
 
-def estimate_bytes(specs, points: int, axes: dict, trace_shapes=()) -> int:
-    """Bytes of the result datasets, the axes and the traces of a sweep (uncompressed)."""
-    per_point = sum(np.dtype(s.dtype).itemsize * int(np.prod(s.trailing, dtype=np.int64)) for s in specs.values())
+def estimate_bytes(specs, axes: dict, trace_shapes=()) -> int:
+    """Bytes of a sweep's result file (:func:`rfpt_jax.io.storage.estimate_size`, the size checked
+    against the free disk space before writing) plus its traces (uncompressed)."""
+    from rfpt_jax.io.storage import estimate_size
+
     trace = sum(int(np.prod(shape, dtype=np.int64)) * np.dtype(dt).itemsize for shape, dt in trace_shapes)
-    return int(per_point * points + 8 * sum(len(v) for v in axes.values()) + trace)
-
-
-def _size(n: float) -> str:
-    for unit in ("B", "kB", "MB", "GB", "TB"):
-        if n < 1000 or unit == "TB":
-            return f"{n:.0f} {unit}" if unit == "B" else f"{n:.1f} {unit}"
-        n /= 1000.0
+    return estimate_size(tuple(len(v) for v in axes.values()), specs) + int(trace)
 
 
 def _duration(s: float) -> str:
@@ -159,6 +154,7 @@ def dry_run_text(resolved, out: Path, n_devices: int, probe: bool = True) -> str
     sweep, computing nothing into a file."""
     import jax
 
+    from rfpt_jax.io.storage import format_bytes, select_fields
     from rfpt_jax.plants.registry import is_closed_loop
     from rfpt_jax.sweep.continuation import file_layout
     from rfpt_jax.sweep.driver import chunk_layout, field_specs, run_chunks
@@ -168,7 +164,7 @@ def dry_run_text(resolved, out: Path, n_devices: int, probe: bool = True) -> str
     dtype = resolved.dtype
     sp = file_layout(resolved)
     problem, grid, per = sp.problem, sp.grid, sp.per_point
-    specs = field_specs(resolved.problem, grid.base, dtype)
+    specs = select_fields(field_specs(resolved.problem, grid.base, dtype), resolved.fields)
     chunk, n_chunks = chunk_layout(grid.size, max(1, cfg.run.chunk // per))
     steps = getattr(problem, "steps", cfg.run.steps)
     points = grid.size * per
@@ -180,14 +176,14 @@ def dry_run_text(resolved, out: Path, n_devices: int, probe: bool = True) -> str
         one = [(v.shape, v.dtype) for v in shapes.values()]
         one += [(shapes[k].shape, shapes[k].dtype) for k in BASELINE_KEYS if k in shapes]
         trace_shapes = one * len(cfg.traces)
-    size = estimate_bytes(specs, points, sp.file_axes, trace_shapes)
+    size = estimate_bytes(specs, sp.file_axes, trace_shapes)
     grid_text = " x ".join(f"{k}[{len(v)}]" for k, v in sp.file_axes.items())
     lines = [
         f"dry run: {cfg.name} -> {out} (nothing is written)",
         f"  points: {points} ({grid_text})",
         f"  chunks: {n_chunks} of {chunk * per} points; devices: {n_devices}",
         f"  steps per point: {steps}" + (f"; traces: {len(cfg.traces)}" if cfg.traces else ""),
-        f"  estimated file size: {_size(size)} (uncompressed)",
+        f"  estimated file size: {format_bytes(size)}",
     ]
     if cfg.refine is not None:
         lines.append("  refinement: extra points at regime boundaries (not included in the estimates)")

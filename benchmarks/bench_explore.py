@@ -7,8 +7,8 @@ first page from a cold start.
 * click to detail (``configs/affine.yaml``, ``configs/tora.yaml``): after one warm-up click, the
   median over clicks on other grid points of what a click runs on the server: the live detail
   (:meth:`rfpt_jax.explore.session.Session.detail`) and its figures. With the browser also the
-  end-to-end time from the click in headless Chromium to the detail shown in the page
-  (``configs/affine.yaml``; polled every 20 ms).
+  end-to-end time from the click in headless Chromium (the pointer already over the point) to the
+  detail shown in the page (``configs/affine.yaml``; polled every 20 ms).
 * re-sweep: a 200 x 200 window of ``configs/affine.yaml`` with ``run.steps: 2000`` (tail 1000),
   after a warm-up window of the same size (one compilation), median of 3 windows.
 * first page: ``rfpt-explore configs/affine.yaml`` started in a new process (no persistent
@@ -116,8 +116,9 @@ def first_page(config: Path, save_dir: Path) -> tuple[float, float, float]:
             times = []
             for k, (a, c) in enumerate([(A[10], K[3]), (A[150], K[9]), (A[200], K[12]), (A[250], K[15])]):
                 point = {"A_c": float(a), "K_c": float(c)}
+                page.hover_map(float(a), float(c))  # the pointer's way to the point is not part of the click
                 t1 = time.perf_counter()
-                page.click_map(float(a), float(c))
+                page.click_here()
                 deadline = time.monotonic() + 120
                 while time.monotonic() < deadline:
                     shown = page.json("rfpt-point")

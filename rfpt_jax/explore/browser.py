@@ -174,11 +174,21 @@ class Page:
 
     def click_map(self, x: float, y: float):
         """Click the map at data coordinates ``(x, y)`` (the tap tool)."""
+        self.hover_map(x, y)
+        self.click_here()
+
+    def hover_map(self, x: float, y: float):
+        """Move the pointer over the map's data point ``(x, y)`` without clicking."""
         px, py = self._viewport(x, y)
         chain, ptr = self._pointer()
         ptr.move_to_location(int(round(px)), int(round(py)))
-        ptr.click()
         chain.perform()
+
+    def click_here(self):
+        """Click where the pointer is."""
+        from selenium.webdriver.common.action_chains import ActionChains
+
+        ActionChains(self.driver).click().perform()
 
     def zoom_map(self, x0: float, y0: float, x1: float, y1: float):
         """Box-zoom the map to the data rectangle ``[x0, x1] x [y0, y1]`` (a mouse drag)."""

@@ -147,9 +147,9 @@ class BrusselatorDosing(ChemicalPlant):
     def control(self, x, r, p):
         """Inverse of the model's ``(X'', Y'')`` (affine in ``u``), then ``u >= 0``."""
         f = lambda u: self.model_response(x, u, p)  # noqa: E731
-        u0 = jnp.zeros(2, x.dtype)
-        J = jax.jacfwd(f)(u0)  # [[k1, -k2 X], [0, k2 X]]
-        return jnp.maximum(jnp.linalg.solve(J, r - f(u0)), 0.0)
+        u_zero = jnp.zeros(2, x.dtype)
+        J = jax.jacfwd(f)(u_zero)  # [[k1, -k2 X], [0, k2 X]]
+        return jnp.maximum(jnp.linalg.solve(J, r - f(u_zero)), 0.0)
 
 
 def build(cfg: Config):

@@ -55,7 +55,7 @@ def _level_group(root, name: str, points: PointSet, F: np.ndarray, specs, chunk:
             k, shape=(points.size, *s.trailing), dtype=dt, fillvalue=FILL[dt.kind], dcpl=early_allocation()
         )
     chunk, n_chunks = chunk_layout(points.size, chunk)
-    done = g.create_dataset("chunks_done", shape=(n_chunks,), dtype="u1", fillvalue=0, dcpl=early_allocation())
+    done = g.create_dataset("chunks_done", shape=(n_chunks,), dtype=np.uint8, fillvalue=0, dcpl=early_allocation())
     done.attrs["chunk_size"] = chunk
     return g
 

@@ -137,6 +137,6 @@ class Perfect:
     def control(self, x, r, p):
         pl = self.base
         f = lambda u: pl.response(x, pl.dynamics(x, u, p), p)  # noqa: E731
-        u0 = jax.numpy.zeros(pl.n_u, x.dtype)
-        J = jax.jacfwd(f)(u0)
-        return jax.numpy.linalg.solve(J, r - f(u0))
+        u_zero = jax.numpy.zeros(pl.n_u, x.dtype)
+        J = jax.jacfwd(f)(u_zero)
+        return jax.numpy.linalg.solve(J, r - f(u_zero))

@@ -113,7 +113,7 @@ class MixedChain:
     order = 2
     orders = (2, 1)
     output_names = ("q", "y")
-    input_names = ("u0", "u1")
+    input_names = ("input_a", "input_b")
     param_names = ()
 
     def initial_state(self, p, dtype):

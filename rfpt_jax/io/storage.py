@@ -297,7 +297,7 @@ class ResultFile:
             cf.write_attributes(ds, cf.variable_attributes(d, units))
         # bookkeeping: netCDF dimensions without variables (xarray does not list them)
         cf.dimension_only(f.create_dataset("chunk", data=np.arange(n_chunks, dtype=np.int32)))
-        done = f.create_dataset("chunks_done", shape=(n_chunks,), dtype="u1", fillvalue=0, dcpl=early_allocation())
+        done = f.create_dataset("chunks_done", shape=(n_chunks,), dtype=np.uint8, fillvalue=0, dcpl=early_allocation())
         cf.dimension_only(done)
         done.attrs["chunk_size"] = chunk_size
         dims = list(axes)

@@ -10,12 +10,14 @@ import os
 import signal
 import subprocess
 import sys
+import time
 import warnings
 from pathlib import Path
 
 import h5py
 import numpy as np
 import pytest
+import yaml
 from typer.testing import CliRunner
 
 from rfpt_jax.cli.sweep import app
@@ -36,6 +38,12 @@ grid:
   noise: [0.0, 1.0e-3, 1.0e-7, 0.0]
 """
 N_CHUNKS = 20
+# a single chunk of 400 noisy points x 150k steps: several seconds of computation in one chunk
+ONE_CHUNK = (
+    LONG.replace("steps: 10000", "steps: 150000")
+    .replace("chunk: 40", "chunk: 1000")
+    .replace("noise: [0.0, 1.0e-3, 1.0e-7, 0.0]", "noise: [1.0e-3, 1.0e-7]")
+)
 SMALL = LONG.replace("steps: 10000", "steps: 300").replace("tail: 1000", "tail: 100")
 
 
@@ -118,7 +126,7 @@ def test_sigkill_then_resume_is_identical(tmp_path, reference):
 def test_interrupt_says_how_to_resume(tmp_path, reference, sig, code):
     rc, err, part = start_and_signal(tmp_path, sig)
     assert rc == code, err
-    msg = [ln for ln in err.splitlines() if "written" not in ln]
+    msg = [ln for ln in err.splitlines() if "written" not in ln and "progress" not in ln]
     assert len(msg) == 1 and "interrupted" in msg[0] and "--resume" in msg[0] and "Traceback" not in err
     status = file_status(part)
     assert not status.complete and 2 <= status.n_done < N_CHUNKS
@@ -126,6 +134,75 @@ def test_interrupt_says_how_to_resume(tmp_path, reference, sig, code):
     p = cli("long.yaml", "--out", "part.h5", "--resume", "--set", "run.chunk=64", cwd=tmp_path)
     assert p.returncode == 0, p.stderr
     assert_same_results(part, reference)
+
+
+def test_sigint_inside_a_single_long_chunk_stops_and_resumes(tmp_path):
+    """SIGINT in the middle of the only chunk: the sweep stops within a few segments (exit 130,
+    long before the chunk could finish), the file is incomplete, and ``--resume`` gives the same
+    bytes as an uninterrupted run. The progress counts point-steps inside the chunk."""
+    (tmp_path / "one.yaml").write_text(ONE_CHUNK)
+    ref = cli("one.yaml", "--out", "ref.h5", cwd=tmp_path)
+    assert ref.returncode == 0, ref.stderr
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "rfpt_jax.cli.sweep", "-q", "one.yaml", "--out", "part.h5"],
+        cwd=tmp_path,
+        env=dict(os.environ, **{TRACE_ENV: "1"}),
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    done = []
+    for line in proc.stderr:
+        if "progress" in line:  # rfpt-sweep: progress X of Y point-steps
+            done.append([float(w) for w in line.split() if w.replace(".", "").isdigit()])
+            if len(done) == 2:
+                proc.send_signal(signal.SIGINT)
+                signalled = time.monotonic()
+                break
+    rest = proc.stderr.read()
+    proc.wait(timeout=120)
+    waited = time.monotonic() - signalled
+    assert proc.returncode == 130, rest
+    total = done[0][1]
+    assert total == 400 * 150000 and 0 < done[0][0] < done[1][0] < 0.5 * total
+    assert "progress" not in rest and "written" not in rest  # nothing more was computed
+    assert waited < 30  # a liveness bound (the old driver computed the whole chunk first)
+    status = file_status(part := tmp_path / "part.h5")
+    assert not status.complete and status.n_done == 0
+    p = cli("one.yaml", "--out", "part.h5", "--resume", cwd=tmp_path)
+    assert p.returncode == 0, p.stderr
+    assert_same_results(part, tmp_path / "ref.h5")
+
+
+def test_second_signal_restores_the_default_handlers():
+    """After the first SIGINT/SIGTERM the sweep's handlers step aside, so a second one ends the
+    process at once (the default action) instead of waiting for the work in progress."""
+    from rfpt_jax.sweep.runner import Interrupted, _Signals
+
+    stop = _Signals()
+    with stop.installed():
+        assert signal.getsignal(signal.SIGINT) == stop._handler
+        with pytest.raises(Interrupted):
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(1)  # the handler runs at the next bytecode boundary
+        assert signal.getsignal(signal.SIGINT) == signal.SIG_DFL
+        assert signal.getsignal(signal.SIGTERM) == signal.SIG_DFL
+    assert signal.getsignal(signal.SIGINT) == signal.default_int_handler
+
+
+def test_progress_counts_point_steps_inside_a_chunk(tmp_path):
+    """The progress callback gets the point-steps to do, then increments summing to them, several
+    per chunk (a chunk's phases run in segments)."""
+    plan = parse_config(yaml.safe_load(ONE_CHUNK.replace("steps: 150000", "steps: 20000")))
+    totals, ticks = [], []
+
+    def progress(total):
+        totals.append(total)
+        return ticks.append
+
+    sweep_to_file(plan, tmp_path / "p.h5", progress=progress)
+    assert totals == [400 * 20000]
+    assert len(ticks) >= 4 and all(t >= 0 for t in ticks)
+    assert sum(ticks) == pytest.approx(totals[0])
 
 
 def test_existing_files_force_and_hash_mismatch(tmp_path):

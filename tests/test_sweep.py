@@ -5,7 +5,7 @@ import numpy as np
 
 from rfpt_jax.analysis.classify import Regime
 from rfpt_jax.config.schema import parse_config
-from rfpt_jax.sweep.driver import Grid, compiled_point_fn, sweep_to_arrays
+from rfpt_jax.sweep.driver import Grid, compiled_programs, sweep_to_arrays
 from tests.helpers import THESIS_41, deep_update, sweep
 
 GRID = {"A_c": {"logspace": [-2, 0.5, 23]}, "K_c": [-12.0, -8.0, -6.0]}
@@ -64,7 +64,7 @@ def test_float32_agrees_with_float64_on_convergent_points():
 def test_new_parameter_values_do_not_recompile():
     resolved = parse_config(deep_update(THESIS_41, {"grid": GRID, "run": {"chunk": 32}}))
     problem = resolved.problem
-    fn, _ = compiled_point_fn(problem, len(jax.devices()))
+    fn = compiled_programs(problem, len(jax.devices())).finish
     before = fn._cache_size()
     sweep_to_arrays(problem, Grid(resolved.axes, resolved.base), chunk=32)
     after_first = fn._cache_size()
@@ -102,3 +102,46 @@ def test_early_exit_stops_settled_orbits():
     assert int(converging.final.n) < 500  # settled after a few blocks, not 4000 steps
     chaotic = rollout(lambda x: 4.0 * x * (1 - x), jnp.array([0.3]), steps=4000, tail=100)
     assert int(chaotic.final.n) == 4000
+
+
+def _chunk_with_segments(problem, grid, monkeypatch, first: int, seconds: float) -> dict:
+    """One chunk of ``grid`` through the driver with the given segment sizing."""
+    from rfpt_jax.sweep import driver
+
+    monkeypatch.setattr(driver, "FIRST_SEGMENT", first)
+    out = {}
+    driver.run_chunks(
+        problem,
+        grid,
+        chunk=grid.size,
+        dtype=np.float64,
+        n_devices=len(jax.devices()),
+        on_chunk=lambda i, a, b, r: out.update(r),
+        segment_seconds=seconds,
+    )
+    return out
+
+
+def test_segments_never_change_a_result(monkeypatch):
+    """A chunk rolled in many short host-driven segments (down to one block, with the early stop
+    of settled chunks) or in one gives bit-identical results: open loop with noise and early
+    exit, and a closed loop with its three phases (adaptive transient, tangent window, baseline)."""
+    from tests.cl_helpers import resolved
+
+    raw = deep_update(
+        THESIS_41,
+        {
+            "plant": {"noise": 0.0},
+            "grid": {"A_c": {"logspace": [-2, 1, 40]}, "K_c": [-12.0, -6.0], "noise": [0.0, 1e-6]},
+        },
+    )
+    affine = parse_config(raw)
+    vdp = resolved("configs/vanderpol.yaml", "simulation.duration=0.3", "simulation.transient=0.1")
+    for plan in (affine, vdp):
+        grid = Grid(plan.axes, plan.base)
+        one = _chunk_with_segments(plan.problem, grid, monkeypatch, first=2**40, seconds=1e9)
+        many = _chunk_with_segments(plan.problem, grid, monkeypatch, first=1, seconds=1e-9)
+        assert one.keys() == many.keys()
+        for k in one:
+            assert one[k].tobytes() == many[k].tobytes(), k
+    assert plan.problem.stages.phases[0].blocks > 0 and plan.problem.stages.phases[1].blocks > 0

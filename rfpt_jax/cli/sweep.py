@@ -308,24 +308,30 @@ def _check_writable(path: Path) -> Optional[str]:
     return None
 
 
-def _progress(total: int, n_chunks: int):
+def _progress(total: float):
+    """A progress bar on stderr (only on a terminal) counting point-steps, with rate and ETA."""
     from rich.console import Console
-    from rich.progress import (
-        BarColumn,
-        MofNCompleteColumn,
-        Progress,
-        TimeRemainingColumn,
-    )
+    from rich.progress import BarColumn, Progress, TaskProgressColumn, TextColumn, TimeRemainingColumn
 
     console = Console(stderr=True)
     if not console.is_terminal:
         return None
-    bar = Progress("sweep", BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(), console=console, transient=True)
-    task = bar.add_task("sweep", total=total)
+    bar = Progress(
+        "sweep",
+        BarColumn(),
+        TaskProgressColumn(),
+        TextColumn("{task.fields[rate]}"),
+        TimeRemainingColumn(),
+        console=console,
+        transient=True,
+    )
+    task = bar.add_task("sweep", total=total, rate="")
     bar.start()
 
-    def tick(n: int):
+    def tick(n: float):
         bar.advance(task, n)
+        speed = bar.tasks[0].speed
+        bar.update(task, rate=f"{speed:.3g} point-steps/s" if speed else "")
         if bar.tasks[0].completed >= total:
             bar.stop()
 

@@ -18,7 +18,8 @@ from rfpt_jax.analysis.classify import classify
 from rfpt_jax.analysis.diagnostics import ZeroOneTest
 from rfpt_jax.controllers.maps import RFPTParams, get_map
 from rfpt_jax.controllers.sigmoids import get_sigmoid
-from rfpt_jax.engine.orbit import rollout
+from rfpt_jax.engine.orbit import OrbitConfig, advance, begin, finish
+from rfpt_jax.engine.stages import Phase, Stages
 
 CONTROLLER_PARAMS = ("K_c", "B_c", "A_c", "K_s", "eps", "Lam")
 
@@ -92,39 +93,69 @@ class MapIteration:
 
         return step
 
-    def point(self, params) -> dict[str, jax.Array]:
-        """Simulate one grid point from the plant's initial input and return its diagnostics."""
-        return self.point_from(params, None)[0]
-
-    def point_from(self, params, r0=None) -> tuple[dict[str, jax.Array], jax.Array]:
-        """Diagnostics of one grid point started from ``r0`` (default: the plant's initial input,
-        e.g. ``plant.r0``), and the final input (used by :mod:`rfpt_jax.sweep.continuation` to continue
-        an attractor). Fields: see :mod:`rfpt_jax.analysis.classify` and :mod:`rfpt_jax.analysis.diagnostics`;
-        ``convergence_rate`` is NaN unless the orbit converged (``period == 1``)."""
-        dtype = jnp.asarray(params["A_c"]).dtype
-        index = params.get("_index", 0)
-        params = {k: jnp.asarray(v, dtype) for k, v in params.items() if k != "_index"}
-        if r0 is None:
-            r0 = self.plant.initial(params, jnp.zeros((), dtype))
-        dim = r0.shape[0]
-        key = noise_key(self.seed, index) if self.noisy else None
-        orbit = rollout(
-            self.map_fn(params, key),
-            r0,
+    def orbit_config(self, dim: int) -> OrbitConfig:
+        return OrbitConfig(
             steps=self.steps,
             tail=self.tail,
             max_period=self.max_period,
             tol=self.tol,
             bound=self.bound,
             store_tail=self.store_tail,
-            indexed=True,
             early_exit=self.early_exit,
             spectrum=dim > 1,
             zero_one=ZeroOneTest() if self.zero_one else None,
             rate=self.convergence_rate,
         )
+
+    def _setup(self, params):
+        """Parameters in the point's dtype and the map (:meth:`map_fn`) of the point."""
+        dtype = jnp.asarray(params["A_c"]).dtype
+        index = params.get("_index", 0)
+        p = {k: jnp.asarray(v, dtype) for k, v in params.items() if k != "_index"}
+        return p, self.map_fn(p, noise_key(self.seed, index) if self.noisy else None)
+
+    def _initial(self, p):
+        return self.plant.initial(p, jnp.zeros((), jnp.asarray(p["A_c"]).dtype))
+
+    @property
+    def stages(self) -> Stages:
+        """The point in stages (:mod:`rfpt_jax.engine.stages`): the transient in blocks; the
+        state is the orbit's carry (the start ``r0`` is recomputed from the parameters)."""
+        layout = self.orbit_config(1).transient  # the transient's layout does not depend on the dimension
+        return Stages(
+            lambda params: self._begin(params, None),
+            (Phase(self._advance, layout.blocks, layout.block),),
+            lambda c, params: self._results(c, params, None)[0],
+        )
+
+    def _begin(self, params, r0):
+        p, step = self._setup(params)
+        r0 = self._initial(p) if r0 is None else r0
+        return begin(step, r0, self.orbit_config(r0.shape[0]))
+
+    def _advance(self, c, params, start, count):
+        return advance(self._setup(params)[1], c, count, self.orbit_config(c.x.shape[0]))
+
+    def point(self, params) -> dict[str, jax.Array]:
+        """Simulate one grid point from the plant's initial input and return its diagnostics."""
+        return self.stages.point(params)
+
+    def point_from(self, params, r0=None) -> tuple[dict[str, jax.Array], jax.Array]:
+        """Diagnostics of one grid point started from ``r0`` (default: the plant's initial input,
+        e.g. ``plant.r0``), and the final input (used by :mod:`rfpt_jax.sweep.continuation` to continue
+        an attractor). Fields: see :mod:`rfpt_jax.analysis.classify` and :mod:`rfpt_jax.analysis.diagnostics`;
+        ``convergence_rate`` is NaN unless the orbit converged (``period == 1``)."""
+        c = self._begin(params, r0)
+        c, _ = self._advance(c, params, 0, self.orbit_config(c.x.shape[0]).transient.blocks)
+        return self._results(c, params, r0)
+
+    def _results(self, c, params, r0) -> tuple[dict[str, jax.Array], jax.Array]:
+        p, step = self._setup(params)
+        r0 = self._initial(p) if r0 is None else r0
+        dim = r0.shape[0]
+        orbit = finish(step, c, r0, self.orbit_config(dim))
         c = orbit.final
-        h, r_des = self.response_error(c.x, params)
+        h, r_des = self.response_error(c.x, p)
         at_solution = jnp.max(jnp.abs(h)) <= self.sol_tol * (1.0 + jnp.max(jnp.abs(r_des)))
         regime = classify(c.frozen, orbit.period, at_solution, orbit.alternating, orbit.lyapunov, self.lyap_tol)
         out = {

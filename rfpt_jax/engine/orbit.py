@@ -28,6 +28,7 @@ import jax.numpy as jnp
 
 from rfpt_jax.analysis import diagnostics as dg
 from rfpt_jax.analysis.diagnostics import RateState, SpectrumState, ZeroOneTest
+from rfpt_jax.engine.stages import repeat
 from rfpt_jax.engine.tangent import freeze, renormalise
 
 
@@ -151,34 +152,55 @@ def _tail(step, c: Carry, tail: int, recorded: int, opts: _Opts):
     return c, (jnp.concatenate([head, xs[:, 0]]) if opts.zero_one else None), xs
 
 
+#: steps per segment block of a transient without early exit
+PLAIN_BLOCK = 64
+
+
+class Transient(NamedTuple):
+    """How :func:`transient` splits ``length`` steps: ``head`` plain steps, then ``blocks``
+    blocks of ``block`` steps, each preceded by the settled check if ``check``."""
+
+    head: int
+    block: int
+    blocks: int
+    check: bool
+
+
+def transient_layout(length: int, early_exit: int) -> Transient:
+    """Blocks of ``early_exit`` steps with the settled check, or (``early_exit`` 0, or fewer
+    steps than one block) blocks of :data:`PLAIN_BLOCK` steps without it."""
+    check = early_exit > 0 and length >= early_exit
+    block = early_exit if check else PLAIN_BLOCK
+    return Transient(length % block, block, length // block, check)
+
+
+def settled(step, c: Carry):
+    """The point is frozen or sits exactly (bitwise) on a floating-point fixed point or 2-cycle of
+    ``step`` (then an even number of further steps leaves the state bit-identical)."""
+    x2 = step(step(c.x, c.n), c.n + 1)
+    return c.frozen | jnp.all(x2 == c.x)
+
+
+def transient_blocks(step, c: Carry, count, layout: Transient, opts: _Opts):
+    """Up to ``count`` (traced) blocks of the transient; returns ``(carry, settled)``. With the
+    check, a point stops at the first block boundary at which it is :func:`settled`: skipping
+    an even number of steps leaves the state bit-identical, so early exit never changes a
+    result. Under ``vmap`` the loop runs until every point of the batch is settled, so chunks of
+    converged or divergent points stop early while chunks with chaotic points run to the end."""
+    return repeat(
+        lambda _, c: _roll(step, c, layout.block, opts)[0],
+        c,
+        count,
+        settled=(lambda c: settled(step, c)) if layout.check else None,
+    )
+
+
 def _transient(step, c: Carry, length: int, opts: _Opts, block: int):
-    """Roll ``length`` steps without tangent; stop early once the orbit can no longer change.
-
-    After every ``block`` steps (``block`` even) the point is *settled* when it is frozen or sits
-    exactly (bitwise) on a floating-point fixed point or 2-cycle of ``step``. Skipping an even
-    number of steps then leaves the state bit-identical, so early exit never changes a result.
-    Under ``vmap`` the loop runs until every point of the batch is settled, so chunks of
-    converged or divergent points stop early while chunks with chaotic points run to the end.
-    """
-    if block <= 0 or length < block:
-        return _roll(step, c, length, opts)[0]
-    c, _ = _roll(step, c, length % block, opts)
-
-    def settled(c):
-        x2 = step(step(c.x, c.n), c.n + 1)
-        return c.frozen | jnp.all(x2 == c.x)
-
-    def body(state):
-        i, c, _ = state
-        c, _ = _roll(step, c, block, opts)
-        return i + 1, c, settled(c)
-
-    def cond(state):
-        i, _, done = state
-        return (i < length // block) & ~done
-
-    _, c, _ = jax.lax.while_loop(cond, body, (jnp.zeros((), jnp.int32), c, settled(c)))
-    return c
+    """Roll ``length`` steps without tangent, in blocks of ``block`` (even) steps with early exit
+    (:func:`transient_blocks`; ``block`` 0: none)."""
+    layout = transient_layout(length, block)
+    c, _ = _roll(step, c, layout.head, opts)
+    return transient_blocks(step, c, layout.blocks, layout, opts)[0]
 
 
 def initial_carry(x0, rate: bool = False) -> Carry:
@@ -279,47 +301,58 @@ def _where_needed(need, compute: Callable, operands: tuple, otherwise, order=Non
     return single(need, operands, otherwise, order)
 
 
-def rollout(
-    step: Callable,
-    x0,
-    *,
-    steps: int,
-    tail: int,
-    max_period: int = 64,
-    tol: float = 1e-9,
-    bound: float = 1e12,
-    store_tail: bool = False,
-    early_exit: int = 64,
-    indexed: bool = False,
-    spectrum: bool = False,
-    zero_one: Optional[ZeroOneTest] = ZeroOneTest(),
-    rate: bool = True,
-) -> Orbit:
-    """Iterate ``step`` ``steps`` times from ``x0`` (shape ``(d,)``) and diagnose the tail.
+class OrbitConfig(NamedTuple):
+    """Static options of a rollout (see :func:`rollout`)."""
 
-    ``early_exit``: block length (even) of the settled-orbit check in the transient, 0 = off;
-    results are identical either way (see :func:`_transient`). ``indexed``: call
-    ``step(x, n)`` with the step number ``n`` (int32, 0 for the first step), e.g. to draw
-    per-step noise; otherwise ``step(x)``. ``spectrum`` (static) adds the full Lyapunov
-    spectrum (a ``d x d`` tangent frame); ``zero_one`` (static, ``None`` to switch off) sets up
-    the 0-1 test; ``rate`` (static) the convergence-rate accumulator (off: ``rate`` is NaN).
-    """
-    if early_exit % 2:
-        raise ValueError(f"early_exit must be even (a block length) or 0, got {early_exit}")
-    if not indexed:
-        step = (lambda f: lambda x, n: f(x))(step)
-    window = min(tail, max_period + 8)
-    recorded = tail if store_tail else window
-    opts = _Opts(bound, zero_one)
-    c = _transient(step, initial_carry(x0), steps - tail, opts, early_exit)
-    c = c._replace(tan=initial_tangent(x0, spectrum))
+    steps: int
+    tail: int
+    max_period: int = 64
+    tol: float = 1e-9
+    bound: float = 1e12
+    store_tail: bool = False
+    early_exit: int = 64
+    spectrum: bool = False
+    zero_one: Optional[ZeroOneTest] = ZeroOneTest()
+    rate: bool = True
+
+    @property
+    def opts(self) -> _Opts:
+        return _Opts(self.bound, self.zero_one)
+
+    @property
+    def transient(self) -> Transient:
+        """How the ``steps - tail`` transient steps split into blocks (:func:`transient_layout`)."""
+        return transient_layout(self.steps - self.tail, self.early_exit)
+
+
+def begin(step, x0, cfg: OrbitConfig) -> Carry:
+    """The carry after the transient's first ``head`` steps (the stages' ``begin``)."""
+    if cfg.early_exit % 2:
+        raise ValueError(f"early_exit must be even (a block length) or 0, got {cfg.early_exit}")
+    return _roll(step, initial_carry(x0), cfg.transient.head, cfg.opts)[0]
+
+
+def advance(step, c: Carry, count, cfg: OrbitConfig):
+    """Up to ``count`` blocks of the transient (the stages' phase); ``(carry, settled)``."""
+    return transient_blocks(step, c, count, cfg.transient, cfg.opts)
+
+
+def finish(step, c: Carry, x0, cfg: OrbitConfig) -> Orbit:
+    """The tail with its tangent, and the diagnostics (the stages' ``finish``)."""
+    tail, opts = cfg.tail, cfg.opts
+    window = min(tail, cfg.max_period + 8)
+    recorded = tail if cfg.store_tail else window
+    c = c._replace(tan=initial_tangent(x0, cfg.spectrum))
     c, series, xs = _tail(step, c, tail, recorded, opts)
+    tan = c.tan
+    assert tan is not None
     win = xs[-window:]
-    period, step_error = detect_period(win, max_period, tol)
+    period, step_error = detect_period(win, cfg.max_period, cfg.tol)
     period = jnp.where(c.frozen, 0, period)
-    lyapunov = jnp.where(c.frozen, jnp.nan, c.tan.log_growth / tail)
-    alternating = 2 * c.tan.flips > tail
+    lyapunov = jnp.where(c.frozen, jnp.nan, tan.log_growth / tail)
+    alternating = 2 * tan.flips > tail
     nan = jnp.full((), jnp.nan, x0.dtype)
+    zero_one = cfg.zero_one
     zero_one_k = (
         nan
         if zero_one is None
@@ -330,21 +363,40 @@ def rollout(
             jnp.where(c.frozen, jnp.nan, 0.0).astype(x0.dtype),
         )
     )  # a cycle is regular: K = 0
-    spec = jnp.where(c.frozen, jnp.nan, dg.spectrum(c.tan.spectrum, tail, x0.dtype))
+    spec = jnp.where(c.frozen, jnp.nan, dg.spectrum(tan.spectrum, tail, x0.dtype))
+    block = cfg.early_exit or REPLAY_BLOCK
     return Orbit(
         c,
         win,
-        xs if store_tail else None,
+        xs if cfg.store_tail else None,
         lyapunov,
         period,
         step_error,
         alternating,
         zero_one_k,
         spec,
-        _replayed_rate(step, x0, steps, bound, early_exit or REPLAY_BLOCK, c.frozen, period, lyapunov, win)
-        if rate
-        else nan,
+        _replayed_rate(step, x0, cfg.steps, cfg.bound, block, c.frozen, period, lyapunov, win) if cfg.rate else nan,
     )
+
+
+def rollout(step: Callable, x0, *, indexed: bool = False, **options) -> Orbit:
+    """Iterate ``step`` ``steps`` times from ``x0`` (shape ``(d,)``) and diagnose the tail:
+    :func:`begin`, all blocks of :func:`advance`, :func:`finish`.
+
+    ``options``: the fields of :class:`OrbitConfig`. ``early_exit``: block length (even) of the
+    settled-orbit check in the transient, 0 = off; results are identical either way (see
+    :func:`transient_blocks`). ``indexed``: call ``step(x, n)`` with the step number ``n``
+    (int32, 0 for the first step), e.g. to draw per-step noise; otherwise ``step(x)``.
+    ``spectrum`` (static) adds the full Lyapunov spectrum (a ``d x d`` tangent frame);
+    ``zero_one`` (static, ``None`` to switch off) sets up the 0-1 test; ``rate`` (static) the
+    convergence-rate accumulator (off: ``rate`` is NaN).
+    """
+    cfg = OrbitConfig(**options)
+    if not indexed:
+        step = (lambda f: lambda x, n: f(x))(step)
+    c = begin(step, x0, cfg)
+    c, _ = advance(step, c, cfg.transient.blocks, cfg)
+    return finish(step, c, x0, cfg)
 
 
 #: block length of the settled-orbit check of the convergence-rate replay when ``early_exit`` is off

@@ -17,16 +17,19 @@ keyed by the point's flat grid index ``_index``, see :meth:`Grid.params`).
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import math
 import os
-from typing import Any, Callable, Iterable, Optional
+import time
+from typing import Any, Callable, Iterable, NamedTuple, Optional
 
 import jax
 import numpy as np
 from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
 from rfpt_jax.config.grid import INDEX, Grid
+from rfpt_jax.engine.stages import Stages
 from rfpt_jax.io.storage import FieldSpec
 
 __all__ = [
@@ -35,7 +38,8 @@ __all__ = [
     "Grid",
     "batch_layout",
     "chunk_layout",
-    "compiled_point_fn",
+    "compile_timer",
+    "compiled_programs",
     "compiler_options",
     "compilation_cache_dir",
     "configure_cpu_devices",
@@ -159,33 +163,99 @@ def compiler_options(platform: str) -> dict:
     return options
 
 
+def _batched(fn: Callable, n_devices: int, micro: Optional[int]) -> Callable:
+    """``fn`` (per point, positional pytree arguments) over a batch: ``vmap``, and with ``micro``
+    in micro-batches of ``micro`` points rolled one after another on each device (``lax.map``)."""
+    point = jax.vmap(fn)
+    if not micro:
+        return point
+
+    def split(x):  # (batch, ...) -> (devices, micro-batches, micro, ...); the device axis is sharded
+        return x.reshape(n_devices, -1, micro, *x.shape[1:])
+
+    def merge(x):
+        return x.reshape(-1, *x.shape[3:])
+
+    def batched(*args):
+        out = jax.vmap(lambda *a: jax.lax.map(lambda b: point(*b), a))(*jax.tree_util.tree_map(split, args))
+        return jax.tree_util.tree_map(merge, out)
+
+    return batched
+
+
+#: JAX's monitoring events whose durations make up the time spent compiling
+COMPILE_EVENTS = (
+    "/jax/core/compile/jaxpr_trace_duration",
+    "/jax/core/compile/jaxpr_to_mlir_module_duration",
+    "/jax/core/compile/backend_compile_duration",
+)
+
+
+@contextlib.contextmanager
+def compile_timer():
+    """Sum the seconds JAX spends tracing, lowering and compiling inside the block (also
+    programs read from the persistent cache); yields a one-element list holding the sum."""
+    total = [0.0]
+
+    def listener(event: str, duration: float, **_):
+        if event in COMPILE_EVENTS:
+            total[0] += duration
+
+    jax.monitoring.register_event_duration_secs_listener(listener)
+    try:
+        yield total
+    finally:
+        jax.monitoring.unregister_event_duration_listener(listener)
+
+
+class Programs(NamedTuple):
+    """The jitted programs of a problem: the whole point in one (``point``), or its stages
+    (:mod:`rfpt_jax.engine.stages`): ``begin``, ``advance(state, params, phase, start, count)`` (every
+    phase in one program) and ``finish``."""
+
+    sharding: Any
+    point: Optional[Callable] = None
+    begin: Optional[Callable] = None
+    advance: Optional[Callable] = None
+    finish: Optional[Callable] = None
+    stages: Optional[Stages] = None
+
+
 @functools.lru_cache(maxsize=32)
-def compiled_point_fn(problem, n_devices: int, micro: Optional[int] = None) -> tuple[Callable, Any]:
-    """``jit(vmap(problem.point))`` with inputs and outputs sharded over the first local devices."""
+def compiled_programs(problem, n_devices: int, micro: Optional[int] = None) -> Programs:
+    """The batch programs of ``problem`` (``jit`` of :func:`_batched`), inputs and outputs sharded
+    over the first local devices: its stages if it has them, else ``problem.point``."""
     devices = np.array(local_devices()[:n_devices])
     mesh = Mesh(devices, ("batch",))
     sharding = NamedSharding(mesh, PartitionSpec("batch"))
-    point = jax.vmap(problem.point)
-    if micro:
+    replicated = NamedSharding(mesh, PartitionSpec())
+    options = compiler_options(devices[0].platform)
 
-        def split(x):  # (batch, ...) -> (devices, micro-batches, micro, ...); the device axis is sharded
-            return x.reshape(n_devices, -1, micro, *x.shape[1:])
+    def program(run, shardings):
+        return jax.jit(run, in_shardings=shardings, out_shardings=sharding, compiler_options=options)
 
-        def merge(x):
-            return x.reshape(-1, *x.shape[3:])
+    def batch_program(fn, n_args: int):
+        return program(_batched(fn, n_devices, micro), (sharding,) * n_args)
 
-        def batched(params):
-            out = jax.vmap(lambda p: jax.lax.map(point, p))(jax.tree_util.tree_map(split, params))
-            return jax.tree_util.tree_map(merge, out)
-    else:
-        batched = point
-    fn = jax.jit(
-        batched,
-        in_shardings=(sharding,),
-        out_shardings=sharding,
-        compiler_options=compiler_options(devices[0].platform),
+    def advance_program(phases):  # phase, start and count: one value for the whole batch
+        branches = [ph.advance for ph in phases]
+
+        def run(state, params, phase, start, count):
+            step = lambda s, p: jax.lax.switch(phase, branches, s, p, start, count)  # noqa: E731
+            return _batched(step, n_devices, micro)(state, params)
+
+        return program(run, (sharding, sharding, replicated, replicated, replicated))
+
+    stages: Optional[Stages] = getattr(problem, "stages", None)  # resolved once per problem
+    if stages is None:
+        return Programs(sharding, point=batch_program(problem.point, 1))
+    return Programs(
+        sharding,
+        begin=batch_program(stages.begin, 1),
+        advance=advance_program(stages.phases),
+        finish=batch_program(stages.finish, 2),
+        stages=stages,
     )
-    return fn, sharding
 
 
 def field_specs(problem, names: Iterable[str], dtype) -> dict[str, FieldSpec]:
@@ -207,6 +277,12 @@ def chunk_layout(size: int, chunk: int) -> tuple[int, int]:
     return chunk, int(math.ceil(size / chunk))
 
 
+#: wall time a segment of a phase aims at (the interrupt and progress granularity)
+SEGMENT_SECONDS = 0.25
+#: point-steps of a phase's first segment (later segments are sized from the measured rate)
+FIRST_SEGMENT = 2**18
+
+
 def run_chunks(
     problem,
     grid: Grid,
@@ -216,40 +292,95 @@ def run_chunks(
     n_devices: int,
     on_chunk: Callable[[int, int, int, dict], None],
     todo: Optional[Iterable[int]] = None,
-    progress: Optional[Callable[[int], None]] = None,
-):
+    progress: Optional[Callable[[float], None]] = None,
+    point_steps: int = 1,
+    segment_seconds: float = SEGMENT_SECONDS,
+) -> int:
     """Compute every chunk in ``todo`` (default: all) and hand each result to ``on_chunk``.
 
     ``on_chunk(i, start, stop, results)`` receives NumPy arrays trimmed to the real points.
-    Returns the (possibly adjusted) chunk size.
+    A problem with stages (:mod:`rfpt_jax.engine.stages`) runs each phase in segments of about
+    ``segment_seconds``, so an interrupt (a Python signal handler) takes effect and
+    ``progress(point_steps)`` is called within about that time; otherwise the chunk is one program
+    and ``progress`` is called per chunk with its points times ``point_steps``. Results do not
+    depend on the segments. The next chunk starts before the last one is written. Returns the
+    (possibly adjusted) chunk size.
     """
     chunk, n_chunks = chunk_layout(grid.size, chunk)
     batch, micro = batch_layout(problem, chunk, n_devices)  # padded so it shards (and micro-batches) evenly
-    fn, sharding = compiled_point_fn(problem, n_devices, micro)
+    programs = compiled_programs(problem, n_devices, micro)
     todo = list(range(n_chunks)) if todo is None else list(todo)
+    tick = progress or (lambda n: None)
 
-    def launch(i):
-        host = grid.params(i * chunk, batch, dtype)
-        return fn(jax.device_put(host, sharding))
+    def launch(i, tick):
+        params = jax.device_put(grid.params(i * chunk, batch, dtype), programs.sharding)
+        if programs.point is not None:
+            return programs.point(params)
+        real = min((i + 1) * chunk, grid.size) - i * chunk
+        state = programs.begin(params)
+        for index, phase in enumerate(programs.stages.phases):
+            if phase.blocks > 0:
+                state = _segments(programs.advance, index, state, params, phase, real, tick, segment_seconds)
+        return programs.finish(state, params)
+
+    def deliver(pending):
+        i, out, counted = pending
+        start, stop = i * chunk, min((i + 1) * chunk, grid.size)
+        results = {k: np.asarray(v)[: stop - start] for k, v in out.items()}
+        on_chunk(i, start, stop, results)
+        tick((stop - start) * point_steps - counted.total)  # the rest of the chunk's point-steps
 
     pending = None
     for i in todo:
-        future = (i, launch(i))
+        counted = _Counter(tick)
+        future = (i, launch(i, counted), counted)
         if pending is not None:
-            _deliver(pending, chunk, grid.size, on_chunk, progress)
+            deliver(pending)
         pending = future
     if pending is not None:
-        _deliver(pending, chunk, grid.size, on_chunk, progress)
+        deliver(pending)
     return chunk
 
 
-def _deliver(pending, chunk, size, on_chunk, progress):
-    i, out = pending
-    start, stop = i * chunk, min((i + 1) * chunk, size)
-    results = {k: np.asarray(v)[: stop - start] for k, v in out.items()}
-    on_chunk(i, start, stop, results)
-    if progress is not None:
-        progress(stop - start)
+class _Counter:
+    """A progress callback that also sums what it passed on."""
+
+    def __init__(self, tick):
+        self.tick, self.total = tick, 0.0
+
+    def __call__(self, n):
+        self.total += n
+        self.tick(n)
+
+
+def _segments(advance: Callable, index: int, state, params, phase, points: int, tick, seconds: float):
+    """Roll the ``phase.blocks`` blocks of phase ``index`` in segments of about ``seconds``; one segment is
+    queued behind the one computing, so the devices do not wait for the host. Stops early when
+    every point reports its phase done."""
+    remaining, queued = phase.blocks, []
+    size = max(1, min(remaining, FIRST_SEGMENT // max(1, points * phase.unit)))
+    last = time.perf_counter()
+    while remaining > 0:
+        count = min(size, remaining)
+        state, done = advance(state, params, np.int32(index), np.int32(phase.blocks - remaining), np.int32(count))
+        remaining -= count
+        queued.append((done, count))
+        if len(queued) < 2:
+            continue
+        done, count = queued.pop(0)
+        finished = bool(np.all(np.asarray(done)))  # waits for that segment; signals are handled here
+        now = time.perf_counter()
+        tick(points * count * phase.unit * phase.weight)
+        rate = count / max(now - last, 1e-6)  # blocks per second
+        size = int(min(4 * size, max(1, rate * seconds)))
+        last = now
+        if finished:
+            tick(points * (remaining + queued[0][1]) * phase.unit * phase.weight)
+            return state
+    for done, count in queued:
+        np.asarray(done)
+        tick(points * count * phase.unit * phase.weight)
+    return state
 
 
 def sweep_to_arrays(

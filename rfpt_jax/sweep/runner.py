@@ -5,8 +5,9 @@ chunk is marked in ``chunks_done`` after its data, and ``complete`` is set last.
 output file is never overwritten without ``force``; an incomplete one is continued with
 ``resume`` (only its missing chunks are computed, with the chunk size stored in the file, so the
 result is identical to an uninterrupted run), provided it was written with the same config
-(``config_hash``). SIGINT and SIGTERM stop the sweep between chunk writes with
-:class:`Interrupted`.
+(``config_hash``). SIGINT and SIGTERM stop the sweep with :class:`Interrupted` within about a
+quarter of a second of computation (chunks run in segments, :func:`rfpt_jax.sweep.driver.run_chunks`),
+never inside a chunk write; a second signal ends the process at once.
 """
 
 from __future__ import annotations
@@ -31,12 +32,13 @@ from rfpt_jax.io.lock import output_lock
 from rfpt_jax.io.parts import SHARD_ATTR, shard_chunks
 from rfpt_jax.io.storage import FileStatus, ResultFile, file_status, read_flat, select_fields
 from rfpt_jax.sweep.continuation import FileLayout, file_layout
-from rfpt_jax.sweep.driver import chunk_layout, field_specs, local_devices, run_chunks
+from rfpt_jax.sweep.driver import chunk_layout, compile_timer, field_specs, local_devices, run_chunks
 from rfpt_jax.sweep.refine import sweep_levels
 from rfpt_jax.sweep.traces import write_traces
 from rfpt_jax.version import package_version
 
-#: set to 1 to print ``rfpt-sweep: chunk I of N written`` on stderr after each chunk (tests)
+#: set to 1 to print ``rfpt-sweep: chunk I of N written`` on stderr after each chunk and
+#: ``rfpt-sweep: progress X of Y point-steps`` after each segment (tests)
 TRACE_ENV = "RFPT_SWEEP_TRACE_CHUNKS"
 
 
@@ -71,13 +73,15 @@ class SweepSummary:
     already_complete: bool = False
     shard: Optional[tuple] = None
     refined_points: int = 0
+    compile_seconds: float = 0.0
 
     def text(self) -> str:
         grid = " x ".join(f"{a}[{n}]" for a, n in zip(self.axes, self.shape)) or "a single point"
         share = f"shard {self.shard[0]}/{self.shard[1]} of " if self.shard else ""
         if self.already_complete:
             return f"{self.path} is already complete ({share}{self.points} points, {grid}); nothing to do."
-        rate = self.points / self.seconds if self.seconds > 0 else float("inf")
+        computing = self.seconds - self.compile_seconds
+        rate = self.points / computing if computing > 0 else float("inf")
         counts = ", ".join(f"{k} {v}" for k, v in self.counts.items())
         refined = f" Refined {self.refined_points} points at the regime boundaries." if self.refined_points else ""
         resumed = (
@@ -87,7 +91,8 @@ class SweepSummary:
         )
         return (
             f"Swept {share}{self.points} points ({grid}) x {self.steps} steps in {self.seconds:.2f} s "
-            f"({rate:,.0f} points/s, {rate * self.steps:.3g} steps/s) on {self.devices} "
+            f"(compiling {self.compile_seconds:.2f} s; computing {rate:,.0f} points/s, "
+            f"{rate * self.steps:.3g} steps/s) on {self.devices} "
             f"{local_devices()[0].platform} device(s). Regimes: {counts}. Results: {self.path}{refined}{resumed}"
         )
 
@@ -149,7 +154,7 @@ def sweep_to_file(
     out: Optional[Path] = None,
     *,
     n_devices: Optional[int] = None,
-    progress: Optional[Callable[[int, int], Callable[[int], None]]] = None,
+    progress: Optional[Callable[[float], Callable[[float], None]]] = None,
     resume: bool = False,
     force: bool = False,
     shard: Optional[tuple[int, int]] = None,
@@ -210,7 +215,11 @@ def _sweep_holding_lock(plan: SweepPlan, out: Path, n_devices, progress, resume,
     summary.points = per * sum(min((i + 1) * chunks.chunk, size) - i * chunks.chunk for i in chunks.share)
     counts = np.zeros(len(REGIME_NAMES), np.int64)
     try:
-        summary.refined_points, summary.seconds = _compute(rf, plan, layout, chunks, shard, n_devices, counts, progress)
+        with compile_timer() as compiling:
+            summary.refined_points, summary.seconds = _compute(
+                rf, plan, layout, chunks, shard, n_devices, counts, progress
+            )
+        summary.compile_seconds = compiling[0]
     except Interrupted as e:
         done = int(np.count_nonzero(rf.f["chunks_done"][()])) if rf.f.id.valid else 0
         rf.close()
@@ -290,7 +299,11 @@ def _compute(
     stop = _Signals()
     per, refined = layout.per_point, 0
     with stop.installed():
-        tick = progress(layout.grid.size, chunks.n_chunks) if progress else None
+        point_steps = per * plan.steps  # of one computed point
+        todo_points = sum(min((i + 1) * chunks.chunk, layout.grid.size) - i * chunks.chunk for i in chunks.todo)
+        total = float(todo_points * point_steps)
+        tick = progress(total) if progress else None
+        tick = _traced(tick, total) if trace else tick
 
         def on_chunk(i, start, stop_, res):
             if per > 1:
@@ -310,6 +323,7 @@ def _compute(
             on_chunk=on_chunk,
             todo=chunks.todo,
             progress=tick,
+            point_steps=point_steps,
         )
         if plan.refine is not None:  # regime boundaries at factor x the resolution (rfpt_jax.sweep.refine)
             refined = sweep_levels(
@@ -334,6 +348,19 @@ def _compute(
     return refined, seconds
 
 
+def _traced(tick, total: float):
+    """``tick`` that also prints the progress on stderr (:data:`TRACE_ENV`)."""
+    done = [0.0]
+
+    def traced(n: float):
+        done[0] += n
+        print(f"rfpt-sweep: progress {done[0]:.0f} of {total:.0f} point-steps", file=sys.stderr, flush=True)
+        if tick is not None:
+            tick(n)
+
+    return traced
+
+
 def _share(shard_text: str) -> str:
     return (
         f"shard {shard_text} of a sharded sweep (--shard {shard_text})" if shard_text else "a whole sweep (no --shard)"
@@ -341,12 +368,18 @@ def _share(shard_text: str) -> str:
 
 
 class _Signals:
-    """SIGINT/SIGTERM -> :class:`Interrupted`; postponed while inside :meth:`deferred`."""
+    """SIGINT/SIGTERM -> :class:`Interrupted`; postponed while inside :meth:`deferred`. After the
+    first signal the default handlers are back, so a second Ctrl-C ends the process at once."""
 
     def __init__(self):
         self.deferring, self.pending = False, None
 
     def _handler(self, signum, frame):
+        for s in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(s, signal.SIG_DFL)
+        if sys.stderr.isatty():  # someone at a terminal: say what the next Ctrl-C does
+            name = signal.Signals(signum).name
+            print(f"rfpt-sweep: {name}: stopping (again to quit at once)", file=sys.stderr, flush=True)
         if self.deferring:
             self.pending = signum
         else:

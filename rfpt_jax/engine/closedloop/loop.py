@@ -18,6 +18,7 @@ from rfpt_jax.engine.closedloop.accumulators import Acc, accumulate, init_acc, p
 from rfpt_jax.engine.closedloop.adaptation import Deformation
 from rfpt_jax.engine.closedloop.integrators import INTEGRATORS
 from rfpt_jax.engine.closedloop.kinematic import KinematicBlock, per_output
+from rfpt_jax.engine.stages import Phase, Stages, repeat
 from rfpt_jax.engine.tangent import freeze, renormalise, tree_norm
 from rfpt_jax.plants.base import LoopPlant, adapt
 
@@ -309,89 +310,121 @@ class ClosedLoop:
         r_ok = jnp.all(jnp.isfinite(s.r_prev)) & jnp.isfinite(s.tune.A_c)
         return ~(x_ok & u_ok & r_ok & self.parts.model.plant.is_valid(s.x, p))
 
-    def _rollout(self, p, dtype, adaptive: bool, tangent: bool) -> Carry:
-        """Roll all cycles; over the evaluation window (if ``tangent``) also propagate a tangent of
-        the whole closed-loop state (a :class:`LoopState` pytree, never flattened: flattening
-        the carry into one vector costs strided copies under ``vmap``) and a tangent of the
-        frozen-state deformation map."""
+    def _body(self, c: Carry, n, p, adaptive: bool, with_tangent: bool) -> Carry:
+        """Cycle ``n`` (the same for every point of a batch: the nominal motion is computed once
+        for the batch): the closed loop, divergence freezing, the accumulators and, over the
+        evaluation window (``with_tangent``), a tangent of the whole closed-loop state (a
+        :class:`LoopState` pytree, never flattened: flattening the carry into one vector costs
+        strided copies under ``vmap``) and a tangent of the frozen-state deformation map."""
+        s, dtype = c.state, c.state.x.dtype
+        shared, shared_dot = c.shared if c.shared is not None else (None, None)
+        if with_tangent:
+            s_new, v_new, obs = jax.jvp(
+                lambda s_, sh: self.cycle(s_, n, p, adaptive, sh),
+                (s, shared),
+                (c.tangent.v, shared_dot),
+                has_aux=True,
+            )
+        else:
+            s_new, obs = self.cycle(s, n, p, adaptive, shared)
+        bad = self._bad(s_new, p)
+        frozen, diverged_at, s_next = freeze(c.acc.frozen, bad, n, c.acc.diverged_at, s, s_new)
+        acc = accumulate(c.acc, obs, n, frozen, diverged_at, self.transient, dtype)
+        tan, slope = c.tangent, c.slope
+        if with_tangent:
+            ok = ~frozen
+            v, log_growth, _ = renormalise(v_new, tree_norm(v_new), tan.v, tan.log_growth, ok, reciprocal=True)
+            tan = StateTangent(v, log_growth)
+            # power iteration on the frozen-state deformation map (signed dominant multiplier)
+            g = self.deformation_map(s.x, obs["r_des"], p, obs["A_c"], obs["x_ctrl"], shared)
+            _, jw = jax.jvp(g, (obs["r"],), (slope.w,))
+            w, w_log, wgood = renormalise(jw, jnp.linalg.norm(jw), slope.w, slope.log_growth, ok)
+            sign = jnp.where(wgood, 0.9 * slope.sign + 0.1 * jnp.sign(jnp.dot(jw, slope.w)), slope.sign)
+            slope = SlopeTangent(w, w_log, sign)
+        # computed once here, read by the next cycle (see shared_terms)
+        return Carry(s_next, acc, tan, slope, self._cache(s_next, tan.v, p, with_tangent))
+
+    def _cache(self, s: LoopState, v: LoopState, p, with_tangent: bool):
+        """The shared terms of ``s.x`` and their tangent along ``v.x`` (zeros without the tangent;
+        None without shared terms)."""
+        terms = self.shared_terms(s.x, p)
+        if terms is None:
+            return None
+        if not with_tangent:
+            return terms, jax.tree_util.tree_map(jnp.zeros_like, terms)
+        return jax.jvp(lambda x_: self.shared_terms(x_, p), (s.x,), (v.x,))
+
+    def _start(self, p, dtype) -> Carry:
         s0 = self.initial(p, dtype)
-
-        def body(c: Carry, n, with_tangent):
-            s = c.state
-            if with_tangent:  # c.shared: the shared terms of s.x and their tangent along v.x (or None)
-                shared, shared_dot = c.shared if c.shared is not None else (None, None)
-                s_new, v_new, obs = jax.jvp(
-                    lambda s_, sh: self.cycle(s_, n, p, adaptive, sh),
-                    (s, shared),
-                    (c.tangent.v, shared_dot),
-                    has_aux=True,
-                )
-            else:
-                shared = c.shared
-                s_new, obs = self.cycle(s, n, p, adaptive, shared)
-            bad = self._bad(s_new, p)
-            frozen, diverged_at, s_next = freeze(c.acc.frozen, bad, n, c.acc.diverged_at, s, s_new)
-            acc = accumulate(c.acc, obs, n, frozen, diverged_at, self.transient, dtype)
-            tan, slope = c.tangent, c.slope
-            if with_tangent:
-                ok = ~frozen
-                v, log_growth, _ = renormalise(v_new, tree_norm(v_new), tan.v, tan.log_growth, ok, reciprocal=True)
-                tan = StateTangent(v, log_growth)
-                # power iteration on the frozen-state deformation map (signed dominant multiplier)
-                g = self.deformation_map(s.x, obs["r_des"], p, obs["A_c"], obs["x_ctrl"], shared)
-                _, jw = jax.jvp(g, (obs["r"],), (slope.w,))
-                w, w_log, wgood = renormalise(jw, jnp.linalg.norm(jw), slope.w, slope.log_growth, ok)
-                sign = jnp.where(wgood, 0.9 * slope.sign + 0.1 * jnp.sign(jnp.dot(jw, slope.w)), slope.sign)
-                slope = SlopeTangent(w, w_log, sign)
-            # computed once here, read by the next cycle (see shared_terms)
-            cache = tangent_cache(s_next, tan.v) if with_tangent else self.shared_terms(s_next.x, p)
-            return Carry(s_next, acc, tan, slope, cache), None
-
-        def tangent_cache(s_, v_):
-            if not has_shared:
-                return None
-            return jax.jvp(lambda x_: self.shared_terms(x_, p), (s_.x,), (v_.x,))
-
         nd = self.parts.model.allocation.n_d
         n_leaves = sum(leaf.size for leaf in jax.tree_util.tree_leaves(s0))
         v0 = jax.tree_util.tree_map(lambda a: jnp.full(a.shape, 1.0 / np.sqrt(n_leaves), dtype), s0)
         z = jnp.zeros((), dtype)
-        shared0 = self.shared_terms(s0.x, p)
-        has_shared = shared0 is not None
-        carry = Carry(
+        return Carry(
             s0,
             init_acc(self.parts.model.plant.n_out, dtype, s0.tune.A_c),
             StateTangent(v0, z),
             SlopeTangent(jnp.full(nd, 1.0 / np.sqrt(nd), dtype), z, z),
-            shared0,
+            self._cache(s0, s0, p, with_tangent=False),
         )
-        split = self.transient if tangent else self.cycles
-        ns = jnp.arange(self.cycles, dtype=jnp.int32)
-        carry, _ = jax.lax.scan(lambda c, n: body(c, n, False), carry, ns[:split])
-        if tangent and split < self.cycles:
-            carry = carry._replace(shared=tangent_cache(carry.state, carry.tangent.v))
-            carry, _ = jax.lax.scan(lambda c, n: body(c, n, True), carry, ns[split:])
-        return carry
 
-    def point(self, params) -> dict[str, jax.Array]:
-        """Simulate one grid point (adaptive and non-adaptive) and return its diagnostics
-        (:func:`rfpt_jax.engine.closedloop.accumulators.point_results`)."""
+    @staticmethod
+    def _params(params):
         dtype = jnp.asarray(params["A_c"]).dtype
-        p = {k: jnp.asarray(v, dtype) for k, v in params.items()}
-        run = self._rollout(p, dtype, adaptive=True, tangent=True)
-        base = self._rollout(p, dtype, adaptive=False, tangent=False).acc
-        n_tan = max(self.cycles - self.transient, 1)
+        return {k: jnp.asarray(v, dtype) for k, v in params.items()}, dtype
+
+    def _phase(self, rollout: int, first: int, adaptive: bool, with_tangent: bool):
+        """``advance(state, params, start, count)`` of one rollout (0: adaptive, 1: baseline) of
+        the state ``(run, baseline)``: ``count`` cycles from cycle ``first + start``. The tangent
+        phase starts with the tangent of the shared terms along the state's tangent."""
+
+        def advance(state, params, start, count):
+            p, _ = self._params(params)
+            c = state[rollout]
+            if with_tangent:
+                entering = self._cache(c.state, c.tangent.v, p, with_tangent=True)
+                c = c._replace(shared=jax.tree_util.tree_map(partial(jnp.where, start == 0), entering, c.shared))
+            n0 = first + start
+            c = repeat(lambda i, c: self._body(c, n0 + i, p, adaptive, with_tangent), c, count)[0]
+            return (c, state[1]) if rollout == 0 else (state[0], c), jnp.zeros((), bool)
+
+        return advance
+
+    @property
+    def stages(self) -> Stages:
+        """The point in stages (:mod:`rfpt_jax.engine.stages`), state ``(run, baseline)``: the
+        adaptive run's transient cycles, its evaluation window with the tangents, and the
+        non-adaptive baseline's cycles (each counts half a step of the progress)."""
+        split = min(self.transient, self.cycles)
+        return Stages(
+            lambda params: (lambda c: (c, c))(self._start(*self._params(params))),
+            (
+                Phase(self._phase(0, 0, adaptive=True, with_tangent=False), split, weight=0.5),
+                Phase(self._phase(0, split, adaptive=True, with_tangent=True), self.cycles - split, weight=0.5),
+                Phase(self._phase(1, 0, adaptive=False, with_tangent=False), self.cycles, weight=0.5),
+            ),
+            self._finish,
+        )
+
+    def _finish(self, state, params) -> dict[str, jax.Array]:
+        """The per-point results (:func:`rfpt_jax.engine.closedloop.accumulators.point_results`)."""
+        run, base = state
+        _, dtype = self._params(params)
         return point_results(
             run.acc,
-            base,
+            base.acc,
             run.state.tune.A_c,
             run.tangent.log_growth,
             run.slope.log_growth,
             run.slope.sign,
-            n_tan,
+            max(self.cycles - self.transient, 1),
             self,
             dtype,
         )
+
+    def point(self, params) -> dict[str, jax.Array]:
+        """Simulate one grid point (adaptive and non-adaptive) and return its diagnostics."""
+        return self.stages.point(params)
 
     # -----------------------------------------------------------------------------------------
     # traces

@@ -17,10 +17,12 @@ keyed by the point's flat grid index ``_index``, see :meth:`Grid.params`).
 
 from __future__ import annotations
 
+import concurrent.futures
 import contextlib
 import functools
 import math
 import os
+import threading
 import time
 from typing import Any, Callable, Iterable, NamedTuple, Optional
 
@@ -38,6 +40,7 @@ __all__ = [
     "Grid",
     "batch_layout",
     "chunk_layout",
+    "compile_ahead",
     "compile_timer",
     "compiled_programs",
     "compiler_options",
@@ -191,14 +194,19 @@ COMPILE_EVENTS = (
 )
 
 
+#: name prefix of the threads of :func:`compile_ahead`
+COMPILE_THREADS = "rfpt-compile"
+
+
 @contextlib.contextmanager
 def compile_timer():
     """Sum the seconds JAX spends tracing, lowering and compiling inside the block (also
-    programs read from the persistent cache); yields a one-element list holding the sum."""
+    programs read from the persistent cache); yields a one-element list holding the sum. The
+    threads of :func:`compile_ahead` are not counted: it adds its wall time itself."""
     total = [0.0]
 
     def listener(event: str, duration: float, **_):
-        if event in COMPILE_EVENTS:
+        if event in COMPILE_EVENTS and not threading.current_thread().name.startswith(COMPILE_THREADS):
             total[0] += duration
 
     jax.monitoring.register_event_duration_secs_listener(listener)
@@ -275,6 +283,35 @@ def chunk_layout(size: int, chunk: int) -> tuple[int, int]:
     """Chunk size (no larger than the grid) and chunk count; independent of the device count."""
     chunk = max(1, min(int(chunk), size))
     return chunk, int(math.ceil(size / chunk))
+
+
+def compile_ahead(problem, grid: Grid, *, chunk: int, dtype, n_devices: int, extra: Iterable[Callable] = ()) -> float:
+    """Compile the programs :func:`run_chunks` will run (and the ``extra`` compile tasks) at once,
+    one thread per core: XLA compiles a program on one core, and a closed loop's phase program,
+    its ``finish`` and its trace program can compile side by side. Returns the wall time."""
+    t0 = time.perf_counter()
+    chunk, _ = chunk_layout(grid.size, chunk)
+    batch, micro = batch_layout(problem, chunk, n_devices)
+    programs = compiled_programs(problem, n_devices, micro)
+    params = jax.device_put(grid.params(0, batch, dtype), programs.sharding)
+    tasks = []
+    if programs.point is not None:
+        tasks.append(lambda: programs.point.lower(params).compile())
+    else:
+        state = jax.eval_shape(programs.begin, params)
+        i32 = np.int32(0)
+        tasks.append(lambda: programs.advance.lower(state, params, i32, i32, i32).compile())
+        tasks.append(lambda: programs.finish.lower(state, params).compile())
+        tasks.append(lambda: programs.begin.lower(params).compile())
+    tasks[1:1] = list(extra)  # the largest first
+    workers = max(1, min(len(tasks), os.cpu_count() or 1))
+    pool = concurrent.futures.ThreadPoolExecutor(max_workers=workers, thread_name_prefix=COMPILE_THREADS)
+    try:
+        for future in [pool.submit(task) for task in tasks]:
+            future.result()
+    finally:
+        pool.shutdown(wait=False, cancel_futures=True)  # an interrupt does not wait for the rest
+    return time.perf_counter() - t0
 
 
 #: wall time a segment of a phase aims at (the interrupt and progress granularity)

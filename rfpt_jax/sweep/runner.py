@@ -32,9 +32,9 @@ from rfpt_jax.io.lock import output_lock
 from rfpt_jax.io.parts import SHARD_ATTR, shard_chunks
 from rfpt_jax.io.storage import FileStatus, ResultFile, file_status, read_flat, select_fields
 from rfpt_jax.sweep.continuation import FileLayout, file_layout
-from rfpt_jax.sweep.driver import chunk_layout, compile_timer, field_specs, local_devices, run_chunks
+from rfpt_jax.sweep.driver import chunk_layout, compile_ahead, compile_timer, field_specs, local_devices, run_chunks
 from rfpt_jax.sweep.refine import sweep_levels
-from rfpt_jax.sweep.traces import write_traces
+from rfpt_jax.sweep.traces import compile_trace_program, write_traces
 from rfpt_jax.version import package_version
 
 #: set to 1 to print ``rfpt-sweep: chunk I of N written`` on stderr after each chunk and
@@ -216,10 +216,10 @@ def _sweep_holding_lock(plan: SweepPlan, out: Path, n_devices, progress, resume,
     counts = np.zeros(len(REGIME_NAMES), np.int64)
     try:
         with compile_timer() as compiling:
-            summary.refined_points, summary.seconds = _compute(
+            summary.refined_points, summary.seconds, ahead = _compute(
                 rf, plan, layout, chunks, shard, n_devices, counts, progress
             )
-        summary.compile_seconds = compiling[0]
+        summary.compile_seconds = ahead + compiling[0]
     except Interrupted as e:
         done = int(np.count_nonzero(rf.f["chunks_done"][()])) if rf.f.id.valid else 0
         rf.close()
@@ -290,10 +290,10 @@ def _count(counts: np.ndarray, regime: np.ndarray) -> None:
 
 def _compute(
     rf, plan: SweepPlan, layout: FileLayout, chunks: ChunkPlan, shard, n_devices, counts, progress
-) -> tuple[int, float]:
+) -> tuple[int, float, float]:
     """Compute the chunks to do, the refinement levels and the traces into ``rf``, then mark it
-    complete; SIGINT/SIGTERM wait for the write in progress. Returns the refined point count and
-    the seconds taken."""
+    complete; SIGINT/SIGTERM wait for the write in progress. Returns the refined point count, the
+    seconds taken and those spent compiling the sweep's programs ahead (:func:`compile_ahead`)."""
     t0 = time.perf_counter()
     trace = os.environ.get(TRACE_ENV) == "1"
     stop = _Signals()
@@ -314,6 +314,18 @@ def _compute(
             if trace:
                 print(f"rfpt-sweep: chunk {i} of {chunks.n_chunks} written", file=sys.stderr, flush=True)
 
+        traced = plan.traces and (shard is None or shard[0] == 0)  # closed loop: time series of a few points
+        compiling = 0.0
+        if chunks.todo:
+            names = [*layout.grid.params(0, 1, np.float64)]
+            compiling = compile_ahead(
+                layout.problem,
+                layout.grid,
+                chunk=chunks.chunk,
+                dtype=plan.dtype,
+                n_devices=n_devices,
+                extra=[lambda: compile_trace_program(plan.problem, names, plan.dtype)] if traced else [],
+            )
         run_chunks(
             layout.problem,
             layout.grid,
@@ -339,13 +351,13 @@ def _compute(
                 deferred=stop.deferred,
                 specs=rf.fields,
             )
-        if plan.traces and (shard is None or shard[0] == 0):  # closed loop: time series of a few points
+        if traced:
             with stop.deferred():
                 write_traces(rf.f, plan.problem, plan.grid, plan.traces, plan.dtype)
         seconds = time.perf_counter() - t0
         with stop.deferred():
             rf.finish(wall_time_s=seconds)
-    return refined, seconds
+    return refined, seconds, compiling
 
 
 def _traced(tick, total: float):

@@ -15,6 +15,7 @@ valued, ``units``; the group ``traces`` lists the units per output, response and
 
 from __future__ import annotations
 
+import functools
 import json
 from typing import Optional
 
@@ -29,28 +30,36 @@ BASELINE_KEYS = ("y", "r_des", "f", "u_exerted", "frozen")
 
 def compute_trace(problem, params: dict[str, float], dtype=np.float64) -> dict[str, np.ndarray]:
     """Adaptive trace plus the baseline series of one parameter set, as NumPy arrays."""
-    out = trace_run(problem, params, True, dtype)
-    base = trace_run(problem, params, False, dtype)
-    out.update({f"{k}_baseline": base[k] for k in BASELINE_KEYS})
+    both = _both_runs(problem, params, dtype)
+    out = {k: v[0] for k, v in both.items()}
+    out.update({f"{k}_baseline": both[k][1] for k in BASELINE_KEYS})
     return out
 
 
 def trace_run(problem, params: dict[str, float], adaptive: bool = True, dtype=np.float64) -> dict[str, np.ndarray]:
     """Every series of :meth:`ClosedLoop.trace` for one run (``adaptive=False``: the baseline in
-    full, e.g. its recalculated forces), as NumPy arrays; compiled once per problem and mode and
-    shared with :func:`compute_trace` and the stored traces."""
+    full, e.g. its recalculated forces), as NumPy arrays; from the one program per problem that
+    computes both runs (:func:`trace_program`), shared with :func:`compute_trace` and the stored
+    traces."""
+    return {k: v[0 if adaptive else 1] for k, v in _both_runs(problem, params, dtype).items()}
+
+
+def _both_runs(problem, params, dtype) -> dict[str, np.ndarray]:
     p = {k: np.asarray(v, dtype) for k, v in params.items()}
-    return {k: np.asarray(v) for k, v in _jit_trace(problem, adaptive)(p).items()}
+    return {k: np.asarray(v) for k, v in trace_program(problem)(p).items()}
 
 
-_CACHE: dict = {}
+@functools.lru_cache(maxsize=16)
+def trace_program(problem):
+    """``params -> series`` of the adaptive run and the baseline stacked on a leading axis of two:
+    one compiled program (the run is a traced flag, :meth:`ClosedLoop.cycle`)."""
+    return jax.jit(lambda p: jax.vmap(lambda adaptive: problem.trace(p, adaptive))(jax.numpy.array([True, False])))
 
 
-def _jit_trace(problem, adaptive):
-    key = (problem, adaptive)
-    if key not in _CACHE:
-        _CACHE[key] = jax.jit(lambda p: problem.trace(p, adaptive))
-    return _CACHE[key]
+def compile_trace_program(problem, names, dtype) -> None:
+    """Compile :func:`trace_program` for parameters ``names`` ahead of the first trace (so it can
+    compile while the sweep's programs compile)."""
+    trace_program(problem).lower({k: jax.ShapeDtypeStruct((), dtype) for k in names}).compile()
 
 
 def trace_points(traces, axes: dict[str, np.ndarray]) -> list[tuple[int, dict[str, float]]]:

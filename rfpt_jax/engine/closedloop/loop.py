@@ -191,8 +191,9 @@ class ClosedLoop:
             Y = self.parts.model.measurement.seen(x, p)
         return self.parts.kinematic.desired(Y, e_int, t, p, e_hist)
 
-    def cycle(self, s: LoopState, n, p, adaptive: bool, shared=None):
+    def cycle(self, s: LoopState, n, p, adaptive, shared=None):
         """One control cycle ``n``; returns the next state and this cycle's observables (a dict).
+        ``adaptive``: a bool (static), or a traced boolean scalar selecting the run.
         ``shared``: the plant's :meth:`shared_terms` of ``s.x`` computed beforehand (or None)."""
         parts = self.parts
         model, kin, alloc = parts.model, parts.kinematic, parts.model.allocation
@@ -207,7 +208,8 @@ class ClosedLoop:
         if parts.observe_sensor:  # the sensor's estimate of the last realized response
             f_prev = alloc.to_d(xc, per_output(Y_meas, kin.rhos), p)
         tune0 = s.tune
-        if adaptive:
+        static = isinstance(adaptive, bool)  # else a traced flag: both runs in one program (traces)
+        if adaptive is not False:
             r_ad, tune0 = parts.deformation.step(s.tune, s.r_prev, f_prev, target, p)
             r = jnp.where(on, r_ad, target)
         else:
@@ -220,10 +222,13 @@ class ClosedLoop:
             f = model.measurement.observe(f, s.x, key, p)
         f_d = alloc.to_d(xc, f, p)
         z = u if parts.tune_on_control else r
-        if adaptive:
+        if adaptive is not False:
             tune, F_tune = parts.tune(tune0, z, p, self.dt, on)
         else:
             tune, F_tune = s.tune, jnp.zeros((), r.dtype)
+        if not static:  # the baseline keeps its tuning state
+            tune = jax.tree_util.tree_map(partial(jnp.where, adaptive), tune, s.tune)
+            F_tune = jnp.where(adaptive, F_tune, 0.0).astype(r.dtype)
         F_u, du = tuning.observe(u, s.u_prev, s.du_prev)
         e_int = kin.next_integral(s.e_int, Y, YN)
         e_hist = kin.next_history(s.e_hist, Y, YN)
@@ -429,12 +434,13 @@ class ClosedLoop:
     # -----------------------------------------------------------------------------------------
     # traces
 
-    def trace(self, params, adaptive: bool = True) -> dict[str, jax.Array]:
+    def trace(self, params, adaptive=True) -> dict[str, jax.Array]:
         """Full time series of one parameter set (every cycle): ``t``, ``y_nominal``, ``y``
         (controlled outputs), ``state`` (whole plant state), ``r_des`` / ``r`` / ``f`` (desired,
         required = deformed, realized response), ``u_desired`` / ``u_exerted`` /
         ``u_recalculated`` (forces of Figs 4.7/5.29), ``A_c``, ``F_hat`` (forgetting integral or
-        ``B_n``), ``F`` (the tuning observer), ``frozen``. With ``adaptive=False`` the baseline."""
+        ``B_n``), ``F`` (the tuning observer), ``frozen``. With ``adaptive=False`` the baseline;
+        ``adaptive`` may be a traced flag (one program for both runs)."""
         dtype = jnp.asarray(params["A_c"]).dtype
         p = {k: jnp.asarray(v, dtype) for k, v in params.items()}
         pl = self.parts.model.plant

@@ -13,6 +13,7 @@ CPU devices, so call it before JAX is used.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,6 +25,7 @@ from _common import Clock, report, set_devices
 
 from rfpt_jax.config.schema import load_config
 from rfpt_jax.engine.closedloop import ClosedLoop
+from rfpt_jax.engine.stages import Stages
 from rfpt_jax.sweep.driver import Grid, sweep_to_arrays
 
 CONFIGS = Path(__file__).resolve().parent.parent / "configs"
@@ -47,13 +49,22 @@ def parse(doc: str, argv=None, extra=()):
 
 @dataclass(frozen=True)
 class Lean(ClosedLoop):
-    """The adaptive rollout only: what the NumPy and Numba loops compute."""
+    """The adaptive rollout only: what the NumPy and Numba loops compute (the engine's first
+    phase, the adaptive run without tangents, over every cycle)."""
+
+    @property
+    def stages(self) -> Stages:
+        full = super().stages
+        adaptive = dataclasses.replace(full.phases[0], blocks=self.cycles, weight=1.0)
+        return Stages(full.begin, (adaptive,), self.summary)
+
+    @staticmethod
+    def summary(state, params):
+        acc = state[0].acc
+        return {"tracking_rms": jnp.sqrt(acc.sq_track / jnp.maximum(acc.n_eval, 1)), "frozen": acc.frozen}
 
     def point(self, params):
-        dtype = jnp.asarray(params["A_c"]).dtype
-        p = {k: jnp.asarray(v, dtype) for k, v in params.items()}
-        s, acc, *_ = self._rollout(p, dtype, adaptive=True, tangent=False)
-        return {"tracking_rms": jnp.sqrt(acc.sq_track / jnp.maximum(acc.n_eval, 1)), "frozen": acc.frozen}
+        return self.stages.point(params)
 
 
 def setup(config: str, cycles: int, A, Lam, overrides=(), transient: float = 0.5):

@@ -174,10 +174,10 @@ def _batched(fn: Callable, n_devices: int, micro: Optional[int]) -> Callable:
         return point
 
     def split(x):  # (batch, ...) -> (devices, micro-batches, micro, ...); the device axis is sharded
-        return x.reshape(n_devices, -1, micro, *x.shape[1:])
+        return x.reshape(n_devices, x.shape[0] // (n_devices * micro), micro, *x.shape[1:])
 
-    def merge(x):
-        return x.reshape(-1, *x.shape[3:])
+    def merge(x):  # explicit sizes: a state may hold empty arrays
+        return x.reshape(x.shape[0] * x.shape[1] * x.shape[2], *x.shape[3:])
 
     def batched(*args):
         out = jax.vmap(lambda *a: jax.lax.map(lambda b: point(*b), a))(*jax.tree_util.tree_map(split, args))

@@ -128,6 +128,71 @@ def test_bad_set_override(tmp_path):
     assert p.returncode == 2 and "KEY=VALUE" in p.stderr
 
 
+#: refused configs, (config, --set assignments, text in the error line); a closed-loop plant's
+#: problems are found after its plant is built
+REFUSED = [
+    ("unknown_key", "tiny", ["run.stepz=3"], "run.stepz: unknown key"),
+    ("out_of_range", "tora", ["run.chunk=-1"], "run.chunk"),
+    ("nan", "tora", ["controller.K_c=.nan"], "controller.K_c"),
+    ("unknown_plant", "tiny", ["plant.name=tora2"], "plant.name"),
+    ("user_plant_path", "tiny", ["plant.module=./nowhere.py"], "plant module file './nowhere.py' not found"),
+    ("bad_set", "tiny", ["controller.A_c"], "KEY=VALUE"),
+    ("grid_value", "tiny", ["grid.A_c=[-1.0, 2.0]"], "grid.A_c: value -1.0"),
+    ("closed_loop_section", "tora", ["kinematics.gains=[1.0]"], "kinematics.gains"),
+]
+
+
+@pytest.mark.parametrize("case,config,assignments,expect", REFUSED, ids=[r[0] for r in REFUSED])
+def test_refused_config_answers_without_importing_jax(tmp_path, case, config, assignments, expect):
+    """Validation needs no JAX: the command exits 2 with one line before JAX was ever imported."""
+    cfg = tmp_path / "tiny.yaml"
+    cfg.write_text(TINY)
+    path = cfg if config == "tiny" else REPO / "configs" / f"{config}.yaml"
+    code = (
+        "import sys\n"
+        "from rfpt_jax.cli.sweep import main\n"
+        "try:\n"
+        "    main(sys.argv[1:])\n"
+        "finally:\n"
+        "    print('JAX-IMPORTED' if 'jax' in sys.modules or 'jaxlib' in sys.modules else 'JAX-FREE')\n"
+    )
+    args = [str(path), "--out", "res.h5", *[f"--set={a}" for a in assignments]]
+    p = subprocess.run([sys.executable, "-c", code, *args], cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert p.returncode == 2, (p.stdout, p.stderr)
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1 and expect in lines[0], p.stderr
+    assert p.stdout.strip() == "JAX-FREE"
+    assert not (tmp_path / "res.h5").exists()
+
+
+def test_valid_config_still_sweeps_after_jax_free_validation(tmp_path):
+    """The same process validates without JAX, then builds and runs the plan: results as a sweep
+    of the plan built with JAX already imported."""
+    import rfpt_jax as rj
+
+    cfg = tmp_path / "tiny.yaml"
+    cfg.write_text(TINY)
+    code = (
+        "import sys\n"
+        "import numpy as np\n"
+        "import rfpt_jax as rj\n"
+        "plan = rj.load_config(sys.argv[1])\n"
+        "assert 'jax' not in sys.modules\n"
+        "fields = rj.sweep_in_memory(plan).fields\n"
+        "assert fields['lyapunov'].dtype == np.float64  # JAX was imported with float64 enabled\n"
+        "np.save(sys.argv[2], fields['regime'])\n"
+    )
+    p = subprocess.run(
+        [sys.executable, "-c", code, str(cfg), str(tmp_path / "regime.npy")],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert p.returncode == 0, p.stderr
+    expected = rj.sweep_in_memory(rj.load_config(cfg)).fields["regime"]
+    np.testing.assert_array_equal(np.load(tmp_path / "regime.npy"), expected)
+
+
 def test_version():
     p = cli("--version", cwd=REPO)
     assert p.returncode == 0 and p.stdout.startswith("rfpt-sweep ")

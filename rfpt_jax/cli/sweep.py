@@ -105,42 +105,34 @@ def sweep(
     """Sweep the grid of CONFIG and write regimes, Lyapunov exponents and attractors to HDF5."""
     if dry_run:
         return _dry_run(config, out, set_, devices, debug)
-    from rfpt_jax.config.schema import ConfigError
-    from rfpt_jax.sweep.runner import Interrupted, SweepRefused
-
     try:
         with warnings.catch_warnings():
             warnings.showwarning = _show_warning
-            _sweep(config, out, set_, devices, resume, force, quiet, shard, (coordinator, num_processes, process_id))
-    except Interrupted as e:
-        where = ["--shard", shard, *(["--out", str(out)] if out else [])] if shard else ["--out", str(e.path)]
-        again = shlex.join(["rfpt-sweep", str(config), *[f"--set={a}" for a in set_], *where, "--resume"])
-        name = signal.Signals(e.signum).name
-        typer.echo(
-            f"rfpt-sweep: interrupted by {name}: {e.done} of {e.total} chunks are saved in {e.path}; "
-            f"continue with: {again}",
-            err=True,
-        )
-        raise typer.Exit(128 + e.signum) from None
+            spmd = (coordinator, num_processes, process_id)
+            plan, shard_ids = _validated(config, set_, shard, spmd)  # imports no JAX
+            _sweep(plan, shard_ids, (config, out, set_, shard), devices, resume, force, quiet, spmd)
+    except typer.Exit:
+        raise
     except KeyboardInterrupt:  # before the sweep started: nothing was written
         typer.echo("rfpt-sweep: interrupted before the sweep started; nothing was written", err=True)
         raise typer.Exit(130) from None
-    except (ConfigError, SweepRefused, OSError, Exception) as e:
+    except Exception as e:
         _fail_on(e, debug)
 
 
 def _fail_on(e: Exception, debug: bool):
     """One line and exit 2 for bad input and OS errors, exit 1 for internal errors."""
-    from rfpt_jax.config.schema import ConfigError
+    from rfpt_jax.config.errors import ConfigError
+
+    if debug:
+        raise
+    if isinstance(e, ConfigError):  # before the imports below: a refused config answers without them
+        fail(e.problems)
     from rfpt_jax.io.lock import OutputError
     from rfpt_jax.io.parts import MergeRefused
     from rfpt_jax.io.storage import ResultFileError
     from rfpt_jax.sweep.runner import SweepRefused
 
-    if debug:
-        raise
-    if isinstance(e, ConfigError):
-        fail(e.problems)
     if isinstance(e, (SweepRefused, MergeRefused, OutputError, ResultFileError)):
         fail([str(e)])
     if isinstance(e, OSError):
@@ -170,37 +162,60 @@ def _dry_run(config, out, set_, devices, debug):
         _fail_on(e, debug)
 
 
-def _sweep(config, out, set_, devices, resume, force, quiet, shard_text, spmd):
-    from rfpt_jax.config.schema import ConfigError, load_config
-    from rfpt_jax.io.parts import parse_shard, part_path
-    from rfpt_jax.sweep.runner import SweepRefused
+def _validated(config, set_, shard_text, spmd):
+    """The config's plan and the shard ``(i, n)`` (or ``None``); imports no JAX, so a refused
+    config or option answers at once."""
+    from rfpt_jax.config.errors import ConfigError
+    from rfpt_jax.config.schema import load_config
 
-    resolved = load_config(config, set_)
+    plan = load_config(config, set_)
     coordinator, n_proc, proc_id = spmd
     if coordinator is None and (n_proc is not None or proc_id is not None):
         raise ConfigError(["--num-processes/--process-id: only with --coordinator HOST:PORT"])
     if coordinator is not None and shard_text is not None:
         raise ConfigError(["--shard: not with --coordinator (each process computes shard process-id/num-processes)"])
+    if shard_text is None:
+        return plan, None
+    from rfpt_jax.io.parts import parse_shard
+
     try:
-        shard = parse_shard(shard_text) if shard_text is not None else None
+        return plan, parse_shard(shard_text)
     except ValueError as e:
         raise ConfigError([str(e)]) from None
-    from rfpt_jax.sweep.driver import configure_cpu_devices, enable_compilation_cache
 
+
+def _sweep(resolved, shard, request, devices, resume, force, quiet, spmd):
+    """Run the validated plan ``resolved``; ``request``: ``(config, out, set_, shard_text)`` as
+    given (the ``--resume`` hint of an interruption names them)."""
+    from rfpt_jax.io.parts import part_path
+    from rfpt_jax.sweep.driver import configure_cpu_devices, enable_compilation_cache
+    from rfpt_jax.sweep.runner import Interrupted, SweepRefused, default_output, sweep_to_file
+
+    config, out, set_, shard_text = request
+    coordinator, n_proc, proc_id = spmd
     configure_cpu_devices(devices or resolved.devices)
     enable_compilation_cache()
     if coordinator is not None:
         shard = _initialize_distributed(coordinator, n_proc, proc_id)
-    from rfpt_jax.sweep.runner import default_output, sweep_to_file
-
     final = out or default_output(resolved)
     path = part_path(final, shard) if shard else final
     problem = _check_writable(path)
     if problem:
         raise SweepRefused(problem)
-    summary = sweep_to_file(
-        resolved, path, progress=None if quiet else _progress, resume=resume, force=force, shard=shard
-    )
+    try:
+        summary = sweep_to_file(
+            resolved, path, progress=None if quiet else _progress, resume=resume, force=force, shard=shard
+        )
+    except Interrupted as e:
+        where = ["--shard", shard_text, *(["--out", str(out)] if out else [])] if shard_text else ["--out", str(e.path)]
+        again = shlex.join(["rfpt-sweep", str(config), *[f"--set={a}" for a in set_], *where, "--resume"])
+        name = signal.Signals(e.signum).name
+        typer.echo(
+            f"rfpt-sweep: interrupted by {name}: {e.done} of {e.total} chunks are saved in {e.path}; "
+            f"continue with: {again}",
+            err=True,
+        )
+        raise typer.Exit(128 + e.signum) from None
     typer.echo(summary.text())
     if coordinator is not None:
         from jax.experimental import multihost_utils

@@ -22,9 +22,16 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from math import factorial
+from typing import TYPE_CHECKING
 
-import jax.numpy as jnp
 import numpy as np
+
+from rfpt_jax.lazy import lazy_module
+
+if TYPE_CHECKING:
+    import jax.numpy as jnp
+else:
+    jnp = lazy_module("jax.numpy")
 
 AT = ("latest", "center")
 
@@ -68,7 +75,7 @@ class PolynomialDifferentiator:
             rows.append(d @ coef)
         return np.array(rows)
 
-    def weights(self, dt: float, dtype=jnp.float64):
+    def weights(self, dt: float, dtype=np.float64):
         scale = np.array([dt ** (-k) for k in range(self.order + 1)])
         return jnp.asarray(self.unit_weights() * scale[:, None], dtype)
 

@@ -40,10 +40,16 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from math import comb
-from typing import Optional, Sequence, Union
+from typing import TYPE_CHECKING, Optional, Sequence, Union
 
-import jax.numpy as jnp
 import numpy as np
+
+from rfpt_jax.lazy import lazy_module
+
+if TYPE_CHECKING:
+    import jax.numpy as jnp
+else:
+    jnp = lazy_module("jax.numpy")
 
 FORMS = ("pid", "pd", "p", "fractional")
 

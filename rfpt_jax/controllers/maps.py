@@ -27,11 +27,15 @@ The direction ``e = h/|h|`` is never formed: ``sig(A s) e = A ratio(A s) h`` wit
 
 from __future__ import annotations
 
-from typing import Callable, NamedTuple
-
-import jax.numpy as jnp
+from typing import TYPE_CHECKING, Callable, NamedTuple
 
 from rfpt_jax.controllers.sigmoids import Sigmoid
+from rfpt_jax.lazy import lazy_module
+
+if TYPE_CHECKING:
+    import jax.numpy as jnp
+else:
+    jnp = lazy_module("jax.numpy")
 
 
 class RFPTParams(NamedTuple):

@@ -12,9 +12,14 @@ linear sigmoid (5.1) with half-width ``eps`` (``sig'(0) = 1/eps``).
 
 from __future__ import annotations
 
-from typing import Callable, NamedTuple
+from typing import TYPE_CHECKING, Callable, NamedTuple
 
-import jax.numpy as jnp
+from rfpt_jax.lazy import lazy_module
+
+if TYPE_CHECKING:
+    import jax.numpy as jnp
+else:
+    jnp = lazy_module("jax.numpy")
 
 
 class Sigmoid(NamedTuple):

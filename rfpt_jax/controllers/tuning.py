@@ -47,9 +47,14 @@ Defaults are the thesis values: (4.5) ``v_plus = 1e-4``, ``c_v = 3``, ``F_thr = 
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
-import jax.numpy as jnp
+from rfpt_jax.lazy import lazy_module
+
+if TYPE_CHECKING:
+    import jax.numpy as jnp
+else:
+    jnp = lazy_module("jax.numpy")
 
 RULES = ("fixed", "precursor", "emerging", "voting")
 

@@ -9,16 +9,21 @@ plant's response function and the P-type desired response (thesis 4.1)
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Optional
-
-import jax
-import jax.numpy as jnp
+from typing import TYPE_CHECKING, Any, Optional
 
 from rfpt_jax.analysis.classify import classify
 from rfpt_jax.analysis.diagnostics import ZeroOneTest
 from rfpt_jax.controllers.maps import RFPTParams, get_map
 from rfpt_jax.controllers.sigmoids import get_sigmoid
 from rfpt_jax.engine.orbit import rollout
+from rfpt_jax.lazy import lazy_module
+
+if TYPE_CHECKING:
+    import jax
+    import jax.numpy as jnp
+else:
+    jax = lazy_module("jax")
+    jnp = lazy_module("jax.numpy")
 
 CONTROLLER_PARAMS = ("K_c", "B_c", "A_c", "K_s", "eps", "Lam")
 

@@ -21,14 +21,19 @@ under ``vmap``, never touches other points.
 
 from __future__ import annotations
 
-from typing import Callable, NamedTuple, Optional
-
-import jax
-import jax.numpy as jnp
+from typing import TYPE_CHECKING, Callable, NamedTuple, Optional
 
 from rfpt_jax.analysis import diagnostics as dg
 from rfpt_jax.analysis.diagnostics import RateState, SpectrumState, ZeroOneTest
 from rfpt_jax.engine.tangent import freeze, renormalise
+from rfpt_jax.lazy import lazy_module
+
+if TYPE_CHECKING:
+    import jax
+    import jax.numpy as jnp
+else:
+    jax = lazy_module("jax")
+    jnp = lazy_module("jax.numpy")
 
 
 class Tangent(NamedTuple):

@@ -7,8 +7,16 @@ non-finite or leaves its bound is *frozen*: its state stops changing and the ste
 
 from __future__ import annotations
 
-import jax
-import jax.numpy as jnp
+from typing import TYPE_CHECKING
+
+from rfpt_jax.lazy import lazy_module
+
+if TYPE_CHECKING:
+    import jax
+    import jax.numpy as jnp
+else:
+    jax = lazy_module("jax")
+    jnp = lazy_module("jax.numpy")
 
 
 def tree_norm(t):

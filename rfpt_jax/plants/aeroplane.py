@@ -37,16 +37,22 @@ engine's allocation hook, ``control_d`` unscales); default ``(1, 50)`` on ``w'``
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from typing import Literal, Optional
+from typing import TYPE_CHECKING, Literal, Optional
 
-import jax
-import jax.numpy as jnp
 import numpy as np
 from pydantic import Field, model_validator
 
 from rfpt_jax.controllers.kinematics import NominalSpec
 from rfpt_jax.controllers.signal_config import NominalConfig
+from rfpt_jax.lazy import lazy_module
 from rfpt_jax.plants.base import Plant, PlantConfig, build_plant
+
+if TYPE_CHECKING:
+    import jax
+    import jax.numpy as jnp
+else:
+    jax = lazy_module("jax")
+    jnp = lazy_module("jax.numpy")
 
 #: ``A_long`` as printed, row by row
 A_LONG_PRINTED = (

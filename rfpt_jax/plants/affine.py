@@ -16,14 +16,20 @@ Constraints (checked for base values and for every grid value): all values finit
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional, Union
+from typing import TYPE_CHECKING, Optional, Union
 
-import jax
-import jax.numpy as jnp
 import numpy as np
 from pydantic import BaseModel, Field, field_validator, model_validator
 
 from rfpt_jax.constraints import NonZero, strict
+from rfpt_jax.lazy import lazy_module
+
+if TYPE_CHECKING:
+    import jax
+    import jax.numpy as jnp
+else:
+    jax = lazy_module("jax")
+    jnp = lazy_module("jax.numpy")
 
 Scalar = float
 VectorOrScalar = Union[float, list[float]]

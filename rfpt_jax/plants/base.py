@@ -73,12 +73,17 @@ dimensionless), written into result files and onto figure axes (default ``{"t": 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Callable, ClassVar, Optional, Protocol
+from typing import TYPE_CHECKING, Any, Callable, ClassVar, Optional, Protocol
 
-import jax.numpy as jnp
 from pydantic import BaseModel, model_validator
 
 from rfpt_jax.constraints import strict
+from rfpt_jax.lazy import lazy_module
+
+if TYPE_CHECKING:
+    import jax.numpy as jnp
+else:
+    jnp = lazy_module("jax.numpy")
 
 # --------------------------------------------------------------------------------------------
 # configs and parameters

@@ -22,12 +22,19 @@ relative-degree-2 chemical plant given ``rates(x, p)``).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-import jax
-import jax.numpy as jnp
 from pydantic import Field
 
+from rfpt_jax.lazy import lazy_module
 from rfpt_jax.plants.base import Plant, PlantConfig, build_plant
+
+if TYPE_CHECKING:
+    import jax
+    import jax.numpy as jnp
+else:
+    jax = lazy_module("jax")
+    jnp = lazy_module("jax.numpy")
 
 K_EXACT = (1.0, 1.0, 1.0, 1.0)
 K_MODEL = (0.8, 0.9, 0.7, 0.6)

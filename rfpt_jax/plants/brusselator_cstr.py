@@ -30,13 +30,20 @@ sensor sees before the new inflow acts), so a jump of the inflows shifts the err
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-import jax
-import jax.numpy as jnp
 from pydantic import Field
 
+from rfpt_jax.lazy import lazy_module
 from rfpt_jax.plants.base import build_plant
 from rfpt_jax.plants.brusselator import ChemicalPlant, RateConstants, reaction_rates
+
+if TYPE_CHECKING:
+    import jax
+    import jax.numpy as jnp
+else:
+    jax = lazy_module("jax")
+    jnp = lazy_module("jax.numpy")
 
 
 class Config(RateConstants):

@@ -20,12 +20,19 @@ sees ``f + noise * N(0, 1)`` per component and cycle (``observe_noise``), drawn 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-import jax
-import jax.numpy as jnp
 from pydantic import Field
 
+from rfpt_jax.lazy import lazy_module
 from rfpt_jax.plants.base import MechanicalConfig, MechanicalPlant, build_mechanical
+
+if TYPE_CHECKING:
+    import jax
+    import jax.numpy as jnp
+else:
+    jax = lazy_module("jax")
+    jnp = lazy_module("jax.numpy")
 
 
 class Config(MechanicalConfig):

@@ -41,12 +41,18 @@ axle midpoint 40-400x better than the non-adaptive one at ~27 V (``A_c`` 3e-7 ..
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-import jax.numpy as jnp
 from pydantic import Field
 
+from rfpt_jax.lazy import lazy_module
 from rfpt_jax.plants.components import dc_drive
 from rfpt_jax.plants.components.dc_drive import CartConfig, DrivenCart, build_cart
+
+if TYPE_CHECKING:
+    import jax.numpy as jnp
+else:
+    jnp = lazy_module("jax.numpy")
 
 YAW = -1.0  # (6.31): qv' = -(r/D)(qr' - ql')/2
 

@@ -20,11 +20,17 @@ linear model": ``df/dr = 1``.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-import jax.numpy as jnp
 from pydantic import Field
 
+from rfpt_jax.lazy import lazy_module
 from rfpt_jax.plants.base import MechanicalConfig, Plant, build_plant
+
+if TYPE_CHECKING:
+    import jax.numpy as jnp
+else:
+    jnp = lazy_module("jax.numpy")
 
 
 class Config(MechanicalConfig):

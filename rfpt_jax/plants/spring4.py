@@ -27,13 +27,18 @@ delayed centre estimate inside a 5th-order loop with ``Lam = 10/s`` costs phase 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Literal, Optional
+from typing import TYPE_CHECKING, Literal, Optional
 
-import jax.numpy as jnp
 from pydantic import Field, model_validator
 
 from rfpt_jax.controllers.differentiator import PolynomialDifferentiator
+from rfpt_jax.lazy import lazy_module
 from rfpt_jax.plants.base import Plant, PlantConfig, build_plant
+
+if TYPE_CHECKING:
+    import jax.numpy as jnp
+else:
+    jnp = lazy_module("jax.numpy")
 
 
 class Config(PlantConfig):

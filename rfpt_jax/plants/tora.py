@@ -27,11 +27,17 @@ so ``B_c K_c < 0`` is the convergent sign choice).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-import jax.numpy as jnp
 from pydantic import Field
 
+from rfpt_jax.lazy import lazy_module
 from rfpt_jax.plants.base import MechanicalConfig, MechanicalPlant, build_mechanical
+
+if TYPE_CHECKING:
+    import jax.numpy as jnp
+else:
+    jnp = lazy_module("jax.numpy")
 
 
 class Config(MechanicalConfig):

@@ -32,12 +32,18 @@ cycles, which is why ``A K`` must be small here (``1e-6 * 1e5 = 0.1``).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
-import jax.numpy as jnp
 from pydantic import Field
 
 from rfpt_jax.controllers.differentiator import PolynomialDifferentiator
+from rfpt_jax.lazy import lazy_module
 from rfpt_jax.plants.base import Plant, PlantConfig, build_plant
+
+if TYPE_CHECKING:
+    import jax.numpy as jnp
+else:
+    jnp = lazy_module("jax.numpy")
 
 
 class Config(PlantConfig):

@@ -11,11 +11,17 @@ Initial state: not given; default ``q(0) = 0``, ``q'(0) = 0`` (set ``q0``/``qd0`
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-import jax.numpy as jnp
 from pydantic import Field
 
+from rfpt_jax.lazy import lazy_module
 from rfpt_jax.plants.base import MechanicalConfig, MechanicalPlant, build_mechanical
+
+if TYPE_CHECKING:
+    import jax.numpy as jnp
+else:
+    jnp = lazy_module("jax.numpy")
 
 
 class Config(MechanicalConfig):

@@ -44,12 +44,18 @@ The non-adaptive order-reduced controller tracks (RMS errors ~0.06 m, 0.05 m, 0.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-import jax.numpy as jnp
 from pydantic import Field
 
+from rfpt_jax.lazy import lazy_module
 from rfpt_jax.plants.components import dc_drive
 from rfpt_jax.plants.components.dc_drive import CartConfig, DrivenCart, build_cart
+
+if TYPE_CHECKING:
+    import jax.numpy as jnp
+else:
+    jnp = lazy_module("jax.numpy")
 
 
 class Config(CartConfig):

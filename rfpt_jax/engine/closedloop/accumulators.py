@@ -3,12 +3,17 @@ results computed from them."""
 
 from __future__ import annotations
 
-from typing import NamedTuple
-
-import jax
-import jax.numpy as jnp
+from typing import TYPE_CHECKING, NamedTuple
 
 from rfpt_jax.analysis.classify import classify_closed_loop
+from rfpt_jax.lazy import lazy_module
+
+if TYPE_CHECKING:
+    import jax
+    import jax.numpy as jnp
+else:
+    jax = lazy_module("jax")
+    jnp = lazy_module("jax.numpy")
 
 
 class Acc(NamedTuple):

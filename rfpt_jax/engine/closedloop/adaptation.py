@@ -5,13 +5,17 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable
-
-import jax.numpy as jnp
+from typing import TYPE_CHECKING, Callable
 
 from rfpt_jax.controllers import tuning
 from rfpt_jax.controllers.maps import RFPTParams
 from rfpt_jax.controllers.sigmoids import Sigmoid
+from rfpt_jax.lazy import lazy_module
+
+if TYPE_CHECKING:
+    import jax.numpy as jnp
+else:
+    jnp = lazy_module("jax.numpy")
 
 
 def rfpt_params(p, A_c) -> RFPTParams:

@@ -2,7 +2,14 @@
 
 from __future__ import annotations
 
-import jax
+from typing import TYPE_CHECKING
+
+from rfpt_jax.lazy import lazy_module
+
+if TYPE_CHECKING:
+    import jax
+else:
+    jax = lazy_module("jax")
 
 
 def _identity(x):

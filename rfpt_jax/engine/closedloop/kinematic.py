@@ -4,11 +4,15 @@ nominal motion and the error integral (the prescription of :mod:`rfpt_jax.contro
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional
-
-import jax.numpy as jnp
+from typing import TYPE_CHECKING, Optional
 
 from rfpt_jax.controllers.kinematics import Nominal, desired_response, fractional_coefficients
+from rfpt_jax.lazy import lazy_module
+
+if TYPE_CHECKING:
+    import jax.numpy as jnp
+else:
+    jnp = lazy_module("jax.numpy")
 
 
 def per_output(M, cols):

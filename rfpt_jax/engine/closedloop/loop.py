@@ -4,10 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import lru_cache, partial
-from typing import Any, Callable, NamedTuple, Optional
+from typing import TYPE_CHECKING, Any, Callable, NamedTuple, Optional
 
-import jax
-import jax.numpy as jnp
 import numpy as np
 
 from rfpt_jax.controllers import tuning
@@ -19,7 +17,15 @@ from rfpt_jax.engine.closedloop.adaptation import Deformation
 from rfpt_jax.engine.closedloop.integrators import INTEGRATORS
 from rfpt_jax.engine.closedloop.kinematic import KinematicBlock, per_output
 from rfpt_jax.engine.tangent import freeze, renormalise, tree_norm
+from rfpt_jax.lazy import lazy_module
 from rfpt_jax.plants.base import LoopPlant, adapt
+
+if TYPE_CHECKING:
+    import jax
+    import jax.numpy as jnp
+else:
+    jax = lazy_module("jax")
+    jnp = lazy_module("jax.numpy")
 
 #: closed-loop parameters besides controller, plant and tuning parameters
 LOOP_PARAMS = ("adapt_on",)

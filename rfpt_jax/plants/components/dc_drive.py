@@ -17,11 +17,17 @@ q'`` and the steady-state voltage ``U = (R/K) Qe_Des + K nu q'`` (``Qe' = 0``).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-import jax.numpy as jnp
 from pydantic import Field, model_validator
 
+from rfpt_jax.lazy import lazy_module
 from rfpt_jax.plants.base import Plant, PlantConfig, build_plant
+
+if TYPE_CHECKING:
+    import jax.numpy as jnp
+else:
+    jnp = lazy_module("jax.numpy")
 
 
 class CartConfig(PlantConfig):

@@ -23,15 +23,15 @@ The public API (``import rfpt_jax as rj``)::
 * users' plants: :class:`PlantConfig`, and for mechanical plants :class:`MechanicalConfig`,
   :class:`MechanicalPlant`, :func:`build_mechanical` (see ``examples/duffing.py``).
 
-Layers, lowest first (each imports only those below it): :mod:`~rfpt_jax.constraints` and
-:mod:`~rfpt_jax.version`; :mod:`~rfpt_jax.analysis` (classification, diagnostics, refinement
+Layers, lowest first (each imports only those below it): :mod:`~rfpt_jax.constraints`,
+:mod:`~rfpt_jax.version` and :mod:`~rfpt_jax.lazy` (JAX imported on first use); :mod:`~rfpt_jax.analysis` (classification, diagnostics, refinement
 algorithm); :mod:`~rfpt_jax.controllers` (maps, sigmoids, tuning, kinematics); :mod:`~rfpt_jax.plants`
 (interface and models); :mod:`~rfpt_jax.engine` (one grid point: open-loop orbit, closed loop);
 :mod:`~rfpt_jax.io` (result files); :mod:`~rfpt_jax.config` (YAML schema and resolution);
 :mod:`~rfpt_jax.sweep` (grids, devices, runner); :mod:`~rfpt_jax.plot`; :mod:`~rfpt_jax.cli`.
 
 Names are imported on first use, so ``import rfpt_jax`` is cheap and reading or plotting a file
-never imports JAX. Importing the package enables float64 in JAX (``jax_enable_x64``): the
+never imports JAX; nor does validating a config (JAX is imported when a problem is first traced). Importing the package enables float64 in JAX (``jax_enable_x64``): the
 thesis's gains span ``|K_c| ~ 1e9`` with ``A_c ~ 1e-10``, where float32 is not enough; float32 runs
 are selected per sweep with ``run.dtype: float32``.
 """

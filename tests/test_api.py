@@ -28,6 +28,22 @@ def test_import_does_not_import_jax():
     assert out.stdout.strip() == "False"
 
 
+def test_lazy_module_imports_on_first_attribute_read(tmp_path, monkeypatch):
+    """The stand-in of ``rfpt_jax.lazy`` imports its module once, at the first attribute read."""
+    from rfpt_jax.lazy import lazy_module
+
+    (tmp_path / "lazy_probe.py").write_text("RUNS = []\nRUNS.append(1)\n\ndef twice(x):\n    return 2 * x\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.delitem(sys.modules, "lazy_probe", raising=False)
+    probe = lazy_module("lazy_probe")
+    assert lazy_module("lazy_probe") is probe and "lazy_probe" not in sys.modules
+    assert probe.twice(21) == 42
+    real = sys.modules["lazy_probe"]
+    assert probe.twice is real.twice and probe.RUNS is real.RUNS and real.RUNS == [1]
+    with pytest.raises(AttributeError):
+        _ = probe.missing
+
+
 def test_plan_is_resolved_once_and_immutable():
     plan = rj.load_config(CONFIGS / "affine.yaml")
     assert isinstance(plan, rj.SweepPlan)

@@ -89,6 +89,7 @@ def test_shipped_configs_validate():
 BAD = [
     ("missing", None, ["does not exist"]),
     ("badyaml", "plant: {name: affine\ncontroller: [", ["not valid YAML"]),
+    ("control_char", TINY + "\x1f\n", ["not valid YAML", "unacceptable character #x001f"]),
     ("plant", TINY.replace("name: affine", "name: tora2"), ["plant.name", "allowed: affine"]),
     ("variant", TINY.replace("variant: siso", "variant: sisoo"), ["controller.variant", "'siso'", "line 2"]),
     ("sigmoid", TINY.replace("sigmoid: rational", "sigmoid: logistic"), ["controller.sigmoid", "'tanh'"]),
@@ -137,6 +138,7 @@ REFUSED = [
     ("unknown_plant", "tiny", ["plant.name=tora2"], "plant.name"),
     ("user_plant_path", "tiny", ["plant.module=./nowhere.py"], "plant module file './nowhere.py' not found"),
     ("bad_set", "tiny", ["controller.A_c"], "KEY=VALUE"),
+    ("bad_set_yaml", "tiny", ["controller.A_c=\x1f"], "--set controller.A_c: value is not valid YAML"),
     ("grid_value", "tiny", ["grid.A_c=[-1.0, 2.0]"], "grid.A_c: value -1.0"),
     ("closed_loop_section", "tora", ["kinematics.gains=[1.0]"], "kinematics.gains"),
 ]

@@ -291,6 +291,11 @@ def _grid_value_problems(model: BaseModel, section: str, axis: str, values, line
     return []
 
 
+def _yaml_problem(e: yaml.YAMLError) -> str:
+    """What is wrong, on one line (a reader error, e.g. a control character, has no ``problem``)."""
+    return " ".join(str(getattr(e, "problem", None) or e).split())
+
+
 def set_override(raw: dict, assignment: str) -> None:
     """Apply ``--set a.b.c=VALUE`` (VALUE parsed as YAML) to a raw config dict."""
     if "=" not in assignment:
@@ -299,7 +304,7 @@ def set_override(raw: dict, assignment: str) -> None:
     try:
         parsed = yaml.safe_load(value)
     except yaml.YAMLError as e:
-        raise ConfigError([f"--set {key}: value is not valid YAML ({e.problem})"]) from None
+        raise ConfigError([f"--set {key}: value is not valid YAML ({_yaml_problem(e)})"]) from None
     node = raw
     parts = key.strip().split(".")
     for part in parts[:-1]:
@@ -486,7 +491,7 @@ def load_config(path: str | Path, overrides: Sequence[str] = ()) -> SweepPlan:
     except yaml.YAMLError as e:
         mark = getattr(e, "problem_mark", None)
         where = f" (line {mark.line + 1})" if mark else ""
-        raise ConfigError([f"config file {str(path)!r} is not valid YAML: {getattr(e, 'problem', e)}{where}"]) from None
+        raise ConfigError([f"config file {str(path)!r} is not valid YAML: {_yaml_problem(e)}{where}"]) from None
     if raw is None:
         raw = {}
     for a in overrides:

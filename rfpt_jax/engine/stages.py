@@ -15,10 +15,16 @@ on where the segments end (tested: any segment lengths give bit-identical result
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable, Optional
+from typing import TYPE_CHECKING, Callable, Optional
 
-import jax
-import jax.numpy as jnp
+from rfpt_jax.lazy import lazy_module
+
+if TYPE_CHECKING:
+    import jax
+    import jax.numpy as jnp
+else:
+    jax = lazy_module("jax")
+    jnp = lazy_module("jax.numpy")
 
 
 @dataclass(frozen=True)

@@ -41,7 +41,7 @@ def test_persistent_compilation_cache(tmp_path):
     default = tmp_path / "xdg" / "rfpt-jax" / "xla"
     assert cli(cfg, "-o", "a.h5", cwd=tmp_path, env=dict(env, XDG_CACHE_HOME=str(tmp_path / "xdg"))).returncode == 0
     entries = {q.name: q.stat().st_mtime_ns for q in default.iterdir()}
-    assert any(name.startswith("jit_point") for name in entries)  # the sweep program was stored
+    assert any(name.startswith("jit_advance") for name in entries)  # the sweep's phase program was stored
     p = cli(cfg, "-o", "b.h5", cwd=tmp_path, env=dict(env, RFPT_JAX_CACHE=str(default)))
     assert p.returncode == 0, p.stderr
     assert {q.name: q.stat().st_mtime_ns for q in default.iterdir()} == entries  # read, not written again

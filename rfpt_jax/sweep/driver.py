@@ -239,11 +239,12 @@ def compiled_programs(problem, n_devices: int, micro: Optional[int] = None) -> P
     replicated = NamedSharding(mesh, PartitionSpec())
     options = compiler_options(devices[0].platform)
 
-    def program(run, shardings):
+    def program(run, shardings, name: str):
+        run.__name__ = name  # the program's name (in profiles and the persistent cache: jit_<name>)
         return jax.jit(run, in_shardings=shardings, out_shardings=sharding, compiler_options=options)
 
-    def batch_program(fn, n_args: int):
-        return program(_batched(fn, n_devices, micro), (sharding,) * n_args)
+    def batch_program(fn, n_args: int, name: str):
+        return program(_batched(fn, n_devices, micro), (sharding,) * n_args, name)
 
     def advance_program(phases):  # phase, start and count: one value for the whole batch
         branches = [ph.advance for ph in phases]
@@ -252,16 +253,16 @@ def compiled_programs(problem, n_devices: int, micro: Optional[int] = None) -> P
             step = lambda s, p: jax.lax.switch(phase, branches, s, p, start, count)  # noqa: E731
             return _batched(step, n_devices, micro)(state, params)
 
-        return program(run, (sharding, sharding, replicated, replicated, replicated))
+        return program(run, (sharding, sharding, replicated, replicated, replicated), "advance")
 
     stages: Optional[Stages] = getattr(problem, "stages", None)  # resolved once per problem
     if stages is None:
-        return Programs(sharding, point=batch_program(problem.point, 1))
+        return Programs(sharding, point=batch_program(problem.point, 1, "point"))
     return Programs(
         sharding,
-        begin=batch_program(stages.begin, 1),
+        begin=batch_program(stages.begin, 1, "begin"),
         advance=advance_program(stages.phases),
-        finish=batch_program(stages.finish, 2),
+        finish=batch_program(stages.finish, 2, "finish"),
         stages=stages,
     )
 

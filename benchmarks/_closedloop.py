@@ -50,21 +50,24 @@ def parse(doc: str, argv=None, extra=()):
 @dataclass(frozen=True)
 class Lean(ClosedLoop):
     """The adaptive rollout only: what the NumPy and Numba loops compute (the engine's first
-    phase, the adaptive run without tangents, over every cycle)."""
+    phase, the adaptive run without tangents, over every cycle), as one program per chunk, so
+    that XLA drops the accumulators the tracking RMS does not need, as the NumPy and Numba
+    loops never compute them. (A sweep of a config runs in segments and needs every
+    accumulator: ``docs/benchmarks.md`` compares the two on the TORA config.)"""
 
     @property
-    def stages(self) -> Stages:
+    def stages(self):
+        return None
+
+    def point(self, params):
         full = super().stages
         adaptive = dataclasses.replace(full.phases[0], blocks=self.cycles, weight=1.0)
-        return Stages(full.begin, (adaptive,), self.summary)
+        return Stages(full.begin, (adaptive,), self.summary).point(params)
 
     @staticmethod
     def summary(state, params):
         acc = state[0].acc
         return {"tracking_rms": jnp.sqrt(acc.sq_track / jnp.maximum(acc.n_eval, 1)), "frozen": acc.frozen}
-
-    def point(self, params):
-        return self.stages.point(params)
 
 
 def setup(config: str, cycles: int, A, Lam, overrides=(), transient: float = 0.5):

@@ -139,7 +139,7 @@ class MapIteration:
         return begin(step, r0, self.orbit_config(r0.shape[0]))
 
     def _advance(self, c, params, start, count):
-        return advance(self._setup(params)[1], c, count, self.orbit_config(c.x.shape[0]))
+        return advance(self._setup(params)[1], c, jnp.asarray(start, jnp.int32), count, self.orbit_config(c.x.shape[0]))
 
     def point(self, params) -> dict[str, jax.Array]:
         """Simulate one grid point from the plant's initial input and return its diagnostics."""

@@ -337,9 +337,14 @@ def begin(step, x0, cfg: OrbitConfig) -> Carry:
     return _roll(step, initial_carry(x0), cfg.transient.head, cfg.opts)[0]
 
 
-def advance(step, c: Carry, count, cfg: OrbitConfig):
-    """Up to ``count`` blocks of the transient (the stages' phase); ``(carry, settled)``."""
-    return transient_blocks(step, c, count, cfg.transient, cfg.opts)
+def advance(step, c: Carry, start, count, cfg: OrbitConfig):
+    """Up to ``count`` blocks of the transient from its block ``start`` (the stages' phase);
+    ``(carry, settled)``. Without early exit every point is at the same step, so the step index
+    is derived from ``start`` (one value for a whole batch, not a per-point array to update)."""
+    layout = cfg.transient
+    if not layout.check:
+        c = c._replace(n=(layout.head + start * layout.block).astype(jnp.int32))
+    return transient_blocks(step, c, count, layout, cfg.opts)
 
 
 def finish(step, c: Carry, x0, cfg: OrbitConfig) -> Orbit:
@@ -347,6 +352,8 @@ def finish(step, c: Carry, x0, cfg: OrbitConfig) -> Orbit:
     tail, opts = cfg.tail, cfg.opts
     window = min(tail, cfg.max_period + 8)
     recorded = tail if cfg.store_tail else window
+    if not cfg.transient.check:  # every point is at the end of the transient (see advance)
+        c = c._replace(n=jnp.asarray(cfg.steps - tail, jnp.int32))
     c = c._replace(tan=initial_tangent(x0, cfg.spectrum))
     c, series, xs = _tail(step, c, tail, recorded, opts)
     tan = c.tan
@@ -400,7 +407,7 @@ def rollout(step: Callable, x0, *, indexed: bool = False, **options) -> Orbit:
     if not indexed:
         step = (lambda f: lambda x, n: f(x))(step)
     c = begin(step, x0, cfg)
-    c, _ = advance(step, c, cfg.transient.blocks, cfg)
+    c, _ = advance(step, c, jnp.zeros((), jnp.int32), cfg.transient.blocks, cfg)
     return finish(step, c, x0, cfg)
 
 

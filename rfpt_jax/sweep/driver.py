@@ -318,7 +318,7 @@ def compile_ahead(problem, grid: Grid, *, chunk: int, dtype, n_devices: int, ext
 #: wall time a segment of a phase aims at (the interrupt and progress granularity)
 SEGMENT_SECONDS = 0.25
 #: point-steps of a phase's first segment (later segments are sized from the measured rate)
-FIRST_SEGMENT = 2**18
+FIRST_SEGMENT = 2**24
 
 
 def run_chunks(
@@ -392,9 +392,9 @@ class _Counter:
 
 
 def _segments(advance: Callable, index: int, state, params, phase, points: int, tick, seconds: float):
-    """Roll the ``phase.blocks`` blocks of phase ``index`` in segments of about ``seconds``; one segment is
-    queued behind the one computing, so the devices do not wait for the host. Stops early when
-    every point reports its phase done."""
+    """Roll the ``phase.blocks`` blocks of phase ``index`` in segments of about ``seconds``; one
+    segment is queued behind the one computing, so the devices do not wait for the host, and the
+    last one is not waited for. Stops early when every point reports its phase done."""
     remaining, queued = phase.blocks, []
     size = max(1, min(remaining, FIRST_SEGMENT // max(1, points * phase.unit)))
     last = time.perf_counter()
@@ -415,8 +415,7 @@ def _segments(advance: Callable, index: int, state, params, phase, points: int, 
         if finished:
             tick(points * (remaining + queued[0][1]) * phase.unit * phase.weight)
             return state
-    for done, count in queued:
-        np.asarray(done)
+    for _, count in queued:  # still computing: counted now, not waited for
         tick(points * count * phase.unit * phase.weight)
     return state
 

@@ -44,7 +44,9 @@ def test_persistent_compilation_cache(tmp_path):
     assert any(name.startswith("jit_advance") for name in entries)  # the sweep's phase program was stored
     p = cli(cfg, "-o", "b.h5", cwd=tmp_path, env=dict(env, RFPT_JAX_CACHE=str(default)))
     assert p.returncode == 0, p.stderr
-    assert {q.name: q.stat().st_mtime_ns for q in default.iterdir()} == entries  # read, not written again
+    after = {q.name: q.stat().st_mtime_ns for q in default.iterdir()}
+    assert all(after.get(k) == v for k, v in entries.items())  # read, not written again
+    # (a program compiling in about 0.2 s may be stored by one run and not the other)
     with h5py.File(tmp_path / "a.h5") as a, h5py.File(tmp_path / "b.h5") as b:
         for k in ("regime", "lyapunov", "r_final"):  # NaN (no exponent) counts as equal to NaN
             np.testing.assert_array_equal(a[k][()], b[k][()], err_msg=k)

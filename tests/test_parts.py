@@ -81,6 +81,7 @@ def test_shard_helpers():
     assert part_path("sweeps/x.h5", (2, 8)).as_posix() == "sweeps/x.part-2-of-8.h5"
 
 
+@pytest.mark.xdist_group("parts-sweeps")  # one worker computes the module fixture once
 def test_parts_are_small_complete_shares(sweeps):
     for i in range(3):
         part = sweeps / f"all.part-{i}-of-3.h5"
@@ -112,6 +113,7 @@ def test_unwritten_regions_take_no_space(tmp_path):
     assert (tmp_path / "p.h5").stat().st_size < 0.35 * (tmp_path / "full.h5").stat().st_size
 
 
+@pytest.mark.xdist_group("parts-sweeps")
 def test_merge_is_bit_identical_in_any_order(sweeps, capsys):
     parts = [sweeps / f"all.part-{i}-of-3.h5" for i in (2, 0, 1)]
     with pytest.raises(SystemExit) as e:
@@ -125,6 +127,7 @@ def test_merge_is_bit_identical_in_any_order(sweeps, capsys):
         assert ds["regime"].dims == ("A_c", "K_c", "noise")
 
 
+@pytest.mark.xdist_group("parts-sweeps")
 def test_virtual_merge_reads_bit_identical_without_copying(sweeps, tmp_path):
     """``merge --virtual``: the same datasets and bytes as the single-process run and the copying
     merge through every reader (h5py, load_result from another directory, xarray), in a file

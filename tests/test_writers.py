@@ -128,6 +128,7 @@ def long_reference(tmp_path_factory):
     return d
 
 
+@pytest.mark.xdist_group("writers-long-reference")  # one worker computes the module fixture once
 @pytest.mark.parametrize(
     "second",
     [[], ["--force"], ["--resume"], ["--force", "--set", "controller.Lam=0.8"]],
@@ -149,6 +150,7 @@ def test_second_writer_is_refused_and_the_first_file_is_intact(long_reference, s
     assert not lock_path(out).exists() and not creating_path(out).exists()
 
 
+@pytest.mark.xdist_group("writers-long-reference")
 def test_two_writers_started_together_leave_one_complete_file(long_reference):
     d = long_reference
     out = d / "together.h5"
@@ -172,6 +174,7 @@ def parts(tmp_path_factory):
     return d, [f"all.part-{i}-of-3.h5" for i in range(3)]
 
 
+@pytest.mark.xdist_group("writers-parts")
 def test_two_merges_at_once(parts):
     d, names = parts
     procs = [
@@ -194,6 +197,7 @@ def test_two_merges_at_once(parts):
     assert_identical(d / "merged.h5", d / "ref.h5")
 
 
+@pytest.mark.xdist_group("writers-parts")
 def test_merge_into_an_output_being_swept_is_refused(parts):
     d, names = parts
     (d / "long.yaml").write_text(LONG)

@@ -269,13 +269,14 @@ class ResultFile:
         check_space(self.path, estimate_size(self.shape, fields, share), replaced)
         self.path.unlink(missing_ok=True)
         tmp = creating_path(self.path)
-        self.f = h5py.File(tmp, "w", libver=LIBVER)
-        try:
+        try:  # (the open is inside: a signal may arrive while HDF5 creates the file)
+            self.f = h5py.File(tmp, "w", libver=LIBVER)
             self._create(axes, n_chunks, chunk_size, attrs, sparse, virtual)
             self.f.close()
             os.replace(tmp, self.path)
         except BaseException:  # SIGINT while allocating, disk full, ...: no half-created file stays
-            self.close()
+            if getattr(self, "f", None) is not None:
+                self.close()
             tmp.unlink(missing_ok=True)
             raise
         self.f = h5py.File(self.path, "r+")

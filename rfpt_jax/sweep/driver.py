@@ -318,7 +318,7 @@ def compile_ahead(problem, grid: Grid, *, chunk: int, dtype, n_devices: int, ext
 #: wall time a segment of a phase aims at (the interrupt and progress granularity)
 SEGMENT_SECONDS = 0.25
 #: point-steps of a phase's first segment (later segments are sized from the measured rate)
-FIRST_SEGMENT = 2**24
+FIRST_SEGMENT = 2**20
 
 
 def run_chunks(

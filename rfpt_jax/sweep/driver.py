@@ -222,10 +222,10 @@ class Programs(NamedTuple):
     phase in one program) and ``finish``."""
 
     sharding: Any
-    point: Optional[Callable] = None
-    begin: Optional[Callable] = None
-    advance: Optional[Callable] = None
-    finish: Optional[Callable] = None
+    point: Any = None  # jitted programs (jax.jit wrappers), None where absent
+    begin: Any = None
+    advance: Any = None
+    finish: Any = None
     stages: Optional[Stages] = None
 
 

@@ -1,18 +1,21 @@
-"""Sweep driver: flattened grid -> fixed-size chunks -> sharded ``jit(vmap(point))`` -> HDF5.
+"""Sweep driver: flattened grid -> fixed-size chunks -> sharded ``jit(vmap(...))`` programs -> HDF5.
 
 The grid is the cartesian product of the axes (C order, first axis slowest). For each chunk the
 host builds the parameter arrays of ``chunk`` consecutive flat indices (the batch is padded to a
 multiple of the device count, and the last chunk by repeating the last point; padded results are
-discarded), puts them on the devices sharded along a 1-D mesh, and
-dispatches the compiled function; chunk ``i + 1`` is dispatched before chunk ``i`` is read back
-and written, so the devices do not wait for the file. Every chunk has the same shape, so one
-compilation serves the whole sweep and any later sweep of the same structure (new parameter
-*values* never recompile).
+discarded) and puts them on the devices sharded along a 1-D mesh. A problem with stages
+(:mod:`rfpt_jax.engine.stages`) runs as three programs, ``begin``, ``advance`` (every phase, in
+host-driven segments of about :data:`SEGMENT_SECONDS`: interrupts and progress within a chunk)
+and ``finish``; any other problem's ``point`` runs as one program per chunk. Chunk ``i + 1``
+starts before chunk ``i`` is read back and written, so the devices do not wait for the file.
+Every chunk has the same shape, so one compilation serves the whole sweep and any later sweep of
+the same structure (new parameter *values* never recompile); :func:`compile_ahead` compiles a
+sweep's programs side by side before the first chunk.
 
 The chunk layout (``chunk_layout``) depends only on the grid size and ``run.chunk``, never on the
 device count, so a sweep can be resumed on a machine with another device count; results never
-depend on the layout (each point is computed independently, and per-point random streams are
-keyed by the point's flat grid index ``_index``, see :meth:`Grid.params`).
+depend on the layout or on the segments (each point is computed independently, and per-point
+random streams are keyed by the point's flat grid index ``_index``, see :meth:`Grid.params`).
 """
 
 from __future__ import annotations

@@ -289,14 +289,19 @@ def chunk_layout(size: int, chunk: int) -> tuple[int, int]:
     return chunk, int(math.ceil(size / chunk))
 
 
+def _chunk_programs(problem, grid: Grid, chunk: int, n_devices: int) -> tuple[int, int, int, Programs]:
+    """Chunk size and count, the padded batch (it shards and micro-batches evenly) and the programs."""
+    chunk, n_chunks = chunk_layout(grid.size, chunk)
+    batch, micro = batch_layout(problem, chunk, n_devices)
+    return chunk, n_chunks, batch, compiled_programs(problem, n_devices, micro)
+
+
 def compile_ahead(problem, grid: Grid, *, chunk: int, dtype, n_devices: int, extra: Iterable[Callable] = ()) -> float:
     """Compile the programs :func:`run_chunks` will run (and the ``extra`` compile tasks) at once,
     one thread per core: XLA compiles a program on one core, and a closed loop's phase program,
     its ``finish`` and its trace program can compile side by side. Returns the wall time."""
     t0 = time.perf_counter()
-    chunk, _ = chunk_layout(grid.size, chunk)
-    batch, micro = batch_layout(problem, chunk, n_devices)
-    programs = compiled_programs(problem, n_devices, micro)
+    chunk, _, batch, programs = _chunk_programs(problem, grid, chunk, n_devices)
     params = jax.device_put(grid.params(0, batch, dtype), programs.sharding)
     tasks = []
     if programs.point is not None:
@@ -347,9 +352,7 @@ def run_chunks(
     depend on the segments. The next chunk starts before the last one is written. Returns the
     (possibly adjusted) chunk size.
     """
-    chunk, n_chunks = chunk_layout(grid.size, chunk)
-    batch, micro = batch_layout(problem, chunk, n_devices)  # padded so it shards (and micro-batches) evenly
-    programs = compiled_programs(problem, n_devices, micro)
+    chunk, n_chunks, batch, programs = _chunk_programs(problem, grid, chunk, n_devices)
     todo = list(range(n_chunks)) if todo is None else list(todo)
     tick = progress or (lambda n: None)
 
@@ -399,6 +402,7 @@ def _segments(advance: Callable, index: int, state, params, phase, points: int, 
     segment is queued behind the one computing, so the devices do not wait for the host, and the
     last one is not waited for. Stops early when every point reports its phase done."""
     remaining, queued = phase.blocks, []
+    per_block = points * phase.unit * phase.weight  # progress point-steps of one block
     size = max(1, min(remaining, FIRST_SEGMENT // max(1, points * phase.unit)))
     last = time.perf_counter()
     while remaining > 0:
@@ -411,15 +415,15 @@ def _segments(advance: Callable, index: int, state, params, phase, points: int, 
         done, count = queued.pop(0)
         finished = bool(np.all(np.asarray(done)))  # waits for that segment; signals are handled here
         now = time.perf_counter()
-        tick(points * count * phase.unit * phase.weight)
+        tick(count * per_block)
         rate = count / max(now - last, 1e-6)  # blocks per second
         size = int(min(4 * size, max(1, rate * seconds)))
         last = now
         if finished:
-            tick(points * (remaining + queued[0][1]) * phase.unit * phase.weight)
+            tick((remaining + queued[0][1]) * per_block)
             return state
     for _, count in queued:  # still computing: counted now, not waited for
-        tick(points * count * phase.unit * phase.weight)
+        tick(count * per_block)
     return state
 
 

@@ -1,7 +1,8 @@
 """The notebooks (jupytext percent .py sources in notebooks/) run top to bottom on tiny grids.
 
 Each is converted to .ipynb in a temporary folder with jupytext and executed by nbmake
-(``pytest --nbmake``) in a subprocess with ``RFPT_TINY=1``, as CI runs them.
+(``pytest --nbmake``) in a subprocess with ``RFPT_TINY=1``, as CI runs them: two by default,
+every one with ``-m slow`` (``.ci/run`` runs both sets).
 """
 
 import os
@@ -15,10 +16,18 @@ NOTEBOOKS = sorted((Path(__file__).resolve().parents[1] / "notebooks").glob("*.p
 
 
 def test_there_are_notebooks():
-    assert len(NOTEBOOKS) >= 3
+    assert len(NOTEBOOKS) >= 3 and {p.stem for p in NOTEBOOKS} >= set(DEFAULT)
 
 
-@pytest.mark.parametrize("source", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
+#: run by default (a bifurcation diagram and a closed loop); the others with ``-m slow`` (CI runs both)
+DEFAULT = ("01_affine_fixed_point", "04_tora_precursor")
+
+
+@pytest.mark.parametrize(
+    "source",
+    [pytest.param(p, marks=() if p.stem in DEFAULT else pytest.mark.slow) for p in NOTEBOOKS],
+    ids=[p.stem for p in NOTEBOOKS],
+)
 def test_notebook_runs_tiny(source, tmp_path):
     nb = tmp_path / f"{source.stem}.ipynb"
     subprocess.run(

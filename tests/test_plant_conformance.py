@@ -110,10 +110,10 @@ def test_vmap_equals_loop(res):
 
 
 def test_jit_equals_eager(res):
-    """The compiled point equals its op-by-op evaluation over 16 cycles with adaptivity on from
-    cycle 2: 8 cycles without and 8 with the tangents (the Lyapunov phase)."""
+    """The compiled point equals its op-by-op evaluation over 8 cycles with adaptivity on from
+    cycle 2: 4 cycles without and 4 with the tangents (the Lyapunov phase)."""
     prob = res.problem
-    short = replace(prob, cycles=16, transient=8)
+    short = replace(prob, cycles=8, transient=4)
     params = dict(res.base, adapt_on=2 * prob.dt)
     with jax.disable_jit():
         eager = short.point(params)

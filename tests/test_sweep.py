@@ -145,3 +145,20 @@ def test_segments_never_change_a_result(monkeypatch):
         for k in one:
             assert one[k].tobytes() == many[k].tobytes(), k
     assert plan.problem.stages.phases[0].blocks > 0 and plan.problem.stages.phases[1].blocks > 0
+
+
+def test_field_specs_match_the_whole_point():
+    """The result fields found from ``begin`` and ``finish`` alone are those of tracing the whole
+    point (open loop, and a closed loop with its three phases)."""
+    from rfpt_jax.sweep.driver import INDEX, field_specs
+    from tests.cl_helpers import resolved
+
+    for plan in (parse_config(deep_update(THESIS_41, {"grid": GRID})), resolved("configs/tora.yaml")):
+        params = {k: jax.ShapeDtypeStruct((), np.float64) for k in plan.base if k != INDEX}
+        params[INDEX] = jax.ShapeDtypeStruct((), np.int64)
+        whole = jax.eval_shape(plan.problem.point, params)
+        specs = field_specs(plan.problem, plan.base, np.float64)
+        assert {k: (s.dtype, s.trailing) for k, s in specs.items()} == {
+            k: (str(v.dtype), tuple(v.shape)) for k, v in whole.items()
+        }
+        assert plan.problem.stages is not None

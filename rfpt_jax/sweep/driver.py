@@ -271,10 +271,16 @@ def compiled_programs(problem, n_devices: int, micro: Optional[int] = None) -> P
 
 
 def field_specs(problem, names: Iterable[str], dtype) -> dict[str, FieldSpec]:
-    """Shapes and dtypes of ``problem.point``'s outputs, found by abstract evaluation."""
+    """Shapes and dtypes of ``problem.point``'s outputs, found by abstract evaluation (of
+    ``begin`` and ``finish`` only where the problem has stages: the phases keep the state's
+    structure, and tracing their loops would take as long again as tracing the programs)."""
     params = {k: jax.ShapeDtypeStruct((), dtype) for k in names if k != INDEX}
     params[INDEX] = jax.ShapeDtypeStruct((), np.int64)
-    out = jax.eval_shape(problem.point, params)
+    stages: Optional[Stages] = getattr(problem, "stages", None)
+    if stages is None:
+        out = jax.eval_shape(problem.point, params)
+    else:
+        out = jax.eval_shape(stages.finish, jax.eval_shape(stages.begin, params), params)
     dims = {"tail": ("tail_step", "r_dim"), "r_final": ("r_dim",), "lyapunov_spectrum": ("r_dim",)}
     dims.update(getattr(problem, "field_dims", {}))
     return {

@@ -13,14 +13,12 @@ from pathlib import Path
 import pytest
 
 NOTEBOOKS = sorted((Path(__file__).resolve().parents[1] / "notebooks").glob("*.py"))
+#: run by default (a bifurcation diagram and a closed loop); the others with ``-m slow`` (CI runs both)
+DEFAULT = ("01_affine_fixed_point", "04_tora_precursor")
 
 
 def test_there_are_notebooks():
     assert len(NOTEBOOKS) >= 3 and {p.stem for p in NOTEBOOKS} >= set(DEFAULT)
-
-
-#: run by default (a bifurcation diagram and a closed loop); the others with ``-m slow`` (CI runs both)
-DEFAULT = ("01_affine_fixed_point", "04_tora_precursor")
 
 
 @pytest.mark.parametrize(

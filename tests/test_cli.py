@@ -179,6 +179,24 @@ def test_refused_config_answers_without_importing_jax(tmp_path, case, config, as
     assert not (tmp_path / "res.h5").exists()
 
 
+@pytest.mark.parametrize(
+    "options,expect",
+    [
+        (["--devices", "0"], "--devices: got 0; allowed: 1 to 4096"),
+        (["--devices", "-2"], "--devices: got -2"),
+        (["--out", "/proc/rfpt-res.h5"], "/proc/rfpt-res.h5: cannot write the output there"),
+    ],
+    ids=["devices_zero", "devices_negative", "unwritable_out"],
+)
+def test_refused_option_answers_without_importing_jax(tmp_path, options, expect):
+    """A device count below one or an output where no file can be made: one line, exit 2, no JAX
+    (a device count of 0 once meant "the default" without a word)."""
+    cfg = tmp_path / "tiny.yaml"
+    cfg.write_text(TINY)
+    assert_refused_without_jax([str(cfg), "--out", "res.h5", *options], tmp_path, expect)
+    assert not (tmp_path / "res.h5").exists()
+
+
 @pytest.mark.parametrize("option,expect", [([], "not a readable result file"), (["--resume"], "--force")])
 def test_unusable_existing_output_answers_without_importing_jax(tmp_path, option, expect):
     """An existing output that cannot be used as asked is refused (exit 2, one line) before JAX

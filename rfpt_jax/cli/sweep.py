@@ -109,7 +109,7 @@ def sweep(
         with warnings.catch_warnings():
             warnings.showwarning = _show_warning
             spmd = (coordinator, num_processes, process_id)
-            plan, shard_ids = _validated(config, set_, shard, spmd)  # imports no JAX
+            plan, shard_ids = _validated(config, set_, devices, shard, spmd)  # imports no JAX
             _sweep(plan, shard_ids, (config, out, set_, shard), devices, resume, force, quiet, spmd)
     except typer.Exit:
         raise
@@ -152,6 +152,7 @@ def _dry_run(config, out, set_, devices, debug):
 
     try:
         resolved = load_config(config, set_)
+        check_devices(devices)
         from rfpt_jax.cli.discover import dry_run_text
         from rfpt_jax.sweep.driver import configure_cpu_devices, local_devices
         from rfpt_jax.sweep.runner import default_output
@@ -162,13 +163,23 @@ def _dry_run(config, out, set_, devices, debug):
         _fail_on(e, debug)
 
 
-def _validated(config, set_, shard_text, spmd):
+def check_devices(devices: Optional[int]) -> None:
+    """``--devices``: at least one (as the config's ``run.devices``); ``None``: the default."""
+    from rfpt_jax.config.errors import ConfigError
+    from rfpt_jax.config.schema import MAX_DEVICES
+
+    if devices is not None and not 1 <= devices <= MAX_DEVICES:
+        raise ConfigError([f"--devices: got {devices}; allowed: 1 to {MAX_DEVICES} (default: one per core)"])
+
+
+def _validated(config, set_, devices, shard_text, spmd):
     """The config's plan and the shard ``(i, n)`` (or ``None``); imports no JAX, so a refused
     config or option answers at once."""
     from rfpt_jax.config.errors import ConfigError
     from rfpt_jax.config.schema import load_config
 
     plan = load_config(config, set_)
+    check_devices(devices)
     coordinator, n_proc, proc_id = spmd
     if coordinator is None and (n_proc is not None or proc_id is not None):
         raise ConfigError(["--num-processes/--process-id: only with --coordinator HOST:PORT"])
@@ -197,8 +208,8 @@ def _sweep(resolved, shard, request, devices, resume, force, quiet, spmd):
     if coordinator is None:  # a refused output answers before JAX is imported (checked again when sweeping)
         path = part_path(final, shard) if shard else final
         _refuse_unusable(path)
-        if not force and path.exists():
-            with output_lock(path):
+        with output_lock(path):  # also refuses a place where no file can be made
+            if not force and path.exists():
                 check_existing(path, resolved.config_hash, resume=resume, force=force)
 
     from rfpt_jax.sweep.driver import configure_cpu_devices, enable_compilation_cache

@@ -49,6 +49,7 @@ _strict = strict
 MAX_INT32 = 2**31 - 1
 MAX_AXIS = 10**7  #: values per grid axis
 MAX_POINTS = 2**31 - 1  #: points per grid (flat indices are folded into random keys as uint32)
+MAX_DEVICES = 4096  #: CPU devices of one process (run.devices, --devices)
 
 
 class ControllerConfig(BaseModel):
@@ -74,7 +75,7 @@ class RunConfig(BaseModel):
     chunk: int = Field(65536, gt=0, le=MAX_INT32, description="points per vmapped chunk")
     bound: float = Field(1e12, gt=0, description="|r| above this counts as divergence")
     dtype: Literal["float64", "float32"] = "float64"
-    devices: Optional[int] = Field(None, gt=0, le=4096, description="CPU devices; default: one per core")
+    devices: Optional[int] = Field(None, gt=0, le=MAX_DEVICES, description="CPU devices; default: one per core")
     seed: int = Field(0, ge=0, lt=2**32, description="seed of the observation noise")
     early_exit: bool = Field(True, description="stop a chunk's transient once every point is settled")
     zero_one: bool = Field(True, description="0-1 test for chaos over the tail (open-loop maps); false stores NaN")

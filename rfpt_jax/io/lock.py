@@ -64,14 +64,23 @@ def holder_alive(path) -> bool:
     return True
 
 
+def _open_lock(path, lock: Path) -> int:
+    """The lock file's descriptor (created with its directory); :class:`OutputError` naming the
+    output where neither can be made (a read-only or virtual file system, no permission)."""
+    try:
+        lock.parent.mkdir(parents=True, exist_ok=True)
+        return os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
+    except OSError as e:
+        raise OutputError(f"{path}: cannot write the output there ({e.strerror or e})") from None
+
+
 @contextlib.contextmanager
 def output_lock(path):
     """Hold the exclusive lock of output ``path`` (see the module docstring); :class:`OutputLocked`
     if another process (or another open lock in this one) holds it."""
     lock = lock_path(path)
-    lock.parent.mkdir(parents=True, exist_ok=True)
     for _ in range(100):  # the holder may remove the file between our open and flock: retry
-        fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
+        fd = _open_lock(path, lock)
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError as e:

@@ -22,7 +22,7 @@ import pytest
 from typer.testing import CliRunner
 
 from rfpt_jax.cli.plot import app as plot_app
-from rfpt_jax.cli.sweep import merge_app
+from rfpt_jax.cli.sweep import info_app, merge_app
 from rfpt_jax.config.schema import parse_config
 from rfpt_jax.io import storage
 from rfpt_jax.io.lock import OutputLocked, lock_path, output_lock
@@ -333,6 +333,7 @@ def good_file(tmp_path_factory):
 def damaged_files(good, d):
     size = good.stat().st_size
     (d / "foreign.txt.h5").write_text("plain text, not HDF5\n")
+    (d / "config.yaml").write_text("plant: {name: affine}\n")  # a config given where a result file goes
     with h5py.File(d / "foreign.h5", "w") as f:
         f["x"] = np.arange(3)
     (d / "truncated.h5").write_bytes(good.read_bytes()[: size * 2 // 3])
@@ -344,6 +345,7 @@ def damaged_files(good, d):
     (d / "scribbled.h5").write_bytes(bytes(raw))
     return {
         "foreign.txt.h5": "not an HDF5 file",
+        "config.yaml": "is a sweep config, not a result file: sweep it with rfpt-sweep",
         "foreign.h5": "not an rfpt-sweep result file",
         "truncated.h5": "truncated",
         "empty.h5": "",
@@ -385,6 +387,8 @@ def test_every_reader_says_one_line(good_file, tmp_path):
             one_error_line(Run(r), "rfpt-plot", expect)
         r = CliRunner().invoke(merge_app, [str(path), str(good_file), "-o", str(tmp_path / "merged.h5")])
         one_error_line(Run(r), path.name)
+        if path.is_file() and name != "scribbled.h5":  # rfpt-sweep info: the reader's line as it is
+            one_error_line(Run(CliRunner().invoke(info_app, [str(path)])), "rfpt-sweep", expect)
 
 
 def test_incomplete_file_is_one_warning_line_in_rfpt_plot(tmp_path, good_file):

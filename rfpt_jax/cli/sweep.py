@@ -314,11 +314,14 @@ def info(
     """Describe a result file: grid, completeness, regime counts, versions, creation and wall
     time, traces, refinement levels and the resolved config."""
     from rfpt_jax.cli.discover import info_text
+    from rfpt_jax.io.storage import ResultFileError
 
     if not file.is_file():
         fail([f"result file {str(file)!r} does not exist" if not file.exists() else f"{str(file)!r} is not a file"])
     try:
         typer.echo(info_text(file))
+    except ResultFileError as e:  # already one line saying what the file is
+        fail([str(e)])
     except (OSError, ValueError, KeyError) as e:
         fail([f"{file}: not an rfpt-sweep result file ({e})"])
 

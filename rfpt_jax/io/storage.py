@@ -428,6 +428,10 @@ def _open_error(path: Path, e: OSError) -> str:
             "recompute it with rfpt-sweep CONFIG --force"
         )
     if "signature not found" in text or "not an HDF5 file" in text:
+        if path.suffix.lower() in (".yaml", ".yml"):
+            return (
+                f"{path} is a sweep config, not a result file: sweep it with rfpt-sweep {path}, then read its .h5 file"
+            )
         return f"{path} is not an HDF5 file (foreign or damaged); replace it with rfpt-sweep CONFIG --force"
     if isinstance(e, PermissionError) or "ermission denied" in text:
         return f"{path} cannot be read: permission denied"

@@ -103,6 +103,9 @@ BAD = [
     ("range", TINY.replace("{logspace: [-2, 1, 13]}", "{logspace: [-2, 1]}"), ["grid.A_c"]),
     ("range_n", TINY.replace("{logspace: [-2, 1, 13]}", "{linspace: [-2, 1, 0]}"), ["grid.A_c", "n must be >= 1"]),
     ("typo", TINY.replace("steps: 400", "stepz: 400"), ["run.stepz", "unknown key"]),
+    ("empty", "", ["is empty"]),
+    ("no_plant", TINY.split("\n", 1)[1], ["plant: missing section", "allowed plants: affine"]),
+    ("result_file", b"\x89HDF\r\n\x1a\n" + bytes(64), ["is an HDF5 file", "rfpt-sweep info"]),
     (
         "required",
         TINY.replace("K_c: -6.0, ", "").replace("  K_c: {linspace: [-20, -2, 4]}\n", ""),
@@ -114,7 +117,9 @@ BAD = [
 @pytest.mark.parametrize("case,text,expect", BAD, ids=[b[0] for b in BAD])
 def test_bad_input_one_line_exit_2_no_file(tmp_path, case, text, expect):
     cfg = tmp_path / "bad.yaml"
-    if text is not None:
+    if isinstance(text, bytes):
+        cfg.write_bytes(text)
+    elif text is not None:
         cfg.write_text(text)
     p = cli(cfg, "--out", "res.h5", cwd=tmp_path)
     assert p.returncode == 2, (p.stdout, p.stderr)

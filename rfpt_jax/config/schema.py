@@ -50,6 +50,7 @@ MAX_INT32 = 2**31 - 1
 MAX_AXIS = 10**7  #: values per grid axis
 MAX_POINTS = 2**31 - 1  #: points per grid (flat indices are folded into random keys as uint32)
 MAX_DEVICES = 4096  #: CPU devices of one process (run.devices, --devices)
+HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"  #: the first bytes of an HDF5 file
 
 
 class ControllerConfig(BaseModel):
@@ -333,6 +334,8 @@ def parse_config(raw: Any, *, name: str = "sweep", text: str = "", base_dir: Opt
     raw.setdefault("name", name)
     cfg, problems = _validate_sections(raw, lines)
     plant_mod, plant_cfg, plant_problems = _validate_plant(raw, base_dir, lines)
+    if "plant" not in raw:  # one line for a missing plant section: the one naming the plants
+        problems = [p for p in problems if not p.startswith("plant: ")]
     problems += plant_problems
     if cfg is None or plant_cfg is None:
         raise ConfigError(problems)
@@ -484,7 +487,15 @@ def load_config(path: str | Path, overrides: Sequence[str] = ()) -> SweepPlan:
     if path.is_dir():
         raise ConfigError([f"config file {str(path)!r} is a directory"])
     try:
-        text = path.read_text()
+        data = path.read_bytes()
+        if data.startswith(HDF5_SIGNATURE):
+            raise ConfigError(
+                [
+                    f"config file {str(path)!r} is an HDF5 file (a result file?), not a YAML config: "
+                    f"rfpt-sweep info {path} describes a result file, rfpt-plot draws it"
+                ]
+            )
+        text = data.decode()
     except (OSError, UnicodeDecodeError) as e:
         raise ConfigError([f"config file {str(path)!r} cannot be read: {e}"]) from None
     try:
@@ -493,6 +504,8 @@ def load_config(path: str | Path, overrides: Sequence[str] = ()) -> SweepPlan:
         mark = getattr(e, "problem_mark", None)
         where = f" (line {mark.line + 1})" if mark else ""
         raise ConfigError([f"config file {str(path)!r} is not valid YAML: {_yaml_problem(e)}{where}"]) from None
+    if raw is None and not overrides:
+        raise ConfigError([f"config file {str(path)!r} is empty (a config has plant, controller and grid sections)"])
     if raw is None:
         raw = {}
     for a in overrides:

@@ -297,14 +297,14 @@ def test_disk_full_is_one_line_and_debug_shows_traceback(tmp_path, monkeypatch):
 def test_unreadable_config(tmp_path, monkeypatch):
     cfg = tmp_path / "s.yaml"
     cfg.write_text(SMALL)
-    real = Path.read_text
+    real = Path.read_bytes
 
     def denied(self, *a, **k):
         if self == cfg:
             raise PermissionError(errno.EACCES, os.strerror(errno.EACCES), str(self))
         return real(self, *a, **k)
 
-    monkeypatch.setattr(Path, "read_text", denied)
+    monkeypatch.setattr(Path, "read_bytes", denied)
     one_error_line(invoke(cfg, "--out", tmp_path / "a.h5"), "cannot be read", "Permission denied")
     assert not (tmp_path / "a.h5").exists()
 

@@ -173,3 +173,36 @@ def test_field_specs_match_the_whole_point():
             k: (str(v.dtype), tuple(v.shape)) for k, v in whole.items()
         }
         assert plan.problem.stages is not None
+
+
+def test_batched_phases_equal_the_per_point_phases(monkeypatch):
+    """A closed loop's phases run on whole (micro-)batches (the cycle loop over a ``vmap`` of the
+    cycle): bit-identical to ``vmap`` of the per-point phases, with and without micro-batches
+    (3 micro-batches of 4 points per device); without them also to ``vmap`` of the point."""
+    import dataclasses
+
+    from rfpt_jax.engine.stages import Stages
+    from tests.cl_helpers import resolved
+
+    plan = resolved("configs/vanderpol.yaml", "simulation.duration=0.3", "simulation.transient=0.1")
+    grid = Grid({"A_c": np.logspace(-3, 0, 12), "Lam": [2.0, 4.0]}, plan.base)
+    stages = plan.problem.stages
+    assert all(ph.batch_advance is not None for ph in stages.phases)
+    per_point_phases = Stages(
+        stages.begin, tuple(dataclasses.replace(ph, batch_advance=None) for ph in stages.phases), stages.finish
+    )
+    point = jax.jit(jax.vmap(plan.problem.point))(grid.params(0, grid.size, np.float64))
+
+    class PerPoint:  # the same problem, its phases per point only
+        def __init__(self, micro):
+            self.stages, self.micro_batch = per_point_phases, micro
+
+    for micro in (None, 4):
+        batched = _chunk_with_segments(
+            dataclasses.replace(plan.problem, micro_batch=micro), grid, monkeypatch, 2**40, 1e9
+        )
+        per_point = _chunk_with_segments(PerPoint(micro), grid, monkeypatch, 2**40, 1e9)
+        for k, v in batched.items():
+            assert v.tobytes() == per_point[k].tobytes(), (micro, k)
+            if micro is None:
+                assert v.tobytes() == np.asarray(point[k]).tobytes(), k

@@ -33,12 +33,17 @@ class Phase:
     rolls up to ``count`` blocks from the phase's block ``start`` (both traced scalars, the same
     for every point of a batch, so a step index derived from them stays unbatched) (``done``: the point's phase can no longer change, so the host
     may skip the rest when every point is done); every phase's ``advance`` returns a state of the
-    same structure. ``weight``: progress point-steps per step."""
+    same structure. ``weight``: progress point-steps per step. ``batch_advance`` (optional, given
+    for every phase or for none): the same on a batch of points (a leading axis on every leaf,
+    ``done`` one per point), with its step loop outside a ``vmap`` of the step; the driver then
+    uses it (bit-identical, tested). JAX batches a loop under ``vmap`` by tracing its body until
+    the batched part of its carry settles: for a closed loop half the time of tracing a program."""
 
     advance: Callable
     blocks: int
     unit: int = 1
     weight: float = 1.0
+    batch_advance: Optional[Callable] = None
 
 
 @dataclass(frozen=True)

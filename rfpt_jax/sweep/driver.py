@@ -169,12 +169,28 @@ def compiler_options(platform: str) -> dict:
     return options
 
 
-def _batched(fn: Callable, n_devices: int, micro: Optional[int]) -> Callable:
+def _batched(fn: Callable, n_devices: int, micro: Optional[int], per_point: bool = True) -> Callable:
     """``fn`` (per point, positional pytree arguments) over a batch: ``vmap``, and with ``micro``
-    in micro-batches of ``micro`` points rolled one after another on each device (``lax.map``)."""
-    point = jax.vmap(fn)
+    in micro-batches of ``micro`` points rolled one after another on each device (``lax.map``).
+    ``per_point=False``: ``fn`` already works on a batch (leading axis)."""
+    point = jax.vmap(fn) if per_point else fn
     if not micro:
         return point
+    if not per_point:  # the micro-batch loop outside fn: step j takes every device's j-th micro-batch
+
+        def by_micro(x):  # (batch, ...) -> (micro-batches, devices * micro, ...)
+            x = jax.numpy.moveaxis(x.reshape(n_devices, x.shape[0] // (n_devices * micro), micro, *x.shape[1:]), 1, 0)
+            return x.reshape(x.shape[0], n_devices * micro, *x.shape[3:])
+
+        def merged(x):  # the inverse of by_micro
+            x = jax.numpy.moveaxis(x.reshape(x.shape[0], n_devices, micro, *x.shape[2:]), 0, 1)
+            return x.reshape(x.shape[0] * x.shape[1] * x.shape[2], *x.shape[3:])
+
+        def batched_micro(*args):
+            out = jax.lax.map(lambda b: fn(*b), jax.tree_util.tree_map(by_micro, args))
+            return jax.tree_util.tree_map(merged, out)
+
+        return batched_micro
 
     def split(x):  # (batch, ...) -> (devices, micro-batches, micro, ...); the device axis is sharded
         return x.reshape(n_devices, x.shape[0] // (n_devices * micro), micro, *x.shape[1:])
@@ -251,8 +267,12 @@ def compiled_programs(problem, n_devices: int, micro: Optional[int] = None) -> P
 
     def advance_program(phases):  # phase, start and count: one value for the whole batch
         branches = [ph.advance for ph in phases]
+        batch_branches = [ph.batch_advance for ph in phases]
 
         def run(state, params, phase, start, count):
+            if all(batch_branches):
+                step = lambda s, p: jax.lax.switch(phase, batch_branches, s, p, start, count)  # noqa: E731
+                return _batched(step, n_devices, micro, per_point=False)(state, params)
             step = lambda s, p: jax.lax.switch(phase, branches, s, p, start, count)  # noqa: E731
             return _batched(step, n_devices, micro)(state, params)
 

@@ -384,22 +384,33 @@ class ClosedLoop:
         dtype = jnp.asarray(params["A_c"]).dtype
         return {k: jnp.asarray(v, dtype) for k, v in params.items()}, dtype
 
-    def _phase(self, rollout: int, first: int, adaptive: bool, with_tangent: bool):
+    def _phase(self, rollout: int, first: int, adaptive: bool, with_tangent: bool, batched: bool = False):
         """``advance(state, params, start, count)`` of one rollout (0: adaptive, 1: baseline) of
         the state ``(run, baseline)``: ``count`` cycles from cycle ``first + start``. The tangent
-        phase starts with the tangent of the shared terms along the state's tangent."""
+        phase starts with the tangent of the shared terms along the state's tangent.
+        ``batched``: the same on a batch of points (a leading axis): the cycle loop runs over
+        the ``vmap`` of a cycle, not ``vmap`` over the loop (which JAX batches by tracing the
+        loop body again until its batched carry settles: half the time of tracing the phases)."""
+        each = jax.vmap if batched else (lambda f, in_axes=0: f)
 
         def advance(state, params, start, count):
             p, _ = self._params(params)
             c = state[rollout]
             if with_tangent:
-                entering = self._cache(c.state, c.tangent.v, p, with_tangent=True)
+                entering = each(lambda c_, p_: self._cache(c_.state, c_.tangent.v, p_, with_tangent=True))(c, p)
                 c = c._replace(shared=jax.tree_util.tree_map(partial(jnp.where, start == 0), entering, c.shared))
             n0 = first + start
-            c = repeat(lambda i, c: self._body(c, n0 + i, p, adaptive, with_tangent), c, count)[0]
-            return (c, state[1]) if rollout == 0 else (state[0], c), jnp.zeros((), bool)
+            body = each(lambda c_, p_, n: self._body(c_, n, p_, adaptive, with_tangent), in_axes=(0, 0, None))
+            c = repeat(lambda i, c: body(c, p, n0 + i), c, count)[0]
+            done = jnp.zeros(c.acc.frozen.shape, bool)
+            return (c, state[1]) if rollout == 0 else (state[0], c), done
 
         return advance
+
+    def _stage(self, rollout: int, first: int, cycles: int, adaptive: bool, with_tangent: bool) -> Phase:
+        """The :class:`Phase` of ``cycles`` cycles of a rollout (each counts half a step)."""
+        per_point, batched = (self._phase(rollout, first, adaptive, with_tangent, b) for b in (False, True))
+        return Phase(per_point, cycles, weight=0.5, batch_advance=batched)
 
     @property
     def stages(self) -> Stages:
@@ -410,9 +421,9 @@ class ClosedLoop:
         return Stages(
             lambda params: (lambda c: (c, c))(self._start(*self._params(params))),
             (
-                Phase(self._phase(0, 0, adaptive=True, with_tangent=False), split, weight=0.5),
-                Phase(self._phase(0, split, adaptive=True, with_tangent=True), self.cycles - split, weight=0.5),
-                Phase(self._phase(1, 0, adaptive=False, with_tangent=False), self.cycles, weight=0.5),
+                self._stage(0, 0, split, adaptive=True, with_tangent=False),
+                self._stage(0, split, self.cycles - split, adaptive=True, with_tangent=True),
+                self._stage(1, 0, self.cycles, adaptive=False, with_tangent=False),
             ),
             self._finish,
         )

@@ -80,3 +80,42 @@ def test_point_without_index_equals_index_zero():
     a, b = point(p), point(dict(p, _index=np.int64(0)))
     c = point(dict(p, _index=np.int64(5)))
     assert float(a["r_final"]) == float(b["r_final"]) != float(c["r_final"])
+
+
+def _closed_loop_sweep(problem, grid, chunk: int, micro) -> dict:
+    import dataclasses
+
+    from rfpt_jax.sweep import driver
+
+    out: dict = {}
+    driver.run_chunks(
+        dataclasses.replace(problem, micro_batch=micro),
+        grid,
+        chunk=chunk,
+        dtype=np.float64,
+        n_devices=len(jax.devices()),
+        on_chunk=lambda i, a, b, r: out.update({k: out.get(k, []) + [v] for k, v in r.items()}),
+    )
+    return {k: np.concatenate(v) for k, v in out.items()}
+
+
+def test_closed_loop_bits_do_not_depend_on_chunk_size_or_micro_batches():
+    """A closed loop gives bit-identical results for any chunk size, also where a chunk runs in
+    several micro-batches per device, and for tiny chunks: the van der Pol lyapunov exponents
+    and the springs' tuned A_c once differed in the last bits between such layouts (XLA computes
+    the points past the last whole vector group with other instructions)."""
+    from tests.cl_helpers import resolved
+
+    vdp = resolved("configs/vanderpol.yaml", "simulation.duration=0.3", "simulation.transient=0.1")
+    springs = resolved("configs/springs2dof.yaml", "simulation.duration=1.0", "simulation.transient=0.3")
+    for plan, grid, layouts in (
+        (vdp, Grid({"A_c": np.logspace(-3, 0, 23), "Lam": [2.0, 4.0, 5.0]}, vdp.base), ((69, 20), (69, 5), (7, None))),
+        (springs, Grid(springs.axes, springs.base), ((1, None), (5, None))),
+    ):
+        ref = _closed_loop_sweep(plan.problem, grid, grid.size, None)
+        assert np.isfinite(ref["lyapunov"]).sum() >= 5
+        config = plan.name
+        for chunk, micro in layouts:
+            other = _closed_loop_sweep(plan.problem, grid, chunk, micro)
+            for k in ref:
+                assert ref[k].tobytes() == other[k].tobytes(), (config, chunk, micro, k)

@@ -181,6 +181,7 @@ def test_second_signal_restores_the_default_handlers():
     from rfpt_jax.sweep.runner import Interrupted, _Signals
 
     stop = _Signals()
+    before = signal.getsignal(signal.SIGINT)  # default_int_handler; SIG_IGN in a background job
     with stop.installed():
         assert signal.getsignal(signal.SIGINT) == stop._handler
         with pytest.raises(Interrupted):
@@ -188,7 +189,7 @@ def test_second_signal_restores_the_default_handlers():
             time.sleep(1)  # the handler runs at the next bytecode boundary
         assert signal.getsignal(signal.SIGINT) == signal.SIG_DFL
         assert signal.getsignal(signal.SIGTERM) == signal.SIG_DFL
-    assert signal.getsignal(signal.SIGINT) == signal.default_int_handler
+    assert signal.getsignal(signal.SIGINT) == before
 
 
 def test_progress_counts_point_steps_inside_a_chunk(tmp_path):

@@ -13,9 +13,12 @@ the same structure (new parameter *values* never recompile); :func:`compile_ahea
 sweep's programs side by side before the first chunk.
 
 The chunk layout (``chunk_layout``) depends only on the grid size and ``run.chunk``, never on the
-device count, so a sweep can be resumed on a machine with another device count; results never
-depend on the layout or on the segments (each point is computed independently, and per-point
-random streams are keyed by the point's flat grid index ``_index``, see :meth:`Grid.params`).
+device count, so a sweep can be resumed on a machine with another device count. Results never
+depend on the chunk size or on the segments (each point is computed independently, in
+micro-batches of whole vector groups, see :func:`batch_layout` and :func:`_batched`, and
+per-point random streams are keyed by the point's flat grid index ``_index``, see
+:meth:`Grid.params`); a closed loop on another device count agrees to rounding only (XLA fuses
+the partitioned program differently).
 """
 
 from __future__ import annotations
@@ -131,26 +134,32 @@ def micro_batch(problem, platform: str) -> Optional[int]:
     step memory-bound, while tiny batches pay the per-kernel overhead. Rolling micro-batches one
     after another (``lax.map``) keeps them in cache (closed loops 1024 points: 1.08x over 256 and
     1.03x over 5000 for TORA, 1.12x over 256 for the springs; the affine map 4096 points:
-    1.6-2x over the whole batch). Results do not change (points are independent). Accelerators
+    1.6-2x over the whole batch). Results do not change (see :func:`batch_layout`). Accelerators
     want the whole batch.
     """
     return getattr(problem, "micro_batch", None) if platform == "cpu" else None
 
 
-def batch_layout(problem, chunk: int, n_devices: int) -> tuple[int, Optional[int]]:
+#: a micro-batch holds a multiple of this many points: XLA vectorises the loops over a
+#: micro-batch in groups of points and computes the points past the last whole group (and tiny
+#: batches) with other instructions, which round differently; with whole groups only, a point's
+#: bits do not depend on the chunk size (tested)
+GROUP = 16
+
+
+def batch_layout(problem, chunk: int, n_devices: int) -> tuple[int, int]:
     """Padded batch size and micro-batch size for a chunk of ``chunk`` points.
 
-    The batch is a multiple of ``n_devices`` (and of the micro-batch): each device gets
-    ``k`` micro-batches of equal size at most :func:`micro_batch`, so less than ``k`` points per
-    device are padding.
+    Each device gets ``k`` micro-batches of equal size, at most :func:`micro_batch` (one for the
+    whole local batch where that is None) rounded up to a multiple of :data:`GROUP`; the padding
+    is less than ``k * GROUP`` points per device.
     """
     per_device = -(-chunk // n_devices)
     micro = micro_batch(problem, local_devices()[0].platform)
-    if not micro or per_device <= micro:
-        return per_device * n_devices, None
-    k = -(-per_device // micro)
-    micro = -(-per_device // k)
-    return n_devices * k * micro, micro
+    k = 1 if not micro or per_device <= micro else -(-per_device // micro)
+    size = -(-per_device // k)
+    size = -(-size // GROUP) * GROUP
+    return n_devices * k * size, size
 
 
 @functools.lru_cache(maxsize=None)
@@ -169,38 +178,34 @@ def compiler_options(platform: str) -> dict:
     return options
 
 
-def _batched(fn: Callable, n_devices: int, micro: Optional[int], per_point: bool = True) -> Callable:
-    """``fn`` (per point, positional pytree arguments) over a batch: ``vmap``, and with ``micro``
-    in micro-batches of ``micro`` points rolled one after another on each device (``lax.map``).
-    ``per_point=False``: ``fn`` already works on a batch (leading axis)."""
-    point = jax.vmap(fn) if per_point else fn
-    if not micro:
-        return point
-    if not per_point:  # the micro-batch loop outside fn: step j takes every device's j-th micro-batch
+def _batched(
+    fn: Callable, n_devices: int, micro: Optional[int], per_point: bool = True, replicated: int = 0
+) -> Callable:
+    """``fn`` over a batch: each device rolls its points in micro-batches of ``micro`` points one
+    after another (``lax.map``; one micro-batch of all its points when ``micro`` is None). ``fn``
+    works on one point (``vmap``-ped here) or, with ``per_point=False``, on a batch (a leading
+    axis); its last ``replicated`` arguments are the same for the whole batch.
 
-        def by_micro(x):  # (batch, ...) -> (micro-batches, devices * micro, ...)
-            x = jax.numpy.moveaxis(x.reshape(n_devices, x.shape[0] // (n_devices * micro), micro, *x.shape[1:]), 1, 0)
-            return x.reshape(x.shape[0], n_devices * micro, *x.shape[3:])
+    The micro-batch loop is there even for one micro-batch: XLA fuses a program without that
+    loop differently, and other fusions round differently (an FMA here, two roundings there),
+    which chaotic and marginal points grow into other results. With it, the chunk size changes
+    only the loop's trip count and the arrays' lengths, never a bit of a result (tested)."""
 
-        def merged(x):  # the inverse of by_micro
-            x = jax.numpy.moveaxis(x.reshape(x.shape[0], n_devices, micro, *x.shape[2:]), 0, 1)
-            return x.reshape(x.shape[0] * x.shape[1] * x.shape[2], *x.shape[3:])
+    def split(x, m):  # (batch, ...) -> (micro-batches, devices * m, ...): step j holds each device's j-th
+        x = jax.numpy.moveaxis(x.reshape(n_devices, x.shape[0] // (n_devices * m), m, *x.shape[1:]), 1, 0)
+        return x.reshape(x.shape[0], n_devices * m, *x.shape[3:])
 
-        def batched_micro(*args):
-            out = jax.lax.map(lambda b: fn(*b), jax.tree_util.tree_map(by_micro, args))
-            return jax.tree_util.tree_map(merged, out)
-
-        return batched_micro
-
-    def split(x):  # (batch, ...) -> (devices, micro-batches, micro, ...); the device axis is sharded
-        return x.reshape(n_devices, x.shape[0] // (n_devices * micro), micro, *x.shape[1:])
-
-    def merge(x):  # explicit sizes: a state may hold empty arrays
+    def merge(x, m):  # the inverse of split; explicit sizes: a state may hold empty arrays
+        x = jax.numpy.moveaxis(x.reshape(x.shape[0], n_devices, m, *x.shape[2:]), 0, 1)
         return x.reshape(x.shape[0] * x.shape[1] * x.shape[2], *x.shape[3:])
 
     def batched(*args):
-        out = jax.vmap(lambda *a: jax.lax.map(lambda b: point(*b), a))(*jax.tree_util.tree_map(split, args))
-        return jax.tree_util.tree_map(merge, out)
+        batch, rest = args[: len(args) - replicated], args[len(args) - replicated :]
+        size = jax.tree_util.tree_leaves(batch)[0].shape[0]
+        m = micro or size // n_devices  # None: one micro-batch per device
+        run = jax.vmap(fn, in_axes=(0,) * len(batch) + (None,) * replicated) if per_point else fn
+        out = jax.lax.map(lambda b: run(*b, *rest), jax.tree_util.tree_map(lambda x: split(x, m), batch))
+        return jax.tree_util.tree_map(lambda x: merge(x, m), out)
 
     return batched
 
@@ -266,15 +271,16 @@ def compiled_programs(problem, n_devices: int, micro: Optional[int] = None) -> P
         return program(_batched(fn, n_devices, micro), (sharding,) * n_args, name)
 
     def advance_program(phases):  # phase, start and count: one value for the whole batch
-        branches = [ph.advance for ph in phases]
-        batch_branches = [ph.batch_advance for ph in phases]
+        batched = all(ph.batch_advance for ph in phases)
+        branches = [ph.batch_advance if batched else ph.advance for ph in phases]
+
+        def step(s, p, phase, start, count):
+            return jax.lax.switch(phase, branches, s, p, start, count)
 
         def run(state, params, phase, start, count):
-            if all(batch_branches):
-                step = lambda s, p: jax.lax.switch(phase, batch_branches, s, p, start, count)  # noqa: E731
-                return _batched(step, n_devices, micro, per_point=False)(state, params)
-            step = lambda s, p: jax.lax.switch(phase, branches, s, p, start, count)  # noqa: E731
-            return _batched(step, n_devices, micro)(state, params)
+            return _batched(step, n_devices, micro, per_point=not batched, replicated=3)(
+                state, params, phase, start, count
+            )
 
         return program(run, (sharding, sharding, replicated, replicated, replicated), "advance")
 

@@ -186,10 +186,12 @@ def _batched(
     works on one point (``vmap``-ped here) or, with ``per_point=False``, on a batch (a leading
     axis); its last ``replicated`` arguments are the same for the whole batch.
 
-    The micro-batch loop is there even for one micro-batch: XLA fuses a program without that
-    loop differently, and other fusions round differently (an FMA here, two roundings there),
-    which chaotic and marginal points grow into other results. With it, the chunk size changes
-    only the loop's trip count and the arrays' lengths, never a bit of a result (tested)."""
+    Step ``j`` of the loop computes the ``j``-th micro-batch of every device as one batch of
+    ``devices * micro`` points, the same program as a chunk of one micro-batch: ``vmap`` over
+    the devices around the loop made XLA fuse it differently, and other fusions round
+    differently (an FMA here, two roundings there), which chaotic and marginal points grew into
+    other results for large chunks. With whole groups of points (:func:`batch_layout`) the chunk
+    size changes no bit of a result (tested)."""
 
     def split(x, m):  # (batch, ...) -> (micro-batches, devices * m, ...): step j holds each device's j-th
         x = jax.numpy.moveaxis(x.reshape(n_devices, x.shape[0] // (n_devices * m), m, *x.shape[1:]), 1, 0)
@@ -204,6 +206,8 @@ def _batched(
         size = jax.tree_util.tree_leaves(batch)[0].shape[0]
         m = micro or size // n_devices  # None: one micro-batch per device
         run = jax.vmap(fn, in_axes=(0,) * len(batch) + (None,) * replicated) if per_point else fn
+        if size == n_devices * m:  # one micro-batch: no loop
+            return run(*batch, *rest)
         out = jax.lax.map(lambda b: run(*b, *rest), jax.tree_util.tree_map(lambda x: split(x, m), batch))
         return jax.tree_util.tree_map(lambda x: merge(x, m), out)
 

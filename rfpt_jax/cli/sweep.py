@@ -152,7 +152,7 @@ def _dry_run(config, out, set_, devices, debug):
 
     try:
         resolved = load_config(config, set_)
-        check_devices(devices)
+        _check_devices(devices)
         from rfpt_jax.cli.discover import dry_run_text
         from rfpt_jax.sweep.driver import configure_cpu_devices, local_devices
         from rfpt_jax.sweep.runner import default_output
@@ -163,7 +163,7 @@ def _dry_run(config, out, set_, devices, debug):
         _fail_on(e, debug)
 
 
-def check_devices(devices: Optional[int]) -> None:
+def _check_devices(devices: Optional[int]) -> None:
     """``--devices``: at least one (as the config's ``run.devices``); ``None``: the default."""
     from rfpt_jax.config.errors import ConfigError
     from rfpt_jax.config.schema import MAX_DEVICES
@@ -179,7 +179,7 @@ def _validated(config, set_, devices, shard_text, spmd):
     from rfpt_jax.config.schema import load_config
 
     plan = load_config(config, set_)
-    check_devices(devices)
+    _check_devices(devices)
     coordinator, n_proc, proc_id = spmd
     if coordinator is None and (n_proc is not None or proc_id is not None):
         raise ConfigError(["--num-processes/--process-id: only with --coordinator HOST:PORT"])

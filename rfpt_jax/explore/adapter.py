@@ -15,7 +15,7 @@ from typing import Any, Callable, Optional
 import numpy as np
 
 from rfpt_jax.config.plan import SweepPlan
-from rfpt_jax.config.schema import ConfigError, load_config, parse_config
+from rfpt_jax.config.schema import HDF5_SIGNATURE, ConfigError, load_config, parse_config
 from rfpt_jax.io.storage import load_result
 
 #: points per chunk of the explorer's sweeps: a zoomed window at any resolution above it and the
@@ -74,7 +74,7 @@ def load_target(path, *, trust_plant_module: bool = False) -> Target:
 
 def _is_hdf5(path: Path) -> bool:
     with open(path, "rb") as f:
-        return f.read(8) == b"\x89HDF\r\n\x1a\n"
+        return f.read(len(HDF5_SIGNATURE)) == HDF5_SIGNATURE
 
 
 def _load_result_target(path: Path, trust: bool) -> Target:

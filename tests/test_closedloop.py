@@ -246,6 +246,34 @@ def test_run_diverging_before_the_transient_has_nan_averages():
         assert np.all(np.isfinite(out[k][0, good])), k
 
 
+def test_a_frozen_point_keeps_its_sums_whatever_it_observes():
+    """After a divergence a point is frozen and its later cycles change none of its sums, even
+    where their observables overflow (0 * inf would be NaN): what lets the driver skip whole
+    micro-batches of frozen points without changing a bit; an evaluated cycle adds its squares."""
+    from rfpt_jax.engine.closedloop.accumulators import accumulate, init_acc
+
+    acc = init_acc(2, jnp.float64, jnp.asarray(1e-5))._replace(sq_track=jnp.array([0.25, 4.0]), n_eval=jnp.int32(3))
+    obs = {
+        "y_nominal": jnp.array([jnp.inf, 1.0]),
+        "y": jnp.array([0.0, jnp.nan]),
+        "f": jnp.array([jnp.inf, 0.0]),
+        "r_des": jnp.array([-jnp.inf, 0.0]),
+        "u": jnp.array([1e300, -1e300]),
+        "du": jnp.array([jnp.inf, 0.0]),
+        "du_prev": jnp.array([0.0, 0.0]),
+        "F_u": jnp.asarray(jnp.nan),
+        "A_c": jnp.asarray(jnp.inf),
+    }
+    frozen = accumulate(acc, obs, 5000, jnp.asarray(True), jnp.int32(40), 10, jnp.float64)
+    for name, before, after in zip(acc._fields, acc, frozen):
+        if name not in ("frozen", "diverged_at"):
+            assert np.asarray(before).tobytes() == np.asarray(after).tobytes(), name
+    live = dict(obs, y_nominal=jnp.array([3.0, 1.0]), y=jnp.array([1.0, 1.5]))
+    evaluated = accumulate(acc, live, 5000, jnp.asarray(False), jnp.int32(-1), 10, jnp.float64)
+    np.testing.assert_array_equal(evaluated.sq_track, [0.25 + 4.0, 4.0 + 0.25])
+    assert int(evaluated.n_eval) == 4
+
+
 def test_adapter_resolves_the_optional_hooks_once():
     """The plant adapter: defaults for a plant without hooks, the documented interactions
     (``shared`` ignored with a ``hold``, ``space: force`` before ``allocate``, ``measure`` and

@@ -133,6 +133,48 @@ def _chunk_with_segments(problem, grid, monkeypatch, first: int, seconds: float)
     return out
 
 
+def test_skipping_diverged_points_changes_no_bit(monkeypatch):
+    """A closed loop skips micro-batches whose points have all diverged (a frozen point's state
+    no longer changes), after the driver moves the diverged points together (at each phase start
+    and between segments): TORA over a grid where most points diverge (the wrong-sign corners,
+    the largest A_c) gives bit-identical results to its per-point phases, which skip nothing and
+    move nothing; and the moves did leave whole micro-batches of diverged points to skip."""
+    import dataclasses
+
+    from rfpt_jax.engine.stages import Stages
+    from rfpt_jax.sweep import driver
+    from tests.cl_helpers import resolved
+
+    plan = resolved("configs/tora.yaml", "simulation.duration=1.5", "simulation.transient=0.5")
+    axes = dict(plan.axes, Lam=[10.0, 20.0])  # 33 x 2 x 2 x 2 x 2 = 528 points, 3 micro-batches per device
+    grid = Grid(axes, plan.base)
+    stages = plan.problem.stages
+    per_point_phases = Stages(
+        stages.begin, tuple(dataclasses.replace(ph, batch_advance=None) for ph in stages.phases), stages.finish
+    )
+
+    class PerPoint:
+        stages, micro_batch = per_point_phases, plan.problem.micro_batch
+
+    skippable = []  # after each move decision: micro-batch steps whose points are all done
+    gather = driver._Layout.gather
+
+    def spy(self, state, params, done, order):
+        out = gather(self, state, params, done, order)
+        by_point = np.empty(len(order), bool)
+        by_point[order] = np.asarray(done)
+        skippable.append(int(np.all(by_point[self.order].reshape(self.shape), axis=(0, 2)).sum()))
+        return out
+
+    monkeypatch.setattr(driver._Layout, "gather", spy)
+    skipped = _chunk_with_segments(plan.problem, grid, monkeypatch, 2**16, 1e9)
+    reference = _chunk_with_segments(PerPoint(), grid, monkeypatch, 2**16, 1e9)
+    assert 0.5 <= np.mean(skipped["diverged_at"] >= 0) < 0.9
+    for k, v in skipped.items():
+        assert v.tobytes() == reference[k].tobytes(), k
+    assert max(skippable) >= 1
+
+
 def test_segments_never_change_a_result(monkeypatch):
     """A chunk rolled in many short host-driven segments (down to one block, with the early stop
     of settled chunks) or in one gives bit-identical results: open loop with noise and early

@@ -37,13 +37,16 @@ class Phase:
     for every phase or for none): the same on a batch of points (a leading axis on every leaf,
     ``done`` one per point), with its step loop outside a ``vmap`` of the step; the driver then
     uses it (bit-identical, tested). JAX batches a loop under ``vmap`` by tracing its body until
-    the batched part of its carry settles: for a closed loop half the time of tracing a program."""
+    the batched part of its carry settles: for a closed loop half the time of tracing a program.
+    ``skips_done``: ``batch_advance`` does no work on a micro-batch whose points are all done
+    (a done point's state no longer changes), so the driver moves done points together."""
 
     advance: Callable
     blocks: int
     unit: int = 1
     weight: float = 1.0
     batch_advance: Optional[Callable] = None
+    skips_done: bool = False
 
 
 @dataclass(frozen=True)

@@ -147,15 +147,30 @@ def micro_batch(problem, platform: str) -> Optional[int]:
 GROUP = 16
 
 
+#: where a phase skips micro-batches of done points, each device's share is split into at least
+#: this many micro-batches of at least ``SKIP_MICRO`` points (smaller ones pay more per-kernel
+#: overhead than they save: TORA, 1056 points with two thirds diverging, 1.1-1.3x faster)
+SKIP_SPLIT, SKIP_MICRO = 4, 128
+
+
+def skips_done(problem) -> bool:
+    """Whether a phase of ``problem`` skips micro-batches of done points (see :class:`_Layout`)."""
+    stages: Optional[Stages] = getattr(problem, "stages", None)
+    return stages is not None and any(ph.skips_done and ph.batch_advance for ph in stages.phases)
+
+
 def batch_layout(problem, chunk: int, n_devices: int) -> tuple[int, int]:
     """Padded batch size and micro-batch size for a chunk of ``chunk`` points.
 
     Each device gets ``k`` micro-batches of equal size, at most :func:`micro_batch` (one for the
-    whole local batch where that is None) rounded up to a multiple of :data:`GROUP`; the padding
-    is less than ``k * GROUP`` points per device.
+    whole local batch where that is None; smaller where the problem :func:`skips_done`, see
+    :data:`SKIP_SPLIT`) rounded up to a multiple of :data:`GROUP`; the padding is less than
+    ``k * GROUP`` points per device.
     """
     per_device = -(-chunk // n_devices)
     micro = micro_batch(problem, local_devices()[0].platform)
+    if micro and skips_done(problem):
+        micro = min(micro, max(SKIP_MICRO, per_device // SKIP_SPLIT))
     k = 1 if not micro or per_device <= micro else -(-per_device // micro)
     size = -(-per_device // k)
     size = -(-size // GROUP) * GROUP
@@ -255,6 +270,8 @@ class Programs(NamedTuple):
     advance: Any = None
     finish: Any = None
     stages: Optional[Stages] = None
+    permute: Any = None  # (state, params, positions) -> both in that order, where a phase skips done points
+    micro: Optional[int] = None
 
 
 @functools.lru_cache(maxsize=32)
@@ -288,15 +305,21 @@ def compiled_programs(problem, n_devices: int, micro: Optional[int] = None) -> P
 
         return program(run, (sharding, sharding, replicated, replicated, replicated), "advance")
 
+    def take(state, params, positions):
+        return jax.tree_util.tree_map(lambda x: x[positions], (state, params))
+
     stages: Optional[Stages] = getattr(problem, "stages", None)  # resolved once per problem
     if stages is None:
         return Programs(sharding, point=batch_program(problem.point, 1, "point"))
+    skips = skips_done(problem)
     return Programs(
         sharding,
         begin=batch_program(stages.begin, 1, "begin"),
         advance=advance_program(stages.phases),
         finish=batch_program(stages.finish, 2, "finish"),
         stages=stages,
+        permute=program(take, (sharding, sharding, replicated), "permute") if skips else None,
+        micro=micro,
     )
 
 
@@ -395,18 +418,23 @@ def run_chunks(
     def launch(i, tick):
         params = jax.device_put(grid.params(i * chunk, batch, dtype), programs.sharding)
         if programs.point is not None:
-            return programs.point(params)
+            return programs.point(params), None
         real = min((i + 1) * chunk, grid.size) - i * chunk
         state = programs.begin(params)
+        layout = _Layout.of(programs, batch, n_devices)
         for index, phase in enumerate(programs.stages.phases):
             if phase.blocks > 0:
-                state = _segments(programs.advance, index, state, params, phase, real, tick, segment_seconds)
-        return programs.finish(state, params)
+                mover = layout if phase.skips_done else None
+                state, params = _segments(
+                    programs.advance, index, state, params, phase, real, tick, segment_seconds, mover
+                )
+        return programs.finish(state, params), layout
 
     def deliver(pending):
-        i, out, counted = pending
+        i, (out, layout), counted = pending
         start, stop = i * chunk, min((i + 1) * chunk, grid.size)
-        results = {k: np.asarray(v)[: stop - start] for k, v in out.items()}
+        restore = layout.restore if layout is not None else np.asarray
+        results = {k: restore(v)[: stop - start] for k, v in out.items()}
         on_chunk(i, start, stop, results)
         tick((stop - start) * point_steps - counted.total)  # the rest of the chunk's point-steps
 
@@ -433,22 +461,79 @@ class _Counter:
         self.tick(n)
 
 
-def _segments(advance: Callable, index: int, state, params, phase, points: int, tick, seconds: float):
+class _Layout:
+    """Where each point of a chunk sits in the batch (``order[position]``: the point's position
+    in the chunk as built), and moving a phase's done points together: each device's live
+    points first, dealt evenly over the devices, so that whole micro-batches of done points are
+    skipped by a phase that ``skips_done``. A point's bits do not depend on its position in the
+    batch (see :func:`batch_layout`), so moving points changes no result; ``restore`` puts the
+    results back in chunk order."""
+
+    def __init__(self, permute: Callable, batch: int, n_devices: int, micro: int):
+        self.permute, self.order = permute, np.arange(batch)
+        self.shape = (n_devices, batch // (n_devices * micro), micro)  # devices, micro-batches, points
+
+    @classmethod
+    def of(cls, programs: "Programs", batch: int, n_devices: int) -> Optional["_Layout"]:
+        """The layout of a chunk, or None where no phase skips done points or each device has
+        a single micro-batch (nothing to gain)."""
+        if programs.permute is None or not programs.micro or batch <= n_devices * programs.micro:
+            return None
+        return cls(programs.permute, batch, n_devices, programs.micro)
+
+    def gather(self, state, params, done, order: np.ndarray):
+        """Move the points marked ``done`` (a mask of the batch as it was in layout ``order``)
+        together where that skips more micro-batches than now; returns ``(state, params)``."""
+        by_point = np.empty(len(order), bool)
+        by_point[order] = np.asarray(done)
+        done = by_point[self.order]
+        devices, micro_batches, micro = self.shape
+        skipped = int(np.all(done.reshape(self.shape), axis=(0, 2)).sum())
+        live_per_device = -(-int(np.count_nonzero(~done)) // devices)
+        if micro_batches - -(-live_per_device // micro) <= skipped:
+            return state, params
+        dealt = np.concatenate([np.flatnonzero(~done), np.flatnonzero(done)])
+        positions = dealt.reshape(-1, devices).T.reshape(-1)  # device d: every devices-th, from d
+        self.order = self.order[positions]
+        return self.permute(state, params, positions.astype(np.int32))
+
+    def restore(self, values) -> np.ndarray:
+        out = np.empty_like(values := np.asarray(values))
+        out[self.order] = values
+        return out
+
+
+def _segments(
+    advance: Callable,
+    index: int,
+    state,
+    params,
+    phase,
+    points: int,
+    tick,
+    seconds: float,
+    layout: Optional[_Layout] = None,
+):
     """Roll the ``phase.blocks`` blocks of phase ``index`` in segments of about ``seconds``; one
     segment is queued behind the one computing, so the devices do not wait for the host, and the
-    last one is not waited for. Stops early when every point reports its phase done."""
+    last one is not waited for. Stops early when every point reports its phase done. With a
+    ``layout``, done points are moved together at the start and after each segment. Returns
+    ``(state, params)``."""
     remaining, queued = phase.blocks, []
     per_block = points * phase.unit * phase.weight  # progress point-steps of one block
     size = max(1, min(remaining, FIRST_SEGMENT // max(1, points * phase.unit)))
+    if layout is not None:  # which points are done already (no cycle: count 0)
+        _, done = advance(state, params, np.int32(index), np.int32(0), np.int32(0))
+        state, params = layout.gather(state, params, done, layout.order)
     last = time.perf_counter()
     while remaining > 0:
         count = min(size, remaining)
         state, done = advance(state, params, np.int32(index), np.int32(phase.blocks - remaining), np.int32(count))
         remaining -= count
-        queued.append((done, count))
+        queued.append((done, count, None if layout is None else layout.order))
         if len(queued) < 2:
             continue
-        done, count = queued.pop(0)
+        done, count, order = queued.pop(0)
         finished = bool(np.all(np.asarray(done)))  # waits for that segment; signals are handled here
         now = time.perf_counter()
         tick(count * per_block)
@@ -457,10 +542,12 @@ def _segments(advance: Callable, index: int, state, params, phase, points: int, 
         last = now
         if finished:
             tick((remaining + queued[0][1]) * per_block)
-            return state
-    for _, count in queued:  # still computing: counted now, not waited for
+            return state, params
+        if layout is not None and order is not None and remaining > 0:
+            state, params = layout.gather(state, params, done, order)
+    for _, count, _ in queued:  # still computing: counted now, not waited for
         tick(count * per_block)
-    return state
+    return state, params
 
 
 def sweep_to_arrays(

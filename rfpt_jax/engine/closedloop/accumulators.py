@@ -42,24 +42,27 @@ def init_acc(n_out: int, dtype, A0) -> Acc:
 
 
 def accumulate(acc: Acc, obs, n, frozen, diverged_at, transient: int, dtype) -> Acc:
-    """Add cycle ``n``'s observables ``obs`` (``frozen``, ``diverged_at``: after this cycle)."""
+    """Add cycle ``n``'s observables ``obs`` (``frozen``, ``diverged_at``: after this cycle).
+    A cycle outside the window leaves every sum as it is (a ``where``, not a term weighted by 0:
+    a frozen point's later cycles, whatever they observe, 0 * inf being NaN, change nothing, so
+    the driver may skip micro-batches of frozen points)."""
     ev = (n >= transient) & ~frozen
-    w = ev.astype(dtype)
     err = jnp.abs(obs["y_nominal"] - obs["y"])
     resp = obs["f"] - obs["r_des"]
     u = obs["u"]
     floor = (jnp.sqrt(jnp.finfo(dtype).eps) * (1.0 + jnp.max(jnp.abs(u)))) ** 2
     chat = (obs["F_u"] < -floor) & ev
     A = obs["A_c"]
+    add = lambda total, term: jnp.where(ev, total + term, total)  # noqa: E731
     return Acc(
         frozen=frozen,
         diverged_at=diverged_at,
         n_eval=acc.n_eval + ev.astype(jnp.int32),
-        sq_track=acc.sq_track + w * err * err,
+        sq_track=add(acc.sq_track, err * err),
         max_track=jnp.where(ev, jnp.maximum(acc.max_track, err), acc.max_track),
-        sq_resp=acc.sq_resp + w * jnp.dot(resp, resp),
-        sq_u=acc.sq_u + w * jnp.dot(u, u),
-        sq_fluct=acc.sq_fluct + w * jnp.sum((obs["du"] - obs["du_prev"]) ** 2),
+        sq_resp=add(acc.sq_resp, jnp.dot(resp, resp)),
+        sq_u=add(acc.sq_u, jnp.dot(u, u)),
+        sq_fluct=add(acc.sq_fluct, jnp.sum((obs["du"] - obs["du_prev"]) ** 2)),
         n_chatter=acc.n_chatter + chat.astype(jnp.int32),
         A_min=jnp.where(frozen, acc.A_min, jnp.minimum(acc.A_min, A)),
         A_max=jnp.where(frozen, acc.A_max, jnp.maximum(acc.A_max, A)),

@@ -390,27 +390,30 @@ class ClosedLoop:
         phase starts with the tangent of the shared terms along the state's tangent.
         ``batched``: the same on a batch of points (a leading axis): the cycle loop runs over
         the ``vmap`` of a cycle, not ``vmap`` over the loop (which JAX batches by tracing the
-        loop body again until its batched carry settles: half the time of tracing the phases)."""
+        loop body again until its batched carry settles: half the time of tracing the phases).
+        A point is done once frozen (no later cycle changes its rollout); a batch of frozen
+        points runs no cycle."""
         each = jax.vmap if batched else (lambda f, in_axes=0: f)
 
         def advance(state, params, start, count):
             p, _ = self._params(params)
             c = state[rollout]
+            if batched:  # a cycle leaves a frozen point as it is: a batch of them needs none
+                count = jnp.where(jnp.all(c.acc.frozen), 0, count)
             if with_tangent:
                 entering = each(lambda c_, p_: self._cache(c_.state, c_.tangent.v, p_, with_tangent=True))(c, p)
                 c = c._replace(shared=jax.tree_util.tree_map(partial(jnp.where, start == 0), entering, c.shared))
             n0 = first + start
             body = each(lambda c_, p_, n: self._body(c_, n, p_, adaptive, with_tangent), in_axes=(0, 0, None))
             c = repeat(lambda i, c: body(c, p, n0 + i), c, count)[0]
-            done = jnp.zeros(c.acc.frozen.shape, bool)
-            return (c, state[1]) if rollout == 0 else (state[0], c), done
+            return ((c, state[1]) if rollout == 0 else (state[0], c)), c.acc.frozen
 
         return advance
 
     def _stage(self, rollout: int, first: int, cycles: int, adaptive: bool, with_tangent: bool) -> Phase:
         """The :class:`Phase` of ``cycles`` cycles of a rollout (each counts half a step)."""
         per_point, batched = (self._phase(rollout, first, adaptive, with_tangent, b) for b in (False, True))
-        return Phase(per_point, cycles, weight=0.5, batch_advance=batched)
+        return Phase(per_point, cycles, weight=0.5, batch_advance=batched, skips_done=True)
 
     @property
     def stages(self) -> Stages:

@@ -146,15 +146,15 @@ def test_skipping_diverged_points_changes_no_bit(monkeypatch):
     from tests.cl_helpers import resolved
 
     plan = resolved("configs/tora.yaml", "simulation.duration=1.5", "simulation.transient=0.5")
-    axes = dict(plan.axes, Lam=[10.0, 20.0])  # 33 x 2 x 2 x 2 x 2 = 528 points, 3 micro-batches per device
-    grid = Grid(axes, plan.base)
-    stages = plan.problem.stages
+    grid = Grid(dict(plan.axes, Lam=[10.0, 20.0]), plan.base)  # 528 points
+    problem = dataclasses.replace(plan.problem, micro_batch=128)  # 3 micro-batches per device
+    stages = problem.stages
     per_point_phases = Stages(
         stages.begin, tuple(dataclasses.replace(ph, batch_advance=None) for ph in stages.phases), stages.finish
     )
 
     class PerPoint:
-        stages, micro_batch = per_point_phases, plan.problem.micro_batch
+        stages, micro_batch = per_point_phases, problem.micro_batch
 
     skippable = []  # after each move decision: micro-batch steps whose points are all done
     gather = driver._Layout.gather
@@ -167,7 +167,7 @@ def test_skipping_diverged_points_changes_no_bit(monkeypatch):
         return out
 
     monkeypatch.setattr(driver._Layout, "gather", spy)
-    skipped = _chunk_with_segments(plan.problem, grid, monkeypatch, 2**16, 1e9)
+    skipped = _chunk_with_segments(problem, grid, monkeypatch, 2**16, 1e9)
     reference = _chunk_with_segments(PerPoint(), grid, monkeypatch, 2**16, 1e9)
     assert 0.5 <= np.mean(skipped["diverged_at"] >= 0) < 0.9
     for k, v in skipped.items():

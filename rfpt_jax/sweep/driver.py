@@ -147,30 +147,15 @@ def micro_batch(problem, platform: str) -> Optional[int]:
 GROUP = 16
 
 
-#: where a phase skips micro-batches of done points, each device's share is split into at least
-#: this many micro-batches of at least ``SKIP_MICRO`` points (smaller ones pay more per-kernel
-#: overhead than they save: TORA, 1056 points with two thirds diverging, 1.1-1.3x faster)
-SKIP_SPLIT, SKIP_MICRO = 4, 128
-
-
-def skips_done(problem) -> bool:
-    """Whether a phase of ``problem`` skips micro-batches of done points (see :class:`_Layout`)."""
-    stages: Optional[Stages] = getattr(problem, "stages", None)
-    return stages is not None and any(ph.skips_done and ph.batch_advance for ph in stages.phases)
-
-
 def batch_layout(problem, chunk: int, n_devices: int) -> tuple[int, int]:
     """Padded batch size and micro-batch size for a chunk of ``chunk`` points.
 
     Each device gets ``k`` micro-batches of equal size, at most :func:`micro_batch` (one for the
-    whole local batch where that is None; smaller where the problem :func:`skips_done`, see
-    :data:`SKIP_SPLIT`) rounded up to a multiple of :data:`GROUP`; the padding is less than
-    ``k * GROUP`` points per device.
+    whole local batch where that is None) rounded up to a multiple of :data:`GROUP`; the padding
+    is less than ``k * GROUP`` points per device.
     """
     per_device = -(-chunk // n_devices)
     micro = micro_batch(problem, local_devices()[0].platform)
-    if micro and skips_done(problem):
-        micro = min(micro, max(SKIP_MICRO, per_device // SKIP_SPLIT))
     k = 1 if not micro or per_device <= micro else -(-per_device // micro)
     size = -(-per_device // k)
     size = -(-size // GROUP) * GROUP
@@ -311,7 +296,7 @@ def compiled_programs(problem, n_devices: int, micro: Optional[int] = None) -> P
     stages: Optional[Stages] = getattr(problem, "stages", None)  # resolved once per problem
     if stages is None:
         return Programs(sharding, point=batch_program(problem.point, 1, "point"))
-    skips = skips_done(problem)
+    skips = any(ph.skips_done and ph.batch_advance for ph in stages.phases)
     return Programs(
         sharding,
         begin=batch_program(stages.begin, 1, "begin"),
@@ -371,6 +356,9 @@ def compile_ahead(problem, grid: Grid, *, chunk: int, dtype, n_devices: int, ext
         tasks.append(lambda: programs.advance.lower(state, params, i32, i32, i32).compile())
         tasks.append(lambda: programs.finish.lower(state, params).compile())
         tasks.append(lambda: programs.begin.lower(params).compile())
+        if _Layout.of(programs, batch, n_devices) is not None:
+            positions = np.zeros(batch, np.int32)
+            tasks.append(lambda: programs.permute.lower(state, params, positions).compile())
     tasks[1:1] = list(extra)  # the largest first
     workers = max(1, min(len(tasks), os.cpu_count() or 1))
     pool = concurrent.futures.ThreadPoolExecutor(max_workers=workers, thread_name_prefix=COMPILE_THREADS)

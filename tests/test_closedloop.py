@@ -274,6 +274,25 @@ def test_a_frozen_point_keeps_its_sums_whatever_it_observes():
     assert int(evaluated.n_eval) == 4
 
 
+def test_the_baseline_reads_no_adaptation_parameter():
+    """The non-adaptive baseline applies r_Des without the deformation or the tuning rule, so
+    its results depend on no controller or tuning parameter (found from the jaxpr), but on Lam
+    and the plant's parameters; even a non-finite A_c (fed to the engine directly) leaves it as
+    it is, while the adaptive run diverges."""
+    from rfpt_jax.config.grid import Grid
+    from rfpt_jax.sweep.driver import sweep_to_arrays
+
+    res = resolved("configs/tora.yaml", "simulation.duration=1.0", "simulation.transient=0.5", "traces=[]")
+    params = {k: jax.ShapeDtypeStruct((), np.asarray(v).dtype) for k, v in res.grid.params(0, 1, np.float64).items()}
+    reads = res.problem.stages.phases[2].duplicates.reads(params)
+    assert {"Lam", "m", "M", "L", "Theta", "m_ref"} <= reads
+    assert not reads & {"A_c", "K_c", "B_c", "K_s", "eps", "v_plus", "c_v", "F_thr", "beta", "adapt_on", "_index"}
+    out = sweep_to_arrays(res.problem, Grid({"A_c": np.array([1e-5, np.nan, 3e-4])}, res.base))
+    assert out["diverged_at"][1] >= 0 and out["diverged_at"][0] == -1
+    for k in ("tracking_rms_baseline", "response_error_rms_baseline"):
+        assert np.isfinite(out[k][0]).all() and out[k][1].tobytes() == out[k][0].tobytes() == out[k][2].tobytes(), k
+
+
 def test_adapter_resolves_the_optional_hooks_once():
     """The plant adapter: defaults for a plant without hooks, the documented interactions
     (``shared`` ignored with a ``hold``, ``space: force`` before ``allocate``, ``measure`` and

@@ -133,12 +133,14 @@ def _chunk_with_segments(problem, grid, monkeypatch, first: int, seconds: float)
     return out
 
 
-def test_skipping_diverged_points_changes_no_bit(monkeypatch):
+def test_skipping_diverged_points_and_shared_baselines_change_no_bit(monkeypatch):
     """A closed loop skips micro-batches whose points have all diverged (a frozen point's state
     no longer changes), after the driver moves the diverged points together (at each phase start
-    and between segments): TORA over a grid where most points diverge (the wrong-sign corners,
-    the largest A_c) gives bit-identical results to its per-point phases, which skip nothing and
-    move nothing; and the moves did leave whole micro-batches of diverged points to skip."""
+    and between segments), and runs the non-adaptive baseline once per set of points that read
+    the same parameters (here one per Lam: the baseline reads no controller or tuning
+    parameter): TORA over a grid where half the points diverge (the wrong-sign corners) gives
+    bit-identical results to its per-point phases, which skip, move and share nothing; the moves
+    did leave whole micro-batches to skip."""
     import dataclasses
 
     from rfpt_jax.engine.stages import Stages
@@ -167,12 +169,16 @@ def test_skipping_diverged_points_changes_no_bit(monkeypatch):
         return out
 
     monkeypatch.setattr(driver._Layout, "gather", spy)
+    shared = []
+    runs = driver._shared_runs
+    monkeypatch.setattr(driver, "_shared_runs", lambda phase, params: shared.append(runs(phase, params)) or shared[-1])
     skipped = _chunk_with_segments(problem, grid, monkeypatch, 2**16, 1e9)
     reference = _chunk_with_segments(PerPoint(), grid, monkeypatch, 2**16, 1e9)
     assert 0.5 <= np.mean(skipped["diverged_at"] >= 0) < 0.9
     for k, v in skipped.items():
         assert v.tobytes() == reference[k].tobytes(), k
     assert max(skippable) >= 1
+    assert len(shared) == 1 and len(np.unique(shared[0])) == 2
 
 
 def test_segments_never_change_a_result(monkeypatch):

@@ -15,7 +15,7 @@ on where the segments end (tested: any segment lengths give bit-identical result
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Callable, Optional
+from typing import TYPE_CHECKING, Callable, NamedTuple, Optional
 
 from rfpt_jax.lazy import lazy_module
 
@@ -25,6 +25,21 @@ if TYPE_CHECKING:
 else:
     jax = lazy_module("jax")
     jnp = lazy_module("jax.numpy")
+
+
+class Duplicates(NamedTuple):
+    """How points whose run of a phase is the same computation share one run.
+
+    ``reads(params)``: the names of the parameters that the phase's part of the state, as the
+    later phases and ``finish`` read it, depends on (``params``: ``jax.ShapeDtypeStruct`` per
+    name; :func:`rfpt_jax.engine.dependence.depends_on` finds them); points whose values of these
+    are the same bits compute the same bits. On batches: ``skip(state, mask)`` marks the masked
+    points done for the phase, ``copy(state, source)`` takes the phase's part of every point
+    ``i`` from point ``source[i]``."""
+
+    reads: Callable
+    skip: Callable
+    copy: Callable
 
 
 @dataclass(frozen=True)
@@ -39,7 +54,8 @@ class Phase:
     uses it (bit-identical, tested). JAX batches a loop under ``vmap`` by tracing its body until
     the batched part of its carry settles: for a closed loop half the time of tracing a program.
     ``skips_done``: ``batch_advance`` does no work on a micro-batch whose points are all done
-    (a done point's state no longer changes), so the driver moves done points together."""
+    (a done point's state no longer changes), so the driver moves done points together; with
+    ``duplicates`` it also runs the phase once per set of points that compute the same."""
 
     advance: Callable
     blocks: int
@@ -47,6 +63,7 @@ class Phase:
     weight: float = 1.0
     batch_advance: Optional[Callable] = None
     skips_done: bool = False
+    duplicates: Optional[Duplicates] = None
 
 
 @dataclass(frozen=True)

@@ -18,7 +18,9 @@ depend on the chunk size or on the segments (each point is computed independentl
 micro-batches of whole vector groups, see :func:`batch_layout` and :func:`_batched`, and
 per-point random streams are keyed by the point's flat grid index ``_index``, see
 :meth:`Grid.params`); a closed loop on another device count agrees to rounding only (XLA fuses
-the partitioned program differently).
+the partitioned program differently). Where a device has several micro-batches, a closed loop
+moves its diverged points together to skip them and runs its baseline once per set of points
+that read the same parameters (:class:`_Layout`, :func:`_shared_runs`; bit-identical).
 """
 
 from __future__ import annotations
@@ -257,6 +259,7 @@ class Programs(NamedTuple):
     stages: Optional[Stages] = None
     permute: Any = None  # (state, params, positions) -> both in that order, where a phase skips done points
     micro: Optional[int] = None
+    shared: Any = None  # {phase index: (skip, copy) programs} of the phases with duplicates
 
 
 @functools.lru_cache(maxsize=32)
@@ -305,6 +308,14 @@ def compiled_programs(problem, n_devices: int, micro: Optional[int] = None) -> P
         stages=stages,
         permute=program(take, (sharding, sharding, replicated), "permute") if skips else None,
         micro=micro,
+        shared={
+            i: (
+                program(ph.duplicates.skip, (sharding, sharding), "skip"),
+                program(ph.duplicates.copy, (sharding, replicated), "copy"),
+            )
+            for i, ph in enumerate(stages.phases)
+            if skips and ph.duplicates is not None
+        },
     )
 
 
@@ -356,9 +367,15 @@ def compile_ahead(problem, grid: Grid, *, chunk: int, dtype, n_devices: int, ext
         tasks.append(lambda: programs.advance.lower(state, params, i32, i32, i32).compile())
         tasks.append(lambda: programs.finish.lower(state, params).compile())
         tasks.append(lambda: programs.begin.lower(params).compile())
-        if _Layout.of(programs, batch, n_devices) is not None:
-            positions = np.zeros(batch, np.int32)
-            tasks.append(lambda: programs.permute.lower(state, params, positions).compile())
+        if _Layout.of(programs, batch, n_devices) is not None:  # moving and sharing points
+
+            def compiling(program, *args):
+                return lambda: program.lower(*args).compile()
+
+            positions, mask = np.zeros(batch, np.int32), np.zeros(batch, bool)
+            tasks.append(compiling(programs.permute, state, params, positions))
+            for skip, copy in programs.shared.values():
+                tasks += [compiling(skip, state, mask), compiling(copy, state, positions)]
     tasks[1:1] = list(extra)  # the largest first
     workers = max(1, min(len(tasks), os.cpu_count() or 1))
     pool = concurrent.futures.ThreadPoolExecutor(max_workers=workers, thread_name_prefix=COMPILE_THREADS)
@@ -404,7 +421,8 @@ def run_chunks(
     tick = progress or (lambda n: None)
 
     def launch(i, tick):
-        params = jax.device_put(grid.params(i * chunk, batch, dtype), programs.sharding)
+        host = grid.params(i * chunk, batch, dtype)
+        params = jax.device_put(host, programs.sharding)
         if programs.point is not None:
             return programs.point(params), None
         real = min((i + 1) * chunk, grid.size) - i * chunk
@@ -413,9 +431,17 @@ def run_chunks(
         for index, phase in enumerate(programs.stages.phases):
             if phase.blocks > 0:
                 mover = layout if phase.skips_done else None
+                shares = _shared_runs(phase, host) if layout is not None and index in programs.shared else None
+                if shares is not None:  # the points that share another's run are done for this phase
+                    skip, copy = programs.shared[index]
+                    state = skip(state, (shares != np.arange(batch))[layout.order])
                 state, params = _segments(
                     programs.advance, index, state, params, phase, real, tick, segment_seconds, mover
                 )
+                if shares is not None:  # each takes the run of the point it shares
+                    position = np.empty(batch, np.int32)
+                    position[layout.order] = np.arange(batch)
+                    state = copy(state, position[shares[layout.order]])
         return programs.finish(state, params), layout
 
     def deliver(pending):
@@ -447,6 +473,19 @@ class _Counter:
     def __call__(self, n):
         self.total += n
         self.tick(n)
+
+
+def _shared_runs(phase, params: dict) -> Optional[np.ndarray]:
+    """For each point of a chunk (``params``: its host arrays), the point whose run of ``phase``
+    it shares: the first point with the same bits of every parameter the phase reads
+    (:class:`rfpt_jax.engine.stages.Duplicates`); None where every point runs its own."""
+    names = sorted(phase.duplicates.reads({k: jax.ShapeDtypeStruct((), v.dtype) for k, v in params.items()}))
+    size = len(next(iter(params.values())))
+    bits = [np.ascontiguousarray(params[k]).view(f"u{params[k].dtype.itemsize}") for k in names]
+    key = np.stack(bits, axis=1) if bits else np.zeros((size, 1), np.uint8)
+    _, first, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
+    shares = first[inverse.reshape(-1)].astype(np.int64)
+    return None if np.array_equal(shares, np.arange(size)) else shares
 
 
 class _Layout:

@@ -16,7 +16,8 @@ from rfpt_jax.engine.closedloop.accumulators import Acc, accumulate, init_acc, p
 from rfpt_jax.engine.closedloop.adaptation import Deformation
 from rfpt_jax.engine.closedloop.integrators import INTEGRATORS
 from rfpt_jax.engine.closedloop.kinematic import KinematicBlock, per_output
-from rfpt_jax.engine.stages import Phase, Stages, repeat
+from rfpt_jax.engine.dependence import depends_on
+from rfpt_jax.engine.stages import Duplicates, Phase, Stages, repeat
 from rfpt_jax.engine.tangent import freeze, renormalise, tree_norm
 from rfpt_jax.lazy import lazy_module
 from rfpt_jax.plants.base import LoopPlant, adapt
@@ -315,10 +316,17 @@ class ClosedLoop:
     # -----------------------------------------------------------------------------------------
     # rollouts
 
-    def _bad(self, s: LoopState, p):
+    def _bad(self, s: LoopState, p, adaptive=True):
+        """Whether ``s`` has diverged (non-finite, out of bound, invalid for the plant). The tuned
+        ``A_c`` counts for the adaptive run only (``adaptive``: a bool or a traced flag): the
+        baseline never reads its tuning state, so its results do not depend on ``A_c``."""
         x_ok = jnp.all(jnp.isfinite(s.x)) & (jnp.max(jnp.abs(s.x)) <= self.bound)
         u_ok = jnp.all(jnp.isfinite(s.u_prev)) & (jnp.max(jnp.abs(s.u_prev)) <= self.bound)
-        r_ok = jnp.all(jnp.isfinite(s.r_prev)) & jnp.isfinite(s.tune.A_c)
+        r_ok = jnp.all(jnp.isfinite(s.r_prev))
+        if adaptive is True:
+            r_ok = r_ok & jnp.isfinite(s.tune.A_c)
+        elif adaptive is not False:
+            r_ok = r_ok & (jnp.isfinite(s.tune.A_c) | ~adaptive)
         return ~(x_ok & u_ok & r_ok & self.parts.model.plant.is_valid(s.x, p))
 
     def _body(self, c: Carry, n, p, adaptive: bool, with_tangent: bool) -> Carry:
@@ -338,7 +346,7 @@ class ClosedLoop:
             )
         else:
             s_new, obs = self.cycle(s, n, p, adaptive, shared)
-        bad = self._bad(s_new, p)
+        bad = self._bad(s_new, p, adaptive)
         frozen, diverged_at, s_next = freeze(c.acc.frozen, bad, n, c.acc.diverged_at, s, s_new)
         acc = accumulate(c.acc, obs, n, frozen, diverged_at, self.transient, dtype)
         tan, slope = c.tangent, c.slope
@@ -411,9 +419,22 @@ class ClosedLoop:
         return advance
 
     def _stage(self, rollout: int, first: int, cycles: int, adaptive: bool, with_tangent: bool) -> Phase:
-        """The :class:`Phase` of ``cycles`` cycles of a rollout (each counts half a step)."""
+        """The :class:`Phase` of ``cycles`` cycles of a rollout (each counts half a step); the
+        baseline's points share their runs where they read the same parameters (a grid over the
+        adaptation's parameters runs one baseline per value of the others)."""
         per_point, batched = (self._phase(rollout, first, adaptive, with_tangent, b) for b in (False, True))
-        return Phase(per_point, cycles, weight=0.5, batch_advance=batched, skips_done=True)
+        duplicates = None
+        if rollout == 1:
+
+            def skip(state, mask):
+                acc = state[1].acc
+                return state[0], state[1]._replace(acc=acc._replace(frozen=acc.frozen | mask))
+
+            def copy(state, source):
+                return state[0], jax.tree_util.tree_map(lambda a: a[source], state[1])
+
+            duplicates = Duplicates(partial(_baseline_reads, self), skip, copy)
+        return Phase(per_point, cycles, weight=0.5, batch_advance=batched, skips_done=True, duplicates=duplicates)
 
     @property
     def stages(self) -> Stages:
@@ -468,7 +489,7 @@ class ClosedLoop:
         def body(carry, n):
             s, frozen = carry
             s_new, obs = self.cycle(s, n, p, adaptive)
-            frozen, _, s_new = freeze(frozen, self._bad(s_new, p), n, n, s, s_new)
+            frozen, _, s_new = freeze(frozen, self._bad(s_new, p, adaptive), n, n, s, s_new)
             out = dict(
                 t=obs["t"],
                 y_nominal=obs["y_nominal"],
@@ -492,3 +513,29 @@ class ClosedLoop:
         ns = jnp.arange(self.cycles, dtype=jnp.int32)
         _, out = jax.lax.scan(body, (self.initial(p, dtype), jnp.asarray(False)), ns)
         return out
+
+
+def _baseline_reads(problem: ClosedLoop, params: dict) -> frozenset:
+    """The parameters the baseline's results depend on: those ``finish`` reads of the baseline
+    rollout, followed back through its cycles to ``begin``
+    (:func:`rfpt_jax.engine.dependence.depends_on`). Cached per problem and parameter set."""
+    return _reads_cached(problem, tuple(sorted((k, str(v.dtype)) for k, v in params.items())))
+
+
+@lru_cache(maxsize=32)
+def _reads_cached(problem: ClosedLoop, names_dtypes: tuple) -> frozenset:
+    params = {k: jax.ShapeDtypeStruct((), np.dtype(dtype)) for k, dtype in names_dtypes}
+    stages, advance = problem.stages, problem._phase(1, 0, adaptive=False, with_tangent=False)
+    state = jax.eval_shape(stages.begin, params)
+    n_run, n_base = (len(jax.tree_util.tree_leaves(rollout)) for rollout in state)
+    used = set().union(*depends_on(stages.finish, state, params))
+    read = [i - n_run for i in sorted(used) if n_run <= i < n_run + n_base]
+
+    def baseline(p, count):
+        s, _ = advance(stages.begin(p), p, jnp.zeros((), jnp.int32), count)
+        leaves = jax.tree_util.tree_leaves(s[1])
+        return [leaves[i] for i in read]
+
+    names = sorted(params)  # the order of a dict's leaves
+    deps = set().union(*depends_on(baseline, params, jax.ShapeDtypeStruct((), np.int32)))
+    return frozenset(names[i] for i in deps if i < len(names))

@@ -5,8 +5,9 @@ outputs through the equations, loops (``while``: until the dependencies of the c
 the loop condition counting for every carried value), scans, conditionals (the index counts for
 every output) and nested calls. A primitive it does not know makes each of its outputs depend on
 all of its inputs, so the answer may name an input that does not matter, never miss one that
-does. The sweep driver uses it to find grid points whose run of a phase is the same computation
-(:class:`rfpt_jax.engine.stages.Phase` ``reads``).
+does. A closed loop uses it to declare which parameters its baseline reads, so that the sweep
+driver runs the baseline once per set of points that agree in them
+(:class:`rfpt_jax.engine.stages.Duplicates`).
 """
 
 from __future__ import annotations

@@ -434,14 +434,12 @@ def run_chunks(
                 shares = _shared_runs(phase, host) if layout is not None and index in programs.shared else None
                 if shares is not None:  # the points that share another's run are done for this phase
                     skip, copy = programs.shared[index]
-                    state = skip(state, (shares != np.arange(batch))[layout.order])
+                    state = skip(state, layout.here(shares != np.arange(batch)))
                 state, params = _segments(
                     programs.advance, index, state, params, phase, real, tick, segment_seconds, mover
                 )
                 if shares is not None:  # each takes the run of the point it shares
-                    position = np.empty(batch, np.int32)
-                    position[layout.order] = np.arange(batch)
-                    state = copy(state, position[shares[layout.order]])
+                    state = copy(state, layout.positions()[layout.here(shares)])
         return programs.finish(state, params), layout
 
     def deliver(pending):
@@ -508,12 +506,22 @@ class _Layout:
             return None
         return cls(programs.permute, batch, n_devices, programs.micro)
 
+    def here(self, by_point: np.ndarray) -> np.ndarray:
+        """Values given per point of the chunk as built, in the batch's present order."""
+        return by_point[self.order]
+
+    def positions(self) -> np.ndarray:
+        """Where each point of the chunk as built sits in the batch now."""
+        out = np.empty(len(self.order), np.int32)
+        out[self.order] = np.arange(len(self.order))
+        return out
+
     def gather(self, state, params, done, order: np.ndarray):
         """Move the points marked ``done`` (a mask of the batch as it was in layout ``order``)
         together where that skips more micro-batches than now; returns ``(state, params)``."""
         by_point = np.empty(len(order), bool)
         by_point[order] = np.asarray(done)
-        done = by_point[self.order]
+        done = self.here(by_point)
         devices, micro_batches, micro = self.shape
         skipped = int(np.all(done.reshape(self.shape), axis=(0, 2)).sum())
         live_per_device = -(-int(np.count_nonzero(~done)) // devices)
@@ -525,6 +533,7 @@ class _Layout:
         return self.permute(state, params, positions.astype(np.int32))
 
     def restore(self, values) -> np.ndarray:
+        """Values given in the batch's present order, per point of the chunk as built."""
         out = np.empty_like(values := np.asarray(values))
         out[self.order] = values
         return out

@@ -158,14 +158,12 @@ def test_skipping_diverged_points_and_shared_baselines_change_no_bit(monkeypatch
     class PerPoint:
         stages, micro_batch = per_point_phases, problem.micro_batch
 
-    skippable = []  # after each move decision: micro-batch steps whose points are all done
+    skippable = []  # after each move decision: calls whose points are all done
     gather = driver._Layout.gather
 
-    def spy(self, state, params, done, order):
-        out = gather(self, state, params, done, order)
-        by_point = np.empty(len(order), bool)
-        by_point[order] = np.asarray(done)
-        skippable.append(int(np.all(by_point[self.order].reshape(self.shape), axis=(0, 2)).sum()))
+    def spy(self, states, params, done, order):
+        out = gather(self, states, params, done, order)
+        skippable.append(self.calls - len(out[2]))
         return out
 
     monkeypatch.setattr(driver._Layout, "gather", spy)

@@ -147,6 +147,17 @@ def micro_batch(problem, platform: str) -> Optional[int]:
 #: batches) with other instructions, which round differently; with whole groups only, a point's
 #: bits do not depend on the chunk size (tested)
 GROUP = 16
+#: a problem whose phases skip done points runs each device's points in at least SPLIT
+#: micro-batches where it has SPLIT * MIN_SPLIT points or more: a micro-batch whose points have
+#: all diverged (or share another point's run) is then not computed (``configs/tora.yaml``,
+#: 1,056 points: computing 1.6 s -> 0.9 s)
+SPLIT = 2
+MIN_SPLIT = 128
+
+
+def _skips(stages: Optional[Stages]) -> bool:
+    """Whether the driver may skip done points of some phase of ``stages`` (see :class:`_Layout`)."""
+    return stages is not None and any(ph.skips_done and ph.batch_advance for ph in stages.phases)
 
 
 def batch_layout(problem, chunk: int, n_devices: int) -> tuple[int, int]:
@@ -159,6 +170,8 @@ def batch_layout(problem, chunk: int, n_devices: int) -> tuple[int, int]:
     per_device = -(-chunk // n_devices)
     micro = micro_batch(problem, local_devices()[0].platform)
     k = 1 if not micro or per_device <= micro else -(-per_device // micro)
+    if micro and _skips(getattr(problem, "stages", None)) and per_device >= SPLIT * MIN_SPLIT:
+        k = max(k, SPLIT)  # whole micro-batches of diverged points to skip
     size = -(-per_device // k)
     size = -(-size // GROUP) * GROUP
     return n_devices * k * size, size
@@ -257,9 +270,8 @@ class Programs(NamedTuple):
     advance: Any = None
     finish: Any = None
     stages: Optional[Stages] = None
-    permute: Any = None  # (state, params, positions) -> both in that order, where a phase skips done points
     micro: Optional[int] = None
-    shared: Any = None  # {phase index: (skip, copy) programs} of the phases with duplicates
+    skips: bool = False  # the stages are called per micro-batch, skipping done ones (_Layout)
 
 
 @functools.lru_cache(maxsize=32)
@@ -293,29 +305,17 @@ def compiled_programs(problem, n_devices: int, micro: Optional[int] = None) -> P
 
         return program(run, (sharding, sharding, replicated, replicated, replicated), "advance")
 
-    def take(state, params, positions):
-        return jax.tree_util.tree_map(lambda x: x[positions], (state, params))
-
     stages: Optional[Stages] = getattr(problem, "stages", None)  # resolved once per problem
     if stages is None:
         return Programs(sharding, point=batch_program(problem.point, 1, "point"))
-    skips = any(ph.skips_done and ph.batch_advance for ph in stages.phases)
     return Programs(
         sharding,
         begin=batch_program(stages.begin, 1, "begin"),
         advance=advance_program(stages.phases),
         finish=batch_program(stages.finish, 2, "finish"),
         stages=stages,
-        permute=program(take, (sharding, sharding, replicated), "permute") if skips else None,
         micro=micro,
-        shared={
-            i: (
-                program(ph.duplicates.skip, (sharding, sharding), "skip"),
-                program(ph.duplicates.copy, (sharding, replicated), "copy"),
-            )
-            for i, ph in enumerate(stages.phases)
-            if skips and ph.duplicates is not None
-        },
+        skips=_skips(stages),
     )
 
 
@@ -357,25 +357,18 @@ def compile_ahead(problem, grid: Grid, *, chunk: int, dtype, n_devices: int, ext
     its ``finish`` and its trace program can compile side by side. Returns the wall time."""
     t0 = time.perf_counter()
     chunk, _, batch, programs = _chunk_programs(problem, grid, chunk, n_devices)
-    params = jax.device_put(grid.params(0, batch, dtype), programs.sharding)
     tasks = []
     if programs.point is not None:
+        params = jax.device_put(grid.params(0, batch, dtype), programs.sharding)
         tasks.append(lambda: programs.point.lower(params).compile())
     else:
+        calls = _Layout.calls_of(programs, batch, n_devices)
+        params = jax.device_put(grid.params(0, batch // calls, dtype), programs.sharding)
         state = jax.eval_shape(programs.begin, params)
         i32 = np.int32(0)
         tasks.append(lambda: programs.advance.lower(state, params, i32, i32, i32).compile())
         tasks.append(lambda: programs.finish.lower(state, params).compile())
         tasks.append(lambda: programs.begin.lower(params).compile())
-        if _Layout.of(programs, batch, n_devices) is not None:  # moving and sharing points
-
-            def compiling(program, *args):
-                return lambda: program.lower(*args).compile()
-
-            positions, mask = np.zeros(batch, np.int32), np.zeros(batch, bool)
-            tasks.append(compiling(programs.permute, state, params, positions))
-            for skip, copy in programs.shared.values():
-                tasks += [compiling(skip, state, mask), compiling(copy, state, positions)]
     tasks[1:1] = list(extra)  # the largest first
     workers = max(1, min(len(tasks), os.cpu_count() or 1))
     pool = concurrent.futures.ThreadPoolExecutor(max_workers=workers, thread_name_prefix=COMPILE_THREADS)
@@ -422,31 +415,33 @@ def run_chunks(
 
     def launch(i, tick):
         host = grid.params(i * chunk, batch, dtype)
-        params = jax.device_put(host, programs.sharding)
         if programs.point is not None:
-            return programs.point(params), None
+            return programs.point(jax.device_put(host, programs.sharding)), None
         real = min((i + 1) * chunk, grid.size) - i * chunk
-        state = programs.begin(params)
-        layout = _Layout.of(programs, batch, n_devices)
+        layout = _Layout(batch, _Layout.calls_of(programs, batch, n_devices), programs.sharding)
+        params = layout.split(host)
+        states = [programs.begin(p) for p in params]
         for index, phase in enumerate(programs.stages.phases):
             if phase.blocks > 0:
-                mover = layout if phase.skips_done else None
-                shares = _shared_runs(phase, host) if layout is not None and index in programs.shared else None
+                skips = programs.skips and phase.skips_done and layout.calls > 1
+                shares = _shared_runs(phase, host) if skips and phase.duplicates is not None else None
                 if shares is not None:  # the points that share another's run are done for this phase
-                    skip, copy = programs.shared[index]
-                    state = skip(state, layout.here(shares != np.arange(batch)))
-                state, params = _segments(
-                    programs.advance, index, state, params, phase, real, tick, segment_seconds, mover
+                    mask = layout.here(shares != np.arange(batch))
+                    states = layout.on_host(states, lambda s: phase.duplicates.skip(s, mask))
+                states, params = _segments(
+                    programs.advance, index, states, params, phase, real, tick, segment_seconds, layout, skips
                 )
                 if shares is not None:  # each takes the run of the point it shares
-                    state = copy(state, layout.positions()[layout.here(shares)])
-        return programs.finish(state, params), layout
+                    source = layout.positions()[layout.here(shares)]
+                    states = layout.on_host(states, lambda s: phase.duplicates.copy(s, source))
+        return [programs.finish(s, p) for s, p in zip(states, params)], layout
 
     def deliver(pending):
         i, (out, layout), counted = pending
         start, stop = i * chunk, min((i + 1) * chunk, grid.size)
-        restore = layout.restore if layout is not None else np.asarray
-        results = {k: restore(v)[: stop - start] for k, v in out.items()}
+        if layout is not None:
+            out = {k: layout.restore(v) for k, v in layout.join(out).items()}
+        results = {k: np.asarray(v)[: stop - start] for k, v in out.items()}
         on_chunk(i, start, stop, results)
         tick((stop - start) * point_steps - counted.total)  # the rest of the chunk's point-steps
 
@@ -488,23 +483,38 @@ def _shared_runs(phase, params: dict) -> Optional[np.ndarray]:
 
 class _Layout:
     """Where each point of a chunk sits in the batch (``order[position]``: the point's position
-    in the chunk as built), and moving a phase's done points together: each device's live
-    points first, dealt evenly over the devices, so that whole micro-batches of done points are
-    skipped by a phase that ``skips_done``. A point's bits do not depend on its position in the
-    batch (see :func:`batch_layout`), so moving points changes no result; ``restore`` puts the
-    results back in chunk order."""
+    in the chunk as built) and the program calls that compute its stages: ``calls`` consecutive
+    slices of the batch, each one micro-batch per device (one call of the whole batch where the
+    problem does not skip done points: its programs loop over the micro-batches themselves).
+    A phase that skips done points makes no call whose points are all done, and the driver
+    moves done points together (the live points first, in NumPy on the host) where that leaves
+    more calls to skip. A point's bits do not depend on its position in the batch (see
+    :func:`batch_layout`), so moving points changes no result; ``restore`` puts the results
+    back in chunk order."""
 
-    def __init__(self, permute: Callable, batch: int, n_devices: int, micro: int):
-        self.permute, self.order = permute, np.arange(batch)
-        self.shape = (n_devices, batch // (n_devices * micro), micro)  # devices, micro-batches, points
+    def __init__(self, batch: int, calls: int, sharding):
+        self.order, self.calls, self.size, self.sharding = np.arange(batch), calls, batch // calls, sharding
 
-    @classmethod
-    def of(cls, programs: "Programs", batch: int, n_devices: int) -> Optional["_Layout"]:
-        """The layout of a chunk, or None where no phase skips done points or each device has
-        a single micro-batch (nothing to gain)."""
-        if programs.permute is None or not programs.micro or batch <= n_devices * programs.micro:
-            return None
-        return cls(programs.permute, batch, n_devices, programs.micro)
+    @staticmethod
+    def calls_of(programs: "Programs", batch: int, n_devices: int) -> int:
+        """Calls per chunk: one per micro-batch of a device where the problem skips done points."""
+        return batch // (n_devices * programs.micro) if programs.skips and programs.micro else 1
+
+    def split(self, tree) -> list:
+        """A tree of host arrays in the batch's present order as one device tree per call."""
+        n, parts = self.size, [tree]
+        if self.calls > 1:
+            parts = [jax.tree_util.tree_map(lambda a: a[j * n : (j + 1) * n], tree) for j in range(self.calls)]
+        return [jax.device_put(part, self.sharding) for part in parts]
+
+    def join(self, trees: list):
+        """The inverse of :meth:`split`, as host arrays."""
+        host = jax.device_get(trees)
+        return host[0] if len(host) == 1 else jax.tree_util.tree_map(lambda *a: np.concatenate(a), *host)
+
+    def on_host(self, trees: list, fn: Callable) -> list:
+        """``fn`` applied to the whole batch's host arrays of the calls' ``trees``."""
+        return self.split(fn(self.join(trees)))
 
     def here(self, by_point: np.ndarray) -> np.ndarray:
         """Values given per point of the chunk as built, in the batch's present order."""
@@ -516,21 +526,20 @@ class _Layout:
         out[self.order] = np.arange(len(self.order))
         return out
 
-    def gather(self, state, params, done, order: np.ndarray):
+    def gather(self, states: list, params: list, done, order: np.ndarray) -> tuple[list, list, list]:
         """Move the points marked ``done`` (a mask of the batch as it was in layout ``order``)
-        together where that skips more micro-batches than now; returns ``(state, params)``."""
+        together where that leaves more calls to skip than now; returns ``(states, params,
+        live)``, ``live``: the calls that hold points not done."""
         by_point = np.empty(len(order), bool)
-        by_point[order] = np.asarray(done)
+        by_point[order] = done
         done = self.here(by_point)
-        devices, micro_batches, micro = self.shape
-        skipped = int(np.all(done.reshape(self.shape), axis=(0, 2)).sum())
-        live_per_device = -(-int(np.count_nonzero(~done)) // devices)
-        if micro_batches - -(-live_per_device // micro) <= skipped:
-            return state, params
-        dealt = np.concatenate([np.flatnonzero(~done), np.flatnonzero(done)])
-        positions = dealt.reshape(-1, devices).T.reshape(-1)  # device d: every devices-th, from d
-        self.order = self.order[positions]
-        return self.permute(state, params, positions.astype(np.int32))
+        skipped = int(np.all(done.reshape(self.calls, self.size), axis=1).sum())
+        if self.calls - -(-int(np.count_nonzero(~done)) // self.size) > skipped:
+            positions = np.concatenate([np.flatnonzero(~done), np.flatnonzero(done)])
+            self.order, done = self.order[positions], done[positions]
+            move = functools.partial(jax.tree_util.tree_map, lambda a: a[positions])
+            states, params = self.on_host(states, move), self.on_host(params, move)
+        return states, params, [j for j, d in enumerate(done.reshape(self.calls, self.size)) if not d.all()]
 
     def restore(self, values) -> np.ndarray:
         """Values given in the batch's present order, per point of the chunk as built."""
@@ -542,48 +551,58 @@ class _Layout:
 def _segments(
     advance: Callable,
     index: int,
-    state,
-    params,
+    states: list,
+    params: list,
     phase,
     points: int,
     tick,
     seconds: float,
-    layout: Optional[_Layout] = None,
+    layout: _Layout,
+    skips: bool = False,
 ):
-    """Roll the ``phase.blocks`` blocks of phase ``index`` in segments of about ``seconds``; one
-    segment is queued behind the one computing, so the devices do not wait for the host, and the
-    last one is not waited for. Stops early when every point reports its phase done. With a
-    ``layout``, done points are moved together at the start and after each segment. Returns
-    ``(state, params)``."""
-    remaining, queued = phase.blocks, []
+    """Roll the ``phase.blocks`` blocks of phase ``index`` in segments of about ``seconds``, each
+    segment one ``advance`` call per call of the ``layout`` (``states``, ``params``: one each);
+    one segment is queued behind the one computing, so the devices do not wait for the host,
+    and the last one is not waited for. Stops early when every point reports its phase done.
+    With ``skips``, calls whose points are all done are not made, and done points are moved
+    together at the start and after each segment. Returns ``(states, params)``."""
+    remaining, queued, live = phase.blocks, [], list(range(layout.calls))
     per_block = points * phase.unit * phase.weight  # progress point-steps of one block
     size = max(1, min(remaining, FIRST_SEGMENT // max(1, points * phase.unit)))
-    if layout is not None:  # which points are done already (no cycle: count 0)
-        _, done = advance(state, params, np.int32(index), np.int32(0), np.int32(0))
-        state, params = layout.gather(state, params, done, layout.order)
+    at = np.int32(index)
+    if skips:  # which points are done already (no cycle: count 0)
+        zero = np.int32(0)
+        done = np.concatenate([np.asarray(advance(s, p, at, zero, zero)[1]) for s, p in zip(states, params)])
+        states, params, live = layout.gather(states, params, done, layout.order)
     last = time.perf_counter()
     while remaining > 0:
         count = min(size, remaining)
-        state, done = advance(state, params, np.int32(index), np.int32(phase.blocks - remaining), np.int32(count))
+        start = np.int32(phase.blocks - remaining)
+        dones = []
+        for j in live:
+            states[j], done = advance(states[j], params[j], at, start, np.int32(count))
+            dones.append((j, done))
         remaining -= count
-        queued.append((done, count, None if layout is None else layout.order))
+        queued.append((dones, count, layout.order))
         if len(queued) < 2:
             continue
-        done, count, order = queued.pop(0)
-        finished = bool(np.all(np.asarray(done)))  # waits for that segment; signals are handled here
+        dones, count, order = queued.pop(0)
+        done = np.ones((layout.calls, layout.size), bool)  # calls not made: all done
+        for j, d in dones:
+            done[j] = np.asarray(d)  # waits for that segment; signals are handled here
         now = time.perf_counter()
         tick(count * per_block)
         rate = count / max(now - last, 1e-6)  # blocks per second
         size = int(min(4 * size, max(1, rate * seconds)))
         last = now
-        if finished:
+        if done.all():
             tick((remaining + queued[0][1]) * per_block)
-            return state, params
-        if layout is not None and order is not None and remaining > 0:
-            state, params = layout.gather(state, params, done, order)
+            return states, params
+        if skips and remaining > 0:
+            states, params, live = layout.gather(states, params, done.reshape(-1), order)
     for _, count, _ in queued:  # still computing: counted now, not waited for
         tick(count * per_block)
-    return state, params
+    return states, params
 
 
 def sweep_to_arrays(

@@ -74,6 +74,31 @@ def test_smoke_sweep_through_cli(tmp_path):
         assert bool(f.attrs["complete"])
 
 
+EXIT_PROBE = (
+    "import atexit, sys\n"
+    "atexit.register(lambda: print('teardown'))\n"
+    "from rfpt_jax.cli.sweep import script\n"
+    "sys.argv[0] = 'rfpt-sweep'\n"
+    "script()\n"
+)
+
+
+def test_the_command_ends_without_teardown_once_its_files_are_closed(tmp_path):
+    """After a sweep (JAX imported) ``rfpt-sweep`` ends at once with its exit code: no exit
+    handler runs, yet the piped summary is complete and the file is whole; a refusal before
+    JAX is imported exits normally."""
+    cfg = tmp_path / "tiny.yaml"
+    cfg.write_text(TINY)
+    run = [sys.executable, "-c", EXIT_PROBE]
+    p = subprocess.run([*run, str(cfg), "--out", "x.h5"], cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    assert "52 points" in p.stdout and "teardown" not in p.stdout
+    with h5py.File(tmp_path / "x.h5") as f:
+        assert bool(f.attrs["complete"]) and f["regime"].shape == (13, 4)
+    p = subprocess.run([*run, str(cfg), "--set", "run.chunk=-1"], cwd=tmp_path, capture_output=True, text=True)
+    assert p.returncode == 2 and "run.chunk" in p.stderr and "teardown" in p.stdout
+
+
 def test_out_option_and_config_output(tmp_path):
     cfg = tmp_path / "tiny.yaml"
     cfg.write_text(TINY + "output: results/x.h5\n")

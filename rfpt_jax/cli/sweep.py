@@ -387,5 +387,27 @@ def main(argv=None):
         app(argv, prog_name="rfpt-sweep")
 
 
+def script() -> None:
+    """The ``rfpt-sweep`` command: :func:`main`; once it has returned (every file written and
+    closed, its lock released) a process that imported JAX ends at once, without tearing down
+    XLA's runtime and compiled programs (0.2-0.3 s of a cold sweep's 5 s)."""
+    import os
+    import sys
+
+    try:
+        main()
+        code = 0
+    except SystemExit as e:
+        if "jax" not in sys.modules:
+            raise
+        code = e.code if isinstance(e.code, int) else (0 if e.code is None else 1)
+        if isinstance(e.code, str):
+            print(e.code, file=sys.stderr)
+    if "jax" in sys.modules:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
+
+
 if __name__ == "__main__":
-    main()
+    script()

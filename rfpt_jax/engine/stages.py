@@ -33,9 +33,9 @@ class Duplicates(NamedTuple):
     ``reads(params)``: the names of the parameters that the phase's part of the state, as the
     later phases and ``finish`` read it, depends on (``params``: ``jax.ShapeDtypeStruct`` per
     name; :func:`rfpt_jax.engine.dependence.depends_on` finds them); points whose values of these
-    are the same bits compute the same bits. On batches: ``skip(state, mask)`` marks the masked
-    points done for the phase, ``copy(state, source)`` takes the phase's part of every point
-    ``i`` from point ``source[i]``."""
+    are the same bits compute the same bits. On a batch's host (NumPy) arrays:
+    ``skip(state, mask)`` marks the masked points done for the phase, ``copy(state, source)``
+    takes the phase's part of every point ``i`` from point ``source[i]``."""
 
     reads: Callable
     skip: Callable
@@ -53,9 +53,10 @@ class Phase:
     ``done`` one per point), with its step loop outside a ``vmap`` of the step; the driver then
     uses it (bit-identical, tested). JAX batches a loop under ``vmap`` by tracing its body until
     the batched part of its carry settles: for a closed loop half the time of tracing a program.
-    ``skips_done``: ``batch_advance`` does no work on a micro-batch whose points are all done
-    (a done point's state no longer changes), so the driver moves done points together; with
-    ``duplicates`` it also runs the phase once per set of points that compute the same."""
+    ``skips_done``: a done point's state no longer changes (and ``batch_advance`` does no work
+    on a batch of done points), so the driver calls ``batch_advance`` per micro-batch, skips
+    the micro-batches of done points and moves done points together; with ``duplicates`` it
+    also runs the phase once per set of points that compute the same."""
 
     advance: Callable
     blocks: int

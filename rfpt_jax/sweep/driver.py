@@ -18,9 +18,11 @@ depend on the chunk size or on the segments (each point is computed independentl
 micro-batches of whole vector groups, see :func:`batch_layout` and :func:`_batched`, and
 per-point random streams are keyed by the point's flat grid index ``_index``, see
 :meth:`Grid.params`); a closed loop on another device count agrees to rounding only (XLA fuses
-the partitioned program differently). Where a device has several micro-batches, a closed loop
-moves its diverged points together to skip them and runs its baseline once per set of points
-that read the same parameters (:class:`_Layout`, :func:`_shared_runs`; bit-identical).
+the partitioned program differently). A closed loop's stages are called once per micro-batch
+(one per device in each call; a chunk of at least ``SPLIT * MIN_SPLIT`` points per device has
+at least ``SPLIT``): the driver makes no call whose points have all diverged, moves diverged
+points together and runs the baseline once per set of points that read the same parameters
+(:class:`_Layout`, :func:`_shared_runs`; bit-identical).
 """
 
 from __future__ import annotations

@@ -371,7 +371,7 @@ def compile_ahead(problem, grid: Grid, *, chunk: int, dtype, n_devices: int, ext
         tasks.append(lambda: programs.advance.lower(state, params, i32, i32, i32).compile())
         tasks.append(lambda: programs.finish.lower(state, params).compile())
         tasks.append(lambda: programs.begin.lower(params).compile())
-        if calls > 1:  # what the shared runs read (a trace, cached): beside the compilations
+        if calls > 1 and programs.stages is not None:  # what shared runs read (a cached trace)
             structs = {k: jax.ShapeDtypeStruct((), v.dtype) for k, v in params.items()}
             tasks += [functools.partial(ph.duplicates.reads, structs) for ph in programs.stages.phases if ph.duplicates]
     tasks[1:1] = list(extra)  # the largest first

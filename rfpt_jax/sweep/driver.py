@@ -152,7 +152,7 @@ GROUP = 16
 #: a problem whose phases skip done points runs each device's points in at least SPLIT
 #: micro-batches where it has SPLIT * MIN_SPLIT points or more: a micro-batch whose points have
 #: all diverged (or share another point's run) is then not computed (``configs/tora.yaml``,
-#: 1,056 points: computing 1.6 s -> 0.9 s)
+#: 1,056 points: computing 1.6 s -> 0.9-1.3 s)
 SPLIT = 2
 MIN_SPLIT = 128
 
@@ -166,8 +166,9 @@ def batch_layout(problem, chunk: int, n_devices: int) -> tuple[int, int]:
     """Padded batch size and micro-batch size for a chunk of ``chunk`` points.
 
     Each device gets ``k`` micro-batches of equal size, at most :func:`micro_batch` (one for the
-    whole local batch where that is None) rounded up to a multiple of :data:`GROUP`; the padding
-    is less than ``k * GROUP`` points per device.
+    whole local batch where that is None) rounded up to a multiple of :data:`GROUP`, and at
+    least :data:`SPLIT` of them where the problem skips done points and a device has at least
+    ``SPLIT * MIN_SPLIT`` points; the padding is less than ``k * GROUP`` points per device.
     """
     per_device = -(-chunk // n_devices)
     micro = micro_batch(problem, local_devices()[0].platform)

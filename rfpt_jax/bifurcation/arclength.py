@@ -282,7 +282,7 @@ class LocatedEvent(NamedTuple):
 def locate_event(
     H: System,
     tests: Tests,
-    index: int,
+    index,
     u_a,
     u_b,
     args=None,
@@ -291,7 +291,7 @@ def locate_event(
     tol: float = 1e-13,
     max_iterations: int = 80,
 ) -> LocatedEvent:
-    """The zero of ``tests(...)[index]`` on the curve between its points ``u_a`` and ``u_b`` (where it
+    """The zero of ``tests(...)[index]`` (``index`` may be traced) on the curve between its points ``u_a`` and ``u_b`` (where it
     changes sign), by the Illinois variant of regula falsi on the chord parameter ``s`` in
     ``[0, 1]``; each trial point ``u_a + s (u_b - u_a)`` is corrected onto the curve on the
     hyperplane orthogonal to the chord. Stops when the bracket is shorter than ``tol`` (relative
@@ -302,7 +302,7 @@ def locate_event(
 
     def on_curve(s):
         guess = u_a + s * chord
-        point = _correct_on_plane(H, guess, normal, args, settings)
+        point = correct_on_plane(H, guess, normal, args, settings)
         value = tests(point.u, point.tangent, point.jac, args)[index]
         return point, value
 
@@ -351,7 +351,7 @@ def locate_event(
     return LocatedEvent(final.point.u, final.point.tangent, final.point.jac, final.value, ok)
 
 
-def _correct_on_plane(H: System, u, normal, args, settings: ArclengthSettings) -> _Corrected:
+def correct_on_plane(H: System, u, normal, args, settings: ArclengthSettings) -> _Corrected:
     """Newton's method for ``H(u) = 0`` restricted to the fixed hyperplane through ``u``
     orthogonal to ``normal`` (the point of the curve where the plane cuts it)."""
     jac_fn = jax.jacfwd(H)

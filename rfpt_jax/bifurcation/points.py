@@ -1,0 +1,155 @@
+"""What a located special point of a cycle branch is: its multipliers, critical eigenvectors,
+normal-form coefficient and smoothness (host side: NumPy eigenvectors, jitted AD derivatives)."""
+
+from __future__ import annotations
+
+import functools
+from typing import TYPE_CHECKING, Optional
+
+import numpy as np
+
+from rfpt_jax.bifurcation.cycles import CycleSystem
+from rfpt_jax.bifurcation.normal_forms import flip_coefficient, fold_coefficient, neimark_sacker_coefficient
+from rfpt_jax.bifurcation.smoothness import one_sided
+from rfpt_jax.bifurcation.types import SpecialPoint
+from rfpt_jax.lazy import lazy_module
+
+if TYPE_CHECKING:
+    import jax
+    import jax.numpy as jnp
+else:
+    jax = lazy_module("jax")
+    jnp = lazy_module("jax.numpy")
+
+#: |mu - target| below which a located point's critical multiplier counts as found
+MULTIPLIER_TOL = 1e-6
+
+
+def sorted_multipliers(M: np.ndarray) -> np.ndarray:
+    """Eigenvalues of ``M`` (``(..., n, n)``), by decreasing modulus."""
+    mu = np.linalg.eigvals(M)
+    order = np.argsort(-np.abs(mu), axis=-1, kind="stable")
+    return np.take_along_axis(mu, order, axis=-1)
+
+
+def _real_vector(v: np.ndarray) -> np.ndarray:
+    """A real eigenvector from one NumPy returned with an arbitrary complex phase."""
+    largest = v[np.argmax(np.abs(v))]
+    return np.real(v * (abs(largest) / largest))
+
+
+def critical_pair(M: np.ndarray, target: complex) -> tuple[np.ndarray, np.ndarray, complex]:
+    """Right and left eigenvectors ``q``, ``p`` of ``M`` for the eigenvalue ``mu`` nearest ``target``
+    (``M q = mu q``, ``M^T p = conj(mu) p``, ``conj(p) . q = 1``, ``|q| = 1``; real for real ``mu``)."""
+    mu, vectors = np.linalg.eig(M)
+    k = int(np.argmin(np.abs(mu - target)))
+    mu_left, left = np.linalg.eig(M.T)
+    q = vectors[:, k]
+    p = left[:, int(np.argmin(np.abs(mu_left - np.conj(mu[k]))))]
+    if abs(mu[k].imag) < 1e-12 * max(1.0, abs(mu[k])):
+        q, p = _real_vector(q), _real_vector(p)
+    q = q / np.linalg.norm(q)
+    p = p / np.conj(np.vdot(p, q))  # conj(p) . q = 1
+    return q, p, complex(mu[k])
+
+
+@functools.lru_cache(maxsize=None)
+def _analysers(system: CycleSystem):
+    """Jitted coefficient and one-sided-derivative functions of ``system``'s ``F^period``."""
+
+    def fold(u, args, q, p):
+        return fold_coefficient(system.cycle_map(u, args), u[: system.dim], q, p)
+
+    def flip(u, args, q, p):
+        return flip_coefficient(system.cycle_map(u, args), u[: system.dim], q, p)
+
+    def ns(u, args, q, p, theta):
+        return neimark_sacker_coefficient(system.cycle_map(u, args), u[: system.dim], q, p, theta)
+
+    def sides(u, args, q, p, delta):
+        return one_sided(system.cycle_map(u, args), u[: system.dim], q, p, delta)
+
+    return {"LP": jax.jit(fold), "PD": jax.jit(flip), "NS": jax.jit(ns), "sides": jax.jit(sides)}
+
+
+#: highest derivative order each normal form needs (smoothness is checked up to it)
+NEEDED_ORDER = {"LP": 2, "PD": 3, "NS": 3}
+TARGET = {"LP": 1.0, "BP": 1.0, "PD": -1.0}
+
+
+def is_event(label: str, multipliers: np.ndarray) -> bool:
+    """Whether the multipliers at a located zero of a test function confirm the event: a
+    multiplier at +1 (LP, BP) or -1 (PD), a complex pair on the unit circle (NS; a zero of the
+    bialternate test with a real pair ``mu_1 mu_2 = 1`` is a neutral saddle, not an event)."""
+    if label == "NS":
+        on_circle = (np.abs(np.abs(multipliers) - 1.0) < MULTIPLIER_TOL) & (np.abs(multipliers.imag) > 1e-8)
+        return bool(np.count_nonzero(on_circle) >= 2)
+    if label == "LP":
+        return True  # a fold of the branch in the parameter: its multiplier is +1 when the branch is regular
+    return bool(np.min(np.abs(multipliers - TARGET[label])) < MULTIPLIER_TOL)
+
+
+def describe(
+    system: CycleSystem,
+    period: int,
+    label: str,
+    u: np.ndarray,
+    values: np.ndarray,
+    M: np.ndarray,
+    *,
+    curve: int = -1,
+    index: int = -1,
+    smooth_delta: float = 1e-4,
+) -> Optional[SpecialPoint]:
+    """The :class:`SpecialPoint` at the located point ``u`` (``None`` when the multipliers do not
+    confirm the event): multipliers, the normal-form coefficient where the map is smooth enough,
+    else ``smooth=False`` with the one-sided derivatives."""
+    multipliers = sorted_multipliers(M)
+    if not is_event(label, multipliers):
+        return None
+    params = {name: float(v) for name, v in zip(system.names, values)}
+    params[system.names[system.along]] = float(u[-1])
+    x = np.asarray(u[: system.dim], float)
+    if label == "BP":
+        return SpecialPoint(label, period, params, x, multipliers, curve=curve, index=index)
+    if label == "NS":
+        upper = multipliers[multipliers.imag > 0]
+        target = upper[np.argmin(np.abs(np.abs(upper) - 1.0))]
+    else:
+        target = TARGET[label]
+    q, p, mu = critical_pair(M, target)
+    tools = _analysers(system)
+    args = system.args(values, period)
+    direction = q.real / np.linalg.norm(q.real) if np.iscomplexobj(q) else q
+    left = p.real if np.iscomplexobj(p) else p
+    sides = tools["sides"](jnp.asarray(u), args, jnp.asarray(direction), jnp.asarray(left), smooth_delta)
+    kinked = np.asarray(sides.kinked)[: NEEDED_ORDER[label]]
+    smooth = not bool(np.any(kinked))
+    coefficient: Optional[float] = None
+    one_sided_found = None
+    if smooth:
+        if label == "NS":
+            value = tools["NS"](jnp.asarray(u), args, jnp.asarray(q), jnp.asarray(p), float(np.angle(mu)))
+        else:
+            value = tools[label](jnp.asarray(u), args, jnp.asarray(q), jnp.asarray(p))
+        coefficient = float(value)
+    else:
+        order = int(np.argmax(kinked)) + 1
+        one_sided_found = {
+            "order": order,
+            "plus": float(np.asarray(sides.plus)[order - 1]),
+            "minus": float(np.asarray(sides.minus)[order - 1]),
+            "delta": float(sides.delta),
+        }
+    return SpecialPoint(
+        label,
+        period,
+        params,
+        x,
+        multipliers,
+        coefficient=coefficient,
+        smooth=smooth,
+        one_sided=one_sided_found,
+        curve=curve,
+        index=index,
+    )

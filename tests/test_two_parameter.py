@@ -10,7 +10,7 @@ import functools
 import jax
 import jax.numpy as jnp
 import numpy as np
-import pytest
+import pytest  # noqa: F401  (slow marks below)
 
 from rfpt_jax.bifurcation.arclength import ArclengthSettings
 from rfpt_jax.bifurcation.two_parameter import curve_system, start_args, two_parameter_curves
@@ -201,7 +201,7 @@ def test_rfpt_flip_curves_are_the_hyperbolas_of_the_closed_form():
         params,
         np.array([4.0]),
         bounds={"K_c": (-20.5, -4.5), "A_c": (0.0, 10.0)},
-        settings=SETTINGS,
+        settings=SETTINGS._replace(ds_max=0.5),
     )
     assert len(curves) == 3
     for curve in curves:

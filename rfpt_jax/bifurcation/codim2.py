@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING, Any, Callable, Optional
 
 import numpy as np
 
-from rfpt_jax.bifurcation.cycles import bialternate_square, iterate
+from rfpt_jax.bifurcation.cycles import bialternate_square
 from rfpt_jax.bifurcation.normal_forms import flip_coefficient, fold_coefficient, neimark_sacker_coefficient
 from rfpt_jax.lazy import lazy_module
 
@@ -104,12 +104,7 @@ def normal_form_test(system, u, bordered, args):
     * NS: ``d`` with the eigenvectors of ``exp(+-i theta)`` taken from the two-dimensional
       kernels ``V``, ``W`` of the bordered system (``theta = arccos kappa``).
     """
-    cycle = system.cycle
-    params = cycle.params(system.cycle_values(u, args.values), u[-2])
-
-    def G(y):
-        return iterate(cycle.F, y, params, cycle.period)
-
+    G = system.cycle.cycle_map(system.split(u), system.cycle_values(u, args.values))
     x = u[: system.dim]
     V, W, M = bordered.V, bordered.W, bordered.M
     if system.kind != "NS":

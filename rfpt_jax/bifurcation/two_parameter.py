@@ -30,8 +30,10 @@ from typing import TYPE_CHECKING, Any, Mapping, NamedTuple, Optional
 import numpy as np
 
 from rfpt_jax.bifurcation.arclength import ArclengthSettings, continue_curve, first_tangent, locate_event
+from rfpt_jax.bifurcation.branch import _padded
 from rfpt_jax.bifurcation.codim2 import CurveTests, label_for, normal_form_test
-from rfpt_jax.bifurcation.cycles import TESTS, CycleSystem, cycle_system
+from rfpt_jax.bifurcation.cycles import TESTS, CycleArgs, CycleSystem, cycle_system
+from rfpt_jax.bifurcation.points import sorted_multipliers
 from rfpt_jax.bifurcation.types import END_REASONS, ContinuedCurve, SpecialPoint
 from rfpt_jax.lazy import lazy_module
 
@@ -74,12 +76,18 @@ class Bordered(NamedTuple):
 
 @dataclass(frozen=True)
 class CurveSystem:
-    """The ``kind`` curve (LP, PD or NS) of ``cycle.period``-cycles in the parameters
+    """The ``kind`` curve (LP, PD or NS) of ``period``-cycles in the parameters
     ``(names[cycle.along], names[second])`` (static: hashable, one compilation per system)."""
 
     kind: str
     cycle: CycleSystem
     second: int
+    period: int
+
+    @property
+    def steps(self) -> int:
+        """Map steps per shooting segment."""
+        return self.period // self.cycle.segments
 
     @property
     def dim(self) -> int:
@@ -112,8 +120,13 @@ class CurveSystem:
         """``(cycle unknowns with a last, values with b set)``: what the cycle system takes."""
         return jnp.concatenate([u[: self.states], u[-2:-1]])
 
-    def cycle_values(self, u, values):
-        return values.at[self.second].set(u[-1])
+    def cycle_values(self, u, values) -> CycleArgs:
+        """The cycle system's data at ``u`` (``b`` set from ``u``)."""
+        return CycleArgs(values.at[self.second].set(u[-1]), self.steps)
+
+    def cycle_args(self, values) -> CycleArgs:
+        """The cycle system's data for the one-parameter search (``b`` as in ``values``)."""
+        return CycleArgs(values, self.steps)
 
     def kappa(self, u):
         return u[self.states] if self.kind == "NS" else jnp.zeros((), u.dtype)
@@ -176,7 +189,7 @@ def curve_system(
     if len(along) != 2 or along[0] == along[1] or not set(along) <= set(names):
         raise ValueError(f"along {along!r}: two different parameters of {', '.join(names)}")
     cycle = cycle_system(F, tuple(names), along[0], period, dim, max_segments)
-    return CurveSystem(kind, cycle, tuple(names).index(along[1]))
+    return CurveSystem(kind, cycle, tuple(names).index(along[1]), period)
 
 
 def borders(system: CurveSystem, u, values):
@@ -198,7 +211,7 @@ def _first_sign_change(column, count):
     return jnp.argmax(change), jnp.any(change)
 
 
-def nearest_event(cycle: CycleSystem, test: int, u0, values, lower, upper, settings: ArclengthSettings):
+def nearest_event(cycle: CycleSystem, test: int, u0, values: CycleArgs, lower, upper, settings: ArclengthSettings):
     """The event ``cycle.tests(...)[test]`` nearest to ``u0`` in the continued parameter: the
     cycle is continued both ways from ``u0`` (vmapped over the two senses) and the first sign
     change each way is located. Returns the cycle unknowns there and whether one was found
@@ -257,14 +270,19 @@ def follow_both_ways(system: CurveSystem, tests, u, args: CurveArgs, lower, uppe
 
 
 @partial(jax.jit, static_argnums=(0, 1, 5))
-def _events_batch(cycle: CycleSystem, test: int, u0, values, bounds, settings: ArclengthSettings):
+def _events_batch(system: CurveSystem, test: int, x0, values, bounds, settings: ArclengthSettings):
+    """From each ``x0``, the cycle's nearest event ``test`` along ``a`` (:func:`nearest_event`)
+    and the monodromy matrix there."""
     lower, upper = bounds
+    cycle = system.cycle
 
-    def one(u, v):
-        event, found = nearest_event(cycle, test, u, v, lower, upper, settings)
-        return event, found, cycle.monodromy(event, v)
+    def one(x, v):
+        args = system.cycle_args(v)
+        u0, _ = cycle.start(x, args, v[cycle.along])
+        event, found = nearest_event(cycle, test, u0, args, lower, upper, settings)
+        return event, found, cycle.monodromy(event, args)
 
-    return jax.vmap(one)(u0, values)
+    return jax.vmap(one)(x0, values)
 
 
 @partial(jax.jit, static_argnums=(0, 1, 5))
@@ -296,13 +314,6 @@ def _locate_batch(system: CurveSystem, tests, which, u_a, u_b, args: CurveArgs, 
         return event, system.monodromy(event.u, g.values)
 
     return jax.vmap(one)(u_a, u_b, args, which)
-
-
-def multipliers_of(M) -> np.ndarray:
-    """Eigenvalues of each monodromy matrix (``(..., dim, dim)``), by decreasing modulus."""
-    mu = np.linalg.eigvals(np.asarray(M, float))
-    order = np.argsort(-np.abs(mu), axis=-1, kind="stable")
-    return np.take_along_axis(mu, order, axis=-1).astype(complex)
 
 
 def _bound_vectors(size: int, tail: tuple[str, ...], bounds: Mapping[str, tuple[float, float]], dtype):
@@ -369,13 +380,11 @@ def two_parameter_curves(
     bounds = dict(bounds or {})
     tests = CurveTests(system, normal_form_test if coefficient is None else coefficient)
 
-    a = values[:, cycle.along]
-    cycle_u = jax.vmap(lambda x, v, s: cycle.pack(cycle.orbit(x, v, s, period), s))(x0, values, a)
     cycle_bounds = _bound_vectors(cycle.size, along[:1], bounds, values.dtype)
-    event_u, found, event_M = _events_batch(cycle, TESTS.index(kind), cycle_u, values, cycle_bounds, settings)
+    event_u, found, event_M = _events_batch(system, TESTS.index(kind), x0, values, cycle_bounds, settings)
     kappa = np.zeros(n)
     if kind == "NS":
-        kappa = np.array([_kappa_at(m) for m in multipliers_of(event_M)])
+        kappa = np.array([_kappa_at(m) for m in _multipliers(event_M)])
     start = jax.vmap(system.pack)(event_u, values[:, system.second], jnp.asarray(kappa))
     curve_bounds = _bound_vectors(system.size, along, bounds, values.dtype)
     args, paths, M = _curves_batch(system, tests, start, values, curve_bounds, settings)
@@ -383,9 +392,8 @@ def two_parameter_curves(
     return _assemble(system, tests, paths, M, args, found, np.asarray(values), settings)
 
 
-def _padded(n: int) -> int:
-    """Batch sizes rounded up to a power of two (few compilations for varying counts)."""
-    return 1 << max(n - 1, 0).bit_length()
+def _multipliers(M) -> np.ndarray:
+    return sorted_multipliers(np.asarray(M, float)).astype(complex)
 
 
 def _pad(array, size: int):
@@ -399,7 +407,7 @@ def _empty(system: CurveSystem, values) -> ContinuedCurve:
     dim = system.dim
     return ContinuedCurve(
         type=system.kind,
-        period=system.cycle.period,
+        period=system.period,
         along=system.along,
         params={k: np.zeros(0) for k in system.along},
         x=np.zeros((0, dim)),
@@ -454,7 +462,7 @@ def _assemble(system: CurveSystem, tests, paths, M, args: CurveArgs, found, valu
         ok = np.asarray(event.converged)[: len(candidates)] & (
             np.abs(np.asarray(event.value))[: len(candidates)] <= POLE_RATIO * ends
         )
-        mu = multipliers_of(np.asarray(M))
+        mu = _multipliers(np.asarray(M))
         for e, (i, j, k) in enumerate(candidates):
             if ok[e]:
                 located[i].append((tests.names[k], j, u_event[e], mu[e]))
@@ -464,12 +472,12 @@ def _assemble(system: CurveSystem, tests, paths, M, args: CurveArgs, found, valu
             curves.append(_empty(system, values[i]))
             continue
         points, _, monodromy, ends = item
-        mu = multipliers_of(monodromy) if len(points) else np.zeros((0, system.dim), complex)
+        mu = _multipliers(monodromy) if len(points) else np.zeros((0, system.dim), complex)
         special = _special_points(system, located[i], points, values[i], i)
         curves.append(
             ContinuedCurve(
                 type=system.kind,
-                period=system.cycle.period,
+                period=system.period,
                 along=system.along,
                 params={system.along[0]: points[:, -2], system.along[1]: points[:, -1]},
                 x=points[:, : system.dim],
@@ -502,8 +510,6 @@ def _special_points(system: CurveSystem, located, points, values, curve: int) ->
         nearest = j if np.linalg.norm(points[j] - u) <= np.linalg.norm(points[j + 1] - u) else j + 1
         params = {k: float(v) for k, v in zip(system.cycle.names, values)}
         params[system.along[0]], params[system.along[1]] = float(u[-2]), float(u[-1])
-        point = SpecialPoint(
-            label, system.cycle.period, params, u[: system.dim].copy(), mu, None, True, None, curve, nearest
-        )
+        point = SpecialPoint(label, system.period, params, u[: system.dim].copy(), mu, None, True, None, curve, nearest)
         out.append((j, u, point))
     return tuple(p for _, _, p in out)

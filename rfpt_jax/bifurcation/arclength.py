@@ -375,3 +375,38 @@ def correct_on_plane(H: System, u, normal, args, settings: ArclengthSettings) ->
     jac = jac_fn(x, args)
     tangent = _oriented_null_vector(jac, normal)
     return _Corrected(x, tangent, jac, converged & jnp.all(jnp.isfinite(tangent)), k)
+
+
+def locate_branch_point(H: System, u, args=None, *, settings: ArclengthSettings = ArclengthSettings()) -> LocatedEvent:
+    """A branch point of ``H(u) = 0`` near ``u`` (where ``dH/du`` loses rank and two branches
+    cross), by Newton's method on the bordered system ``H(u) + beta phi = 0``,
+    ``dH/du(u)^T phi = 0``, ``phi . phi = 1`` in ``(u, beta, phi)`` (Allgower and Georg, 8.1;
+    ``beta`` -> 0 at a branch point). Regula falsi on a test function cannot pin a branch point
+    down: near it the corrector jumps between the crossing branches. ``phi`` starts as the left
+    singular vector of ``dH/du`` with the smallest singular value. ``value``: the final ``beta``."""
+    jac_fn = jax.jacfwd(H)
+    size = u.shape[0]
+    left, _, _ = jnp.linalg.svd(jac_fn(u, args))
+    phi0 = left[:, -1]
+
+    def bordered(z):
+        x, beta, phi = z[:size], z[size], z[size + 1 :]
+        return jnp.concatenate([H(x, args) + beta * phi, jac_fn(x, args).T @ phi, jnp.atleast_1d(phi @ phi - 1.0)])
+
+    def body(state):
+        z, _, k, _ = state
+        dz = jnp.linalg.lstsq(jax.jacfwd(bordered)(z), bordered(z))[0]
+        z_new = z - dz
+        finite = jnp.all(jnp.isfinite(z_new))
+        done = (jnp.max(jnp.abs(dz)) <= settings.newton_tol * (1.0 + jnp.max(jnp.abs(z)))) | ~finite
+        return z_new, finite & done, k + 1, done
+
+    def cond(state):
+        return (state[2] < 2 * settings.newton_max_iterations) & ~state[3]
+
+    z0 = jnp.concatenate([u, jnp.zeros(1, u.dtype), phi0])
+    z, converged, _, _ = jax.lax.while_loop(cond, body, (z0, jnp.asarray(False), jnp.asarray(0), jnp.asarray(False)))
+    x = z[:size]
+    jac = jac_fn(x, args)
+    _, _, vh = jnp.linalg.svd(jac, full_matrices=True)
+    return LocatedEvent(x, vh[-1], jac, z[size], converged & (jnp.abs(z[size]) < 1e-8))

@@ -19,6 +19,7 @@ from rfpt_jax.bifurcation.arclength import (
     ArclengthSettings,
     continue_curve,
     correct_on_plane,
+    locate_branch_point,
     locate_event,
 )
 from rfpt_jax.bifurcation.confirm import attractor_period, iterate_orbit
@@ -98,7 +99,13 @@ def _compiled(system: CycleSystem, arclength: ArclengthSettings):
         return correct_on_plane(system.residual, u0, normal, args, arclength)
 
     def locate(u_a, u_b, args, index, tol):
-        return locate_event(system.residual, system.tests, index, u_a, u_b, args, settings=arclength, tol=tol)
+        found = locate_event(system.residual, system.tests, index, u_a, u_b, args, settings=arclength, tol=tol)
+        bp = jax.lax.cond(
+            index == TESTS.index("BP"),
+            lambda: locate_branch_point(system.residual, found.u, args, settings=arclength),
+            lambda: found,
+        )
+        return bp
 
     both = jax.vmap(path, in_axes=(None, None, None, None, 0, None))
     return {
@@ -139,9 +146,11 @@ def _parameter_bounds(bounds: Bounds, along: str) -> tuple[float, float]:
     return lo, hi
 
 
-def _box(system: CycleSystem, lo: float, hi: float) -> tuple[np.ndarray, np.ndarray]:
-    lower = np.full(system.size, -np.inf)
-    upper = np.full(system.size, np.inf)
+def _box(
+    system: CycleSystem, lo: float, hi: float, state: Optional[Sequence[float]] = None
+) -> tuple[np.ndarray, np.ndarray]:
+    lower = np.full(system.size, -np.inf if state is None else float(state[0]))
+    upper = np.full(system.size, np.inf if state is None else float(state[1]))
     lower[-1], upper[-1] = lo, hi
     return lower, upper
 
@@ -286,6 +295,7 @@ def continue_cycles_batch(
     bounds: Bounds,
     period: int = 1,
     settings: ContinuationSettings = ContinuationSettings(),
+    state_bounds: Optional[Sequence[float]] = None,
 ) -> list[ContinuedCurve]:
     """:func:`continue_cycles` for many starts in one vmapped call: ``x0`` of shape ``(B, dim)``,
     each entry of ``params`` a scalar or an array of ``B`` values (so seeds and curves at other
@@ -300,7 +310,7 @@ def continue_cycles_batch(
     pieces = _pieces(system, settings)
     args = system.args(values, period)
     u0, _ = pieces["start"](jnp.asarray(x0), args, jnp.asarray(values[:, system.along]), None)
-    lower, upper = _box(system, lo, hi)
+    lower, upper = _box(system, lo, hi, state_bounds)
     directions = np.stack([_axis_vector(system.size, -1.0), _axis_vector(system.size, 1.0)])
     paths = pieces["batch"](
         u0,
@@ -329,9 +339,11 @@ def continue_cycles(
     bounds: Bounds,
     period: int = 1,
     settings: ContinuationSettings = ContinuationSettings(),
+    state_bounds: Optional[Sequence[float]] = None,
 ) -> ContinuedCurve:
     """Follow the ``period``-cycle of ``F`` through (near) ``x0`` at ``params`` as ``params[along]``
-    varies, in both directions until ``bounds`` (``(lo, hi)`` or ``{along: (lo, hi)}``), with its
+    varies, in both directions until ``bounds`` (``(lo, hi)`` or ``{along: (lo, hi)}``; optionally
+    ``state_bounds = (lo, hi)`` on every state component), with its
     multipliers, stability and special points (LP, BP, PD, NS located to about 1e-13, confirmed by
     the multipliers, with normal-form coefficients or one-sided derivatives).
 
@@ -349,7 +361,8 @@ def continue_cycles(
         [(s.label, s.params["r"], s.coefficient) for s in curve.special]  # [("PD", 3.0, 9.0)]
     """
     params_b = {name: np.atleast_1d(np.asarray(value, float))[:1] for name, value in params.items()}
-    return continue_cycles_batch(F, np.atleast_2d(np.asarray(x0, float)), params_b, along, bounds, period, settings)[0]
+    x0_b = np.atleast_2d(np.asarray(x0, float))
+    return continue_cycles_batch(F, x0_b, params_b, along, bounds, period, settings, state_bounds)[0]
 
 
 def switch_at_flip(

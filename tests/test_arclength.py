@@ -5,6 +5,7 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 import numpy as np
+import pytest
 
 from rfpt_jax.bifurcation.arclength import END_CODE, ArclengthSettings, continue_curve, locate_event
 
@@ -37,6 +38,7 @@ def test_circle_closes_on_itself_with_every_point_on_it():
     assert 2 * np.pi * 2.0 / 0.2 < n < 400
 
 
+@pytest.mark.slow
 def test_bounds_end_the_curve_just_beyond_them():
     path = jax.jit(
         lambda u0: continue_curve(
@@ -74,6 +76,7 @@ def test_nan_from_the_system_is_an_end_reason():
     assert np.all(np.asarray(path.u[:n, 0]) <= 0.5) and n > 3
 
 
+@pytest.mark.slow
 def test_vmap_over_starts_and_args_equals_one_by_one():
     starts = jnp.array([[1.0, 0.0], [2.1, 0.0], [0.0, 3.0]])
     radii = jnp.array([1.0, 2.0, 3.0])

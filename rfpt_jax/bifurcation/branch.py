@@ -99,13 +99,11 @@ def _compiled(system: CycleSystem, arclength: ArclengthSettings):
         return correct_on_plane(system.residual, u0, normal, args, arclength)
 
     def locate(u_a, u_b, args, index, tol):
-        found = locate_event(system.residual, system.tests, index, u_a, u_b, args, settings=arclength, tol=tol)
-        bp = jax.lax.cond(
-            index == TESTS.index("BP"),
-            lambda: locate_branch_point(system.residual, found.u, args, settings=arclength),
-            lambda: found,
-        )
-        return bp
+        return locate_event(system.residual, system.tests, index, u_a, u_b, args, settings=arclength, tol=tol)
+
+    def locate_bp(u_a, u_b, args, index, tol):
+        found = locate(u_a, u_b, args, index, tol)
+        return locate_branch_point(system.residual, found.u, args, settings=arclength)
 
     both = jax.vmap(path, in_axes=(None, None, None, None, 0, None))
     return {
@@ -116,6 +114,7 @@ def _compiled(system: CycleSystem, arclength: ArclengthSettings):
         "monodromy": jax.jit(jax.vmap(system.monodromy)),
         "newton": jax.jit(fixed_newton),
         "locate": jax.jit(jax.vmap(locate, in_axes=(0, 0, 0, 0, None))),
+        "locate_bp": jax.jit(jax.vmap(locate_bp, in_axes=(0, 0, 0, 0, None))),
     }
 
 
@@ -197,37 +196,35 @@ def _padded(n: int) -> int:
     return 1 << max(0, (n - 1).bit_length())
 
 
-def _monodromies(system: CycleSystem, period: int, us: np.ndarray, values: np.ndarray) -> np.ndarray:
+def _monodromies(system: CycleSystem, period: int, us: np.ndarray, values: np.ndarray, least: int = 8) -> np.ndarray:
     """``D_x F^period`` at each row of ``us`` (with its row of ``values``), padded to a power of two
-    (at least 8) so that few batch shapes are compiled."""
+    (at least ``least``) so that few batch shapes are compiled."""
     n = len(us)
-    size = max(8, _padded(n))
+    size = max(least, _padded(n))
     pad = lambda a: np.concatenate([a, np.repeat(a[-1:], size - n, 0)])  # noqa: E731
     args = system.args(pad(values), period)
     return np.asarray(_compiled_for(system)["monodromy"](jnp.asarray(pad(us)), args))[:n]
 
 
-def _special_points(
-    system: CycleSystem, period: int, settings: ContinuationSettings, joined: Sequence[_Joined], values: np.ndarray
-) -> list[list[SpecialPoint]]:
-    """Locate and describe every event on every curve (one vmapped location for all)."""
-    labels = [label for label in settings.events if not (label == "NS" and system.dim < 2)]
-    where = [
-        (c, i, label)
-        for label in labels
-        for c, curve in enumerate(joined)
-        for i in _sign_changes(curve.tests, TESTS.index(label))
-    ]
-    found: list[list[tuple[int, SpecialPoint]]] = [[] for _ in joined]
-    if not where:
-        return [[] for _ in joined]
+def _locate_group(
+    system: CycleSystem,
+    period: int,
+    settings: ContinuationSettings,
+    joined: Sequence[_Joined],
+    values: np.ndarray,
+    where: list[tuple[int, int, str]],
+    piece: str,
+    found: list[list[tuple[int, SpecialPoint]]],
+) -> None:
+    """Locate the events ``where`` (curve, step, label) in one vmapped call, describe them and
+    add the confirmed ones to ``found``."""
     size = max(8, _padded(len(where)))
     picks = where + [where[-1]] * (size - len(where))
     u_a = np.stack([joined[c].u[i] for c, i, _ in picks])
     u_b = np.stack([joined[c].u[i + 1] for c, i, _ in picks])
     v = np.stack([values[c] for c, _, _ in picks])
     columns = np.array([TESTS.index(label) for _, _, label in picks])
-    located = _pieces(system, settings)["locate"](u_a, u_b, system.args(v, period), columns, settings.locate_tol)
+    located = _pieces(system, settings)[piece](u_a, u_b, system.args(v, period), columns, settings.locate_tol)
     u_located, converged = np.asarray(located.u), np.asarray(located.converged)
     M = _monodromies(system, period, u_located, v)
     for k, (c, i, label) in enumerate(where):
@@ -247,6 +244,26 @@ def _special_points(
         )
         if point is not None:
             found[c].append((i, point))
+
+
+def _special_points(
+    system: CycleSystem, period: int, settings: ContinuationSettings, joined: Sequence[_Joined], values: np.ndarray
+) -> list[list[SpecialPoint]]:
+    """Locate and describe every event on every curve (one vmapped location for all)."""
+    labels = [label for label in settings.events if not (label == "NS" and system.dim < 2)]
+    where = [
+        (c, i, label)
+        for label in labels
+        for c, curve in enumerate(joined)
+        for i in _sign_changes(curve.tests, TESTS.index(label))
+    ]
+    found: list[list[tuple[int, SpecialPoint]]] = [[] for _ in joined]
+    for group, piece in (
+        ([w for w in where if w[2] != "BP"], "locate"),
+        ([w for w in where if w[2] == "BP"], "locate_bp"),
+    ):
+        if group:
+            _locate_group(system, period, settings, joined, values, group, piece, found)
     return [[p for _, p in sorted(points, key=lambda item: (item[0], item[1].label))] for points in found]
 
 
@@ -260,7 +277,7 @@ def _curves(
     if any(len(j.u) for j in joined):
         all_u = np.concatenate([j.u for j in joined])
         all_values = np.concatenate([np.repeat(values[c][None], len(j.u), 0) for c, j in enumerate(joined)])
-        all_M = _monodromies(system, period, all_u, all_values)
+        all_M = _monodromies(system, period, all_u, all_values, 2 * settings.arclength.max_steps + 2)
     offsets = np.cumsum([0] + [len(j.u) for j in joined])
     curves: list[ContinuedCurve] = []
     for c, j in enumerate(joined):

@@ -53,9 +53,7 @@ def _level_settings(settings: ContinuationSettings, length: float, period: int) 
     """Step sizes for the branch of ``period``-cycles, scaled by the length (in ``(x_0, a)``) of the
     previous branch from its start to its flip; multiple shooting spreads that over the segments."""
     ds_max = length * np.sqrt(segment_count(period, settings.max_segments)) / 4.0
-    arclength = settings.arclength._replace(
-        ds0=ds_max / 8.0, ds_max=ds_max, ds_min=ds_max * 1e-7, max_steps=STEPS_PER_LEVEL
-    )
+    arclength = settings.arclength._replace(ds0=ds_max / 8.0, ds_max=ds_max, ds_min=ds_max * 1e-7)
     return ContinuationSettings(arclength, settings.max_segments, ("PD",), settings.locate_tol, settings.smooth_delta)
 
 

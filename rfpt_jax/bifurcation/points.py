@@ -55,21 +55,22 @@ def critical_pair(M: np.ndarray, target: complex) -> tuple[np.ndarray, np.ndarra
 
 @functools.lru_cache(maxsize=None)
 def _analysers(system: CycleSystem):
-    """Jitted coefficient and one-sided-derivative functions of ``system``'s ``F^period``."""
+    """Jitted, per label: the one-sided derivatives and the normal-form coefficient of
+    ``system``'s ``F^period`` at a point (one compilation each)."""
 
-    def fold(u, args, q, p):
-        return fold_coefficient(system.cycle_map(u, args), u[: system.dim], q, p)
+    def with_sides(coefficient):
+        def run(u, args, q, p, direction, left, delta, theta):
+            G = system.cycle_map(u, args)
+            x = u[: system.dim]
+            return one_sided(G, x, direction, left, delta), coefficient(G, x, q, p, theta)
 
-    def flip(u, args, q, p):
-        return flip_coefficient(system.cycle_map(u, args), u[: system.dim], q, p)
+        return jax.jit(run)
 
-    def ns(u, args, q, p, theta):
-        return neimark_sacker_coefficient(system.cycle_map(u, args), u[: system.dim], q, p, theta)
-
-    def sides(u, args, q, p, delta):
-        return one_sided(system.cycle_map(u, args), u[: system.dim], q, p, delta)
-
-    return {"LP": jax.jit(fold), "PD": jax.jit(flip), "NS": jax.jit(ns), "sides": jax.jit(sides)}
+    return {
+        "LP": with_sides(lambda G, x, q, p, theta: fold_coefficient(G, x, q, p)),
+        "PD": with_sides(lambda G, x, q, p, theta: flip_coefficient(G, x, q, p)),
+        "NS": with_sides(neimark_sacker_coefficient),
+    }
 
 
 #: highest derivative order each normal form needs (smoothness is checked up to it)
@@ -122,18 +123,21 @@ def describe(
     args = system.args(values, period)
     direction = q.real / np.linalg.norm(q.real) if np.iscomplexobj(q) else q
     left = p.real if np.iscomplexobj(p) else p
-    sides = tools["sides"](jnp.asarray(u), args, jnp.asarray(direction), jnp.asarray(left), smooth_delta)
+    sides, value = tools[label](
+        jnp.asarray(u),
+        args,
+        jnp.asarray(q),
+        jnp.asarray(p),
+        jnp.asarray(direction),
+        jnp.asarray(left),
+        smooth_delta,
+        float(np.angle(mu)),
+    )
     kinked = np.asarray(sides.kinked)[: NEEDED_ORDER[label]]
     smooth = not bool(np.any(kinked))
-    coefficient: Optional[float] = None
+    coefficient: Optional[float] = float(value) if smooth else None
     one_sided_found = None
-    if smooth:
-        if label == "NS":
-            value = tools["NS"](jnp.asarray(u), args, jnp.asarray(q), jnp.asarray(p), float(np.angle(mu)))
-        else:
-            value = tools[label](jnp.asarray(u), args, jnp.asarray(q), jnp.asarray(p))
-        coefficient = float(value)
-    else:
+    if not smooth:
         order = int(np.argmax(kinked)) + 1
         one_sided_found = {
             "order": order,

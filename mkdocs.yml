@@ -70,6 +70,7 @@ nav:
       - Regimes and their rules: guide/regimes.md
       - Closed-loop sweeps: guide/closed-loop.md
       - Continuation (orbit diagrams): guide/continuation.md
+      - Bifurcation analysis: guide/bifurcation.md
       - Basins of initial inputs: guide/basins.md
       - Adaptive refinement: guide/refinement.md
       - Multi-process and multi-host: guide/parallel.md

@@ -137,7 +137,7 @@ def _names_values(params: Mapping[str, float], along: str) -> tuple[tuple[str, .
     return names, np.array([float(np.asarray(params[n]).reshape(-1)[0]) for n in names], float)
 
 
-def _parameter_bounds(bounds: Bounds, along: str) -> tuple[float, float]:
+def parameter_bounds(bounds: Bounds, along: str) -> tuple[float, float]:
     pair = bounds[along] if isinstance(bounds, Mapping) else bounds
     lo, hi = (float(v) for v in pair)
     if not lo < hi:
@@ -322,7 +322,7 @@ def continue_cycles_batch(
     count, dim = x0.shape
     names, _ = _names_values(params, along)
     values = np.stack([np.broadcast_to(np.asarray(params[n], float), (count,)) for n in names], axis=1)
-    lo, hi = _parameter_bounds(bounds, along)
+    lo, hi = parameter_bounds(bounds, along)
     system = cycle_system(F, names, along, period, dim, settings.max_segments)
     pieces = _pieces(system, settings)
     args = system.args(values, period)
@@ -397,7 +397,7 @@ def switch_at_flip(
     (default the first step ``ds0``)."""
     names, values = _names_values(point.params, along)
     dim = int(np.asarray(point.x).shape[0])
-    lo, hi = _parameter_bounds(bounds, along)
+    lo, hi = parameter_bounds(bounds, along)
     single = cycle_system(F, names, along, point.period, dim, settings.max_segments)
     u_point, _ = _pieces(single, settings)["start_along"](
         jnp.asarray(point.x), single.args(values, point.period), point.params[along], None

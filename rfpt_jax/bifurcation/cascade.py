@@ -16,15 +16,12 @@ import numpy as np
 from rfpt_jax.bifurcation.branch import (
     Bounds,
     ContinuationSettings,
-    _parameter_bounds,
     continue_cycles,
+    parameter_bounds,
     switch_at_flip,
 )
 from rfpt_jax.bifurcation.cycles import Map, segment_count
 from rfpt_jax.bifurcation.types import Cascade, ContinuedCurve, SpecialPoint
-
-#: steps per level of a switched branch (the step sizes are scaled to the level)
-STEPS_PER_LEVEL = 120
 
 
 def feigenbaum_ratios(flips: np.ndarray) -> np.ndarray:
@@ -79,7 +76,7 @@ def cascade(
     branch ends first (bounds, or the flips come closer than double precision resolves). Each
     flip is located to about 1e-13 on its branch; see :class:`~rfpt_jax.bifurcation.types.Cascade`.
     """
-    lo, hi = _parameter_bounds(bounds, along)
+    lo, hi = parameter_bounds(bounds, along)
     start = float(params[along])
     first = continue_cycles(F, x0, params, along, (lo, hi), period, settings)
     branches = [first]

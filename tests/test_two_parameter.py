@@ -10,7 +10,7 @@ import functools
 import jax
 import jax.numpy as jnp
 import numpy as np
-import pytest  # noqa: F401  (slow marks below)
+import pytest
 
 from rfpt_jax.bifurcation.arclength import ArclengthSettings
 from rfpt_jax.bifurcation.two_parameter import curve_system, start_args, two_parameter_curves
@@ -202,6 +202,7 @@ def test_rfpt_flip_curves_are_the_hyperbolas_of_the_closed_form():
         np.array([4.0]),
         bounds={"K_c": (-20.5, -4.5), "A_c": (0.0, 10.0)},
         settings=SETTINGS._replace(ds_max=0.5),
+        special=False,
     )
     assert len(curves) == 3
     for curve in curves:
@@ -210,3 +211,172 @@ def test_rfpt_flip_curves_are_the_hyperbolas_of_the_closed_form():
         np.testing.assert_allclose(A * 1.9 * np.abs(4 + Kc), 2.0, rtol=1e-10)
         np.testing.assert_allclose(curve.x[:, 0], 4.0, atol=1e-12)
         np.testing.assert_allclose(curve.multipliers[:, 0].real, -1.0, atol=1e-10)
+
+
+# -- slow: one compilation per map and curve type ------------------------------------------------
+
+
+@pytest.mark.slow
+def test_henon_fold_curve_and_its_strong_resonance():
+    """Henon LP curve of fixed points ``a = -(1 - b)^2 / 4`` to 1e-10; the second multiplier is
+    ``det / 1 = -b``, so R1 (double 1, a Jordan block) is at ``b = -1``, ``a = -1``."""
+    b = 0.3
+    a0 = -0.1  # fixed points exist for a > -(1-b)^2/4 = -0.1225; the fold is reached along a
+    (curve,) = two_parameter_curves(
+        henon,
+        "LP",
+        ("a", "b"),
+        {"a": a0, "b": b},
+        henon_fixed_point(a0, b),
+        bounds={"a": (-2.0, 1.0), "b": (-1.5, 0.9)},
+        settings=SETTINGS,
+    )
+    a, bb = curve.params["a"], curve.params["b"]
+    assert bb.min() < -1.3 and bb.max() > 0.8  # toward b = 1 the fixed point x = 2/(1-b) runs off
+    np.testing.assert_allclose(a, -((1 - bb) ** 2) / 4, atol=1e-10)
+    r1 = the(curve, "R1")
+    assert abs(r1.params["a"] + 1.0) < 1e-8 and abs(r1.params["b"] + 1.0) < 1e-8
+    np.testing.assert_allclose(fd_multipliers(henon, r1.x, r1.params), [1, 1], atol=1e-4)
+    assert {p.label for p in curve.special} == {"R1"}
+
+
+@pytest.mark.slow
+def test_fold_flip_point_where_the_fold_and_flip_curves_meet():
+    """:func:`fold_flip`: the LP curve ``a = 0`` carries LPPD at ``b = 0`` and R1 at ``b = -2``;
+    the PD curve ``a = b^2`` carries LPPD at ``b = 0`` and R2 at ``b = 1`` (closed forms in the
+    map's docstring), each confirmed by finite-difference multipliers."""
+    bounds = {"a": (-1.0, 2.0), "b": (-2.5, 1.4)}
+    (lp,) = two_parameter_curves(
+        fold_flip, "LP", ("a", "b"), {"a": 0.1, "b": -0.5}, [np.sqrt(0.1), 0.0], bounds=bounds, settings=SETTINGS
+    )
+    np.testing.assert_allclose(lp.params["a"], 0.0, atol=1e-10)
+    assert lp.params["b"].min() < -2.4 and lp.params["b"].max() > 1.3
+    lppd, r1 = the(lp, "LPPD"), the(lp, "R1")
+    assert max(abs(lppd.params["a"]), abs(lppd.params["b"])) < 1e-8
+    assert abs(r1.params["a"]) < 1e-8 and abs(r1.params["b"] + 2.0) < 1e-8
+    np.testing.assert_allclose(np.sort(fd_multipliers(fold_flip, lppd.x, lppd.params).real), [-1, 1], atol=1e-6)
+    np.testing.assert_allclose(fd_multipliers(fold_flip, r1.x, r1.params), [1, 1], atol=1e-4)
+    (pd,) = two_parameter_curves(
+        fold_flip, "PD", ("a", "b"), {"a": 0.2, "b": 0.3}, [np.sqrt(0.2), 0.0], bounds=bounds, settings=SETTINGS
+    )
+    b = pd.params["b"]
+    np.testing.assert_allclose(pd.params["a"], b**2, atol=1e-10)
+    np.testing.assert_allclose(pd.x[:, 0], b, atol=1e-10)
+    lppd, r2 = the(pd, "LPPD"), the(pd, "R2")
+    assert max(abs(lppd.params["a"]), abs(lppd.params["b"])) < 1e-8
+    assert abs(r2.params["a"] - 1.0) < 1e-8 and abs(r2.params["b"] - 1.0) < 1e-8
+    np.testing.assert_allclose(fd_multipliers(fold_flip, r2.x, r2.params), [-1, -1], atol=1e-4)
+
+
+@pytest.mark.slow
+def test_cusp_on_the_fold_curve():
+    """:func:`cusp`: the LP curve is ``27 a^2 = 4 b^3`` (both branches through the origin) and
+    its cusp is at the origin, where the fold coefficient ``F''/2 = -3x`` vanishes."""
+    (curve,) = two_parameter_curves(
+        cusp,
+        "LP",
+        ("a", "b"),
+        {"a": 0.2, "b": 1.0},
+        [1.0],
+        bounds={"a": (-1.0, 1.0), "b": (-0.5, 1.5)},
+        settings=SETTINGS,
+    )
+    a, b = curve.params["a"], curve.params["b"]
+    np.testing.assert_allclose(27 * a**2, 4 * b**3, atol=1e-10)
+    np.testing.assert_allclose(a, -2 * curve.x[:, 0] ** 3, atol=1e-10)
+    assert a.min() < -0.35 and a.max() > 0.35  # both branches of the cusp
+    cp = the(curve, "CP")
+    assert max(abs(cp.params["a"]), abs(cp.params["b"]), abs(cp.x[0])) < 1e-8
+    np.testing.assert_allclose(fd_multipliers(cusp, cp.x, cp.params), [1.0], atol=1e-8)
+
+
+@pytest.mark.slow
+def test_generalised_flip():
+    """:func:`generalised_flip`: PD curve ``a = 0``; GPD where ``c = b`` changes sign, at ``b = 0``."""
+    (curve,) = two_parameter_curves(
+        generalised_flip,
+        "PD",
+        ("a", "b"),
+        {"a": -0.3, "b": 0.5},
+        [0.0],
+        bounds={"a": (-1.0, 1.0), "b": (-1.0, 1.0)},
+        settings=SETTINGS,
+    )
+    np.testing.assert_allclose(curve.params["a"], 0.0, atol=1e-12)
+    assert curve.ends == ("bounds", "bounds") and curve.params["b"].min() < -0.99
+    gpd = the(curve, "GPD")
+    assert abs(gpd.params["b"]) < 1e-8 and abs(gpd.params["a"]) < 1e-10
+    np.testing.assert_allclose(fd_multipliers(generalised_flip, gpd.x, gpd.params), [-1.0], atol=1e-8)
+
+
+@pytest.mark.slow
+def test_chenciner_point_of_the_normal_form():
+    """:func:`chenciner`: NS curve ``mu = 0`` with ``theta = 1`` throughout (no resonance); CH
+    where the NS coefficient (``~ b``) changes sign, at ``b = 0``."""
+    (curve,) = two_parameter_curves(
+        chenciner,
+        "NS",
+        ("mu", "b"),
+        {"mu": -0.2, "b": 0.5},
+        [0.0, 0.0],
+        bounds={"mu": (-1.0, 1.0), "b": (-1.0, 1.0)},
+        settings=SETTINGS,
+    )
+    np.testing.assert_allclose(curve.params["mu"], 0.0, atol=1e-12)
+    np.testing.assert_allclose(np.angle(curve.multipliers[:, 0]) % np.pi, 1.0, atol=1e-10)
+    ch = the(curve, "CH")
+    assert abs(ch.params["b"]) < 1e-8
+    mu = fd_multipliers(chenciner, ch.x, ch.params)
+    np.testing.assert_allclose(np.abs(mu), 1.0, atol=1e-8)
+    assert {p.label for p in curve.special} == {"CH"}
+
+
+@pytest.mark.slow
+def test_delayed_logistic_neimark_sacker_curve_and_its_resonances():
+    """:func:`delayed_logistic`: from ``r = 1.8, s = 0`` the fixed point is continued along ``r``
+    to its NS at ``r = 2`` (rotation ``pi/3``), then the NS curve ``r = 2`` is followed in ``s``:
+    ``kappa = (1 - s)/2`` along it, R1 at ``s = -1``, R4 at ``s = 1``, R3 at ``s = 2``, R2 at
+    ``s = 3`` (closed forms in the map's docstring), each confirmed by FD multipliers."""
+    (curve,) = two_parameter_curves(
+        delayed_logistic,
+        "NS",
+        ("r", "s"),
+        {"r": 1.8, "s": 0.0},
+        [1 - 1 / 1.8, 1 - 1 / 1.8],
+        bounds={"r": (0.5, 3.0), "s": (-1.5, 3.5)},
+        settings=SETTINGS,
+    )
+    r, s = curve.params["r"], curve.params["s"]
+    np.testing.assert_allclose(r, 2.0, atol=1e-10)
+    np.testing.assert_allclose(curve.x[:, 0], (1 + s) / 2, atol=1e-10)
+    inside = np.abs(1 - s) < 2
+    theta = np.abs(np.angle(curve.multipliers[inside, 0]))
+    np.testing.assert_allclose(np.cos(theta), (1 - s[inside]) / 2, atol=1e-10)
+    expected = {"R1": -1.0, "R4": 1.0, "R3": 2.0, "R2": 3.0}
+    assert {p.label for p in curve.special} == set(expected)
+    for label, s_at in expected.items():
+        point = the(curve, label)
+        assert abs(point.params["s"] - s_at) < 1e-8 and abs(point.params["r"] - 2.0) < 1e-8, label
+        angle = {"R1": 0.0, "R4": np.pi / 2, "R3": 2 * np.pi / 3, "R2": np.pi}[label]
+        mu = fd_multipliers(delayed_logistic, point.x, point.params)
+        tol = 1e-3 if label in ("R1", "R2") else 1e-6  # a Jordan block splits FD eigenvalues by sqrt(error)
+        np.testing.assert_allclose(np.sort(np.abs(np.angle(mu))), [angle, angle], atol=tol)
+
+
+@pytest.mark.slow
+def test_vmapped_curves_equal_one_by_one():
+    """A batched call (the thesis 4.1 flip curves from four K_c) gives the same curves as four calls
+    with one start each."""
+    K = np.array([-20.0, -14.0, -9.0, -6.0])
+    kw = dict(bounds={"K_c": (-20.5, -4.5), "A_c": (0.0, 10.0)}, settings=SETTINGS._replace(ds_max=0.5))
+    together = two_parameter_curves(
+        rfpt_map, "PD", ("A_c", "K_c"), rfpt_values(K_c=K, A_c=0.8 / (1.9 * np.abs(4 + K))), [4.0], **kw
+    )
+    for k, curve in zip(K, together):
+        (alone,) = two_parameter_curves(
+            rfpt_map, "PD", ("A_c", "K_c"), rfpt_values(K_c=k, A_c=0.8 / (1.9 * abs(4 + k))), [4.0], **kw
+        )
+        assert alone.ends == curve.ends and len(alone) == len(curve)
+        for name in ("A_c", "K_c"):
+            np.testing.assert_allclose(alone.params[name], curve.params[name], rtol=1e-12, atol=1e-12)
+        assert [p.label for p in alone.special] == [p.label for p in curve.special]

@@ -347,6 +347,7 @@ def two_parameter_curves(
     settings: ArclengthSettings = ArclengthSettings(),
     max_segments: int = 8,
     coefficient=None,
+    special: bool = True,
 ) -> list[ContinuedCurve]:
     """``kind`` curves (``LP``, ``PD`` or ``NS``) of ``period``-cycles of ``F`` in the plane
     ``along = (a, b)``, one per start, all in one vmapped call.
@@ -361,12 +362,14 @@ def two_parameter_curves(
     - ``settings``: step control for the search and the curves (``max_steps`` per direction).
     - ``coefficient``: the normal-form coefficient test of :class:`CurveTests` (default
       :func:`normal_form_test`).
+    - ``special``: locate codimension-2 points (``False``: the curve alone, compiled in about
+      half the time).
 
     From each start the cycle is first continued along ``a`` to the nearest event of ``kind``
     (both ways); from there the curve is followed in ``(a, b)`` both ways until a bound, the step
     limit or a failure (its ``ends``). Codimension-2 points on it are located
     (:mod:`rfpt_jax.bifurcation.codim2`) and stored in ``special``. A start with no such event in
-    reach gives a curve with no points and ends ``("newton_failed", "newton_failed")``.
+    reach gives a curve with no points and ends ``("not_found", "not_found")``.
     """
     names = tuple(params)
     columns = {k: np.atleast_1d(np.asarray(v, float)) for k, v in params.items()}
@@ -378,7 +381,7 @@ def two_parameter_curves(
     system = curve_system(kind, F, names, along, period, dim, max_segments)
     cycle = system.cycle
     bounds = dict(bounds or {})
-    tests = CurveTests(system, normal_form_test if coefficient is None else coefficient)
+    tests = CurveTests(system, normal_form_test if coefficient is None else coefficient) if special else None
 
     cycle_bounds = _bound_vectors(cycle.size, along[:1], bounds, values.dtype)
     event_u, found, event_M = _events_batch(system, TESTS.index(kind), x0, values, cycle_bounds, settings)
@@ -413,7 +416,7 @@ def _empty(system: CurveSystem, values) -> ContinuedCurve:
         x=np.zeros((0, dim)),
         multipliers=np.zeros((0, dim), complex),
         stable=np.zeros(0, bool),
-        ends=("newton_failed", "newton_failed"),
+        ends=("not_found", "not_found"),
         fixed={k: float(v) for k, v in zip(system.cycle.names, values) if k not in system.along},
     )
 
@@ -434,13 +437,11 @@ def _joined(paths, M, i):
 
 def _assemble(system: CurveSystem, tests, paths, M, args: CurveArgs, found, values, settings) -> list[ContinuedCurve]:
     """Host side: the curves as :class:`ContinuedCurve`, their codimension-2 points located in
-    one vmapped call per test function."""
-    joined = [_joined(paths, M, i) if found[i] else None for i in range(len(found))]
+    one vmapped call for every curve and test function."""
+    joined = {i: _joined(paths, M, i) for i in range(len(found)) if found[i]}
     # candidates: (curve, step, test) where a test changes sign between steps
     candidates = []
-    for i, item in enumerate(joined):
-        if item is None:
-            continue
+    for i, item in joined.items():
         column = item[1]
         change = (np.sign(column[:-1]) != np.sign(column[1:])) & np.isfinite(column[:-1] * column[1:])
         candidates += [(i, int(j), int(k)) for j, k in zip(*np.nonzero(change))]
@@ -467,11 +468,11 @@ def _assemble(system: CurveSystem, tests, paths, M, args: CurveArgs, found, valu
             if ok[e]:
                 located[i].append((tests.names[k], j, u_event[e], mu[e]))
     curves = []
-    for i, item in enumerate(joined):
-        if item is None:
+    for i in range(len(found)):
+        if i not in joined:
             curves.append(_empty(system, values[i]))
             continue
-        points, _, monodromy, ends = item
+        points, _, monodromy, ends = joined[i]
         mu = _multipliers(monodromy) if len(points) else np.zeros((0, system.dim), complex)
         special = _special_points(system, located[i], points, values[i], i)
         curves.append(

@@ -28,8 +28,18 @@ LABELS = CODIM1 + CODIM2
 #: request types of the ``curves:`` config section
 CURVE_TYPES = ("fixed_points", "cascade", "LP", "PD", "NS")
 
-#: why a curve ended (stored per end; a curve that cannot go on is a result, not an error)
-END_REASONS = ("bounds", "max_steps", "newton_failed", "step_too_small", "nonfinite", "closed", "switched")
+#: why a curve ended (stored per end; a curve that cannot go on is a result, not an error);
+#: ``not_found``: an LP/PD/NS curve whose start reached no point of that kind (the curve is empty)
+END_REASONS = (
+    "bounds",
+    "max_steps",
+    "newton_failed",
+    "step_too_small",
+    "nonfinite",
+    "closed",
+    "switched",
+    "not_found",
+)
 
 
 @dataclass(frozen=True)

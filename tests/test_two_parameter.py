@@ -286,6 +286,7 @@ def test_cusp_on_the_fold_curve():
     np.testing.assert_allclose(a, -2 * curve.x[:, 0] ** 3, atol=1e-10)
     assert a.min() < -0.35 and a.max() > 0.35  # both branches of the cusp
     cp = the(curve, "CP")
+    assert cp.smooth and cp.one_sided is None and cp.coefficient is None
     assert max(abs(cp.params["a"]), abs(cp.params["b"]), abs(cp.x[0])) < 1e-8
     np.testing.assert_allclose(fd_multipliers(cusp, cp.x, cp.params), [1.0], atol=1e-8)
 
@@ -305,6 +306,7 @@ def test_generalised_flip():
     np.testing.assert_allclose(curve.params["a"], 0.0, atol=1e-12)
     assert curve.ends == ("bounds", "bounds") and curve.params["b"].min() < -0.99
     gpd = the(curve, "GPD")
+    assert gpd.smooth
     assert abs(gpd.params["b"]) < 1e-8 and abs(gpd.params["a"]) < 1e-10
     np.testing.assert_allclose(fd_multipliers(generalised_flip, gpd.x, gpd.params), [-1.0], atol=1e-8)
 
@@ -325,6 +327,7 @@ def test_chenciner_point_of_the_normal_form():
     np.testing.assert_allclose(curve.params["mu"], 0.0, atol=1e-12)
     np.testing.assert_allclose(np.angle(curve.multipliers[:, 0]) % np.pi, 1.0, atol=1e-10)
     ch = the(curve, "CH")
+    assert ch.smooth
     assert abs(ch.params["b"]) < 1e-8
     mu = fd_multipliers(chenciner, ch.x, ch.params)
     np.testing.assert_allclose(np.abs(mu), 1.0, atol=1e-8)
@@ -380,3 +383,31 @@ def test_vmapped_curves_equal_one_by_one():
         for name in ("A_c", "K_c"):
             np.testing.assert_allclose(alone.params[name], curve.params[name], rtol=1e-12, atol=1e-12)
         assert [p.label for p in alone.special] == [p.label for p in curve.special]
+
+
+@pytest.mark.slow
+def test_henon_flip_curve_of_the_two_cycle():
+    """Henon 2-cycles (multiple shooting, two segments): ``x1 + x2 = (1 - b)/a``,
+    ``x1 x2 = ((1 - b)^2 - a)/a^2``; the monodromy has trace ``4 a^2 x1 x2 + 2 b`` and determinant
+    ``b^2``, so its flip (``1 + trace + det = 0``) is the curve ``a = (1 - b)^2 + (1 + b)^2 / 4``
+    (``a = 5/4`` at ``b = 0``, the quadratic map's second flip), and the other multiplier
+    ``-b^2`` is -1 at ``b = -1``: R2 at ``(a, b) = (4, -1)``."""
+    a0, b = 0.8, 0.3
+    S, P = (1 - b) / a0, ((1 - b) ** 2 - a0) / a0**2
+    x1, x2 = np.roots([1.0, -S, P])
+    (curve,) = two_parameter_curves(
+        henon,
+        "PD",
+        ("a", "b"),
+        {"a": a0, "b": b},
+        [x1, b * x2],
+        period=2,
+        bounds={"a": (0.0, 5.0), "b": (-1.2, 0.9)},
+        settings=SETTINGS,
+    )
+    assert curve.period == 2 and curve.params["b"].min() < -1.1
+    a, bb = curve.params["a"], curve.params["b"]
+    np.testing.assert_allclose(a, (1 - bb) ** 2 + (1 + bb) ** 2 / 4, atol=1e-10)
+    r2 = the(curve, "R2")
+    assert abs(r2.params["a"] - 4.0) < 1e-8 and abs(r2.params["b"] + 1.0) < 1e-8 and r2.period == 2
+    np.testing.assert_allclose(fd_multipliers(henon, r2.x, r2.params, period=2), [-1, -1], atol=1e-3)

@@ -7,7 +7,9 @@ location), :mod:`~rfpt_jax.bifurcation.cycles` (the ``p``-cycle defining system 
 functions), :mod:`~rfpt_jax.bifurcation.normal_forms`, :mod:`~rfpt_jax.bifurcation.smoothness`,
 :mod:`~rfpt_jax.bifurcation.points` (what a located point is), :mod:`~rfpt_jax.bifurcation.confirm`
 (brute force), :mod:`~rfpt_jax.bifurcation.branch` (one-parameter API),
-:mod:`~rfpt_jax.bifurcation.cascade`. Names are imported on first use (JAX is not imported with
+:mod:`~rfpt_jax.bifurcation.cascade`, :mod:`~rfpt_jax.bifurcation.codim2` (codimension-2 test
+functions and labels) and :mod:`~rfpt_jax.bifurcation.two_parameter` (LP/PD/NS curves in two
+parameters). Names are imported on first use (JAX is not imported with
 this package).
 """
 
@@ -24,6 +26,7 @@ _API = {
     "ContinuationSettings": "rfpt_jax.bifurcation.branch",
     "FoundCycle": "rfpt_jax.bifurcation.branch",
     "cascade": "rfpt_jax.bifurcation.cascade",
+    "two_parameter_curves": "rfpt_jax.bifurcation.two_parameter",
     "attractor_period": "rfpt_jax.bifurcation.confirm",
     "ArclengthSettings": "rfpt_jax.bifurcation.arclength",
     "continue_curve": "rfpt_jax.bifurcation.arclength",

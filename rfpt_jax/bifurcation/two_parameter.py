@@ -33,7 +33,7 @@ from rfpt_jax.bifurcation.arclength import ArclengthSettings, continue_curve, fi
 from rfpt_jax.bifurcation.branch import _padded
 from rfpt_jax.bifurcation.codim2 import CurveTests, label_for, normal_form_test
 from rfpt_jax.bifurcation.cycles import TESTS, CycleArgs, CycleSystem, cycle_system
-from rfpt_jax.bifurcation.points import sorted_multipliers
+from rfpt_jax.bifurcation.points import describe, sorted_multipliers
 from rfpt_jax.bifurcation.types import END_REASONS, ContinuedCurve, SpecialPoint
 from rfpt_jax.lazy import lazy_module
 
@@ -463,10 +463,11 @@ def _assemble(system: CurveSystem, tests, paths, M, args: CurveArgs, found, valu
         ok = np.asarray(event.converged)[: len(candidates)] & (
             np.abs(np.asarray(event.value))[: len(candidates)] <= POLE_RATIO * ends
         )
-        mu = _multipliers(np.asarray(M))
+        M = np.asarray(M)
+        mu = _multipliers(M)
         for e, (i, j, k) in enumerate(candidates):
             if ok[e]:
-                located[i].append((tests.names[k], j, u_event[e], mu[e]))
+                located[i].append((tests.names[k], j, u_event[e], mu[e], M[e]))
     curves = []
     for i in range(len(found)):
         if i not in joined:
@@ -495,6 +496,9 @@ def _assemble(system: CurveSystem, tests, paths, M, args: CurveArgs, found, valu
 #: a located sign change is a zero (not a pole) when its value is below this times the tests' sum at its two steps
 POLE_RATIO = 1e-3
 
+#: codimension-2 points defined by a normal-form coefficient (their ``smooth`` flag is checked)
+COEFFICIENT_LABELS = ("CP", "GPD", "CH")
+
 #: located points closer than this (in ``u``, relative to ``1 + |u|``) with the same label are one
 SAME_POINT = 1e-6
 
@@ -502,7 +506,7 @@ SAME_POINT = 1e-6
 def _special_points(system: CurveSystem, located, points, values, curve: int) -> tuple[SpecialPoint, ...]:
     """Confirmed, labelled and de-duplicated codimension-2 points of one curve, in curve order."""
     out: list[tuple[int, np.ndarray, SpecialPoint]] = []
-    for name, j, u, mu in sorted(located, key=lambda item: item[1]):
+    for name, j, u, mu, M in sorted(located, key=lambda item: item[1]):
         label = label_for(system.kind, name, mu)
         if label is None:
             continue
@@ -511,6 +515,15 @@ def _special_points(system: CurveSystem, located, points, values, curve: int) ->
         nearest = j if np.linalg.norm(points[j] - u) <= np.linalg.norm(points[j + 1] - u) else j + 1
         params = {k: float(v) for k, v in zip(system.cycle.names, values)}
         params[system.along[0]], params[system.along[1]] = float(u[-2]), float(u[-1])
-        point = SpecialPoint(label, system.period, params, u[: system.dim].copy(), mu, None, True, None, curve, nearest)
+        smooth, one_sided = True, None
+        if label in COEFFICIENT_LABELS:  # defined by the curve's normal form: is the map smooth enough for it?
+            values_here = np.array([params[k] for k in system.cycle.names])
+            cycle_u = np.concatenate([u[: system.states], u[-2:-1]])
+            described = describe(system.cycle, system.period, system.kind, cycle_u, values_here, M)
+            if described is not None:
+                smooth, one_sided = described.smooth, described.one_sided
+        point = SpecialPoint(
+            label, system.period, params, u[: system.dim].copy(), mu, None, smooth, one_sided, curve, nearest
+        )
         out.append((j, u, point))
     return tuple(p for _, _, p in out)

@@ -2,7 +2,8 @@
 
 Every located point is confirmed independently: the multipliers of a central finite-difference
 Jacobian of the map (NumPy), or the closed form. Each curve call compiles its own programs
-(about 15-20 s of CPU here), so the default suite runs two maps and the rest is ``slow``.
+(about 15-20 s of CPU here), so the default suite runs the defining systems on known points and
+one curve (the Henon flip curve with its R2 point); the rest is ``slow``.
 """
 
 import functools
@@ -186,6 +187,7 @@ def test_henon_flip_curve_and_its_strong_resonance():
     assert {p.label for p in curve.special} == {"R2"}
 
 
+@pytest.mark.slow
 def test_rfpt_flip_curves_are_the_hyperbolas_of_the_closed_form():
     """The thesis 4.1 map (affine plant ``f = a r + b``, SISO RFPT, rational sigmoid, ``B_c = 1``):
     ``G'(r*) = 1 + (r* + K_c) A_c s'(0) a (1 + Lam)`` with ``s'(0) = 1`` and ``r* = 4``, so the

@@ -117,7 +117,7 @@ class CurveSystem:
         return self.cycle.names[self.cycle.along], self.cycle.names[self.second]
 
     def split(self, u):
-        """``(cycle unknowns with a last, values with b set)``: what the cycle system takes."""
+        """The cycle system's unknowns ``(x_0, ..., x_{m-1}, a)`` of ``u``."""
         return jnp.concatenate([u[: self.states], u[-2:-1]])
 
     def cycle_values(self, u, values) -> CycleArgs:
@@ -171,17 +171,9 @@ class CurveSystem:
         """Every entry of ``G`` (NS: used to choose the picked pair)."""
         return self.bordered(u, args).G.ravel()
 
-    def pack(self, cycle_u, b, kappa=None):
-        """``u`` from the cycle system's unknowns (starts, ``a``) and ``b`` (and ``kappa``)."""
-        parts = [cycle_u[:-1]]
-        if self.kind == "NS":
-            parts.append(jnp.atleast_1d(kappa))
-        parts += [cycle_u[-1:], jnp.atleast_1d(b)]
-        return jnp.concatenate(parts)
-
 
 def curve_system(
-    kind: str, F, names: tuple[str, ...], along: tuple[str, str], period: int, dim: int, max_segments: int = 8
+    kind: str, F, names: tuple[str, ...], along: tuple[str, str], period: int, dim: int, max_segments: int = 32
 ) -> CurveSystem:
     """The :class:`CurveSystem` of ``kind`` curves of ``period``-cycles of ``F`` in ``along``."""
     if kind not in CURVE_KINDS:
@@ -345,7 +337,7 @@ def two_parameter_curves(
     period: int = 1,
     bounds: Optional[Mapping[str, tuple[float, float]]] = None,
     settings: ArclengthSettings = ArclengthSettings(),
-    max_segments: int = 8,
+    max_segments: int = 32,
     coefficient=None,
     special: bool = True,
 ) -> list[ContinuedCurve]:
@@ -388,7 +380,10 @@ def two_parameter_curves(
     kappa = np.zeros(n)
     if kind == "NS":
         kappa = np.array([_kappa_at(m) for m in _multipliers(event_M)])
-    start = jax.vmap(system.pack)(event_u, values[:, system.second], jnp.asarray(kappa))
+    event_u = np.asarray(event_u)
+    kappa_column = [kappa[:, None]] if kind == "NS" else []
+    b = np.asarray(values[:, system.second])[:, None]
+    start = jnp.asarray(np.concatenate([event_u[:, :-1], *kappa_column, event_u[:, -1:], b], axis=1))
     curve_bounds = _bound_vectors(system.size, along, bounds, values.dtype)
     args, paths, M = _curves_batch(system, tests, start, values, curve_bounds, settings)
     found = np.asarray(found) & np.isfinite(kappa)
@@ -421,24 +416,27 @@ def _empty(system: CurveSystem, values) -> ContinuedCurve:
     )
 
 
-def _joined(paths, M, i):
-    """Curve ``i``'s points, tests and monodromy matrices in order (the second direction
-    reversed, then the first), and its two end codes (start side, end side)."""
-    count = np.asarray(paths.count[i])
-    back, forward = count[1], count[0]
+def _joined(paths, mu, i):
+    """Curve ``i``'s points, tests and multipliers in order (the second direction reversed, then
+    the first), and its two end codes (start side, end side); NumPy inputs."""
+    back, forward = paths.count[i, 1], paths.count[i, 0]
 
     def join(x):
-        x = np.asarray(x[i])
-        return np.concatenate([x[1, 1:back][::-1], x[0, :forward]])
+        return np.concatenate([x[i, 1, 1:back][::-1], x[i, 0, :forward]])
 
-    end = np.asarray(paths.end[i])
-    return join(paths.u), join(paths.tests), join(M), (END_REASONS[int(end[1])], END_REASONS[int(end[0])])
+    end = paths.end[i]
+    return join(paths.u), join(paths.tests), join(mu), (END_REASONS[int(end[1])], END_REASONS[int(end[0])])
 
 
 def _assemble(system: CurveSystem, tests, paths, M, args: CurveArgs, found, values, settings) -> list[ContinuedCurve]:
     """Host side: the curves as :class:`ContinuedCurve`, their codimension-2 points located in
     one vmapped call for every curve and test function."""
-    joined = {i: _joined(paths, M, i) for i in range(len(found)) if found[i]}
+    paths = jax.tree_util.tree_map(np.asarray, paths)
+    M = np.asarray(M)
+    valid = np.all(np.isfinite(M), axis=(-2, -1))
+    mu = np.zeros(M.shape[:-1], complex)
+    mu[valid] = _multipliers(M[valid])  # one eigenvalue call for every point of every curve
+    joined = {i: _joined(paths, mu, i) for i in range(len(found)) if found[i]}
     # candidates: (curve, step, test) where a test changes sign between steps
     candidates = []
     for i, item in joined.items():
@@ -454,7 +452,7 @@ def _assemble(system: CurveSystem, tests, paths, M, args: CurveArgs, found, valu
         curve_args = jax.tree_util.tree_map(
             lambda x: jnp.asarray(_pad(np.asarray(x)[[i for i, _, _ in candidates]], size)), args
         )
-        event, M = _locate_batch(
+        event, event_M = _locate_batch(
             system, tests, jnp.asarray(which), jnp.asarray(u_a), jnp.asarray(u_b), curve_args, settings
         )
         u_event = np.asarray(event.u)
@@ -463,18 +461,17 @@ def _assemble(system: CurveSystem, tests, paths, M, args: CurveArgs, found, valu
         ok = np.asarray(event.converged)[: len(candidates)] & (
             np.abs(np.asarray(event.value))[: len(candidates)] <= POLE_RATIO * ends
         )
-        M = np.asarray(M)
-        mu = _multipliers(M)
+        event_M = np.asarray(event_M)
+        event_mu = _multipliers(event_M)
         for e, (i, j, k) in enumerate(candidates):
             if ok[e]:
-                located[i].append((tests.names[k], j, u_event[e], mu[e], M[e]))
+                located[i].append((tests.names[k], j, u_event[e], event_mu[e], event_M[e]))
     curves = []
     for i in range(len(found)):
         if i not in joined:
             curves.append(_empty(system, values[i]))
             continue
-        points, _, monodromy, ends = joined[i]
-        mu = _multipliers(monodromy) if len(points) else np.zeros((0, system.dim), complex)
+        points, _, mu, ends = joined[i]
         special = _special_points(system, located[i], points, values[i], i)
         curves.append(
             ContinuedCurve(

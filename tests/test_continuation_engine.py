@@ -20,6 +20,7 @@ from rfpt_jax.bifurcation.branch import (
     ContinuationSettings,
     continue_cycles,
     continue_cycles_batch,
+    find_cycle,
 )
 from rfpt_jax.bifurcation.cascade import cascade
 from rfpt_jax.bifurcation.confirm import attractor_period, iterate_orbit
@@ -125,6 +126,28 @@ def test_logistic_cascade_to_depth_six_and_the_feigenbaum_ratios():
     for k in range(3):
         middle = 0.5 * (found.flips[k] + found.flips[k + 1])
         assert period_at(logistic, [0.3], {}, "r", middle) == 2 ** (k + 1)
+
+
+def test_find_cycle_from_the_attractor():
+    found = find_cycle(logistic, [0.3], {"r": 3.5})
+    assert found.converged and found.period == 4
+    orbit = iterate_orbit(logistic, found.x, {"r": 3.5}, 0, 5)[:, 0]
+    assert abs(orbit[4] - orbit[0]) < 1e-13 and min(abs(orbit[1:4] - orbit[0])) > 0.1
+    # the multiplier is the product of f'(x_i) = r (1 - 2 x_i) around the cycle
+    assert found.multipliers[0].real == pytest.approx(np.prod(3.5 * (1 - 2 * orbit[:4])), abs=1e-12)
+    assert abs(found.multipliers[0]) < 1
+
+
+def nan_beyond(x, p):
+    return jnp.where(p["r"] > 3.1, jnp.nan, p["r"] * x * (1.0 - x))
+
+
+@pytest.mark.slow
+def test_a_nan_from_the_map_ends_the_curve_with_its_reason():
+    curve = continue_cycles(nan_beyond, [0.6], {"r": 2.5}, "r", (2.0, 3.5))
+    assert curve.ends[0] == "bounds" and curve.ends[1] in ("nonfinite", "newton_failed")
+    assert np.all(curve.params["r"] <= 3.1) and curve.params["r"][-1] > 3.1 - 1e-3
+    assert [s.label for s in curve.special] == ["PD"]
 
 
 @pytest.mark.slow

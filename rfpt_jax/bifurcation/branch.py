@@ -9,6 +9,7 @@ code is reused for the same function object and new parameter *values*.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Mapping, NamedTuple, Optional, Sequence, Union
@@ -227,23 +228,17 @@ def _locate_group(
     located = _pieces(system, settings)[piece](u_a, u_b, system.args(v, period), columns, settings.locate_tol)
     u_located, converged = np.asarray(located.u), np.asarray(located.converged)
     M = _monodromies(system, period, u_located, v)
-    for k, (c, i, label) in enumerate(where):
-        if not converged[k]:
+    for label in sorted({w[2] for w in where}):
+        ks = [k for k, w in enumerate(where) if w[2] == label and converged[k]]
+        if not ks:
             continue
-        nearest = i if np.linalg.norm(u_located[k] - u_a[k]) <= np.linalg.norm(u_located[k] - u_b[k]) else i + 1
-        point = describe(
-            system,
-            period,
-            label,
-            u_located[k],
-            values[c],
-            M[k],
-            curve=c,
-            index=nearest,
-            smooth_delta=settings.smooth_delta,
-        )
-        if point is not None:
-            found[c].append((i, point))
+        described = describe(system, period, label, u_located[ks], v[ks], M[ks], settings.smooth_delta)
+        for k, point in zip(ks, described):
+            if point is None:
+                continue
+            c, i, _ = where[k]
+            near_a = np.linalg.norm(u_located[k] - u_a[k]) <= np.linalg.norm(u_located[k] - u_b[k])
+            found[c].append((i, dataclasses.replace(point, curve=c, index=i if near_a else i + 1)))
 
 
 def _special_points(

@@ -82,18 +82,18 @@ def cascade(
     branches = [first]
     flip = _first_flip(first, along, start, direction)
     flips: list[float] = []
-    length = 0.0
     while flip is not None and len(flips) < depth:
         flips.append(flip.params[along])
-        length = _distance(branches[-1], flip, along) if len(branches) > 1 else max(length, 1e-2)
+        # the first branch spans the whole bounds; a switched one starts at the previous flip
+        length = _distance(branches[-1], flip, along) / (4.0 if len(branches) == 1 else 1.0)
         if len(flips) >= 2:
             gap = abs(flips[-1] - flips[-2])
             if gap < 1e-12 * (1.0 + abs(flips[-1])):
-                break
+                break  # closer than double precision resolves
+            # the next flip lies about gap / 4.67 further on
             lo_k, hi_k = (flips[-1], flips[-1] + gap) if direction > 0 else (flips[-1] - gap, flips[-1])
         else:
             lo_k, hi_k = (flips[-1], hi) if direction > 0 else (lo, flips[-1])
-            length = _distance(first, flip, along) / 4.0
         level = _level_settings(settings, length, 2 * flip.period)
         pad = 1e-3 * (hi_k - lo_k)
         doubled = switch_at_flip(F, flip, along, (lo_k - pad, hi_k + pad), level)

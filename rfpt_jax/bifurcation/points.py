@@ -64,7 +64,7 @@ def _analysers(system: CycleSystem):
             x = u[: system.dim]
             return one_sided(G, x, direction, left, delta), coefficient(G, x, q, p, theta)
 
-        return jax.jit(run)
+        return jax.jit(jax.vmap(run, in_axes=(0, 0, 0, 0, 0, 0, None, 0)))
 
     return {
         "LP": with_sides(lambda G, x, q, p, theta: fold_coefficient(G, x, q, p)),
@@ -90,70 +90,73 @@ def is_event(label: str, multipliers: np.ndarray) -> bool:
     return bool(np.min(np.abs(multipliers - TARGET[label])) < MULTIPLIER_TOL)
 
 
+def _pad(a: np.ndarray, size: int) -> np.ndarray:
+    return np.concatenate([a, np.repeat(a[-1:], size - len(a), 0)])
+
+
 def describe(
     system: CycleSystem,
     period: int,
     label: str,
-    u: np.ndarray,
+    us: np.ndarray,
     values: np.ndarray,
-    M: np.ndarray,
-    *,
-    curve: int = -1,
-    index: int = -1,
+    Ms: np.ndarray,
     smooth_delta: float = 1e-4,
-) -> Optional[SpecialPoint]:
-    """The :class:`SpecialPoint` at the located point ``u`` (``None`` when the multipliers do not
-    confirm the event): multipliers, the normal-form coefficient where the map is smooth enough,
-    else ``smooth=False`` with the one-sided derivatives."""
-    multipliers = sorted_multipliers(M)
-    if not is_event(label, multipliers):
-        return None
-    params = {name: float(v) for name, v in zip(system.names, values)}
-    params[system.names[system.along]] = float(u[-1])
-    x = np.asarray(u[: system.dim], float)
-    if label == "BP":
-        return SpecialPoint(label, period, params, x, multipliers, curve=curve, index=index)
-    if label == "NS":
-        upper = multipliers[multipliers.imag > 0]
-        target = upper[np.argmin(np.abs(np.abs(upper) - 1.0))]
-    else:
-        target = TARGET[label]
-    q, p, mu = critical_pair(M, target)
-    tools = _analysers(system)
-    args = system.args(values, period)
-    direction = q.real / np.linalg.norm(q.real) if np.iscomplexobj(q) else q
-    left = p.real if np.iscomplexobj(p) else p
-    sides, value = tools[label](
-        jnp.asarray(u),
-        args,
-        jnp.asarray(q),
-        jnp.asarray(p),
-        jnp.asarray(direction),
-        jnp.asarray(left),
+) -> list[Optional[SpecialPoint]]:
+    """The :class:`SpecialPoint` at each located point ``us[k]`` (parameters ``values[k]``,
+    monodromy ``Ms[k]``), ``None`` where the multipliers do not confirm the event: multipliers,
+    the normal-form coefficient where the map is smooth enough, else ``smooth=False`` with the
+    one-sided derivatives. The derivatives of all points come from one vmapped call."""
+    multipliers = sorted_multipliers(Ms)
+    confirmed = [k for k in range(len(us)) if is_event(label, multipliers[k])]
+    points: list[Optional[SpecialPoint]] = [None] * len(us)
+
+    def point(k: int, **extra) -> SpecialPoint:
+        params = {name: float(v) for name, v in zip(system.names, values[k])}
+        params[system.names[system.along]] = float(us[k][-1])
+        return SpecialPoint(label, period, params, np.asarray(us[k][: system.dim], float), multipliers[k], **extra)
+
+    if label == "BP" or not confirmed:
+        for k in confirmed:
+            points[k] = point(k)
+        return points
+    pairs = []
+    for k in confirmed:
+        if label == "NS":
+            upper = multipliers[k][multipliers[k].imag > 0]
+            target = upper[np.argmin(np.abs(np.abs(upper) - 1.0))]
+        else:
+            target = TARGET[label]
+        pairs.append(critical_pair(Ms[k], target))
+    q = np.stack([pair[0] for pair in pairs])
+    p = np.stack([pair[1] for pair in pairs])
+    theta = np.array([np.angle(pair[2]) for pair in pairs])
+    if label != "NS":
+        q, p = q.real, p.real
+    direction = q.real / np.linalg.norm(q.real, axis=1, keepdims=True)
+    size = max(8, 1 << (len(confirmed) - 1).bit_length())
+    sides, value = _analysers(system)[label](
+        jnp.asarray(_pad(us[confirmed], size)),
+        system.args(_pad(values[confirmed], size), period),
+        jnp.asarray(_pad(q, size)),
+        jnp.asarray(_pad(p, size)),
+        jnp.asarray(_pad(direction, size)),
+        jnp.asarray(_pad(p.real, size)),
         smooth_delta,
-        float(np.angle(mu)),
+        jnp.asarray(_pad(theta, size)),
     )
-    kinked = np.asarray(sides.kinked)[: NEEDED_ORDER[label]]
-    smooth = not bool(np.any(kinked))
-    coefficient: Optional[float] = float(value) if smooth else None
-    one_sided_found = None
-    if not smooth:
+    kinked_all = np.asarray(sides.kinked)[:, : NEEDED_ORDER[label]]
+    for j, k in enumerate(confirmed):
+        kinked = kinked_all[j]
+        if not np.any(kinked):
+            points[k] = point(k, coefficient=float(np.asarray(value)[j]))
+            continue
         order = int(np.argmax(kinked)) + 1
         one_sided_found = {
             "order": order,
-            "plus": float(np.asarray(sides.plus)[order - 1]),
-            "minus": float(np.asarray(sides.minus)[order - 1]),
-            "delta": float(sides.delta),
+            "plus": float(np.asarray(sides.plus)[j, order - 1]),
+            "minus": float(np.asarray(sides.minus)[j, order - 1]),
+            "delta": float(np.asarray(sides.delta)[j]),
         }
-    return SpecialPoint(
-        label,
-        period,
-        params,
-        x,
-        multipliers,
-        coefficient=coefficient,
-        smooth=smooth,
-        one_sided=one_sided_found,
-        curve=curve,
-        index=index,
-    )
+        points[k] = point(k, smooth=False, one_sided=one_sided_found)
+    return points

@@ -50,6 +50,7 @@ def test_bounds_end_the_curve_just_beyond_them():
     assert path.u[n - 1, 1] > 0.5 and path.u[n - 2, 1] <= 0.5
 
 
+@pytest.mark.slow
 def test_event_on_the_circle_located_to_1e_10():
     path = _circle_path(jnp.array([1.0, 0.1]), 1.5)
     n = int(path.count)

@@ -516,7 +516,7 @@ def _special_points(system: CurveSystem, located, points, values, curve: int) ->
         if label in COEFFICIENT_LABELS:  # defined by the curve's normal form: is the map smooth enough for it?
             values_here = np.array([params[k] for k in system.cycle.names])
             cycle_u = np.concatenate([u[: system.states], u[-2:-1]])
-            described = describe(system.cycle, system.period, system.kind, cycle_u, values_here, M)
+            (described,) = describe(system.cycle, system.period, system.kind, cycle_u[None], values_here[None], M[None])
             if described is not None:
                 smooth, one_sided = described.smooth, described.one_sided
         point = SpecialPoint(

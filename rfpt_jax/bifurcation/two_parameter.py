@@ -354,8 +354,8 @@ def two_parameter_curves(
     - ``settings``: step control for the search and the curves (``max_steps`` per direction).
     - ``coefficient``: the normal-form coefficient test of :class:`CurveTests` (default
       :func:`normal_form_test`).
-    - ``special``: locate codimension-2 points (``False``: the curve alone, compiled in about
-      half the time).
+    - ``special``: locate codimension-2 points (``False``: the curve alone, without the test
+      functions and their normal-form derivatives: less to compile and to run).
 
     From each start the cycle is first continued along ``a`` to the nearest event of ``kind``
     (both ways); from there the curve is followed in ``(a, b)`` both ways until a bound, the step

@@ -413,3 +413,36 @@ def test_henon_flip_curve_of_the_two_cycle():
     r2 = the(curve, "R2")
     assert abs(r2.params["a"] - 4.0) < 1e-8 and abs(r2.params["b"] + 1.0) < 1e-8 and r2.period == 2
     np.testing.assert_allclose(fd_multipliers(henon, r2.x, r2.params, period=2), [-1, -1], atol=1e-3)
+
+
+def fold_torus(x, p):
+    """``x' = x + a - x^2`` beside the NS normal form ``z' = e^{i} (1 + b - |z|^2) z`` (3-D):
+    multipliers ``1 - 2x`` (``x = +-sqrt a``) and ``(1 + b) e^{+-i}``. The LP curve is ``a = 0``,
+    the NS curve ``b = 0``; they cross at the fold-Neimark-Sacker point ``(a, b) = (0, 0)``."""
+    r2 = x[1] ** 2 + x[2] ** 2
+    f = 1.0 + p["b"] - r2
+    c, s = jnp.cos(1.0), jnp.sin(1.0)
+    return jnp.stack([x[0] + p["a"] - x[0] ** 2, f * (c * x[1] - s * x[2]), f * (s * x[1] + c * x[2])])
+
+
+@pytest.mark.slow
+def test_fold_neimark_sacker_point_on_both_curves():
+    """:func:`fold_torus`: LPNS at the origin, found on the LP curve (``det(M (.) M - I)``: the
+    pair's product ``(1 + b)^2`` crosses 1) and on the NS curve (``det(M - I) = -2x |...|^2``
+    changes sign where the NS curve turns at the fold); FD multipliers 1 and ``e^{+-i}``."""
+    bounds = {"a": (-1.0, 1.0), "b": (-0.5, 0.5)}
+    (lp,) = two_parameter_curves(
+        fold_torus, "LP", ("a", "b"), {"a": 0.1, "b": -0.2}, [np.sqrt(0.1), 0.0, 0.0], bounds=bounds, settings=SETTINGS
+    )
+    np.testing.assert_allclose(lp.params["a"], 0.0, atol=1e-12)
+    (ns,) = two_parameter_curves(
+        fold_torus, "NS", ("b", "a"), {"a": 0.1, "b": -0.2}, [np.sqrt(0.1), 0.0, 0.0], bounds=bounds, settings=SETTINGS
+    )
+    np.testing.assert_allclose(ns.params["b"], 0.0, atol=1e-12)
+    np.testing.assert_allclose(ns.x[:, 0] ** 2, ns.params["a"], atol=1e-12)
+    for curve in (lp, ns):
+        point = the(curve, "LPNS")
+        assert max(abs(point.params["a"]), abs(point.params["b"])) < 1e-8
+        mu = fd_multipliers(fold_torus, point.x, point.params)
+        np.testing.assert_allclose(np.sort(np.angle(mu)), [-1.0, 0.0, 1.0], atol=1e-8)
+        np.testing.assert_allclose(np.abs(mu), 1.0, atol=1e-8)

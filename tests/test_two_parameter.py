@@ -446,3 +446,33 @@ def test_fold_neimark_sacker_point_on_both_curves():
         mu = fd_multipliers(fold_torus, point.x, point.params)
         np.testing.assert_allclose(np.sort(np.angle(mu)), [-1.0, 0.0, 1.0], atol=1e-8)
         np.testing.assert_allclose(np.abs(mu), 1.0, atol=1e-8)
+
+
+def flip_torus(x, p):
+    """``x' = -(1 + a) x + x^3`` beside ``z' = e^{i} (1 + b - |z|^2) z``: multipliers ``-(1 + a)``
+    and ``(1 + b) e^{+-i}`` at 0; PD curve ``a = 0``, flip-Neimark-Sacker point at ``(0, 0)``."""
+    r2 = x[1] ** 2 + x[2] ** 2
+    f = 1.0 + p["b"] - r2
+    c, s = jnp.cos(1.0), jnp.sin(1.0)
+    return jnp.stack([-(1.0 + p["a"]) * x[0] + x[0] ** 3, f * (c * x[1] - s * x[2]), f * (s * x[1] + c * x[2])])
+
+
+@pytest.mark.slow
+def test_flip_neimark_sacker_point():
+    """:func:`flip_torus`: PDNS on the PD curve ``a = 0`` at ``b = 0`` (``det(M (.) M - I)``),
+    FD multipliers -1 and ``e^{+-i}``."""
+    (pd,) = two_parameter_curves(
+        flip_torus,
+        "PD",
+        ("a", "b"),
+        {"a": -0.2, "b": -0.2},
+        [0.0, 0.0, 0.0],
+        bounds={"a": (-1.0, 1.0), "b": (-0.5, 0.5)},
+        settings=SETTINGS,
+    )
+    np.testing.assert_allclose(pd.params["a"], 0.0, atol=1e-12)
+    point = the(pd, "PDNS")
+    assert max(abs(point.params["a"]), abs(point.params["b"])) < 1e-8
+    mu = fd_multipliers(flip_torus, point.x, point.params)
+    np.testing.assert_allclose(np.sort(np.angle(mu)), [-1.0, 1.0, np.pi], atol=1e-8)
+    np.testing.assert_allclose(np.abs(mu), 1.0, atol=1e-8)

@@ -1,4 +1,4 @@
-"""rfpt-plot and rfpt_jax.plot.figures: every plot kind on small real sweeps (labels, units, scales,
+"""rfpt-plot and rfpt_jax.plot: every plot kind on small real sweeps (labels, units, scales,
 panel counts), one-line errors, and no JAX in rfpt-plot."""
 
 import subprocess
@@ -140,7 +140,7 @@ def test_selection_snaps_only_with_nearest(result):
 def test_the_nearest_value_an_error_names_is_accepted():
     """A logspace axis's values have more digits than ``%g`` shows: the value an error names is
     one the axis accepts, and one 6-digit rounding further off is refused."""
-    from rfpt_jax.plot.figures import PlotError, grid_index
+    from rfpt_jax.plot import PlotError, grid_index
 
     axis = np.logspace(-2, 1, 301)  # configs/affine.yaml's A_c, nearest to 2: its value 230, 1.99526231...
     with pytest.raises(PlotError, match="nearest: ") as e:

@@ -114,7 +114,7 @@ def regime(
 ):
     """Regime map over two axes (categorical colours, legend naming the six regimes); the finest
     refined map where the sweep used refine:."""
-    from rfpt_jax.plot.figures import regime_map
+    from rfpt_jax.plot import regime_map
 
     _run("regime", file, out, dpi, lambda d, s: regime_map(d, x, y, s, level, nearest), map_axes(x, y), select, nearest)
 
@@ -131,7 +131,7 @@ def lyapunov(
 ):
     """Largest Lyapunov exponent over two axes (two-slope colours centred on 0, range from
     percentiles of the bounded points)."""
-    from rfpt_jax.plot.figures import lyapunov_map
+    from rfpt_jax.plot import lyapunov_map
 
     _run("lyapunov", file, out, dpi, lambda d, s: lyapunov_map(d, x, y, s, nearest), map_axes(x, y), select, nearest)
 
@@ -147,7 +147,7 @@ def bifurcation(
     dpi: int = DPI,
 ):
     """Tail iterates against one axis coloured by regime, exponent underneath (needs run.store_tail)."""
-    from rfpt_jax.plot.figures import bifurcation_diagram
+    from rfpt_jax.plot import bifurcation_diagram
 
     _run(
         "bifurcation",
@@ -167,7 +167,7 @@ def attractor(
     file: Path = FILE, point: List[str] = POINT, nearest: bool = NEAREST, out: Optional[Path] = OUT, dpi: int = DPI
 ):
     """The tail of one point: r[0] vs r[1], or r_(n+1) vs r_n for scalar r (needs run.store_tail)."""
-    from rfpt_jax.plot.figures import attractor as draw
+    from rfpt_jax.plot import attractor as draw
 
     _run("attractor", file, out, dpi, lambda d, s: draw(d, s, nearest=nearest), lambda d: [], point, nearest, tail=True)
 
@@ -188,8 +188,8 @@ def trace(
 ):
     """Closed-loop time series of traces/NAME (the one nearest to --point; without either, the
     first whose adaptive run did not diverge, the others listed on stderr)."""
-    from rfpt_jax.plot.figures import choose_trace
-    from rfpt_jax.plot.figures import trace as draw
+    from rfpt_jax.plot import choose_trace
+    from rfpt_jax.plot import trace as draw
 
     chosen_panels = tuple(p.strip() for p in panels.split(",") if p.strip()) if panels else None
 

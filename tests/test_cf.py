@@ -113,3 +113,24 @@ def test_old_trace_groups_still_read(tmp_path):
 def test_result_repr_is_concise(tora):
     text = repr(rj.load_result(tora))
     assert len(text) < 600 and "A_c[3]" in text and "complete" in text
+
+
+def test_units_names_and_orders_come_from_the_adapter():
+    from rfpt_jax.io import cf
+    from rfpt_jax.plants.base import adapt
+    from rfpt_jax.plants.registry import get_plant_module
+
+    def model(name):
+        module = get_plant_module(name)
+        return adapt(module.build(module.Config())[0], 1e-3)
+
+    plane = model("aeroplane")  # outputs u, w [m/s] with response orders (2, 1): u'' and w'
+    units = cf.plant_units(plane)
+    assert units.output_names == ("u", "w") and units.input_names == ("elevator", "throttle")
+    assert units.responses == ("m/s/s^2", "m/s/s") and units.inputs == ("rad", "1")
+    assert plane.state_names == tuple(f"x{i}" for i in range(9))  # no coordinate names
+    tora = model("tora")  # a mechanical plant: its coordinates and their rates
+    assert tora.state_names == ("q1", "q2", "q3", "q1_dot", "q2_dot", "q3_dot")
+    affine = get_plant_module("affine")
+    m = cf.map_units(affine.build(affine.Config(M=[[1.0, 0.0], [0.0, 1.0]]))[0])
+    assert m.responses == ("1", "1") and m.time is None  # the open-loop map: dimensionless, per step

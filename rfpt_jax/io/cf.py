@@ -156,20 +156,23 @@ class Units:
         return ", ".join(f"{n}: {u}" for n, u in zip(names[role], units[role]) if u)
 
 
-def plant_units(plant) -> Units:
-    """Units of a plant object from its ``units`` class attribute (empty where it has none)."""
-    table = dict(getattr(type(plant), "units", {}) or {})
-    time = table.get("t")
-    outs = tuple(getattr(plant, "output_names", ()) or ())
-    ins = tuple(getattr(plant, "input_names", ()) or ())
-    if not outs and "r" in table:  # open-loop map: r and its response share units
-        dim = int(getattr(plant, "dim", 1))
-        return Units(None, ("1",) * dim, (table["r"],) * dim, (), ("r",) * dim, ())
-    order = int(getattr(plant, "order", 1) or 1)
-    orders = tuple(getattr(plant, "orders", None) or (order,) * len(outs))
-    out_u = tuple(table.get(n) for n in outs)
-    resp = tuple(_per(u, time, k) if u and time else None for u, k in zip(out_u, orders))
-    return Units(time, out_u, resp, tuple(table.get(n) for n in ins), outs, ins)
+def plant_units(model) -> Units:
+    """Units of a closed-loop plant from its adapter (a :class:`rfpt_jax.plants.base.LoopPlant`:
+    the plant's ``units`` table, output and input names, response orders)."""
+    time = model.units.get("t")
+    outs, ins = tuple(model.plant.output_names), tuple(model.plant.input_names)
+    out_u = tuple(model.units.get(n) for n in outs)
+    resp = tuple(_per(u, time, k) if u and time else None for u, k in zip(out_u, model.orders))
+    return Units(time, out_u, resp, tuple(model.units.get(n) for n in ins), outs, ins)
+
+
+def map_units(plant) -> Units:
+    """Units of an open-loop map (``units`` and ``dim`` of its plant): ``r`` and its response
+    share the unit ``units["r"]`` (empty :class:`Units` where it declares none)."""
+    unit = plant.units.get("r")
+    if unit is None:
+        return Units()
+    return Units(None, ("1",) * plant.dim, (unit,) * plant.dim, (), ("r",) * plant.dim, ())
 
 
 _BRACKET = re.compile(r"\[([^\]]+)\]")
@@ -202,9 +205,15 @@ def units_from_config(config: dict) -> Units:
             module = get_plant_module(str(section.get("name", "affine")))
         cfg = module.Config.model_validate(section)
         plant = module.build(cfg)[0]
+        sim = (config or {}).get("simulation")
+        if sim:
+            from rfpt_jax.plants.base import adapt
+
+            u = plant_units(adapt(plant, float(sim.get("dt", 1.0)), str(sim.get("space", "response"))))
+        else:
+            u = map_units(plant)
     except Exception:  # metadata is best effort: a file is written without plant units
         return Units()
-    u = plant_units(plant)
     return Units(
         u.time, u.outputs, u.responses, u.inputs, u.output_names, u.input_names, parameter_descriptions(module.Config)
     )

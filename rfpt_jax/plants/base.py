@@ -68,12 +68,14 @@ Input limits (e.g. non-negative inflows) belong to the plant's ``control``.
 Class-level metadata of a plant (names, dimensions, units) are class attributes of its class;
 ``units`` maps ``t`` and the coordinate, output and input names to CF unit strings (``"1"``:
 dimensionless), written into result files and onto figure axes (default ``{"t": "s"}``).
+:func:`adapt` reads them once: the :class:`LoopPlant` carries the ``units`` table and the names
+of the state components (``coordinate_names`` and their rates, else ``x0, x1, ...``).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Callable, ClassVar, Optional, Protocol
+from typing import TYPE_CHECKING, Any, Callable, ClassVar, Mapping, Optional, Protocol
 
 from pydantic import BaseModel, model_validator
 
@@ -297,6 +299,8 @@ class LoopPlant:
     hold: Callable = field(default=_keep, repr=False)  # (x, u, p) -> x
     project: Callable = field(default=_keep, repr=False)  # (x, p) -> x
     shared: Optional[Callable] = field(default=None, repr=False)  # (x, p) -> terms, or None
+    units: Mapping[str, str] = field(default_factory=dict)  # the plant class's ``units`` (CF strings)
+    state_names: tuple[str, ...] = ()  # names of the state's n_x components
 
     def shared_terms(self, x, p):
         """The plant's ``shared`` terms of ``x``, or None without them."""
@@ -332,7 +336,17 @@ def adapt(plant, dt: float, space: str = "response") -> LoopPlant:
         hold=plant.hold if has("hold") else _keep,
         project=plant.project if has("project") else _keep,
         shared=plant.shared if has("shared") and not has("hold") else None,
+        units=dict(type(plant).units) if has("units") else {},
+        state_names=state_names(plant, tuple(plant.coordinate_names) if has("coordinate_names") else ()),
     )
+
+
+def state_names(plant, coordinates: tuple[str, ...]) -> tuple[str, ...]:
+    """Names of the state's components: ``coordinates`` and their rates for a mechanical plant
+    (``2 len(coordinates) == n_x``), ``x0, x1, ...`` otherwise."""
+    if coordinates and 2 * len(coordinates) == plant.n_x:
+        return (*coordinates, *(f"{c}_dot" for c in coordinates))
+    return tuple(f"x{i}" for i in range(plant.n_x))
 
 
 def plant_orders(plant) -> tuple[int, ...]:

@@ -79,10 +79,10 @@ def write_traces(h5file, problem, grid, traces, dtype=np.float64) -> None:
     if "traces" in h5file:  # a resumed sweep recomputes its traces
         del h5file["traces"]
     group = h5file.create_group("traces")
-    pl = problem.plant
-    units = cf.plant_units(pl)
-    group.attrs["outputs"] = json.dumps(list(pl.output_names))
-    group.attrs["inputs"] = json.dumps(list(pl.input_names))
+    model = problem.parts.model  # the plant's adapter: names, orders, units resolved once
+    units = cf.plant_units(model)
+    group.attrs["outputs"] = json.dumps(list(model.plant.output_names))
+    group.attrs["inputs"] = json.dumps(list(model.plant.input_names))
     for k, v in cf.units_json(units).items():
         group.attrs[k] = v
     for i, (flat, values) in enumerate(trace_points(traces, grid.axes)):
@@ -93,28 +93,19 @@ def write_traces(h5file, problem, grid, traces, dtype=np.float64) -> None:
         g.attrs["grid_index"] = flat
         for k, v in values.items():
             g.attrs[k] = v
-        write_series(g, series, pl, units)
+        write_series(g, series, model, units)
     h5file.flush()
 
 
-def state_names(plant) -> list[str]:
-    """Names of the plant state's components: coordinates and their rates for a mechanical
-    plant, ``x0, x1, ...`` otherwise."""
-    coords = tuple(getattr(plant, "coordinate_names", ()) or ())
-    if coords and 2 * len(coords) == plant.n_x:
-        return [*coords, *(f"{c}_dot" for c in coords)]
-    return [f"x{i}" for i in range(plant.n_x)]
-
-
-def write_series(group, series: dict[str, np.ndarray], plant, units) -> None:
+def write_series(group, series: dict[str, np.ndarray], model, units) -> None:
     """The series of one trace as netCDF variables: dimension ``t`` (the time, a dimension scale
     with units), ``output`` / ``input`` / ``state_component`` labelled by the plant's names, CF
     ``long_name`` and ``units`` on every series."""
     n = len(series["t"])
     labels = {
-        "output": list(plant.output_names),
-        "input": list(plant.input_names),
-        "state_component": state_names(plant),
+        "output": list(model.plant.output_names),
+        "input": list(model.plant.input_names),
+        "state_component": list(model.state_names),
     }
     for k, v in series.items():
         group.create_dataset(k, data=v, compression="lzf" if v.size > 4096 else None)

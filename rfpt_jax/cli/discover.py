@@ -87,7 +87,8 @@ def list_text() -> str:
 
 
 def info_text(path) -> str:
-    """What a result file holds: grid, completeness, regimes, versions, times, traces, config."""
+    """What a result file holds: grid, completeness, regimes, versions, times, traces, curves and
+    special points, config."""
     import h5py
     import yaml
 
@@ -95,33 +96,24 @@ def info_text(path) -> str:
     from rfpt_jax.io.storage import file_status, load_result, result_fields
 
     status = file_status(path)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        res = load_result(path, fields=["regime"])
     with h5py.File(path, "r") as f:
         traces = sorted(f["traces"]) if "traces" in f else []
         levels = level_count(f)
         fields = result_fields(f)
+        gridded = "regime" in f
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = load_result(path, fields=["regime"] if gridded else [])
     a = res.attrs
-    reg = res.data["regime"]
-    n_done, n_chunks = status.n_done, len(status.chunks_done)
     cfg = yaml.safe_load(a["config"])
-    grid = " x ".join(f"{k}[{len(v)}]" for k, v in res.axes.items())
-    out = [
-        f"{path}: {cfg.get('name', '?')} (plant {cfg.get('plant', {}).get('name', '?')})",
-        f"  grid: {grid} = {reg.size} points",
-    ]
-    for k, v in res.axes.items():
-        out.append(f"    {k}: {len(v)} values from {v.min():g} to {v.max():g}")
+    out = [f"{path}: {cfg.get('name', '?')} (plant {cfg.get('plant', {}).get('name', '?')})"]
     state = "complete" if status.complete else "INCOMPLETE (resume with rfpt-sweep CONFIG --resume)"
-    out.append(f"  completeness: {state}; {n_done} of {n_chunks} chunks ({status.chunk_size} points each)")
-    if status.shard:
-        out.append(f"  part file: shard {status.shard}")
-    counts = ", ".join(f"{name} {int(np.sum(reg == k))}" for k, name in res.codes.items())
-    out.append(f"  regimes: {counts}" + (f", missing {int(np.sum(reg < 0))}" if np.any(reg < 0) else ""))
-    lean = isinstance(cfg.get("output"), dict) and cfg["output"].get("fields") is not None
-    out.append(f"  fields: {', '.join(fields)}" + (" (a lean file: the config's output.fields)" if lean else ""))
+    if gridded:
+        out += _grid_lines(res, status, fields, cfg, state)
+    else:
+        out.append(f"  grid: none (curves only); completeness: {state}")
     out.append(f"  refinement levels: {levels}; traces: {len(traces)}")
+    out += _curve_lines(res)
     out.append(
         f"  versions: rfpt-jax {a.get('rfpt_jax_version', '?')}, jax {a.get('jax_version', '?')}; dtype {a.get('dtype', '?')}"
     )
@@ -133,6 +125,54 @@ def info_text(path) -> str:
     out.append("  config:")
     out += [f"    {line}" for line in str(a["config"]).rstrip().splitlines()]
     return "\n".join(out)
+
+
+def _grid_lines(res, status, fields: list[str], cfg: dict, state: str) -> list[str]:
+    reg = res.data["regime"]
+    n_done, n_chunks = status.n_done, len(status.chunks_done)
+    grid = " x ".join(f"{k}[{len(v)}]" for k, v in res.axes.items())
+    out = [f"  grid: {grid} = {reg.size} points"]
+    for k, v in res.axes.items():
+        out.append(f"    {k}: {len(v)} values from {v.min():g} to {v.max():g}")
+    out.append(f"  completeness: {state}; {n_done} of {n_chunks} chunks ({status.chunk_size} points each)")
+    if status.shard:
+        out.append(f"  part file: shard {status.shard}")
+    counts = ", ".join(f"{name} {int(np.sum(reg == k))}" for k, name in res.codes.items())
+    out.append(f"  regimes: {counts}" + (f", missing {int(np.sum(reg < 0))}" if np.any(reg < 0) else ""))
+    lean = isinstance(cfg.get("output"), dict) and cfg["output"].get("fields") is not None
+    out.append(f"  fields: {', '.join(fields)}" + (" (a lean file: the config's output.fields)" if lean else ""))
+    return out
+
+
+def _curve_lines(res) -> list[str]:
+    """One line per curve (type, period, parameters and their ranges, steps, stable steps, why it
+    ended), per cascade and per special point (label, period, parameters, coefficient)."""
+    from rfpt_jax.io.curves import POINT_KEYS
+
+    if not res.curves:
+        return []
+    out = [f"  curves: {len(res.curves)}; special points: {len(res.special_points)}; cascades: {len(res.cascades)}"]
+    for i, c in enumerate(res.curves):
+        ranges = ", ".join(f"{k} {np.nanmin(c.params[k]):.6g} to {np.nanmax(c.params[k]):.6g}" for k in c.along)
+        stable = int(np.count_nonzero(c.stable))
+        out.append(
+            f"    curve {i}: {c.type}, period {c.period}, request {c.request}: {ranges}; "
+            f"{len(c)} steps ({stable} stable); ends: {c.ends[0]}, {c.ends[1]}"
+        )
+    for c in res.cascades:
+        flips = ", ".join(f"{a:.10g}" for a in c.flips)
+        deltas = ", ".join(f"{d:.6g}" for d in c.deltas)
+        out.append(
+            f"    cascade along {c.along}: flips {flips}; deltas {deltas or '-'}; accumulation {c.accumulation:.10g}"
+        )
+    for p in res.special_points:
+        params = ", ".join(f"{k} = {v:.10g}" for k, v in p.items() if k not in POINT_KEYS)
+        coefficient = "none" if p["coefficient"] is None else f"{p['coefficient']:.6g}"
+        smooth = "" if p["smooth"] else ", not smooth"
+        out.append(
+            f"    {p['label']} (period {p['period']}, curve {p['curve']}): {params}; coefficient {coefficient}{smooth}"
+        )
+    return out
 
 
 def estimate_bytes(specs, axes: dict, trace_shapes=()) -> int:

@@ -194,6 +194,8 @@ def parameter_descriptions(config_class) -> dict[str, tuple[str, Optional[str]]]
 def units_from_config(config: dict) -> Units:
     """Units of the plant a resolved config names (empty :class:`Units` where it cannot be built)."""
     section = dict((config or {}).get("plant") or {})
+    if not section:  # a user's raw map (no plant): no units known
+        return Units()
     try:
         if section.get("module"):
             from rfpt_jax.plants.user import load_plant_module

@@ -36,6 +36,10 @@ A *part file* of a sharded sweep (``sparse=True``, :mod:`rfpt_jax.io.parts`) all
 only when they are written, so the regions of other shards take no space; it stays resumable
 (a killed writer loses at most the chunk being written, which is not marked done).
 
+Curves: the ``curves`` group holds the continued curves, special points and cascades of a
+config's ``curves:`` requests (:mod:`rfpt_jax.io.curves`). A file of a config with curves and no
+grid has the root attributes and that group only (no axes, ``regime`` or ``chunks_done``).
+
 Reading: :func:`load_result` (the reader API for scripts and ``rfpt-plot``) returns plain NumPy
 arrays and warns with :class:`IncompleteResultWarning` when the file is not complete. Every
 reader opens through :func:`open_result`: a missing, half-created, foreign, truncated or damaged
@@ -56,13 +60,16 @@ import shutil
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Optional
+from typing import Any, Optional
 
 import h5py
 import numpy as np
 
 from rfpt_jax.analysis.classify import CODES_JSON
+from rfpt_jax.bifurcation.types import Cascade, ContinuedCurve
 from rfpt_jax.io import cf
+from rfpt_jax.io.curves import GROUP as CURVES
+from rfpt_jax.io.curves import read_curves
 from rfpt_jax.io.lock import OutputError, holder_alive, lock_holder
 
 FILL = {"i": -1, "u": 0, "f": np.nan}
@@ -475,20 +482,25 @@ def file_status(path) -> FileStatus:
     half-created, not a result file, truncated or damaged.
     """
     with open_result(path) as f:
-        for name in ("chunks_done", "regime"):
+        gridless = is_gridless(f)
+        for name in () if gridless else ("chunks_done", "regime"):
             if name not in f:
                 raise ResultFileError(f"{str(path)!r} is not an rfpt-sweep result file (no {name})")
         for name in ("complete", "config_hash", "config"):
             if name not in f.attrs:
                 raise ResultFileError(f"{str(path)!r} is not an rfpt-sweep result file (no attribute {name})")
-        done = f["chunks_done"]
+        if gridless:
+            chunk_size, done = 0, np.zeros(0, np.uint8)
+        else:
+            chunk_size, done = int(f["chunks_done"].attrs["chunk_size"]), f["chunks_done"][()]
         return FileStatus(
-            bool(f.attrs["complete"]),
-            str(f.attrs["config_hash"]),
-            int(done.attrs["chunk_size"]),
-            done[()],
-            str(f.attrs.get("shard", "")),
+            bool(f.attrs["complete"]), str(f.attrs["config_hash"]), chunk_size, done, str(f.attrs.get("shard", ""))
         )
+
+
+def is_gridless(f: h5py.File) -> bool:
+    """Whether an open result file holds curves and no grid (a config with ``curves:`` and no ``grid:``)."""
+    return "regime" not in f and CURVES in f
 
 
 @dataclass(frozen=True)
@@ -500,6 +512,12 @@ class Result:
     of the grid shape (plus trailing dimensions); ``attrs``: root attributes; ``config``: the
     resolved config as a dict; ``complete``: whether every chunk was computed (points of missing
     chunks hold the fill values: regime -1, NaN, -1); ``chunks_done``: the per-chunk mask.
+    ``curves`` (:class:`~rfpt_jax.bifurcation.types.ContinuedCurve`), ``special_points`` (dicts,
+    :meth:`~rfpt_jax.bifurcation.types.SpecialPoint.as_dict`: ``label``, ``period``, ``x``,
+    ``multipliers``, ``coefficient``, ``smooth``, ``one_sided``, ``curve`` (its position in
+    ``curves``), ``index`` and one key per parameter) and ``cascades``
+    (:class:`~rfpt_jax.bifurcation.types.Cascade`): the ``curves`` group, empty lists without one;
+    a file with curves and no grid has empty ``axes`` and ``data``.
     """
 
     axes: dict[str, np.ndarray]
@@ -509,14 +527,19 @@ class Result:
     complete: bool
     chunks_done: np.ndarray
     codes: dict[int, str] = field(default_factory=dict)
+    curves: list[ContinuedCurve] = field(default_factory=list)
+    special_points: list[dict[str, Any]] = field(default_factory=list)
+    cascades: list[Cascade] = field(default_factory=list)
 
     def __repr__(self) -> str:
         axes = ", ".join(f"{k}[{len(v)}]" for k, v in self.axes.items())
         fields = ", ".join(f"{k}{list(v.shape[len(self.axes) :]) or ''}" for k, v in self.data.items())
         done = f"{int(np.count_nonzero(self.chunks_done))}/{len(self.chunks_done)} chunks"
         name = self.config.get("name") or (self.config.get("plant") or {}).get("name", "?")
+        curves = f"; curves: {len(self.curves)}, special points: {len(self.special_points)}" if self.curves else ""
         return (
-            f"Result({name!r}, axes: {axes}; {'complete' if self.complete else 'incomplete'}, {done}; fields: {fields})"
+            f"Result({name!r}, axes: {axes}; {'complete' if self.complete else 'incomplete'}, {done}; "
+            f"fields: {fields}{curves})"
         )
 
 
@@ -549,25 +572,32 @@ def load_result(path, fields=None) -> Result:
             raise ResultFileError(
                 f"{path}: a virtual merge whose part {missing[0]} is missing (parts must stay where they were merged)"
             )
-        dims = [d.label or list(d.keys())[0] for d in f["regime"].dims]
+        gridless = is_gridless(f)
+        dims = [] if gridless else [d.label or list(d.keys())[0] for d in f["regime"].dims]
         axes = {name: f[name][()] for name in dims}
         if fields is None:
             fields = result_fields(f)
         absent = [k for k in fields if k not in f]
         if absent:
-            raise ResultFileError(f"{path} has no dataset {absent[0]!r}")
+            grid = " (it holds curves and no grid: its config has no grid: section)" if gridless else ""
+            raise ResultFileError(f"{path} has no dataset {absent[0]!r}{grid}")
         data = {k: f[k][()] for k in fields}
         attrs = dict(f.attrs)
-        codes = {int(k): v for k, v in json.loads(f["regime"].attrs["codes"]).items()}
+        codes = {} if gridless else {int(k): v for k, v in json.loads(f["regime"].attrs["codes"]).items()}
         config = yaml.safe_load(attrs["config"])
+        stored = read_curves(f)
     if not status.complete:
+        done = f"{status.n_done} of {len(status.chunks_done)} chunks" if len(status.chunks_done) else "no grid"
         warnings.warn(
-            f"{path}: incomplete result ({status.n_done} of {len(status.chunks_done)} chunks); "
-            "missing points hold fill values (regime -1); resume with rfpt-sweep CONFIG --resume",
+            f"{path}: incomplete result ({done}); missing points hold fill values (regime -1), unfinished "
+            "curves: requests are left out; resume with rfpt-sweep CONFIG --resume",
             IncompleteResultWarning,
             stacklevel=2,
         )
-    return Result(axes, data, attrs, config, status.complete, status.chunks_done, codes)
+    points = [p.as_dict() for p in stored.special_points]
+    return Result(
+        axes, data, attrs, config, status.complete, status.chunks_done, codes, stored.curves, points, stored.cascades
+    )
 
 
 def missing_sources(f: h5py.File, path) -> list[str]:

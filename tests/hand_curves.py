@@ -6,7 +6,11 @@ curves are tested with.
   with ``x = 0`` at ``r = 1``; its period-doubling cascade ``3, 1 + sqrt 6, 3.5440903595519,
   3.5644072660954`` (flip of the 2^k-cycle), accumulating at ``3.5699456718709``;
 * the Henon map ``x' = 1 - a x^2 + b y, y' = x``: its fixed point flips on the curve
-  ``a = 3 (1 - b)^2 / 4`` of the (b, a) plane, with multipliers -1 and -b there.
+  ``a = 3 (1 - b)^2 / 4`` of the (b, a) plane, with multipliers -1 and -b there;
+* the affine RFPT map of thesis section 4.1 (``a = 1``, ``r* = 4``, rational sigmoid with
+  ``s'(0) = 1``, ``B_c = 1``): ``G'(r*) = 1 + (r* + K_c) A_c (1 + Lam)``, so at ``K_c = -6``,
+  ``Lam = 0.9`` the fixed point is stable for ``0 < A_c < 2 / 3.8`` and flips there; its flip
+  curve is ``A_c = -2 / ((4 + K_c)(1 + Lam))``.
 """
 
 import math
@@ -91,3 +95,52 @@ def gridless_file(path, requests=None, config: str = "name: curves only\n"):
         for i, result in enumerate(requests):
             write_request(f, i, result)
     return path
+
+
+def affine_slope(A_c, K_c=-6.0, Lam=0.9, r_star=4.0):
+    """``G'(r*)`` of the thesis-4.1 affine map (module docstring)."""
+    return 1 + (r_star + K_c) * A_c * (1 + Lam)
+
+
+def affine_branch(n: int = 40, request: int = 0) -> ContinuedCurve:
+    """The fixed point ``r* = 4`` of the thesis-4.1 map along ``A_c`` in [0.05, 1.0] at
+    ``K_c = -6``, ``Lam = 0.9``, with its PD at ``A_c = 2 / 3.8``."""
+    A = np.linspace(0.05, 1.0, n)
+    g = affine_slope(A)
+    a_pd = 2 / 3.8
+    i = int(np.argmin(np.abs(A - a_pd)))
+    pd = SpecialPoint("PD", 1, {"A_c": a_pd, "K_c": -6.0, "Lam": 0.9}, np.array([4.0]), np.array([-1.0 + 0j]), index=i)
+    fixed = {"K_c": -6.0, "Lam": 0.9}
+    return ContinuedCurve(
+        "fixed_points",
+        1,
+        ("A_c",),
+        {"A_c": A},
+        np.full((n, 1), 4.0),
+        g[:, None].astype(complex),
+        np.abs(g) < 1,
+        ("bounds", "bounds"),
+        (pd,),
+        request,
+        fixed,
+    )
+
+
+def affine_flip_curve(n: int = 30, request: int = 1) -> ContinuedCurve:
+    """The flip curve ``A_c = -2 / ((4 + K_c) 1.9)`` of the thesis-4.1 map for ``K_c`` in [-10, -5]."""
+    K = np.linspace(-10.0, -5.0, n)
+    A = -2 / ((4 + K) * 1.9)
+    mult = np.full((n, 1), -1.0 + 0j)
+    return ContinuedCurve(
+        "PD",
+        1,
+        ("A_c", "K_c"),
+        {"A_c": A, "K_c": K},
+        np.full((n, 1), 4.0),
+        mult,
+        np.zeros(n, bool),
+        ("bounds", "bounds"),
+        (),
+        request,
+        {"Lam": 0.9},
+    )

@@ -1,6 +1,7 @@
 """rfpt-plot and rfpt_jax.plot: every plot kind on small real sweeps (labels, units, scales,
 panel counts), one-line errors, and no JAX in rfpt-plot."""
 
+import shutil
 import subprocess
 import sys
 
@@ -12,8 +13,10 @@ from matplotlib.colors import TwoSlopeNorm
 
 from rfpt_jax import plot
 from rfpt_jax.config.schema import parse_config
+from rfpt_jax.io.curves import write_request
 from rfpt_jax.sweep.runner import sweep_to_file
-from tests.helpers import THESIS_41, deep_update
+from tests.hand_curves import LOGISTIC_FLIPS, affine_branch, affine_flip_curve, gridless_file, logistic_fixed_points
+from tests.helpers import THESIS_41, deep_update, one_error_line
 from tests.helpers import cli as run_cli
 from tests.small_files import tora_file
 
@@ -50,6 +53,11 @@ def result(tmp_path_factory):
             g["A_c"] = np.full_like(t, A)
             g["forgetting_integral"] = np.exp(-t)
     tora_file(d)
+    shutil.copy(d / "s.h5", d / "sc.h5")  # the same sweep with continued curves of its map
+    with h5py.File(d / "sc.h5", "r+") as f:
+        write_request(f, 0, [affine_branch()])
+        write_request(f, 1, [affine_flip_curve()])
+    gridless_file(d / "c.h5")
     return d
 
 
@@ -349,7 +357,8 @@ def test_rfpt_plot_never_imports_jax(result):
         "import sys\n"
         "from rfpt_jax.cli.plot import main\n"
         "for argv in (['regime', 's.h5', '-o', 'x.png', '--select', 'Lam=0.9'], ['trace', 'tora.h5', '-o', 'y.png'],\n"
-        "             ['lyapunov', 's.h5', '-o', 'z.png']):\n"
+        "             ['lyapunov', 's.h5', '-o', 'z.png'], ['curves', 'c.h5', '-o', 'c.png'],\n"
+        "             ['regime', 'sc.h5', '--curves', '-o', 'w.png', '--select', 'Lam=0.9']):\n"
         "    sys.argv = ['rfpt-plot', *argv]\n"
         "    try:\n"
         "        main()\n"
@@ -369,3 +378,96 @@ def test_rfpt_plot_version_and_plain_help(result):
     for args in (["--help"], ["trace", "--help"], ["regime", "--help"]):
         p = cli(*args, cwd=result)
         assert p.returncode == 0 and "``" not in p.stdout and "<bool>" not in p.stdout, args
+
+
+# ---------------------------------------------------------------------------------------------
+# continued curves (hand-built from closed forms: tests/hand_curves.py)
+
+
+def _lines(ax, style):
+    return [ln for ln in ax.get_lines() if ln.get_linestyle() == style and len(ln.get_xdata()) > 1]
+
+
+def _texts(ax):
+    return sorted(t.get_text() for t in ax.texts)
+
+
+def test_one_parameter_diagram_splits_solid_and_dashed_at_the_flip(result):
+    """The logistic fixed point x* = 1 - 1/r: solid (stable) up to r = 3, dashed beyond, PD at (3, 2/3)."""
+    fig = plot.curves(result / "c.h5", x="r")
+    ax = fig.axes[0]
+    branch = [ln for ln in ax.get_lines() if len(ln.get_xdata()) > 6]  # the fixed-point branch (43 steps)
+    solid = [ln for ln in branch if ln.get_linestyle() == "-"]
+    dashed = [ln for ln in branch if ln.get_linestyle() == "--"]
+    assert len(solid) == 1 and len(dashed) == 1
+    xs, ys = np.asarray(solid[0].get_xdata()), np.asarray(solid[0].get_ydata())
+    assert xs.min() == 1.5 and xs.max() == 3.0 and np.allclose(ys, 1 - 1 / xs)
+    xd = np.asarray(dashed[0].get_xdata())
+    assert xd.min() == 3.0 and xd.max() == 3.6 and np.allclose(dashed[0].get_ydata(), 1 - 1 / xd)
+    assert _texts(ax) == ["PD", "PD", "PD2", "PD4", "PD8"]  # the branch's flip and the cascade's
+    markers = [ln for ln in ax.get_lines() if ln.get_marker() == "o"]
+    at = sorted((float(m.get_xdata()[0]), float(m.get_ydata()[0])) for m in markers)
+    assert at[-1][0] == LOGISTIC_FLIPS[-1] and (3.0, 2 / 3) in at
+
+
+def test_two_parameter_diagram_draws_the_flip_curve(result):
+    fig = plot.curves(result / "c.h5", x="b", y="a")
+    (ax,) = fig.axes
+    (line,) = _lines(ax, "-")
+    b = np.asarray(line.get_xdata())
+    np.testing.assert_allclose(line.get_ydata(), 0.75 * (1 - b) ** 2)  # a = 3 (1 - b)^2 / 4
+    assert ax.get_xlabel() == "b" and ax.get_ylabel() == "a"
+    assert [t.get_text() for t in ax.get_legend().get_texts()] == ["PD curve, period 1"]
+
+
+def test_regime_map_overlays_the_flip_curve_and_labelled_points(result):
+    """K_c has 4 values (a categorical axis, cells 0..3 for -10, -8, -6, -4): the curve's K_c are
+    placed between the cells; the flip at A_c = 2/3.8, K_c = -6 lies on cell 2."""
+    fig = plot.regime_map(result / "sc.h5", "A_c", "K_c", {"Lam": 0.9}, curves=True)
+    ax = fig.axes[0]
+    limits = ax.get_xlim(), ax.get_ylim()
+    (line,) = _lines(ax, "-")
+    K = np.linspace(-10.0, -5.0, 30)
+    np.testing.assert_allclose(line.get_xdata(), -2 / ((4 + K) * 1.9))
+    np.testing.assert_allclose(line.get_ydata(), (K + 10) / 2)  # -10 -> 0, -6 -> 2, -5 -> 2.5
+    (marker,) = [ln for ln in ax.get_lines() if ln.get_marker() == "o"]
+    assert marker.get_xdata()[0] == 2 / 3.8 and marker.get_ydata()[0] == 2.0
+    assert _texts(ax) == ["PD"]
+    assert (ax.get_xlim(), ax.get_ylim()) == limits  # the map's extent is kept
+    fig = plot.lyapunov_map(result / "sc.h5", "A_c", "K_c", {"Lam": 0.9}, curves=[affine_flip_curve()])
+    assert len(_lines(fig.axes[0], "-")) == 1
+
+
+def test_orbit_diagram_overlays_the_continued_branch(result):
+    """r* = 4 along A_c at K_c = -6: stable below the flip at 2/3.8 (G' = 1 - 3.8 A_c), dashed above."""
+    fig = plot.bifurcation_diagram(result / "sc.h5", "A_c", {"K_c": -6.0, "Lam": 0.9}, curves=True)
+    ax = fig.axes[0]
+    (solid,) = _lines(ax, "-")
+    (dashed,) = _lines(ax, "--")
+    assert max(solid.get_xdata()) == 2 / 3.8 == min(dashed.get_xdata())
+    assert set(solid.get_ydata()) == set(dashed.get_ydata()) == {4.0}
+    assert _texts(ax) == ["PD"]
+
+
+def test_overlay_curves_on_any_axes_from_lists():
+    from matplotlib.figure import Figure
+
+    ax = Figure().subplots()
+    ax.set_xlim(1, 4)
+    ax.set_ylim(0, 1)
+    branch = logistic_fixed_points()
+    found = plot.overlay_curves(ax, [branch], "r")
+    assert found.curves == [branch] and len(found.points) == 1
+    assert {ln.get_linestyle() for ln in _lines(ax, "-") + _lines(ax, "--")} == {"-", "--"}
+    assert ax.get_xlim() == (1, 4)
+
+
+def test_curves_errors_are_one_line(result):
+    p = cli("curves", "s.h5", cwd=result)  # a file without curves: how to add them
+    one_error_line(p, "s.h5 has no curves", "curves: section")
+    p = cli("regime", "s.h5", "--curves", "-o", "x.png", "--select", "Lam=0.9", cwd=result)
+    one_error_line(p, "has no curves", "rfpt-sweep CONFIG")
+    p = cli("regime", "c.h5", cwd=result)  # curves and no grid
+    one_error_line(p, "no grid", "rfpt-plot curves")
+    with pytest.raises(plot.PlotError, match="no curves along K_c; curves along: r, b x a"):
+        plot.curves(result / "c.h5", x="K_c")

@@ -1,7 +1,9 @@
 """``rfpt-plot KIND FILE.h5 [options] -o out.png``: figures of rfpt-sweep result files.
 
 Kinds: ``regime``, ``lyapunov`` (maps over two axes), ``bifurcation`` (tail iterates against one
-axis), ``attractor`` (the tail of one point), ``trace`` (closed-loop time series). Axes not
+axis), ``attractor`` (the tail of one point), ``trace`` (closed-loop time series), ``curves``
+(continued curves: one- and two-parameter diagrams); ``--curves`` draws a file's continued curves
+over its maps and orbit diagram. Axes not
 plotted and not given with ``--select`` are fixed at their first value (a note on stderr says so);
 a selected value must be a grid value unless ``--nearest`` is given. Reading and drawing never
 import JAX.
@@ -19,7 +21,8 @@ from rfpt_jax.cli.sweep import fail, version_option
 HELP = """Figures of rfpt-sweep result files, written as PNG.
 
 Kinds: regime and lyapunov (maps over two axes), bifurcation (tail iterates against one axis),
-attractor (the tail of one point), trace (closed-loop time series). Axes that are not plotted
+attractor (the tail of one point), trace (closed-loop time series), curves (continued curves:
+one- and two-parameter diagrams; --curves draws them over the maps and the orbit diagram). Axes that are not plotted
 and not given with --select are fixed at their first value (a note on stderr says so); a
 selected value must be a grid value unless --nearest is given."""
 
@@ -38,6 +41,7 @@ SELECT = typer.Option(
 POINT = typer.Option([], "--point", "-p", metavar="AXIS=VALUE", help="grid point, e.g. --point A_c=2,K_c=-6")
 NEAREST = typer.Option(False, "--nearest", help="snap --select/--point values to the nearest grid value")
 DPI = typer.Option(150, metavar="N", help="resolution of the PNG (1 to 1200)")
+CURVES = typer.Option(False, "--curves", help="draw the file's continued curves and labelled special points over it")
 
 
 @app.callback()
@@ -111,12 +115,14 @@ def regime(
     level: Optional[int] = typer.Option(
         None, metavar="K", help="refinement level (default: the finest in the file; 0: coarse)"
     ),
+    curves: bool = CURVES,
 ):
     """Regime map over two axes (categorical colours, legend naming the six regimes); the finest
-    refined map where the sweep used refine:."""
+    refined map where the sweep used refine:; --curves: the continued curves over it."""
     from rfpt_jax.plot import regime_map
 
-    _run("regime", file, out, dpi, lambda d, s: regime_map(d, x, y, s, level, nearest), map_axes(x, y), select, nearest)
+    draw = lambda d, s: regime_map(d, x, y, s, level, nearest, curves=curves)  # noqa: E731
+    _run("regime", file, out, dpi, draw, map_axes(x, y), select, nearest)
 
 
 @app.command()
@@ -128,12 +134,14 @@ def lyapunov(
     nearest: bool = NEAREST,
     out: Optional[Path] = OUT,
     dpi: int = DPI,
+    curves: bool = CURVES,
 ):
     """Largest Lyapunov exponent over two axes (two-slope colours centred on 0, range from
-    percentiles of the bounded points)."""
+    percentiles of the bounded points); --curves: the continued curves over it."""
     from rfpt_jax.plot import lyapunov_map
 
-    _run("lyapunov", file, out, dpi, lambda d, s: lyapunov_map(d, x, y, s, nearest), map_axes(x, y), select, nearest)
+    draw = lambda d, s: lyapunov_map(d, x, y, s, nearest, curves=curves)  # noqa: E731
+    _run("lyapunov", file, out, dpi, draw, map_axes(x, y), select, nearest)
 
 
 @app.command()
@@ -145,8 +153,10 @@ def bifurcation(
     component: int = typer.Option(0, metavar="I", help="component of vector r"),
     out: Optional[Path] = OUT,
     dpi: int = DPI,
+    curves: bool = typer.Option(False, "--curves", help="draw the continued branches along the axis over it"),
 ):
-    """Tail iterates against one axis coloured by regime, exponent underneath (needs run.store_tail)."""
+    """Tail iterates against one axis coloured by regime, exponent underneath (needs
+    run.store_tail); --curves: the continued cycles over it (stable solid, unstable dashed)."""
     from rfpt_jax.plot import bifurcation_diagram
 
     _run(
@@ -154,7 +164,7 @@ def bifurcation(
         file,
         out,
         dpi,
-        lambda d, s: bifurcation_diagram(d, x, s, component, nearest=nearest),
+        lambda d, s: bifurcation_diagram(d, x, s, component, nearest=nearest, curves=curves),
         lambda d: [x or next(iter(d.axes), None)],
         select,
         nearest,
@@ -200,6 +210,25 @@ def trace(
         return draw(d, None, chosen, panels=chosen_panels)
 
     _run("trace", file, out, dpi, run, None, point)
+
+
+@app.command("curves")
+def curves_(
+    file: Path = FILE,
+    x: Optional[str] = typer.Option(
+        None, metavar="PARAM", help="only the diagrams along PARAM (and the planes it is first in)"
+    ),
+    y: Optional[str] = typer.Option(None, metavar="PARAM", help="with --x: the two-parameter diagram of (x, y)"),
+    component: int = typer.Option(0, metavar="I", help="state component of the one-parameter diagrams"),
+    out: Optional[Path] = OUT,
+    dpi: int = DPI,
+):
+    """Continued curves: one-parameter diagrams (state against parameter, stable solid, unstable
+    dashed, special points labelled) and two-parameter diagrams (LP, PD, NS curves); the file's
+    config needs a curves: section."""
+    from rfpt_jax.plot import curves as draw
+
+    _run("curves", file, out, dpi, lambda d, s: draw(d, x, y, component), None, [])
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None):

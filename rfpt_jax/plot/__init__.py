@@ -12,6 +12,10 @@ Every function takes a result file path or a :class:`SweepData` (``load(path)`` 
   Lyapunov exponent underneath (the thesis section 4.1 picture; needs ``run.store_tail``).
 * :func:`attractor`: the tail of one point; 2-D scatter of ``r`` (thesis Figs 3.4, 3.13), or the
   return map ``r_{n+1}`` against ``r_n`` for scalar ``r``.
+* :func:`curves`: one- and two-parameter bifurcation diagrams of the continued curves of a file
+  (its ``curves`` group; a file with curves and no grid too) or of lists of curves;
+  :func:`overlay_curves` draws them over any axes, and ``curves=True`` over the maps and the
+  orbit diagram.
 * :func:`trace`: time-series panels of a closed-loop trace stored under ``traces/<name>/``
   (:data:`DEFAULT_PANELS` by default). :func:`load_trace` reads that trace's series.
 
@@ -30,12 +34,14 @@ Reading and drawing use NumPy, h5py and matplotlib only (never JAX).
 
 Modules, one per kind of figure: :mod:`~rfpt_jax.plot.regime`, :mod:`~rfpt_jax.plot.lyapunov`,
 :mod:`~rfpt_jax.plot.orbit` (bifurcation diagram), :mod:`~rfpt_jax.plot.attractors`,
-:mod:`~rfpt_jax.plot.closed_loop` (traces); shared: :mod:`~rfpt_jax.plot.data` (reading and
+:mod:`~rfpt_jax.plot.closed_loop` (traces), :mod:`~rfpt_jax.plot.continuation` (continued
+curves: :func:`curves`, :func:`overlay_curves`; ``curves=True`` on the maps and the orbit diagram); shared: :mod:`~rfpt_jax.plot.data` (reading and
 selecting), :mod:`~rfpt_jax.plot.layout` (map axes and cells), :mod:`~rfpt_jax.plot.style` (colours).
 """
 
 from rfpt_jax.plot.attractors import attractor
 from rfpt_jax.plot.closed_loop import DEFAULT_PANELS, TRACE_PANELS, choose_trace, load_trace, trace
+from rfpt_jax.plot.continuation import curves, overlay_curves
 from rfpt_jax.plot.data import PlotError, SweepData, from_arrays, grid_index, load, parse_assignments, select_indices
 from rfpt_jax.plot.layout import is_categorical, is_log_spaced, map_axes
 from rfpt_jax.plot.lyapunov import lyapunov_map, lyapunov_range
@@ -50,6 +56,7 @@ __all__ = [
     "attractor",
     "bifurcation_diagram",
     "choose_trace",
+    "curves",
     "from_arrays",
     "grid_index",
     "is_categorical",
@@ -59,6 +66,7 @@ __all__ = [
     "lyapunov_map",
     "lyapunov_range",
     "map_axes",
+    "overlay_curves",
     "parse_assignments",
     "regime_map",
     "select_indices",

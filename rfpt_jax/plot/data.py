@@ -92,6 +92,8 @@ def load(path) -> SweepData:
     import yaml
 
     with open_file(path) as f:
+        if "regime" not in f and "curves" in f:
+            raise PlotError(f"{path} holds continued curves and no grid: draw them with rfpt-plot curves {path}")
         if "regime" not in f:
             raise PlotError(f"{str(path)!r} is not an rfpt-sweep result file (no 'regime' dataset)")
         from rfpt_jax.io.storage import missing_sources

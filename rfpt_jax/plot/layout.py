@@ -4,7 +4,7 @@ field over two grid axes, and the hatching of points a sweep has not computed ye
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional
+from typing import NamedTuple, Optional
 
 import numpy as np
 from matplotlib.collections import PatchCollection
@@ -59,6 +59,19 @@ class PlotAxis:
         log = is_log_spaced(values)
         return cls(values, values, _edges(values, log), False, log)
 
+    def position(self, values) -> np.ndarray:
+        """Where parameter ``values`` are drawn: themselves, or on a categorical axis the cell
+        positions interpolated linearly between (and beyond) the grid values."""
+        v = np.asarray(values, float)
+        if not self.categorical or len(self.values) < 2:
+            return v if not self.categorical else np.zeros_like(v) + self.centres[0]
+        order = np.argsort(self.values)
+        grid, pos = self.values[order], self.centres[order]
+        inside = np.interp(v, grid, pos)
+        below = pos[0] + (v - grid[0]) * (pos[1] - pos[0]) / (grid[1] - grid[0])
+        above = pos[-1] + (v - grid[-1]) * (pos[-1] - pos[-2]) / (grid[-1] - grid[-2])
+        return np.where(v < grid[0], below, np.where(v > grid[-1], above, inside))
+
     def apply(self, ax, which: str, label: str):
         """Scale, ticks and label of the ``which`` ("x" or "y") axis of ``ax``."""
         getattr(ax, f"set_{which}label")(label)
@@ -68,6 +81,15 @@ class PlotAxis:
             getattr(ax, f"set_{which}ticks")(self.centres, labels, rotation=30 if crowded else 0)
         elif self.log:
             getattr(ax, f"set_{which}scale")("log")
+
+
+class MapPlane(NamedTuple):
+    """The plotted axes of a map: their names (``y`` None for a one-axis map) and cells."""
+
+    x: str
+    y: Optional[str]
+    xa: PlotAxis
+    ya: Optional[PlotAxis]
 
 
 def map_axes(data: SweepData, x: Optional[str], y: Optional[str]) -> tuple[str, Optional[str]]:
@@ -132,4 +154,4 @@ def draw_map(data, field_values, x, y, select, draw, nearest=False, extra_title=
     if missing is not None:
         _hatch_missing(fig, ax, xa, ya, missing)
     ax.set_title(title_of(data, idx, extra_title), fontsize=9)
-    return fig, ax, mesh
+    return fig, ax, mesh, MapPlane(x, y, xa, ya if y else None)

@@ -10,6 +10,7 @@ import numpy as np
 from matplotlib.colors import TwoSlopeNorm
 
 from rfpt_jax.analysis.classify import Regime
+from rfpt_jax.plot.continuation import overlay_map
 from rfpt_jax.plot.data import Data, as_data, select_indices
 from rfpt_jax.plot.layout import draw_map, grid_image, map_axes
 from rfpt_jax.plot.style import LYAPUNOV_PERCENTILES
@@ -33,11 +34,17 @@ def lyapunov_range(lam: np.ndarray, regime: Optional[np.ndarray]) -> tuple[float
 
 
 def lyapunov_map(
-    data: Data, x: Optional[str] = None, y: Optional[str] = None, select: Optional[dict] = None, nearest: bool = False
+    data: Data,
+    x: Optional[str] = None,
+    y: Optional[str] = None,
+    select: Optional[dict] = None,
+    nearest: bool = False,
+    curves=None,
 ):
     """Largest Lyapunov exponent over ``x`` and ``y``: blue < 0 < red on a two-slope scale whose
     ends are robust percentiles of the bounded points (:func:`lyapunov_range`; values beyond
-    them saturate), divergent points grey."""
+    them saturate), divergent points grey; ``curves`` as for
+    :func:`~rfpt_jax.plot.regime.regime_map`."""
     data = as_data(data)
     lam = data.need("lyapunov").astype(float)
     reg = data.fields.get("regime")
@@ -52,7 +59,8 @@ def lyapunov_map(
     def draw(ax, xe, ye, z):
         return ax.pcolormesh(xe, ye, np.ma.masked_invalid(z), cmap=cmap, norm=norm, shading="flat")
 
-    fig, ax, mesh = draw_map(data, lam, x, y, select, draw, nearest, "largest Lyapunov exponent")
+    fig, ax, mesh, plane = draw_map(data, lam, x, y, select, draw, nearest, "largest Lyapunov exponent")
+    overlay_map(ax, plane, curves, data)
     unit = data.units.get("lyapunov")
     label = "largest Lyapunov exponent" + (f" [{unit}]" if unit else "")
     fig.colorbar(mesh, ax=ax, extend="both", label=f"{label}\n(grey: divergent; ends: percentiles of bounded points)")

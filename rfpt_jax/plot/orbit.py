@@ -10,6 +10,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
 from rfpt_jax.analysis.classify import Regime
+from rfpt_jax.plot.continuation import curve_source, overlay_curves
 from rfpt_jax.plot.data import Data, PlotError, as_data, select_indices, slice_grid, title_of
 from rfpt_jax.plot.layout import PlotAxis
 from rfpt_jax.plot.style import REGIME_COLORS, regime_colors
@@ -22,9 +23,13 @@ def bifurcation_diagram(
     component: int = 0,
     lyapunov: bool = True,
     nearest: bool = False,
+    curves=None,
 ):
     """Tail iterates of ``r[component]`` against axis ``x``, coloured by regime (thesis 4.1),
-    with the largest Lyapunov exponent underneath. Divergent points are left out."""
+    with the largest Lyapunov exponent underneath. Divergent points are left out. ``curves``
+    (``True``: those of the file; or a path or a list of curves): the continued branches along
+    ``x`` over the iterates, stable solid, unstable dashed, special points labelled (the stored
+    point of each cycle)."""
     data = as_data(data)
     tail = data.need_tail()
     x = x or next(iter(data.axes), None)
@@ -66,4 +71,6 @@ def bifurcation_diagram(
         lu = data.units.get("lyapunov")
         axes[1, 0].set_ylabel("Lyapunov exp." + (f" [{lu}]" if lu else ""))
     xa.apply(axes[-1, 0], "x", data.label(x))
+    if curves is not None and curves is not False:  # (after the scale: the overlay keeps the limits)
+        overlay_curves(ax, curve_source(curves, data), x, None, component, xaxis=xa if xa.categorical else None)
     return fig

@@ -11,6 +11,7 @@ from matplotlib.colors import BoundaryNorm, ListedColormap
 from matplotlib.patches import Patch
 
 from rfpt_jax.analysis.classify import REGIME_NAMES
+from rfpt_jax.plot.continuation import overlay_map
 from rfpt_jax.plot.data import Data, PlotError, SweepData, as_data, open_file, select_indices
 from rfpt_jax.plot.layout import draw_map, map_axes
 from rfpt_jax.plot.style import REGIME_COLORS
@@ -23,8 +24,12 @@ def regime_map(
     select: Optional[dict] = None,
     level: Optional[int] = None,
     nearest: bool = False,
+    curves=None,
 ):
-    """Regime codes over axes ``x`` and ``y`` (default: the first two grid axes).
+    """Regime codes over axes ``x`` and ``y`` (default: the first two grid axes); with
+    ``curves`` (``True``: those of the file; or a path or a list of curves and special points)
+    the continued curves in that plane and the labelled special points over the map
+    (:func:`~rfpt_jax.plot.continuation.overlay_curves`).
 
     For a file with adaptive refinement (``refine:``) the map of refinement level ``level``
     (default: the finest complete one; 0: the coarse grid) over the plotted axes, the other axes
@@ -43,9 +48,10 @@ def regime_map(
         raise PlotError(f"{data.source} has {data.refined} refinement level(s); --level {level} is not among them")
     if level:
         fine, extra = _refined_regimes(data, x, y, select, level, nearest)
-        fig, ax, _ = draw_map(fine, fine.fields["regime"].astype(float), x, y, None, draw, extra_title=extra)
+        fig, ax, _, plane = draw_map(fine, fine.fields["regime"].astype(float), x, y, None, draw, extra_title=extra)
     else:
-        fig, ax, _ = draw_map(data, data.need("regime").astype(float), x, y, select, draw, nearest, "regimes")
+        fig, ax, _, plane = draw_map(data, data.need("regime").astype(float), x, y, select, draw, nearest, "regimes")
+    overlay_map(ax, plane, curves, data)
     handles = [Patch(color=REGIME_COLORS.get(n, "#cccccc"), label=f"{i} {n}") for i, n in enumerate(names)]
     fig.legend(handles=handles, loc="outside right center", fontsize=8, title="regime")
     return fig

@@ -1,7 +1,9 @@
 """The resolved plan of a sweep: everything a validated config decides, built once.
 
-:func:`rfpt_jax.config.schema.load_config` returns a :class:`SweepPlan`; the sweep runner, the
-in-memory sweep, notebooks and the explorer read it and never go back to the config. Example::
+:func:`rfpt_jax.config.schema.load_config` returns a :class:`SweepPlan` (built by
+:func:`rfpt_jax.config.schema.build_plan`; this module holds the data only and imports nothing of
+the schema); the sweep runner, the in-memory sweep, notebooks and the explorer read it and never
+go back to the config. Example::
 
     import rfpt_jax as rj
 
@@ -16,19 +18,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from types import MappingProxyType
-from typing import TYPE_CHECKING, Any, Mapping, Optional
+from typing import Any, Mapping, Optional
 
 import numpy as np
+from pydantic import BaseModel
 
-from rfpt_jax.analysis.precision import float32_warnings
-from rfpt_jax.config import closedloop as clc
 from rfpt_jax.config.grid import Grid
-from rfpt_jax.engine.iteration import MapIteration
-from rfpt_jax.plants.registry import is_closed_loop
-
-if TYPE_CHECKING:  # pragma: no cover
-    from rfpt_jax.config.schema import SweepConfig
 
 
 @dataclass(frozen=True)
@@ -77,7 +72,7 @@ class SweepPlan:
     """
 
     name: str
-    config: "SweepConfig"
+    config: BaseModel
     plant: Any
     problem: Any
     grid: Grid
@@ -104,66 +99,3 @@ class SweepPlan:
     def base(self) -> dict[str, float]:
         """Every parameter's value at a point (the grid axes override theirs)."""
         return self.grid.base
-
-
-def open_loop_problem(cfg: "SweepConfig", plant, base: Mapping[str, float]) -> MapIteration:
-    """The open-loop iteration of response map ``plant`` under the controller and run sections."""
-    c, r = cfg.controller, cfg.run
-    tol, sol_tol = cfg.tolerances()
-    noisy = "noise" in plant.param_names and (base.get("noise", 0.0) > 0 or "noise" in cfg.grid)
-    return MapIteration(
-        plant=plant,
-        variant=c.variant,
-        sigmoid=c.sigmoid,
-        steps=r.steps,
-        tail=r.tail,
-        store_tail=r.store_tail,
-        bound=r.bound,
-        max_period=cfg.classify.max_period,
-        tol=tol,
-        sol_tol=sol_tol,
-        lyap_tol=cfg.classify.lyap_tol,
-        noisy=noisy,
-        seed=r.seed,
-        early_exit=64 if r.early_exit else 0,
-        zero_one=r.zero_one,
-        convergence_rate=r.convergence_rate,
-    )
-
-
-def _values(name: str, axes: Mapping[str, np.ndarray], base: Mapping[str, float]):
-    return axes[name] if name in axes else base.get(name, 0.0)
-
-
-def build_plan(cfg: "SweepConfig", plant, base: dict[str, float]) -> SweepPlan:
-    """Resolve validated config ``cfg`` (its plant section already filled in) for ``plant``."""
-    problem = clc.build_problem(cfg, plant) if is_closed_loop(plant) else open_loop_problem(cfg, plant, base)
-    grid = Grid(cfg.axes(), base)
-    run = cfg.run
-    warnings = float32_warnings(
-        run.dtype,
-        cfg.controller.variant,
-        cfg.tolerances()[0],
-        _values("K_c", grid.axes, base),
-        _values("r_nom", grid.axes, base),
-    )
-    return SweepPlan(
-        name=cfg.name,
-        config=cfg,
-        plant=plant,
-        problem=problem,
-        grid=grid,
-        log_axes=MappingProxyType(cfg.log_axes()),
-        output=Path(cfg.output_path() or Path("sweeps") / f"{cfg.name}.h5"),
-        fields=None if cfg.output_fields() is None else MappingProxyType(dict(cfg.output_fields() or {})),
-        config_hash=cfg.hash(),
-        config_yaml=cfg.to_yaml(),
-        dtype=np.dtype(run.dtype),
-        chunk=run.chunk,
-        devices=run.devices,
-        steps=problem.steps,
-        traces=tuple(MappingProxyType(dict(t)) for t in cfg.traces),
-        refine=None if cfg.refine is None else Refinement(cfg.refine.factor, cfg.refine.levels),
-        continuation=None if run.continuation is None else ContinuationAxis(run.continuation, run.continuation_reverse),
-        warnings=tuple(warnings),
-    )

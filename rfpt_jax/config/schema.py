@@ -22,6 +22,7 @@ import json
 import math
 import os
 from pathlib import Path
+from types import MappingProxyType
 from typing import Annotated, Any, Literal, Mapping, Optional, Sequence, Union
 
 import numpy as np
@@ -36,13 +37,15 @@ from pydantic import (
     model_validator,
 )
 
+from rfpt_jax.analysis.precision import float32_warnings
 from rfpt_jax.config import closedloop as clc
 from rfpt_jax.config.errors import ConfigError, line_for, line_map, pydantic_problems, short_repr
-from rfpt_jax.config.plan import SweepPlan, build_plan
+from rfpt_jax.config.grid import Grid
+from rfpt_jax.config.plan import ContinuationAxis, Refinement, SweepPlan
 from rfpt_jax.constraints import NonZero, strict
 from rfpt_jax.controllers.maps import MAPS, NEEDS_K_S
 from rfpt_jax.controllers.sigmoids import SIGMOIDS
-from rfpt_jax.engine.iteration import CONTROLLER_PARAMS
+from rfpt_jax.engine.iteration import CONTROLLER_PARAMS, MapIteration
 from rfpt_jax.plants.registry import PLANTS, is_closed_loop
 from rfpt_jax.plants.user import load_plant_module
 
@@ -504,6 +507,69 @@ def _base_params(cfg: SweepConfig, plant_base: dict[str, float], closed: bool) -
     if closed:
         base.update(clc.base_params(cfg))
     return base
+
+
+def open_loop_problem(cfg: SweepConfig, plant, base: Mapping[str, float]) -> MapIteration:
+    """The open-loop iteration of response map ``plant`` under the controller and run sections."""
+    c, r = cfg.controller, cfg.run
+    tol, sol_tol = cfg.tolerances()
+    noisy = "noise" in plant.param_names and (base.get("noise", 0.0) > 0 or "noise" in cfg.grid)
+    return MapIteration(
+        plant=plant,
+        variant=c.variant,
+        sigmoid=c.sigmoid,
+        steps=r.steps,
+        tail=r.tail,
+        store_tail=r.store_tail,
+        bound=r.bound,
+        max_period=cfg.classify.max_period,
+        tol=tol,
+        sol_tol=sol_tol,
+        lyap_tol=cfg.classify.lyap_tol,
+        noisy=noisy,
+        seed=r.seed,
+        early_exit=64 if r.early_exit else 0,
+        zero_one=r.zero_one,
+        convergence_rate=r.convergence_rate,
+    )
+
+
+def _values(name: str, axes: Mapping[str, np.ndarray], base: Mapping[str, float]):
+    return axes[name] if name in axes else base.get(name, 0.0)
+
+
+def build_plan(cfg: SweepConfig, plant, base: dict[str, float]) -> SweepPlan:
+    """Resolve validated config ``cfg`` (its plant section already filled in) for ``plant``."""
+    problem = clc.build_problem(cfg, plant) if is_closed_loop(plant) else open_loop_problem(cfg, plant, base)
+    grid = Grid(cfg.axes(), base)
+    run = cfg.run
+    warnings = float32_warnings(
+        run.dtype,
+        cfg.controller.variant,
+        cfg.tolerances()[0],
+        _values("K_c", grid.axes, base),
+        _values("r_nom", grid.axes, base),
+    )
+    return SweepPlan(
+        name=cfg.name,
+        config=cfg,
+        plant=plant,
+        problem=problem,
+        grid=grid,
+        log_axes=MappingProxyType(cfg.log_axes()),
+        output=Path(cfg.output_path() or Path("sweeps") / f"{cfg.name}.h5"),
+        fields=None if cfg.output_fields() is None else MappingProxyType(dict(cfg.output_fields() or {})),
+        config_hash=cfg.hash(),
+        config_yaml=cfg.to_yaml(),
+        dtype=np.dtype(run.dtype),
+        chunk=run.chunk,
+        devices=run.devices,
+        steps=problem.steps,
+        traces=tuple(MappingProxyType(dict(t)) for t in cfg.traces),
+        refine=None if cfg.refine is None else Refinement(cfg.refine.factor, cfg.refine.levels),
+        continuation=None if run.continuation is None else ContinuationAxis(run.continuation, run.continuation_reverse),
+        warnings=tuple(warnings),
+    )
 
 
 def load_config(path: str | os.PathLike, overrides: Union[Sequence[str], Mapping[str, Any], str] = ()) -> SweepPlan:

@@ -10,7 +10,8 @@ The public API (``import rfpt_jax as rj``)::
     fig = rj.plot.regime_map("sweeps/affine.h5")  # or rj.plot.regime_map(result)
 
 * configs: :func:`load_config` / :func:`parse_config` -> :class:`SweepPlan` (problem, grid, base
-  values, output, hash; :class:`ConfigError` lists every problem);
+  values, output, hash; :class:`ConfigError` lists every problem, :class:`UserCodeError` (a
+  :class:`ConfigError`) names the line of a user's plant module that is wrong);
 * sweeps: :func:`sweep_in_memory`, :func:`sweep_to_file`, :func:`continuation` (orbit
   diagrams), and the lower-level :class:`Grid` / :func:`sweep_to_arrays` for any problem;
 * results: :func:`load_result`, :class:`Regime` and :data:`REGIME_NAMES`; closed-loop time
@@ -64,6 +65,7 @@ _API = {
     "trace_summary": "rfpt_jax.analysis.tracking",
     "second_difference_rms": "rfpt_jax.analysis.tracking",
     "ConfigError": "rfpt_jax.config.errors",
+    "UserCodeError": "rfpt_jax.config.errors",
     "load_config": "rfpt_jax.config.schema",
     "parse_config": "rfpt_jax.config.schema",
     "SweepPlan": "rfpt_jax.config.plan",
@@ -120,7 +122,7 @@ if TYPE_CHECKING:  # pragma: no cover
         trace_summary,
         tracking_rms,
     )
-    from rfpt_jax.config.errors import ConfigError  # noqa: F401
+    from rfpt_jax.config.errors import ConfigError, UserCodeError  # noqa: F401
     from rfpt_jax.config.grid import Grid  # noqa: F401
     from rfpt_jax.config.plan import SweepPlan  # noqa: F401
     from rfpt_jax.config.schema import load_config, parse_config  # noqa: F401

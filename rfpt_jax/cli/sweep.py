@@ -151,13 +151,15 @@ def _dry_run(config, out, set_, devices, debug):
     from rfpt_jax.config.schema import load_config
 
     try:
-        resolved = load_config(config, set_)
+        resolved = load_config(config, set_, check_code=False)
         _check_devices(devices)
         from rfpt_jax.cli.discover import dry_run_text
+        from rfpt_jax.config.userhooks import check_plan
         from rfpt_jax.sweep.driver import configure_cpu_devices, local_devices
         from rfpt_jax.sweep.runner import default_output
 
         configure_cpu_devices(devices or resolved.devices)
+        check_plan(resolved)
         typer.echo(dry_run_text(resolved, out or default_output(resolved), len(local_devices())))
     except Exception as e:
         _fail_on(e, debug)
@@ -178,7 +180,7 @@ def _validated(config, set_, devices, shard_text, spmd):
     from rfpt_jax.config.errors import ConfigError
     from rfpt_jax.config.schema import load_config
 
-    plan = load_config(config, set_)
+    plan = load_config(config, set_, check_code=False)  # a user's plant module is checked in _sweep
     _check_devices(devices)
     coordinator, n_proc, proc_id = spmd
     if coordinator is None and (n_proc is not None or proc_id is not None):
@@ -212,6 +214,7 @@ def _sweep(resolved, shard, request, devices, resume, force, quiet, spmd):
             if not force and path.exists():
                 check_existing(path, resolved.config_hash, resume=resume, force=force)
 
+    from rfpt_jax.config.userhooks import check_plan
     from rfpt_jax.sweep.driver import configure_cpu_devices, enable_compilation_cache
     from rfpt_jax.sweep.runner import Interrupted, sweep_to_file
 
@@ -221,6 +224,7 @@ def _sweep(resolved, shard, request, devices, resume, force, quiet, spmd):
         shard = _initialize_distributed(coordinator, n_proc, proc_id)
         path = part_path(final, shard)
         _refuse_unusable(path)
+    check_plan(resolved)  # after the devices are chosen (tracing starts JAX); before anything is written
     try:
         summary = sweep_to_file(
             resolved, path, progress=None if quiet else _progress, resume=resume, force=force, shard=shard

@@ -15,6 +15,15 @@ class ConfigError(ValueError):
         super().__init__("; ".join(self.problems))
 
 
+class UserCodeError(ConfigError):
+    """A user's module (``plant.module``) is wrong: one line naming the file, the line, the hook,
+    what went wrong and what to do (:mod:`rfpt_jax.config.userhooks`)."""
+
+    def __init__(self, line: str, *, path=None, hook: str = "", lineno=None):
+        super().__init__([line])
+        self.path, self.hook, self.lineno = path, hook, lineno
+
+
 def line_map(text: str) -> dict[tuple, int]:
     """Map each key path of the YAML document to its 1-based line."""
     lines: dict[tuple, int] = {}

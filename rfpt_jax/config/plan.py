@@ -24,6 +24,7 @@ import numpy as np
 from rfpt_jax.analysis.precision import float32_warnings
 from rfpt_jax.config import closedloop as clc
 from rfpt_jax.config.grid import Grid
+from rfpt_jax.config.userhooks import UserModule
 from rfpt_jax.engine.iteration import MapIteration
 from rfpt_jax.plants.registry import is_closed_loop
 
@@ -74,6 +75,8 @@ class SweepPlan:
         refine: the boundary refinement, or ``None``.
         continuation: the continuation axis, or ``None`` (independent points).
         warnings: reasons why a float32 sweep may disagree with float64 (empty if none).
+        user_module: the user's module the plant comes from (``plant.module``), or ``None``
+            (its hooks are checked by :func:`rfpt_jax.config.userhooks.check_plan`).
     """
 
     name: str
@@ -94,6 +97,7 @@ class SweepPlan:
     refine: Optional[Refinement]
     continuation: Optional[ContinuationAxis]
     warnings: tuple[str, ...]
+    user_module: Optional[UserModule] = None
 
     @property
     def axes(self) -> dict[str, np.ndarray]:
@@ -135,8 +139,11 @@ def _values(name: str, axes: Mapping[str, np.ndarray], base: Mapping[str, float]
     return axes[name] if name in axes else base.get(name, 0.0)
 
 
-def build_plan(cfg: "SweepConfig", plant, base: dict[str, float]) -> SweepPlan:
-    """Resolve validated config ``cfg`` (its plant section already filled in) for ``plant``."""
+def build_plan(
+    cfg: "SweepConfig", plant, base: dict[str, float], user_module: Optional[UserModule] = None
+) -> SweepPlan:
+    """Resolve validated config ``cfg`` (its plant section already filled in) for ``plant``
+    (from ``user_module``, if a user's)."""
     problem = clc.build_problem(cfg, plant) if is_closed_loop(plant) else open_loop_problem(cfg, plant, base)
     grid = Grid(cfg.axes(), base)
     run = cfg.run
@@ -166,4 +173,5 @@ def build_plan(cfg: "SweepConfig", plant, base: dict[str, float]) -> SweepPlan:
         refine=None if cfg.refine is None else Refinement(cfg.refine.factor, cfg.refine.levels),
         continuation=None if run.continuation is None else ContinuationAxis(run.continuation, run.continuation_reverse),
         warnings=tuple(warnings),
+        user_module=user_module,
     )

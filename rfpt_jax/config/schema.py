@@ -17,6 +17,7 @@ Every problem is reported as a :class:`ConfigError` holding one line per problem
 from __future__ import annotations
 
 import copy
+import dataclasses
 import hashlib
 import json
 import math
@@ -39,6 +40,7 @@ from pydantic import (
 from rfpt_jax.config import closedloop as clc
 from rfpt_jax.config.errors import ConfigError, line_for, line_map, pydantic_problems, short_repr
 from rfpt_jax.config.plan import SweepPlan, build_plan
+from rfpt_jax.config.userhooks import UserModule, check_plan, guarded_call
 from rfpt_jax.constraints import NonZero, strict
 from rfpt_jax.controllers.maps import MAPS, NEEDS_K_S
 from rfpt_jax.controllers.sigmoids import SIGMOIDS
@@ -322,11 +324,16 @@ def set_value(raw: dict, key: str, value: Any) -> None:
     node[parts[-1]] = value
 
 
-def parse_config(raw: Any, *, name: str = "sweep", text: str = "", base_dir: Optional[Path] = None) -> SweepPlan:
+def parse_config(
+    raw: Any, *, name: str = "sweep", text: str = "", base_dir: Optional[Path] = None, check_code: bool = True
+) -> SweepPlan:
     """Validate a raw config mapping and resolve it into a :class:`SweepPlan`.
 
     ``text``: the YAML source (problems then name their line); ``base_dir``: where a user's
-    ``plant.module`` is looked up. Raises :class:`ConfigError` with every problem found.
+    ``plant.module`` is looked up; ``check_code``: trace the hooks of a user's module once
+    (:func:`~rfpt_jax.config.userhooks.check_plan`, which starts JAX; the CLIs call it after
+    choosing the devices). Raises :class:`ConfigError` with every problem found
+    (:class:`UserCodeError` for a user's module that is wrong).
     """
     lines = line_map(text) if text else {}
     if not isinstance(raw, dict):
@@ -342,7 +349,10 @@ def parse_config(raw: Any, *, name: str = "sweep", text: str = "", base_dir: Opt
     problems += plant_problems
     if cfg is None or plant_cfg is None:
         raise ConfigError(problems)
-    plant, plant_base = plant_mod.build(plant_cfg)
+    user = _user_module(raw["plant"], plant_mod)
+    plant, plant_base = guarded_call(user, "build", lambda: plant_mod.build(plant_cfg))
+    if user is not None:
+        user = dataclasses.replace(user, declared=tuple(plant.param_names))
     closed = is_closed_loop(plant)
     plant_label = raw["plant"].get("name") or raw["plant"].get("module")
     problems += _loop_problems(cfg, plant, closed, raw["plant"].get("name"), lines)
@@ -354,7 +364,17 @@ def parse_config(raw: Any, *, name: str = "sweep", text: str = "", base_dir: Opt
         raise ConfigError(problems)
     base = _base_params(cfg, plant_base, closed)
     cfg = cfg.model_copy(update={"plant": plant_cfg.model_dump(exclude_none=closed)})
-    return build_plan(cfg, plant, base)
+    plan = guarded_call(user, "", lambda: build_plan(cfg, plant, base, user))
+    if check_code:
+        check_plan(plan)
+    return plan
+
+
+def _user_module(plant_raw: dict, plant_mod) -> Optional[UserModule]:
+    """The user's module named by ``plant.module`` (its parameters filled in once built), or ``None``."""
+    if plant_raw.get("module") is None:
+        return None
+    return UserModule("plant.module", Path(plant_mod.__file__), ())
 
 
 def _validate_sections(raw: dict, lines) -> tuple[Optional[SweepConfig], list[str]]:
@@ -506,12 +526,16 @@ def _base_params(cfg: SweepConfig, plant_base: dict[str, float], closed: bool) -
     return base
 
 
-def load_config(path: str | os.PathLike, overrides: Union[Sequence[str], Mapping[str, Any], str] = ()) -> SweepPlan:
+def load_config(
+    path: str | os.PathLike, overrides: Union[Sequence[str], Mapping[str, Any], str] = (), *, check_code: bool = True
+) -> SweepPlan:
     """Read a YAML config file, apply ``overrides``, validate it and resolve it into a
-    :class:`SweepPlan`; raises :class:`ConfigError` with one line per problem.
+    :class:`SweepPlan`; raises :class:`ConfigError` with one line per problem
+    (:class:`UserCodeError` for a user's plant module that is wrong).
 
     ``overrides``: ``KEY=VALUE`` strings as ``--set`` takes them (a list, or one string), or a
-    mapping ``{"controller.A_c": 0.3}`` of dotted keys to Python values."""
+    mapping ``{"controller.A_c": 0.3}`` of dotted keys to Python values; ``check_code``: as
+    :func:`parse_config` takes it."""
     path = Path(path)
     if not path.exists():
         raise ConfigError([f"config file {str(path)!r} does not exist"])
@@ -541,7 +565,7 @@ def load_config(path: str | os.PathLike, overrides: Union[Sequence[str], Mapping
         raw = {}
     if isinstance(raw, dict):
         apply_overrides(raw, overrides)
-    return parse_config(raw, name=path.stem, text=text, base_dir=path.parent)
+    return parse_config(raw, name=path.stem, text=text, base_dir=path.parent, check_code=check_code)
 
 
 def apply_overrides(raw: dict, overrides: Union[Sequence[str], Mapping[str, Any], str]) -> None:

@@ -14,8 +14,10 @@ from typing import Any, Callable, Mapping, Optional, Sequence, Union
 
 import numpy as np
 
+from rfpt_jax.config.errors import UserCodeError
 from rfpt_jax.config.plan import SweepPlan
 from rfpt_jax.config.schema import HDF5_SIGNATURE, ConfigError, apply_overrides, load_config, parse_config
+from rfpt_jax.config.userhooks import check_plan
 from rfpt_jax.io.storage import load_result
 
 #: points per chunk of the explorer's sweeps: a zoomed window at any resolution above it and the
@@ -50,11 +52,19 @@ def names_plant_module(raw: dict) -> bool:
     return isinstance(plant, dict) and plant.get("module") is not None
 
 
-def load_target(path, *, trust_plant_module: bool = False, overrides: Union[Sequence[str], Mapping] = ()) -> Target:
+def load_target(
+    path,
+    *,
+    trust_plant_module: bool = False,
+    overrides: Union[Sequence[str], Mapping] = (),
+    check_code: bool = True,
+) -> Target:
     """A config (``.yaml``/``.yml``, with ``overrides`` applied as :func:`load_config` applies
     them) or a result file (anything HDF5; no overrides: its config is the file's);
     raises :class:`ConfigError` with one line for a bad target. A file whose stored config names
-    a plant module is opened without loading that module unless ``trust_plant_module``."""
+    a plant module is opened without loading that module unless ``trust_plant_module``.
+    ``check_code``: trace a user module's hooks now (:func:`load_config`); without it, call
+    :func:`check_target` once the devices are chosen."""
     path = Path(path)
     if not path.exists():
         raise ConfigError([f"target {str(path)!r} does not exist (give a YAML config or an rfpt-sweep result file)"])
@@ -65,10 +75,10 @@ def load_target(path, *, trust_plant_module: bool = False, overrides: Union[Sequ
             raise ConfigError(
                 [f"--set: {str(path)!r} is a result file, whose config is fixed; --set applies to a config"]
             )
-        return _load_result_target(path, trust_plant_module)
+        return _load_result_target(path, trust_plant_module, check_code)
     import yaml
 
-    resolved = load_config(path, overrides)
+    resolved = load_config(path, overrides, check_code=check_code)
     raw = yaml.safe_load(path.read_text()) or {}
     apply_overrides(raw, overrides)
     if names_plant_module(raw):  # make the module path absolute so a saved view finds it again
@@ -83,7 +93,13 @@ def _is_hdf5(path: Path) -> bool:
         return f.read(len(HDF5_SIGNATURE)) == HDF5_SIGNATURE
 
 
-def _load_result_target(path: Path, trust: bool) -> Target:
+def check_target(target: Target) -> None:
+    """Trace the hooks of the target's user module (if any) once; raises :class:`UserCodeError`."""
+    if target.resolved is not None:
+        check_plan(target.resolved)
+
+
+def _load_result_target(path: Path, trust: bool, check_code: bool) -> Target:
     import warnings
 
     import yaml
@@ -102,7 +118,11 @@ def _load_result_target(path: Path, trust: bool) -> Target:
         )
         return Target(path=path, kind="result", raw=raw, resolved=None, result=result, problem_note=note)
     try:
-        resolved = parse_config(copy.deepcopy(raw), name=str(raw.get("name", path.stem)), base_dir=path.parent)
+        resolved = parse_config(
+            copy.deepcopy(raw), name=str(raw.get("name", path.stem)), base_dir=path.parent, check_code=check_code
+        )
+    except UserCodeError:
+        raise
     except ConfigError as e:
         note = f"the stored config cannot be resolved here ({e.problems[0]}); nothing is recomputed"
         return Target(path=path, kind="result", raw=raw, resolved=None, result=result, problem_note=note)
@@ -134,7 +154,8 @@ def with_grid(raw: dict, grid: dict, *, name: Optional[str] = None, output: Opti
 
 
 def resolve(raw: dict, base_dir: Optional[Path] = None) -> SweepPlan:
-    return parse_config(copy.deepcopy(raw), name=str(raw.get("name", "sweep")), base_dir=base_dir)
+    """The plan of a window or view of the target (whose plant was checked when it was loaded)."""
+    return parse_config(copy.deepcopy(raw), name=str(raw.get("name", "sweep")), base_dir=base_dir, check_code=False)
 
 
 def problem_of(resolved: SweepPlan):

@@ -75,13 +75,14 @@ def explore(
     if missing:
         fail(f"{' and '.join(missing)} not installed: pip install 'rfpt-jax[explore]'")
     from rfpt_jax.config.schema import ConfigError
-    from rfpt_jax.explore.adapter import configure_devices, load_target
+    from rfpt_jax.explore.adapter import check_target, configure_devices, load_target
 
-    try:
-        loaded = load_target(target, trust_plant_module=trust_plant_module, overrides=set_)  # fails before JAX starts
+    try:  # fails before JAX starts; a user's plant module is traced once the devices are chosen
+        loaded = load_target(target, trust_plant_module=trust_plant_module, overrides=set_, check_code=False)
+        configure_devices()
+        check_target(loaded)
     except ConfigError as e:
         fail(e.problems[0])
-    configure_devices()
     import threading
 
     from rfpt_jax.explore.session import Session

@@ -22,6 +22,7 @@ import os
 import sys
 import traceback
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Callable, Mapping, Optional, Sequence
 
@@ -147,9 +148,9 @@ def guarded_call(module: Optional[UserModule], name: str, call: Callable[[], Any
     except UserCodeError:
         raise
     except Exception as e:
-        if not _user_frames(module, e):
+        if not _user_frames(module, e) and not isinstance(e, _Undeclared):
             raise
-        raise _failure(module, Hook(name, lambda p, _: None), e) from None
+        raise _failure(module, name, e) from None
 
 
 def _chain(module: UserModule, hooks: Sequence[Hook]) -> Callable:
@@ -158,12 +159,7 @@ def _chain(module: UserModule, hooks: Sequence[Hook]) -> Callable:
     def run(values):
         p, out = _Params(values), {}
         for hook in hooks:
-            try:
-                result = hook.call(p, out)
-            except UserCodeError:
-                raise
-            except Exception as e:
-                raise _failure(module, hook, e) from None
+            result = guarded_call(module, hook.name, partial(hook.call, p, out))
             out[hook.name] = _checked(module, hook, result, out)
         return {h.name: out[h.name] for h in hooks if h.expect.kind != "any"}
 
@@ -248,18 +244,19 @@ def _refused(module: UserModule, hook: Hook, what: str, fix: str) -> UserCodeErr
     return UserCodeError(f"{module.label}: {where}: {what}; {fix}", path=module.path, hook=hook.name, lineno=lineno)
 
 
-def _failure(module: UserModule, hook: Hook, e: Exception) -> UserCodeError:
+def _failure(module: UserModule, hook: str, e: Exception) -> UserCodeError:
     """The line for exception ``e`` raised while ``hook`` ran: it points at the deepest line of
     the user's file in the traceback."""
     frames = _user_frames(module, e)
     if frames:
         f = frames[-1]
-        called = "" if not hook.name or hook.name in {g.name for g in frames} else f" (called by {hook.name})"
+        caller = frames[0].name if frames[0].name != f.name else hook
+        called = f" (called by {caller})" if caller and caller != f.name else ""
         where, lineno = f"{_shown(Path(f.filename))}:{f.lineno} in {f.name}{called}", f.lineno
     else:
-        where, lineno = f"{_shown(module.path)}: {hook.name}", None
+        where, lineno = f"{_shown(module.path)}: {hook}", None
     line = f"{module.label}: {where}: {_explain(module, e)}"
-    return UserCodeError(line, path=module.path, hook=hook.name, lineno=lineno)
+    return UserCodeError(line, path=module.path, hook=hook, lineno=lineno)
 
 
 def _explain(module: UserModule, e: Exception) -> str:

@@ -28,7 +28,12 @@ COUNTER = "CALLS = [0]\n\n\ndef _count():\n    CALLS[0] += 1\n    return CALLS[0
 #: mistake -> (module-level code, the body of accelerations, what the line says, where: body/def)
 MISTAKES = {
     "numpy": ("import numpy as np\n", '        return np.sin(u) / p["m"]\n', "uses NumPy on a traced value", "body"),
-    "float": ("", '        return (u - float(p["c"]) * qd) / p["m"]\n', "calls float() (or a math function)", "body"),
+    "float": (
+        "",
+        '        return (u - float(p["c"]) * qd) / p["m"]\n',
+        "calls float(), int() or a math function",
+        "body",
+    ),
     "python_if": ("", '        return u / p["m"] if q[0] > 0 else -u\n', "in a Python if, while", "body"),
     "raises": ("", '        raise RuntimeError("boom")\n', "raised RuntimeError: boom", "body"),
     "shape": (

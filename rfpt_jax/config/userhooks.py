@@ -58,12 +58,12 @@ TRACER_MISTAKES = (
     ),
     (
         "TracerIntegerConversionError",
-        "uses a traced value as a Python integer (int(), an index into a list); index a jnp array instead",
+        "uses a traced value as an index of a list or tuple (or in range()); index a jnp array instead",
     ),
     (
         "ConcretizationTypeError",
-        "calls float() (or a math function) on a traced value; keep values as arrays: "
-        "use jnp functions (jnp.sin, not math.sin) and no float()",
+        "calls float(), int() or a math function on a traced value; keep values as arrays: "
+        "use jnp functions (jnp.sin, not math.sin), no float() or int()",
     ),
 )
 

@@ -13,7 +13,7 @@ from typer.testing import CliRunner
 
 import rfpt_jax as rj
 from rfpt_jax.cli.sweep import app
-from rfpt_jax.config.userhooks import UserModule, check_plan
+from rfpt_jax.config.userhooks import Expect, UserModule, check_hook, check_plan
 from rfpt_jax.plants.base import MechanicalPlant
 
 from .helpers import cli, one_error_line
@@ -175,3 +175,30 @@ def test_every_shipped_plant_would_pass_as_a_users():
     """No false alarm on any plant of the package (sensors, observers, allocation, noise, hold)."""
     for plan in shipped_plans(sorted(p.stem for p in (REPO / "configs").glob("*.yaml"))):
         check_plan(plan)
+
+
+def test_check_hook_guards_any_hook_of_a_users_file(tmp_path):
+    """The guard of other kinds of user modules: a raw map's ``step(x, p)`` (the next state,
+    shaped as ``x``) and a response function's ``response(r, p)``, checked one hook at a time."""
+    import importlib.util
+
+    import numpy as np
+
+    (tmp_path / "maps.py").write_text(
+        "import numpy as np\n\n\n"
+        "def step(x, p):\n    return np.array([1.0 - p['a'] * x[0] ** 2 + x[1], p['b'] * x[0]])\n\n\n"
+        "def response(r, p):\n    return r[:1] * p['a']\n\n\n"
+        "def good(x, p):\n    return x * p['a']\n"
+    )
+    spec = importlib.util.spec_from_file_location("rfpt_test_maps", tmp_path / "maps.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    module = UserModule("map.module", tmp_path / "maps.py", ("a", "b"))
+    x0, params = np.zeros(2), {"a": 1.4, "b": 0.3}
+    same = Expect((2,), "a map of dimension 2")
+    with pytest.raises(rj.UserCodeError, match=r"maps.py:5 in step: uses NumPy on a traced value") as e:
+        check_hook(module, "step", mod.step, (x0,), params, same, np.float64)
+    assert e.value.problems[0].startswith("map.module: ") and e.value.lineno == 5
+    with pytest.raises(rj.UserCodeError, match=r"maps.py:8 in response: returned shape \(1,\); a map of dimension 2"):
+        check_hook(module, "response", mod.response, (x0,), params, same, np.float64)
+    check_hook(module, "good", mod.good, (x0,), params, same, np.float64)

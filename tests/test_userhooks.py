@@ -88,7 +88,7 @@ def test_a_wrong_hook_is_one_line_naming_the_file_line_and_function(tmp_path, mo
     line = refused_line(CliRunner().invoke(app, [str(config), "--out", "r.h5", "-q"]))
     lineno = line_of(tmp_path, body if where == "body" else DEF_ACCELERATIONS)
     assert f"plant.py:{lineno} in accelerations: " in line and says in line, line
-    assert list(tmp_path.iterdir()) and not (tmp_path / "r.h5").exists()
+    assert {p.name for p in tmp_path.iterdir()} - {"__pycache__"} == {"plant.py", "c.yaml"}  # nothing written
 
 
 def test_a_mistake_in_a_helper_names_its_line_and_the_hook(tmp_path, monkeypatch):

@@ -7,6 +7,8 @@ where ``plant`` implements :mod:`rfpt_jax.plants.base`: its parameters are the f
 ``Config`` (declared once; :func:`rfpt_jax.plants.base.build_plant` or ``build_mechanical`` pass
 their names to the plant, and ``base_params`` holds their values). A path ending in ``.py`` is resolved
 against the config file's directory, then the working directory; anything else is imported.
+When the problem is built, every hook is traced once and a mistake is one line naming the line
+of the module (:mod:`rfpt_jax.config.userhooks`).
 """
 
 from __future__ import annotations

@@ -352,7 +352,7 @@ def parse_config(
     problems += plant_problems
     if cfg is None or plant_cfg is None:
         raise ConfigError(problems)
-    user = _user_module(raw["plant"], plant_mod)
+    user = _user_module(raw["plant"], base_dir)
     plant, plant_base = guarded_call(user, "build", lambda: plant_mod.build(plant_cfg))
     if user is not None:
         user = dataclasses.replace(user, declared=tuple(plant.param_names))
@@ -373,11 +373,13 @@ def parse_config(
     return plan
 
 
-def _user_module(plant_raw: dict, plant_mod) -> Optional[UserModule]:
+def _user_module(plant_raw: dict, base_dir: Optional[Path]) -> Optional[UserModule]:
     """The user's module named by ``plant.module`` (its parameters filled in once built), or ``None``."""
-    if plant_raw.get("module") is None:
+    spec = plant_raw.get("module")
+    if spec is None:
         return None
-    return UserModule("plant.module", Path(plant_mod.__file__), ())
+    file = getattr(load_plant_module(str(spec), base_dir), "__file__", None)  # loaded already: cached
+    return UserModule("plant.module", Path(file or str(spec)), ())
 
 
 def _validate_sections(raw: dict, lines) -> tuple[Optional[SweepConfig], list[str]]:

@@ -26,7 +26,8 @@ The public API (``import rfpt_jax as rj``)::
 
 Layers, lowest first (each imports only those below it): :mod:`~rfpt_jax.constraints`,
 :mod:`~rfpt_jax.version` and :mod:`~rfpt_jax.lazy` (JAX imported on first use); :mod:`~rfpt_jax.analysis` (classification, diagnostics, refinement
-algorithm); :mod:`~rfpt_jax.controllers` (maps, sigmoids, tuning, kinematics); :mod:`~rfpt_jax.plants`
+algorithm); :mod:`~rfpt_jax.bifurcation` (continuation of fixed points and cycles of any map
+``F(x, p)``); :mod:`~rfpt_jax.controllers` (maps, sigmoids, tuning, kinematics); :mod:`~rfpt_jax.plants`
 (interface and models); :mod:`~rfpt_jax.engine` (one grid point: open-loop orbit, closed loop);
 :mod:`~rfpt_jax.io` (result files); :mod:`~rfpt_jax.config` (YAML schema and resolution);
 :mod:`~rfpt_jax.sweep` (grids, devices, runner); :mod:`~rfpt_jax.plot`; :mod:`~rfpt_jax.cli`.

@@ -12,6 +12,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "rfpt_jax"
 LAYERS = [
     {"constraints", "version", "lazy"},
     {"analysis"},
+    {"bifurcation"},  # continuation on any map F(x, p): knows no plant, config or file
     {"controllers"},
     {"plants"},
     {"engine"},

@@ -24,7 +24,8 @@ The public API (``import rfpt_jax as rj``)::
   :class:`MechanicalPlant`, :func:`build_mechanical` (see ``examples/duffing.py``).
 
 Layers, lowest first (each imports only those below it): :mod:`~rfpt_jax.constraints`,
-:mod:`~rfpt_jax.version` and :mod:`~rfpt_jax.lazy` (JAX imported on first use); :mod:`~rfpt_jax.analysis` (classification, diagnostics, refinement
+:mod:`~rfpt_jax.version`, :mod:`~rfpt_jax.lazy` (JAX imported on first use) and :mod:`~rfpt_jax.shipped`
+(the shipped configs and examples); :mod:`~rfpt_jax.analysis` (classification, diagnostics, refinement
 algorithm); :mod:`~rfpt_jax.controllers` (maps, sigmoids, tuning, kinematics); :mod:`~rfpt_jax.plants`
 (interface and models); :mod:`~rfpt_jax.engine` (one grid point: open-loop orbit, closed loop);
 :mod:`~rfpt_jax.io` (result files); :mod:`~rfpt_jax.config` (YAML schema and resolution);

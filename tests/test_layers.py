@@ -10,7 +10,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "rfpt_jax"
 
 #: lowest first; a module may import from its own layer and every layer before it
 LAYERS = [
-    {"constraints", "version", "lazy"},
+    {"constraints", "version", "lazy", "shipped"},
     {"analysis"},
     {"controllers"},
     {"plants"},

@@ -83,7 +83,30 @@ def list_text() -> str:
     out += [f"  {k:<17} {RULE_TEXT.get(k, '')}" for k in RULES]
     out.append("Kinematic forms (kinematics.form, closed loop):")
     out += [f"  {k:<17} {FORM_TEXT.get(k, '')}" for k in FORMS]
-    return "\n".join(out)
+    return "\n".join(out + shipped_lines())
+
+
+def shipped_lines() -> list[str]:
+    """One line per shipped config: name, plant, thesis section (or example), grid."""
+    from rfpt_jax.shipped import shipped_configs
+
+    configs = list(shipped_configs().values())
+    if not configs:
+        return []
+    rows = [
+        (
+            s.name,
+            s.model,
+            f"thesis {s.section}" if s.section else ("example" if s.folder == "examples" else "-"),
+            f"{s.points} point{'s' * (s.points != 1)}"
+            + (": " + " x ".join(f"{a} {n}" for a, n in s.axes) if s.axes else ""),
+        )
+        for s in configs
+    ]
+    widths = [max(len(row[i]) for row in rows) for i in range(3)]
+    out = ["Shipped configs (rfpt-sweep init NAME [DIR] writes one to edit and run):"]
+    out += [f"  {a:<{widths[0]}}  {b:<{widths[1]}}  {c:<{widths[2]}}  {d}" for a, b, c, d in rows]
+    return out
 
 
 def info_text(path) -> str:

@@ -2,10 +2,11 @@
 
 ``rfpt-sweep merge [--virtual] PARTS... -o FILE`` stitches the part files of a sharded sweep into one result
 file (:mod:`rfpt_jax.io.parts`); ``rfpt-sweep list`` lists plants, map variants, sigmoids, tuning
-rules and kinematic forms; ``rfpt-sweep info FILE`` describes a result file
-(:mod:`rfpt_jax.cli.discover`). ``main`` dispatches on the first argument being ``merge``,
-``list`` or ``info``, so ``rfpt-sweep CONFIG ...`` keeps working as a single command (a config
-file named like a subcommand is given as ``./list``).
+rules, kinematic forms and the shipped configs; ``rfpt-sweep info FILE`` describes a result file
+(:mod:`rfpt_jax.cli.discover`); ``rfpt-sweep init NAME [DIR]`` writes a shipped config to edit
+and run (:mod:`rfpt_jax.shipped`). ``main`` dispatches on the first argument being ``merge``,
+``list``, ``info`` or ``init``, so ``rfpt-sweep CONFIG ...`` keeps working as a single command (a
+config file named like a subcommand is given as ``./list``).
 
 Exit codes: 0 done (or already complete), 2 bad input or refused output file (one line per
 problem on stderr, no traceback unless ``--debug``), 130/143 interrupted by SIGINT/SIGTERM (the
@@ -26,7 +27,8 @@ import typer
 HELP = """Sweep the grid of CONFIG (a YAML file) and write regimes, Lyapunov exponents and
 attractors to an HDF5 result file.
 
-Other commands: rfpt-sweep list (plants, variants, sigmoids, tuning rules, kinematic forms),
+Other commands: rfpt-sweep list (plants, variants, sigmoids, tuning rules, kinematic forms,
+shipped configs), rfpt-sweep init NAME [DIR] (write a shipped config to edit and run),
 rfpt-sweep info FILE (what a result file holds), rfpt-sweep merge PARTS... -o FILE (join the
 part files of a sharded sweep). A config file named like a command is given as ./list.
 
@@ -37,7 +39,8 @@ app = typer.Typer(add_completion=True, pretty_exceptions_enable=False, rich_mark
 merge_app = typer.Typer(add_completion=False, pretty_exceptions_enable=False, rich_markup_mode=None)
 list_app = typer.Typer(add_completion=False, pretty_exceptions_enable=False, rich_markup_mode=None)
 info_app = typer.Typer(add_completion=False, pretty_exceptions_enable=False, rich_markup_mode=None)
-SUBCOMMANDS = {"merge": merge_app, "list": list_app, "info": info_app}
+init_app = typer.Typer(add_completion=False, pretty_exceptions_enable=False, rich_markup_mode=None)
+SUBCOMMANDS = {"merge": merge_app, "list": list_app, "info": info_app, "init": init_app}
 
 
 def fail(problems, prog: str = "rfpt-sweep") -> None:
@@ -300,7 +303,8 @@ def merge(
 @list_app.command("list")
 def list_(version: bool = version_option("rfpt-sweep")):
     """List the plants (thesis section, open or closed loop, parameters with defaults and units),
-    map variants, sigmoids, tuning rules and kinematic forms a config can name."""
+    map variants, sigmoids, tuning rules and kinematic forms a config can name, and the shipped
+    configs (plant, thesis section, grid) that rfpt-sweep init writes."""
     from rfpt_jax.cli.discover import list_text
 
     typer.echo(list_text())
@@ -324,6 +328,29 @@ def info(
         fail([str(e)])
     except (OSError, ValueError, KeyError) as e:
         fail([f"{file}: not an rfpt-sweep result file ({e})"])
+
+
+@init_app.command()
+def init(
+    name: str = typer.Argument(..., help="a shipped config (rfpt-sweep list names them), e.g. affine", metavar="NAME"),
+    directory: Path = typer.Argument(
+        Path("."), help="where to write it (made if missing; default: here)", metavar="[DIR]", show_default=False
+    ),
+    force: bool = typer.Option(False, "--force", help="overwrite files that exist"),
+    version: bool = version_option("rfpt-sweep"),
+):
+    """Write the shipped config NAME (and the plant module an example needs) into DIR, to edit and
+    run with rfpt-sweep DIR/NAME.yaml; refuses to overwrite a file unless --force."""
+    from rfpt_jax.shipped import InitRefused, write_config
+
+    try:
+        shipped, written = write_config(name, directory, force=force)
+    except InitRefused as e:
+        fail([str(e)])
+    for path in written:
+        typer.echo(f"wrote {path}")
+    config = shlex.quote(str(written[0]))
+    typer.echo(f"run it: rfpt-sweep {config}  (writes {shipped.output} below the directory it runs in)")
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None):

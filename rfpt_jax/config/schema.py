@@ -45,6 +45,7 @@ from rfpt_jax.controllers.sigmoids import SIGMOIDS
 from rfpt_jax.engine.iteration import CONTROLLER_PARAMS
 from rfpt_jax.plants.registry import PLANTS, is_closed_loop
 from rfpt_jax.plants.user import load_plant_module
+from rfpt_jax.shipped import suggestion
 
 _strict = strict
 MAX_INT32 = 2**31 - 1
@@ -514,7 +515,9 @@ def load_config(path: str | os.PathLike, overrides: Union[Sequence[str], Mapping
     mapping ``{"controller.A_c": 0.3}`` of dotted keys to Python values."""
     path = Path(path)
     if not path.exists():
-        raise ConfigError([f"config file {str(path)!r} does not exist"])
+        shipped = suggestion(str(path))
+        hint = f"; did you mean `rfpt-sweep init {shipped}` (writes the shipped config {shipped}.yaml here)?"
+        raise ConfigError([f"config file {str(path)!r} does not exist" + (hint if shipped else "")])
     if path.is_dir():
         raise ConfigError([f"config file {str(path)!r} is a directory"])
     try:

@@ -91,13 +91,19 @@ def test_dry_run_reports_and_writes_nothing(capsys, tmp_path, monkeypatch):
 
 
 def test_version_on_every_command(capsys):
-    for argv in (["--version"], ["list", "--version"], ["info", "--version"], ["merge", "--version"]):
+    for argv in (
+        ["--version"],
+        ["list", "--version"],
+        ["info", "--version"],
+        ["merge", "--version"],
+        ["init", "--version"],
+    ):
         code, out, _ = run(capsys, *argv)
         assert code == 0 and out.startswith("rfpt-sweep "), argv
 
 
 def test_help_is_plain_text(capsys):
-    for argv in (["--help"], ["list", "--help"], ["info", "--help"], ["merge", "--help"]):
+    for argv in (["--help"], ["list", "--help"], ["info", "--help"], ["merge", "--help"], ["init", "--help"]):
         code, out, _ = run(capsys, *argv)
         assert code == 0 and "Usage:" in out
         assert "``" not in out and "<bool>" not in out and "\u256d" not in out, argv  # no reST, no boxes

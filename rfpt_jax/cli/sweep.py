@@ -334,7 +334,7 @@ def info(
 def init(
     name: str = typer.Argument(..., help="a shipped config (rfpt-sweep list names them), e.g. affine", metavar="NAME"),
     directory: Path = typer.Argument(
-        Path("."), help="where to write it (made if missing; default: here)", metavar="[DIR]", show_default=False
+        Path("."), help="where to write it (made if missing; default: here)", metavar="DIR", show_default=False
     ),
     force: bool = typer.Option(False, "--force", help="overwrite files that exist"),
     version: bool = version_option("rfpt-sweep"),

@@ -29,7 +29,7 @@ class Shipped:
     """One shipped config: ``name`` (``rfpt-sweep init NAME``), its ``folder`` (``configs`` or
     ``examples``), ``files`` (the config's file name first, then the module files it names),
     ``model`` (the plant's name, or the module file a section names), ``section`` (the thesis
-    section its header names, ``""`` if none), ``axes`` (grid axis -> number of values) and
+    section its header names, ``""`` if none), ``axes`` ((grid axis, number of values) pairs) and
     ``output`` (its result file, relative to the directory the sweep runs in)."""
 
     name: str

@@ -73,7 +73,9 @@ def test_list_shows_each_shipped_config_on_one_line_with_plant_section_and_grid(
     assert "plant module duffing.py" in rows["duffing"] and "example" in rows["duffing"]
     for name, path in repo_configs().items():
         raw = yaml.safe_load(path.read_text())
-        size = math.prod(len(v) if isinstance(v, list) else next(iter(v.values()))[2] for v in raw["grid"].values())
+        size = math.prod(
+            len(v) if isinstance(v, list) else next(iter(v.values()))[2] for v in (raw.get("grid") or {}).values()
+        )
         assert f" {size} point" in rows[name], rows[name]
 
 

@@ -12,6 +12,7 @@ Bottom layer: imports nothing of rfpt_jax.
 from __future__ import annotations
 
 import difflib
+import math
 import re
 from dataclasses import dataclass
 from importlib import resources
@@ -43,10 +44,7 @@ class Shipped:
     @property
     def points(self) -> int:
         """Grid points (a grid without axes is one point)."""
-        n = 1
-        for _, count in self.axes:
-            n *= count
-        return n
+        return math.prod(count for _, count in self.axes)
 
     def read(self, file: str) -> bytes:
         """The bytes of ``file`` (one of :attr:`files`)."""

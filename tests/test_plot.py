@@ -4,6 +4,7 @@ panel counts), one-line errors, and no JAX in rfpt-plot."""
 import shutil
 import subprocess
 import sys
+from types import SimpleNamespace
 
 import h5py
 import numpy as np
@@ -436,6 +437,12 @@ def test_regime_map_overlays_the_flip_curve_and_labelled_points(result):
     assert (ax.get_xlim(), ax.get_ylim()) == limits  # the map's extent is kept
     fig = plot.lyapunov_map(result / "sc.h5", "A_c", "K_c", {"Lam": 0.9}, curves=[affine_flip_curve()])
     assert len(_lines(fig.axes[0], "-")) == 1
+    data = plot.load(result / "s.h5")  # an in-memory result (rj.sweep_in_memory) brings its curves
+    mem = SimpleNamespace(
+        axes=data.axes, fields=data.fields, codes=data.codes, source="sweep", curves=[affine_branch()]
+    )
+    fig = plot.regime_map(mem, "A_c", "K_c", {"Lam": 0.9}, curves=True)
+    assert _texts(fig.axes[0]) == ["PD"] and not _lines(fig.axes[0], "-")  # a branch along A_c: its PD only
 
 
 def test_orbit_diagram_overlays_the_continued_branch(result):

@@ -71,14 +71,17 @@ def read(source: CurveSource) -> Curves:
     return Curves(curves, own + [p for c in curves for p in c.special], "curves")
 
 
-def curve_source(curves, data) -> CurveSource:
-    """What a figure's ``curves`` argument names: ``True`` the curves of the file its data was
-    read from, else the source itself (module docstring)."""
-    if curves is True:
-        if not Path(data.source).is_file():
-            raise PlotError(f"{data.source} is not a file: pass curves=PATH or a list of ContinuedCurve")
-        return data.source
-    return curves
+def curve_source(curves, given, data) -> CurveSource:
+    """What a figure's ``curves`` argument names: ``True`` the curves of its data (``given``: an
+    in-memory result with ``curves``, or the file ``data`` was read from), else the source itself
+    (module docstring)."""
+    if curves is not True:
+        return curves
+    if not isinstance(given, (str, Path)) and hasattr(given, "curves"):
+        return list(given.curves)
+    if not Path(data.source).is_file():
+        raise PlotError(f"{data.source} is not a file: pass curves=PATH or a list of ContinuedCurve")
+    return data.source
 
 
 def _plane_curves(found: Curves, x: str, y: str) -> list[ContinuedCurve]:
@@ -154,13 +157,13 @@ def overlay_curves(
     return found
 
 
-def overlay_map(ax, plane, curves, data) -> None:
+def overlay_map(ax, plane, curves, given, data) -> None:
     """The ``curves`` of a map figure (nothing for ``None``/``False``) in its ``plane``."""
     if curves is None or curves is False:
         return
     if plane.y is None:
         raise PlotError("curves are drawn over maps of two axes; this map has one (pass --y)")
-    overlay_curves(ax, curve_source(curves, data), plane.x, plane.y, xaxis=plane.xa, yaxis=plane.ya)
+    overlay_curves(ax, curve_source(curves, given, data), plane.x, plane.y, xaxis=plane.xa, yaxis=plane.ya)
 
 
 class _Polyline(NamedTuple):

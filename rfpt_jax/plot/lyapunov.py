@@ -45,7 +45,7 @@ def lyapunov_map(
     ends are robust percentiles of the bounded points (:func:`lyapunov_range`; values beyond
     them saturate), divergent points grey; ``curves`` as for
     :func:`~rfpt_jax.plot.regime.regime_map`."""
-    data = as_data(data)
+    given, data = data, as_data(data)
     lam = data.need("lyapunov").astype(float)
     reg = data.fields.get("regime")
     x_, y_ = map_axes(data, x, y)
@@ -60,7 +60,7 @@ def lyapunov_map(
         return ax.pcolormesh(xe, ye, np.ma.masked_invalid(z), cmap=cmap, norm=norm, shading="flat")
 
     fig, ax, mesh, plane = draw_map(data, lam, x, y, select, draw, nearest, "largest Lyapunov exponent")
-    overlay_map(ax, plane, curves, data)
+    overlay_map(ax, plane, curves, given, data)
     unit = data.units.get("lyapunov")
     label = "largest Lyapunov exponent" + (f" [{unit}]" if unit else "")
     fig.colorbar(mesh, ax=ax, extend="both", label=f"{label}\n(grey: divergent; ends: percentiles of bounded points)")

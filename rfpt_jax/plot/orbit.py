@@ -30,7 +30,7 @@ def bifurcation_diagram(
     (``True``: those of the file; or a path or a list of curves): the continued branches along
     ``x`` over the iterates, stable solid, unstable dashed, special points labelled (the stored
     point of each cycle)."""
-    data = as_data(data)
+    given, data = data, as_data(data)
     tail = data.need_tail()
     x = x or next(iter(data.axes), None)
     if x is None:
@@ -72,5 +72,5 @@ def bifurcation_diagram(
         axes[1, 0].set_ylabel("Lyapunov exp." + (f" [{lu}]" if lu else ""))
     xa.apply(axes[-1, 0], "x", data.label(x))
     if curves is not None and curves is not False:  # (after the scale: the overlay keeps the limits)
-        overlay_curves(ax, curve_source(curves, data), x, None, component, xaxis=xa if xa.categorical else None)
+        overlay_curves(ax, curve_source(curves, given, data), x, None, component, xaxis=xa if xa.categorical else None)
     return fig

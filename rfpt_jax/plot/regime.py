@@ -35,7 +35,7 @@ def regime_map(
     (default: the finest complete one; 0: the coarse grid) over the plotted axes, the other axes
     held at their selected coarse values (:func:`rfpt_jax.io.levels.level_regime_map`).
     """
-    data = as_data(data)
+    given, data = data, as_data(data)
     names = [data.codes.get(i, str(i)) for i in range(len(REGIME_NAMES))]
     cmap = ListedColormap([REGIME_COLORS.get(n, "#cccccc") for n in names]).with_extremes(bad="white")
     norm = BoundaryNorm(np.arange(-0.5, len(names) + 0.5), cmap.N)
@@ -51,7 +51,7 @@ def regime_map(
         fig, ax, _, plane = draw_map(fine, fine.fields["regime"].astype(float), x, y, None, draw, extra_title=extra)
     else:
         fig, ax, _, plane = draw_map(data, data.need("regime").astype(float), x, y, select, draw, nearest, "regimes")
-    overlay_map(ax, plane, curves, data)
+    overlay_map(ax, plane, curves, given, data)
     handles = [Patch(color=REGIME_COLORS.get(n, "#cccccc"), label=f"{i} {n}") for i, n in enumerate(names)]
     fig.legend(handles=handles, loc="outside right center", fontsize=8, title="regime")
     return fig

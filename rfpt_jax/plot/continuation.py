@@ -279,7 +279,7 @@ def curves(
             _one_parameter(ax, found, along[0], component)
         else:
             _two_parameter(ax, found, *along)
-    head = describe(config) if config.get("controller") else str(config.get("name", ""))
+    head = describe(config) if config.get("controller") or config.get("map") else str(config.get("name", ""))
     fig.suptitle((f"{head}\n" if head else "") + f"continued curves of {found.source}", fontsize=9)
     return fig
 

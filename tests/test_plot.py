@@ -16,7 +16,14 @@ from rfpt_jax import plot
 from rfpt_jax.config.schema import parse_config
 from rfpt_jax.io.curves import write_request
 from rfpt_jax.sweep.runner import sweep_to_file
-from tests.hand_curves import LOGISTIC_FLIPS, affine_branch, affine_flip_curve, gridless_file, logistic_fixed_points
+from tests.hand_curves import (
+    LOGISTIC_FLIPS,
+    affine_branch,
+    affine_flip_curve,
+    gridless_file,
+    logistic_cascade,
+    logistic_fixed_points,
+)
 from tests.helpers import THESIS_41, deep_update, one_error_line
 from tests.helpers import cli as run_cli
 from tests.small_files import tora_file
@@ -467,6 +474,17 @@ def test_overlay_curves_on_any_axes_from_lists():
     assert found.curves == [branch] and len(found.points) == 1
     assert {ln.get_linestyle() for ln in _lines(ax, "-") + _lines(ax, "--")} == {"-", "--"}
     assert ax.get_xlim() == (1, 4)
+
+
+def test_crowded_special_points_keep_their_markers_and_the_lowest_periods_labels():
+    from matplotlib.figure import Figure
+
+    ax = Figure().subplots()
+    ax.set_xlim(0, 400)  # the cascade's flips 3 .. 3.5644 within a few pixels
+    ax.set_ylim(0, 100)
+    plot.overlay_curves(ax, list(logistic_cascade().branches), "r")
+    assert len([ln for ln in ax.get_lines() if ln.get_marker() == "o"]) == 4
+    assert _texts(ax) == ["PD"]  # the 1-cycle's flip; PD2 .. PD8 crowd onto it
 
 
 def test_curves_errors_are_one_line(result):

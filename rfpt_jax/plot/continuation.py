@@ -38,6 +38,8 @@ NO_CURVES = (
     "along: A_c, bounds: {{A_c: [0.1, 3.0]}}}}]) and run rfpt-sweep CONFIG again"
 )
 
+LABEL_GAP = 12.0  #: display pixels between labelled special points
+
 CurveSource = Union[str, Path, Sequence[Union[ContinuedCurve, SpecialPoint]], Any]
 
 
@@ -104,15 +106,22 @@ def _label(ax, px: float, py: float, text: str, color: str = "k") -> None:
     )
 
 
-def _mark(ax, points: Sequence[SpecialPoint], xs, ys) -> None:
-    """Markers (by label) at ``(xs, ys)``, each labelled with its label and, past period 1, the period."""
-    for p, px, py in zip(points, xs, ys):
+def _mark(ax, marks: Sequence[tuple[SpecialPoint, float, float]]) -> None:
+    """A marker (by label) at each ``(point, x, y)`` of ``marks``, labelled with its label and,
+    past period 1, the period; a label closer than :data:`LABEL_GAP` to one already placed
+    (lower periods first: a cascade's deep flips crowd together) is left out. Call it once the
+    axes' limits are set."""
+    placed: list[np.ndarray] = []
+    for p, px, py in sorted(marks, key=lambda m: m[0].period):
         if not (np.isfinite(px) and np.isfinite(py)):
             continue
         marker = POINT_MARKERS.get(p.label, "D")
         face = "white" if p.smooth else "#ffd92f"  # non-smooth points: yellow
         ax.plot([px], [py], marker=marker, ms=5, mfc=face, mec="k", mew=0.8, ls="none", zorder=5)
-        _label(ax, px, py, p.label if p.period == 1 else f"{p.label}{p.period}")
+        at = ax.transData.transform((px, py))
+        if all(np.hypot(*(at - q)) >= LABEL_GAP for q in placed):
+            _label(ax, px, py, p.label if p.period == 1 else f"{p.label}{p.period}")
+            placed.append(at)
 
 
 def overlay_curves(
@@ -137,6 +146,7 @@ def overlay_curves(
     limits = ax.get_xlim(), ax.get_ylim()
     px = xaxis.position if xaxis is not None else np.asarray
     py = yaxis.position if yaxis is not None else np.asarray
+    marks: list[tuple[SpecialPoint, float, float]] = []
     if y is not None:
         handles = []
         for c in _plane_curves(found, x, y):
@@ -144,16 +154,17 @@ def overlay_curves(
             ax.plot(px(c.params[x]), py(c.params[y]), color=color, lw=1.4, zorder=4)
             handles.append(Line2D([], [], color=color, lw=1.4, label=f"{c.type} curve, period {c.period}"))
         points = _in_plane(found.points, x, y)
-        _mark(ax, points, px([p.params[x] for p in points]), py([p.params[y] for p in points]))
+        marks = list(zip(points, px([p.params[x] for p in points]), py([p.params[y] for p in points])))
         unique = {h.get_label(): h for h in handles}
         if unique:
             ax.legend(handles=list(unique.values()), fontsize=7, loc="upper right", framealpha=0.8)
     else:
         for c in found.curves:
             if c.along == (x,):
-                _branch(ax, c, component, px, py)
+                marks += _branch(ax, c, component, px, py)
     ax.set_xlim(*limits[0])
     ax.set_ylim(*limits[1])
+    _mark(ax, marks)
     return found
 
 
@@ -221,8 +232,10 @@ def _runs(stable: np.ndarray) -> list[tuple[int, int, bool]]:
     return runs
 
 
-def _branch(ax, c: ContinuedCurve, component: int, px, py, color: Optional[str] = None) -> None:
-    """One branch: solid stable runs, dashed unstable runs, its special points marked."""
+def _branch(
+    ax, c: ContinuedCurve, component: int, px, py, color: Optional[str] = None
+) -> list[tuple[SpecialPoint, float, float]]:
+    """One branch: solid stable runs, dashed unstable runs; returns where its special points go."""
     line = _with_points(c, component)
     color = color or CURVE_COLORS["fixed_points"]
     for start, stop, stable in _runs(line.stable):
@@ -232,7 +245,7 @@ def _branch(ax, c: ContinuedCurve, component: int, px, py, color: Optional[str] 
     own = [p for p in c.special if name in p.params]
     xs = [p.params[name] for p in own]
     ys = [float(np.asarray(p.x, float).ravel()[component]) for p in own]
-    _mark(ax, own, px(xs), py(ys))
+    return list(zip(own, px(xs), py(ys)))
 
 
 def _diagrams(found: Curves, x: Optional[str], y: Optional[str]) -> list[tuple[str, ...]]:
@@ -289,8 +302,9 @@ def _one_parameter(ax, found: Curves, name: str, component: int) -> None:
     dims = {int(np.shape(c.x)[1]) for c in branches}
     if component >= min(dims):
         raise PlotError(f"component {component} out of range: the state has {min(dims)} component(s)")
-    for c in branches:
-        _branch(ax, c, component, np.asarray, np.asarray)
+    marks = [m for c in branches for m in _branch(ax, c, component, np.asarray, np.asarray)]
+    ax.autoscale_view()
+    _mark(ax, marks)
     ax.set_xlabel(name)
     ax.set_ylabel(f"x[{component}]" if max(dims) > 1 else "x")
     ax.legend(
@@ -313,7 +327,8 @@ def _two_parameter(ax, found: Curves, x: str, y: str) -> None:
         label = f"{c.type} curve, period {c.period}"
         handles[label] = Line2D([], [], color=color, lw=1.4, label=label)
     points = _in_plane(found.points, x, y)
-    _mark(ax, points, [p.params[x] for p in points], [p.params[y] for p in points])
+    ax.autoscale_view()
+    _mark(ax, [(p, p.params[x], p.params[y]) for p in points])
     ax.set_xlabel(x)
     ax.set_ylabel(y)
     ax.legend(handles=list(handles.values()), fontsize=7, loc="best")

@@ -188,8 +188,9 @@ def _curve_lines(res) -> list[str]:
         out.append(
             f"    cascade along {c.along}: flips {flips}; deltas {deltas or '-'}; accumulation {c.accumulation:.10g}"
         )
-    for p in res.special_points:
-        params = ", ".join(f"{k} = {v:.10g}" for k, v in p.items() if k not in POINT_KEYS)
+    for p in res.special_points:  # the parameters its curve varies (all where it has none)
+        along = res.curves[p["curve"]].along if 0 <= p["curve"] < len(res.curves) else ()
+        params = ", ".join(f"{k} = {v:.10g}" for k, v in p.items() if k not in POINT_KEYS and (k in along or not along))
         coefficient = "none" if p["coefficient"] is None else f"{p['coefficient']:.6g}"
         smooth = "" if p["smooth"] else ", not smooth"
         out.append(

@@ -20,7 +20,7 @@ theme:
 
 hooks:
   - docs/hooks.py
-  - scripts/make_gallery.py
+  - scripts/make_docs_figures.py
 
 exclude_docs: |
   hooks.py

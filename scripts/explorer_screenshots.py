@@ -1,6 +1,9 @@
 """Screenshots of the explorer for docs/explorer.md, made with the browser harness of its tests.
 
-    python scripts/explorer_screenshots.py      # writes docs/img/explorer-*.png
+    python scripts/explorer_screenshots.py      # writes docs/img/explorer-*.png (IMAGES)
+
+Run on demand, not by the docs build (it needs a browser and a few minutes); its images are the
+ones ``scripts/make_docs_figures.py`` does not draw.
 
 Needs Chromium and chromedriver (Debian ``chromium``, ``chromium-driver``) and the ``dev`` extra.
 """
@@ -23,6 +26,13 @@ import yaml  # noqa: E402
 from rfpt_jax.explore.browser import Page, Server  # noqa: E402
 
 OUT = ROOT / "docs" / "img"
+#: the images this script makes, under docs/ (read, not imported, by scripts/make_docs_figures.py)
+IMAGES = (
+    "img/explorer-map.png",
+    "img/explorer-zoom.png",
+    "img/explorer-orbit-diagram.png",
+    "img/explorer-closed-loop.png",
+)
 
 
 def shrink(path: Path, width: int = 1100) -> None:
@@ -89,8 +99,8 @@ def main():
     with tempfile.TemporaryDirectory() as tmp:
         affine(Path(tmp))
         closed_loop(Path(tmp))
-    for name in ("map", "zoom", "orbit-diagram", "closed-loop"):
-        path = OUT / f"explorer-{name}.png"
+    for image in IMAGES:
+        path = ROOT / "docs" / image
         shrink(path)
         print(f"{path.relative_to(ROOT)}: {path.stat().st_size // 1024} KiB")
 

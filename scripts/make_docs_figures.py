@@ -418,7 +418,7 @@ PLANT_FIGURES = (
 FIGURES: dict[str, Figure] = {f.image: f for f in (*GALLERY, *README_FIGURES, *PLANT_FIGURES)}
 
 
-def on_demand_images() -> dict[str, str]:
+def images_on_demand() -> dict[str, str]:
     """Images under docs/ made by :data:`ON_DEMAND_SCRIPTS` -> the script (read, not imported)."""
     out = {}
     for script in ON_DEMAND_SCRIPTS:
@@ -431,7 +431,7 @@ def on_demand_images() -> dict[str, str]:
 
 def declared_images() -> set[str]:
     """Every image path under docs/ that a script makes."""
-    return set(FIGURES) | set(on_demand_images())
+    return set(FIGURES) | set(images_on_demand())
 
 
 # ---------------------------------------------------------------------------------------------
@@ -616,7 +616,7 @@ def main(argv: Optional[list[str]] = None) -> None:
     parser.add_argument("--list", action="store_true", help="list the declared images and what makes them")
     args = parser.parse_args(argv)
     if args.list:
-        made = {**{i: f"{f.sweep.config} ({f.sweep.name})" for i, f in FIGURES.items()}, **on_demand_images()}
+        made = {**{i: f"{f.sweep.config} ({f.sweep.name})" for i, f in FIGURES.items()}, **images_on_demand()}
         for image, source in sorted(made.items()):
             print(f"docs/{image}: {source}")
         return

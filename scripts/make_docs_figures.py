@@ -457,7 +457,7 @@ def referenced_images(docs: Path = DOCS, readme: Optional[Path] = README, notebo
     for page, base in pages:
         for link in image_links(page.read_text()):
             image = os.path.relpath(os.path.normpath(base / link), docs).replace(os.sep, "/")
-            out.setdefault(image, []).append(page.name if page.parent == docs else str(page))
+            out.setdefault(image, []).append(str(page.relative_to(docs)) if page.is_relative_to(docs) else str(page))
     return out
 
 
@@ -606,7 +606,8 @@ def on_pre_build(config, **kwargs):
     if os.environ.get(SKIP_ENV) != "skip" or not (docs / "gallery.md").exists():
         _compilation_cache()
         build(docs, say=log.info)
-    for image, pages in unmade_images(docs).items():
+    readme = README if docs.resolve() == DOCS else None
+    for image, pages in unmade_images(docs, readme).items():
         log.warning(f"{', '.join(pages)}: image {image} is not made by scripts/make_docs_figures.py")
 
 

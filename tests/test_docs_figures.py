@@ -47,10 +47,14 @@ def test_a_page_referencing_an_image_no_script_makes_fails_the_check(figures, tm
     (docs / "index.md").write_text("![explorer](img/explorer-map.png)\n")
     readme = tmp_path / "README.md"
     readme.write_text("![picture](docs/img/not_drawn.png)\n")
-    unmade = figures.unmade_images(docs, readme, notebooks=None)
+    notebook = tmp_path / "notebooks" / "01_fake.py"
+    notebook.parent.mkdir()
+    notebook.write_text("# %% [markdown]\n# ![rendered under docs/notebooks/](../img/notebook.png)\n")
+    unmade = figures.unmade_images(docs, readme, notebook.parent)
     assert unmade == {
-        "img/plants/hand_made.png": [str(docs / "plants" / "fake.md")],
-        "img/old.png": [str(docs / "plants" / "fake.md")],
+        "img/notebook.png": [str(notebook)],
+        "img/plants/hand_made.png": ["plants/fake.md"],
+        "img/old.png": ["plants/fake.md"],
         "img/not_drawn.png": [str(readme)],
     }
 

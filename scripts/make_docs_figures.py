@@ -414,8 +414,19 @@ PLANT_FIGURES = (
     trace("img/plants/caster_cart_trace.png", "configs/caster_cart.yaml", sweep=PLANT_SWEEPS["caster_cart"]),
 )
 
+
+def registry(*figures: Figure) -> dict[str, Figure]:
+    """Image path -> figure; an image declared twice is an error."""
+    out: dict[str, Figure] = {}
+    for figure in figures:
+        if figure.image in out:
+            raise ValueError(f"{figure.image} is declared twice in scripts/make_docs_figures.py")
+        out[figure.image] = figure
+    return out
+
+
 #: every image the build makes, by its path under docs/
-FIGURES: dict[str, Figure] = {f.image: f for f in (*GALLERY, *README_FIGURES, *PLANT_FIGURES)}
+FIGURES = registry(*GALLERY, *README_FIGURES, *PLANT_FIGURES)
 
 
 def images_on_demand() -> dict[str, str]:
@@ -550,7 +561,7 @@ def build(docs: Path = DOCS, force: bool = False, say: Callable[[str], None] = p
     images = {i: cache / f"{figure_key(f, sweeps[f.sweep].stem, everything)}.png" for i, f in FIGURES.items()}
     drawn = [i for i, f in FIGURES.items() if force or not images[i].exists()]
     todo = list(dict.fromkeys(FIGURES[i].sweep for i in drawn if force or not sweeps[FIGURES[i].sweep].exists()))
-    with ThreadPoolExecutor(os.cpu_count() or 1) as pool:  # one JAX device each: a core per sweep
+    with ThreadPoolExecutor(min(os.cpu_count() or 1, 4)) as pool:  # one JAX device each: a core per sweep
         for sweep, seconds in zip(todo, pool.map(lambda s: _sweep(s, sweeps[s]), todo)):
             say(f"swept {sweep.name} ({sweep.config}) in {seconds:.1f} s")
     for image in drawn:

@@ -67,6 +67,12 @@ def test_no_image_file_is_left_that_no_page_uses_and_every_made_image_is_committ
     assert set(figures.FIGURES) <= used, "figures no page shows: remove them from FIGURES"
 
 
+def test_an_image_declared_twice_is_refused(figures):
+    figure = figures.FIGURES["img/plants/tora_trace.png"]
+    with pytest.raises(ValueError, match="tora_trace.png is declared twice"):
+        figures.registry(figure, figure)
+
+
 def test_plant_page_captions_name_the_config_and_grid_of_their_figure(figures):
     for page in sorted((REPO / "docs/plants").glob("*.md")):
         lines = page.read_text().splitlines()

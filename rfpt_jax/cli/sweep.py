@@ -2,10 +2,11 @@
 
 ``rfpt-sweep merge [--virtual] PARTS... -o FILE`` stitches the part files of a sharded sweep into one result
 file (:mod:`rfpt_jax.io.parts`); ``rfpt-sweep list`` lists plants, map variants, sigmoids, tuning
-rules and kinematic forms; ``rfpt-sweep info FILE`` describes a result file
-(:mod:`rfpt_jax.cli.discover`). ``main`` dispatches on the first argument being ``merge``,
-``list`` or ``info``, so ``rfpt-sweep CONFIG ...`` keeps working as a single command (a config
-file named like a subcommand is given as ``./list``).
+rules, kinematic forms and the shipped configs; ``rfpt-sweep info FILE`` describes a result file
+(:mod:`rfpt_jax.cli.discover`); ``rfpt-sweep init NAME [DIR]`` writes a shipped config to edit
+and run (:mod:`rfpt_jax.shipped`). ``main`` dispatches on the first argument being ``merge``,
+``list``, ``info`` or ``init``, so ``rfpt-sweep CONFIG ...`` keeps working as a single command (a
+config file named like a subcommand is given as ``./list``).
 
 Exit codes: 0 done (or already complete), 2 bad input or refused output file (one line per
 problem on stderr, no traceback unless ``--debug``), 130/143 interrupted by SIGINT/SIGTERM (the
@@ -26,7 +27,8 @@ import typer
 HELP = """Sweep the grid of CONFIG (a YAML file) and write regimes, Lyapunov exponents and
 attractors to an HDF5 result file.
 
-Other commands: rfpt-sweep list (plants, variants, sigmoids, tuning rules, kinematic forms),
+Other commands: rfpt-sweep list (plants, variants, sigmoids, tuning rules, kinematic forms,
+shipped configs), rfpt-sweep init NAME [DIR] (write a shipped config to edit and run),
 rfpt-sweep info FILE (what a result file holds), rfpt-sweep merge PARTS... -o FILE (join the
 part files of a sharded sweep). A config file named like a command is given as ./list.
 
@@ -37,7 +39,8 @@ app = typer.Typer(add_completion=True, pretty_exceptions_enable=False, rich_mark
 merge_app = typer.Typer(add_completion=False, pretty_exceptions_enable=False, rich_markup_mode=None)
 list_app = typer.Typer(add_completion=False, pretty_exceptions_enable=False, rich_markup_mode=None)
 info_app = typer.Typer(add_completion=False, pretty_exceptions_enable=False, rich_markup_mode=None)
-SUBCOMMANDS = {"merge": merge_app, "list": list_app, "info": info_app}
+init_app = typer.Typer(add_completion=False, pretty_exceptions_enable=False, rich_markup_mode=None)
+SUBCOMMANDS = {"merge": merge_app, "list": list_app, "info": info_app, "init": init_app}
 
 
 def fail(problems, prog: str = "rfpt-sweep") -> None:
@@ -151,13 +154,15 @@ def _dry_run(config, out, set_, devices, debug):
     from rfpt_jax.config.schema import load_config
 
     try:
-        resolved = load_config(config, set_)
+        resolved = load_config(config, set_, check_code=False)
         _check_devices(devices)
         from rfpt_jax.cli.discover import dry_run_text
+        from rfpt_jax.config.userhooks import check_plan
         from rfpt_jax.sweep.driver import configure_cpu_devices, local_devices
         from rfpt_jax.sweep.runner import default_output
 
         configure_cpu_devices(devices or resolved.devices)
+        check_plan(resolved)
         typer.echo(dry_run_text(resolved, out or default_output(resolved), len(local_devices())))
     except Exception as e:
         _fail_on(e, debug)
@@ -178,7 +183,7 @@ def _validated(config, set_, devices, shard_text, spmd):
     from rfpt_jax.config.errors import ConfigError
     from rfpt_jax.config.schema import load_config
 
-    plan = load_config(config, set_)
+    plan = load_config(config, set_, check_code=False)  # a user's plant module is checked in _sweep
     _check_devices(devices)
     coordinator, n_proc, proc_id = spmd
     if coordinator is None and (n_proc is not None or proc_id is not None):
@@ -212,6 +217,7 @@ def _sweep(resolved, shard, request, devices, resume, force, quiet, spmd):
             if not force and path.exists():
                 check_existing(path, resolved.config_hash, resume=resume, force=force)
 
+    from rfpt_jax.config.userhooks import check_plan
     from rfpt_jax.sweep.driver import configure_cpu_devices, enable_compilation_cache
     from rfpt_jax.sweep.runner import Interrupted, sweep_to_file
 
@@ -221,6 +227,7 @@ def _sweep(resolved, shard, request, devices, resume, force, quiet, spmd):
         shard = _initialize_distributed(coordinator, n_proc, proc_id)
         path = part_path(final, shard)
         _refuse_unusable(path)
+    check_plan(resolved)  # after the devices are chosen (tracing starts JAX); before anything is written
     try:
         summary = sweep_to_file(
             resolved, path, progress=None if quiet else _progress, resume=resume, force=force, shard=shard
@@ -300,7 +307,8 @@ def merge(
 @list_app.command("list")
 def list_(version: bool = version_option("rfpt-sweep")):
     """List the plants (thesis section, open or closed loop, parameters with defaults and units),
-    map variants, sigmoids, tuning rules and kinematic forms a config can name."""
+    map variants, sigmoids, tuning rules and kinematic forms a config can name, and the shipped
+    configs (plant, thesis section, grid) that rfpt-sweep init writes."""
     from rfpt_jax.cli.discover import list_text
 
     typer.echo(list_text())
@@ -324,6 +332,29 @@ def info(
         fail([str(e)])
     except (OSError, ValueError, KeyError) as e:
         fail([f"{file}: not an rfpt-sweep result file ({e})"])
+
+
+@init_app.command()
+def init(
+    name: str = typer.Argument(..., help="a shipped config (rfpt-sweep list names them), e.g. affine", metavar="NAME"),
+    directory: Path = typer.Argument(
+        Path("."), help="where to write it (made if missing; default: here)", metavar="DIR", show_default=False
+    ),
+    force: bool = typer.Option(False, "--force", help="overwrite files that exist"),
+    version: bool = version_option("rfpt-sweep"),
+):
+    """Write the shipped config NAME (and the plant module an example needs) into DIR, to edit and
+    run with rfpt-sweep DIR/NAME.yaml; refuses to overwrite a file unless --force."""
+    from rfpt_jax.shipped import InitRefused, write_config
+
+    try:
+        shipped, written = write_config(name, directory, force=force)
+    except InitRefused as e:
+        fail([str(e)])
+    for path in written:
+        typer.echo(f"wrote {path}")
+    config = shlex.quote(str(written[0]))
+    typer.echo(f"run it: rfpt-sweep {config}  (writes {shipped.output} below the directory it runs in)")
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None):

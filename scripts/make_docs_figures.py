@@ -8,11 +8,11 @@ demand (:data:`ON_DEMAND_SCRIPTS`, each with a literal ``IMAGES`` tuple); ``test
 checks that every image a page or the README references is declared here.
 
 Caching: a sweep's result file is kept under its key (SHA-256 of the package source outside
-``rfpt_jax/plot/``, the JAX/NumPy versions, the config text and the overrides), a drawn image under
-its key (the sweep's key, the whole package and this script, the Matplotlib version, the image's
-name and dpi), in ``.cache/docs-figures/`` (``$RFPT_FIGURE_CACHE``). A rebuild with nothing changed
-sweeps and draws nothing; a change to the plotting code redraws without sweeping. A fresh clone
-has no cache and sweeps everything.
+``rfpt_jax/plot/``, the JAX/NumPy versions, the config text and the overrides), a drawn image
+under its key (the sweep's key, the whole package and every script in ``scripts/``, the
+Matplotlib version, the image's name and dpi), in ``.cache/docs-figures/``
+(``$RFPT_FIGURE_CACHE``). A rebuild with nothing changed sweeps and draws nothing; a change to
+the plotting code redraws without sweeping. A fresh clone has no cache and sweeps everything.
 
     python scripts/make_docs_figures.py            # draw what changed, copy every image into docs/
     python scripts/make_docs_figures.py --force    # ignore the cache
@@ -29,10 +29,12 @@ import argparse
 import ast
 import functools
 import hashlib
+import importlib.util
 import logging
 import os
 import re
 import shutil
+import sys
 import time
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
@@ -155,6 +157,19 @@ class Figure:
     caption: str
     title: str = ""  #: heading on the gallery page
     dpi: int = 80
+
+
+def script_function(script: str, name: str) -> Callable[[Path], Any]:
+    """The drawing function ``name`` of another script (``scripts/X.py``), loaded when it draws."""
+
+    def draw(path: Path):
+        spec = importlib.util.spec_from_file_location(Path(script).stem, REPO / script)
+        module = importlib.util.module_from_spec(spec)  # type: ignore[arg-type]
+        sys.modules[spec.name] = module  # type: ignore[union-attr]
+        spec.loader.exec_module(module)  # type: ignore[union-attr]
+        return getattr(module, name)(path)
+
+    return draw
 
 
 def regimes(image: str, sweep: Sweep, x: str, y: str, select: Optional[Mapping[str, float]] = None) -> Figure:
@@ -512,8 +527,8 @@ def sweep_key(sweep: Sweep, sources: str) -> str:
 
 
 def figure_key(figure: Figure, sweep_digest: str, sources: str) -> str:
-    script = Path(__file__).read_bytes()
-    return _digest(sweep_digest, sources, script, _versions("matplotlib"), figure.image, figure.dpi)
+    scripts = [p.read_bytes() for p in sorted((REPO / "scripts").glob("*.py"))]  # drawing functions live there
+    return _digest(sweep_digest, sources, *scripts, _versions("matplotlib"), figure.image, figure.dpi)
 
 
 def cache_dir() -> Path:

@@ -73,6 +73,14 @@ def test_an_image_declared_twice_is_refused(figures):
         figures.registry(figure, figure)
 
 
+def test_a_drawing_function_of_another_script_is_loaded_when_it_draws(figures, tmp_path):
+    script = tmp_path / "other_figures.py"
+    script.write_text("def draw(path):\n    return ('drawn from', path)\n")
+    draw = figures.script_function(str(script), "draw")
+    script.write_text("def draw(path):\n    return ('drawn by the edited script from', path)\n")
+    assert draw(Path("result.h5")) == ("drawn by the edited script from", Path("result.h5"))
+
+
 def test_plant_page_captions_name_the_config_and_grid_of_their_figure(figures):
     for page in sorted((REPO / "docs/plants").glob("*.md")):
         lines = page.read_text().splitlines()

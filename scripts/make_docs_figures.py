@@ -121,8 +121,8 @@ class Plot:
     kind: str  #: regime, lyapunov, bifurcation, attractor or trace
     x: Optional[str] = None
     y: Optional[str] = None
-    select: Optional[Mapping[str, float]] = None
-    point: Optional[Mapping[str, float]] = None
+    select: Optional[dict[str, float]] = None
+    point: Optional[dict[str, float]] = None
     name: Optional[str] = None  #: trace group
 
     def __call__(self, path: Path):
@@ -172,7 +172,7 @@ def script_function(script: str, name: str) -> Callable[[Path], Any]:
     return draw
 
 
-def regimes(image: str, sweep: Sweep, x: str, y: str, select: Optional[Mapping[str, float]] = None) -> Figure:
+def regimes(image: str, sweep: Sweep, x: str, y: str, select: Optional[dict[str, float]] = None) -> Figure:
     """The regime map of ``sweep`` over ``x`` and ``y`` (the other axes at ``select``)."""
     at = f" at {assignments(select)}" if select else ""
     return Figure(image, sweep, Plot("regime", x, y, select), f"Regimes over ({x}, {y}){at}: {sweep.source()}")

@@ -54,7 +54,17 @@ def format_loc(loc) -> str:
         x = str(x)
         return x if x and x.isprintable() and not any(ch.isspace() for ch in x) else repr(x)
 
-    return ".".join(part(x) for x in loc) or "<config>"
+    text = ""
+    for i, x in enumerate(loc):
+        if isinstance(x, int) and i > 0 and loc[i - 1] in INDEXED:
+            text += f"[{x}]"  # curves[1].along
+        else:
+            text += ("." if text else "") + part(x)
+    return text or "<config>"
+
+
+#: list sections whose entries are named ``section[i]`` in problems
+INDEXED = ("curves",)
 
 
 #: pydantic's names of union members, left out of reported locations

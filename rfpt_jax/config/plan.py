@@ -28,6 +28,7 @@ from rfpt_jax.engine.iteration import MapIteration
 from rfpt_jax.plants.registry import is_closed_loop
 
 if TYPE_CHECKING:  # pragma: no cover
+    from rfpt_jax.config.curves import CurveRequest
     from rfpt_jax.config.schema import SweepConfig
 
 
@@ -74,6 +75,8 @@ class SweepPlan:
         refine: the boundary refinement, or ``None``.
         continuation: the continuation axis, or ``None`` (independent points).
         warnings: reasons why a float32 sweep may disagree with float64 (empty if none).
+        curves: the ``curves:`` requests (:class:`~rfpt_jax.config.curves.CurveRequest`), computed
+            after the grid into the same result file (:mod:`rfpt_jax.sweep.curves`).
     """
 
     name: str
@@ -94,6 +97,7 @@ class SweepPlan:
     refine: Optional[Refinement]
     continuation: Optional[ContinuationAxis]
     warnings: tuple[str, ...]
+    curves: tuple["CurveRequest", ...] = ()
 
     @property
     def axes(self) -> dict[str, np.ndarray]:
@@ -166,4 +170,5 @@ def build_plan(cfg: "SweepConfig", plant, base: dict[str, float]) -> SweepPlan:
         refine=None if cfg.refine is None else Refinement(cfg.refine.factor, cfg.refine.levels),
         continuation=None if run.continuation is None else ContinuationAxis(run.continuation, run.continuation_reverse),
         warnings=tuple(warnings),
+        curves=tuple(cfg.curves),
     )

@@ -37,6 +37,7 @@ from pydantic import (
 )
 
 from rfpt_jax.config import closedloop as clc
+from rfpt_jax.config.curves import CurveRequest, curve_problems
 from rfpt_jax.config.errors import ConfigError, line_for, line_map, pydantic_problems, short_repr
 from rfpt_jax.config.plan import SweepPlan, build_plan
 from rfpt_jax.constraints import NonZero, strict
@@ -205,6 +206,9 @@ class SweepConfig(BaseModel):
     tuning: Optional[clc.TuningConfig] = None
     traces: list[dict[str, float]] = []
     refine: Optional[RefineConfig] = None
+    curves: list[CurveRequest] = Field(
+        [], description="continuation requests (rfpt_jax.config.curves): fixed points, cascades, LP/PD/NS curves"
+    )
 
     @field_validator("grid")
     @classmethod
@@ -235,7 +239,7 @@ class SweepConfig(BaseModel):
 
     def resolved_dict(self) -> dict:
         d = json.loads(self.model_dump_json())
-        for k in (*clc.SECTIONS, "refine"):  # absent optional sections leave configs (and hashes) as before
+        for k in (*clc.SECTIONS, "refine", "curves"):  # absent optional sections leave configs (and hashes) as before
             if d.get(k) in (None, []):
                 d.pop(k, None)
         return d
@@ -275,17 +279,23 @@ def _grid_value_problems(model: BaseModel, section: str, axis: str, values, line
     place of the base value, so field constraints, annotated validators and model validators of
     any plant apply to grid values exactly as to the base value. Reports the first bad value.
     """
-    base = model.model_dump()
     for v in np.unique(values):
-        try:
-            type(model).model_validate({**base, axis: float(v)})
-        except ValidationError as e:
-            msg = e.errors()[0]["msg"].removeprefix("Value error, ")
+        msg = _value_problem(model, axis, float(v))
+        if msg is not None:
             return [
                 f"grid.{axis}: value {float(v)!r} is not allowed for {section}.{axis}: {msg}"
                 f"{line_for(lines, ('grid', axis))}"
             ]
     return []
+
+
+def _value_problem(model: BaseModel, name: str, value: float) -> Optional[str]:
+    """Why ``model`` does not allow ``value`` for its field ``name`` (validated with it in place), or ``None``."""
+    try:
+        type(model).model_validate({**model.model_dump(), name: value})
+    except ValidationError as e:
+        return e.errors()[0]["msg"].removeprefix("Value error, ")
+    return None
 
 
 def _yaml_problem(e: yaml.YAMLError) -> str:
@@ -350,6 +360,7 @@ def parse_config(raw: Any, *, name: str = "sweep", text: str = "", base_dir: Opt
     problems += _run_problems(cfg, raw.get("run"), closed, plant_label, lines)
     problems += _refine_problems(cfg, lines)
     problems += _controller_problems(cfg, lines)
+    problems += _curves_problems(cfg, plant, plant_cfg, plant_base, closed, plant_label, lines)
     if problems:
         raise ConfigError(problems)
     base = _base_params(cfg, plant_base, closed)
@@ -462,6 +473,25 @@ def _run_problems(cfg: SweepConfig, run_raw, closed: bool, plant_label, lines) -
             f"(grid axes: {', '.join(cfg.grid) or 'none'}){where}"
         ]
     return []
+
+
+def _curves_problems(
+    cfg: SweepConfig, plant, plant_cfg: BaseModel, plant_base, closed: bool, plant_label, lines
+) -> list[str]:
+    """``curves:`` entries (:func:`rfpt_jax.config.curves.curve_problems`): a closed loop has none
+    (continuation needs a map); parameters are the scalar ones a grid axis may be."""
+    refused = None
+    if closed:
+        refused = f"continuation needs a map; plant {plant_label!r} is a closed loop (curves are for open-loop maps)"
+    names = [*CONTROLLER_PARAMS, *(k for k in plant.param_names if not isinstance(getattr(plant_cfg, k, None), list))]
+
+    def check_value(name: str, value: float) -> Optional[str]:
+        section, model = _owner(cfg, plant_cfg, name)
+        msg = _value_problem(model, name, value)
+        return None if msg is None else f"{section}.{name}: {msg}"
+
+    base = {} if closed else _base_params(cfg, plant_base, closed)  # a closed loop is refused before its base is read
+    return curve_problems(cfg.curves, names, check_value, base, lines, refused=refused)
 
 
 def _refine_problems(cfg: SweepConfig, lines) -> list[str]:

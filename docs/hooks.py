@@ -106,7 +106,7 @@ def _model_table(model, section: str, notes: dict, required_descriptions: bool) 
         if not description and required_descriptions:
             log.warning(f"config reference: {section}.{key} has no description (add it to {KEYS_FILE.name})")
         rows.append(
-            f"| `{key}` | {_cell(_type_name(field.annotation))} | {_cell(_default(field))} "
+            f"| `{field.alias or key}` | {_cell(_type_name(field.annotation))} | {_cell(_default(field))} "
             f"| {_cell(_constraint(field))} | {_cell(description)} |"
         )
     return rows
@@ -117,7 +117,7 @@ def _doc(model) -> str:
 
 
 def config_reference() -> str:
-    from rfpt_jax.config import closedloop, schema
+    from rfpt_jax.config import closedloop, curves, schema
     from rfpt_jax.controllers import signal_config
     from rfpt_jax.plants.registry import PLANTS
 
@@ -127,6 +127,7 @@ def config_reference() -> str:
         "run": schema.RunConfig,
         "classify": schema.ClassifyConfig,
         "refine": schema.RefineConfig,
+        "curves": curves.CurveRequest,
         "simulation": closedloop.SimulationConfig,
         "kinematics": closedloop.KinematicsConfig,
         "tuning": closedloop.TuningConfig,
@@ -163,6 +164,7 @@ def config_reference() -> str:
         "run": "`run:`",
         "classify": "`classify:`",
         "refine": "`refine:`",
+        "curves": "`curves:` entries",
         "simulation": "`simulation:` (closed-loop plants)",
         "kinematics": "`kinematics:` (closed-loop plants)",
         "tuning": "`tuning:` (closed-loop plants)",

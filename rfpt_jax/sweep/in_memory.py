@@ -9,9 +9,11 @@ from typing import Mapping, Optional
 import numpy as np
 
 from rfpt_jax.analysis.classify import REGIME_NAMES
+from rfpt_jax.bifurcation.types import Cascade, ContinuedCurve
 from rfpt_jax.config.grid import Grid
 from rfpt_jax.config.schema import as_plan
 from rfpt_jax.sweep.continuation import FileLayout, file_layout
+from rfpt_jax.sweep.curves import compute_curves
 from rfpt_jax.sweep.driver import sweep_to_arrays
 
 
@@ -21,13 +23,23 @@ class SweepResult:
 
     ``fields``: output name (``regime``, ``lyapunov``, ``period``, ...; closed loops add
     ``tracking_rms`` and the rest) -> array of the grid's shape plus trailing dimensions. The
-    :mod:`rfpt_jax.plot` functions take it as they take a result file.
+    :mod:`rfpt_jax.plot` functions take it as they take a result file. ``curves``, ``cascades``:
+    what the plan's ``curves:`` requests made (:mod:`rfpt_jax.sweep.curves`), as a result file's
+    ``load_result(path).curves`` holds them.
     """
 
     axes: dict[str, np.ndarray]
     fields: dict[str, np.ndarray]
     codes: dict[int, str] = field(default_factory=lambda: dict(REGIME_NAMES))
     source: str = "sweep"
+    curves: tuple[ContinuedCurve, ...] = ()
+    cascades: tuple[Cascade, ...] = ()
+
+    @property
+    def special_points(self) -> list[dict]:
+        """The special points of every curve, as dicts (:meth:`SpecialPoint.as_dict
+        <rfpt_jax.bifurcation.types.SpecialPoint.as_dict>`), as ``load_result(path).special_points``."""
+        return [sp.as_dict() for c in self.curves for sp in c.special]
 
     @property
     def regime(self) -> np.ndarray:
@@ -47,12 +59,15 @@ def sweep_in_memory(
     chunk: Optional[int] = None,
     dtype=None,
     n_devices: Optional[int] = None,
+    curves: bool = True,
 ) -> SweepResult:
     """Sweep ``plan`` (from :func:`rfpt_jax.load_config`, or a config path) in memory.
 
     ``axes``: another grid (name -> values) over the plan's base values, default the plan's grid
     (with its continuation axis, if any); ``base``: parameter values replacing the plan's.
-    ``chunk``, ``dtype``: default the plan's ``run.chunk`` and ``run.dtype``. Example::
+    ``chunk``, ``dtype``: default the plan's ``run.chunk`` and ``run.dtype``. The plan's
+    ``curves:`` requests are computed too, from the same base values (``result.curves``,
+    ``result.special_points``); ``curves=False`` skips them. Example::
 
         plan = rj.load_config("configs/affine.yaml")
         result = rj.sweep_in_memory(plan, {"A_c": np.linspace(0.1, 2.0, 50)}, base={"K_c": -6.0})
@@ -68,4 +83,10 @@ def sweep_in_memory(
     fields = sweep_to_arrays(
         layout.problem, layout.grid, chunk=chunk, dtype=np.dtype(dtype or plan.dtype), n_devices=n_devices
     )
-    return SweepResult({k: np.asarray(v, np.float64) for k, v in layout.file_axes.items()}, fields)
+    made = compute_curves(plan, layout.grid.base) if curves else []
+    return SweepResult(
+        {k: np.asarray(v, np.float64) for k, v in layout.file_axes.items()},
+        fields,
+        curves=tuple(c for r in made for c in r.curves),
+        cascades=tuple(c for r in made for c in r.cascades),
+    )

@@ -34,6 +34,7 @@ from rfpt_jax.io.lock import output_lock
 from rfpt_jax.io.parts import SHARD_ATTR, shard_chunks
 from rfpt_jax.io.storage import FileStatus, ResultFile, read_flat, select_fields
 from rfpt_jax.sweep.continuation import FileLayout, file_layout
+from rfpt_jax.sweep.curves import compute_curves
 from rfpt_jax.sweep.driver import chunk_layout, compile_ahead, compile_timer, field_specs, local_devices, run_chunks
 from rfpt_jax.sweep.refine import sweep_levels
 from rfpt_jax.sweep.traces import compile_trace_program, write_traces
@@ -72,6 +73,8 @@ class SweepSummary:
     shard: Optional[tuple] = None
     refined_points: int = 0
     compile_seconds: float = 0.0
+    curves_computed: int = 0  # requests of curves: computed by this run
+    curves_total: int = 0
 
     def text(self) -> str:
         grid = " x ".join(f"{a}[{n}]" for a, n in zip(self.axes, self.shape)) or "a single point"
@@ -87,6 +90,9 @@ class SweepSummary:
         )
         counts = ", ".join(f"{k} {v}" for k, v in self.counts.items())
         refined = f" Refined {self.refined_points} points at the regime boundaries." if self.refined_points else ""
+        if self.curves_total:
+            kept = self.curves_total - self.curves_computed
+            refined += f" Curves: {self.curves_total} requests" + (f" ({kept} kept from the file)." if kept else ".")
         resumed = (
             f" Resumed: computed the {self.chunks_computed} missing of {self.chunks_total} chunks."
             if self.chunks_computed < self.chunks_total
@@ -187,9 +193,10 @@ def _sweep_holding_lock(plan: SweepPlan, out: Path, n_devices, progress, resume,
     counts = np.zeros(len(REGIME_NAMES), np.int64)
     try:
         with compile_timer() as compiling:
-            summary.refined_points, summary.seconds, ahead = _compute(
+            summary.refined_points, summary.seconds, ahead, summary.curves_computed = _compute(
                 rf, plan, layout, chunks, shard, n_devices, counts, progress
             )
+        summary.curves_total = len(plan.curves) if shard is None else 0
         summary.compile_seconds = ahead + compiling[0]
     except Interrupted as e:
         done = int(np.count_nonzero(rf.f["chunks_done"][()])) if rf.f.id.valid else 0
@@ -215,6 +222,8 @@ def _check_request(plan: SweepPlan, out: Path, status: Optional[FileStatus], sha
         raise SweepRefused("refine: not with --shard (refinement needs the whole coarse map); sweep without it")
     if per_point > 1 and plan.refine is not None:
         raise SweepRefused("refine: not with run.continuation; sweep without one of them")
+    if shard and plan.curves:
+        raise SweepRefused("curves: not with --shard (sweep the curves in one run, without --shard)")
 
 
 def _chunk_plan(plan: SweepPlan, layout: FileLayout, status: Optional[FileStatus], shard, out: Path) -> ChunkPlan:
@@ -261,10 +270,11 @@ def _count(counts: np.ndarray, regime: np.ndarray) -> None:
 
 def _compute(
     rf, plan: SweepPlan, layout: FileLayout, chunks: ChunkPlan, shard, n_devices, counts, progress
-) -> tuple[int, float, float]:
-    """Compute the chunks to do, the refinement levels and the traces into ``rf``, then mark it
-    complete; SIGINT/SIGTERM wait for the write in progress. Returns the refined point count, the
-    seconds taken and those spent compiling the sweep's programs ahead (:func:`compile_ahead`)."""
+) -> tuple[int, float, float, int]:
+    """Compute the chunks to do, the refinement levels, the traces and the curves into ``rf``,
+    then mark it complete; SIGINT/SIGTERM wait for the write in progress. Returns the refined
+    point count, the seconds taken, those spent compiling the sweep's programs ahead
+    (:func:`compile_ahead`) and the number of curve requests computed."""
     t0 = time.perf_counter()
     trace = os.environ.get(TRACE_ENV) == "1"
     stop = _Signals()
@@ -325,10 +335,19 @@ def _compute(
         if traced:
             with stop.deferred():
                 write_traces(rf.f, plan.problem, plan.grid, plan.traces, plan.dtype)
+        computed = 0
+        if plan.curves:  # each request stored when done: --resume keeps the finished ones
+            from rfpt_jax.io.curves import curve_requests_done, write_curve_result
+
+            def store(result):
+                with stop.deferred():
+                    write_curve_result(rf.f, result)
+
+            computed = len(compute_curves(plan, skip=curve_requests_done(rf.f), on_result=store))
         seconds = time.perf_counter() - t0
         with stop.deferred():
             rf.finish(wall_time_s=seconds)
-    return refined, seconds, compiling
+    return refined, seconds, compiling, computed
 
 
 def _traced(tick, total: float):

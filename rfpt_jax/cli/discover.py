@@ -152,6 +152,16 @@ def _duration(s: float) -> str:
     return f"{s / 3600:.1f} h"
 
 
+def curve_request_text(index: int, req) -> str:
+    """One line for ``curves:`` request ``index``: ``[1] cascade along A_c in [0.01, 3], depth 6``."""
+    period = f"period {req.period} " if req.period > 1 else ""
+    box = ", ".join(f"{a} in [{req.bounds[a][0]:g}, {req.bounds[a][1]:g}]" for a in req.along)
+    depth = f", depth {req.cascade_depth}" if req.type == "cascade" else ""
+    start = [f"{k} = {v:g}" for k, v in req.start.items()] + ([f"x = {req.state}"] if req.state is not None else [])
+    text = f"[{index}] {req.type} {period}along {', '.join(req.along)}: {box}{depth}"
+    return text + (f", from {', '.join(start)}" if start else "")
+
+
 def dry_run_text(resolved, out: Path, n_devices: int, probe: bool = True) -> str:
     """Points, chunks, steps, file size and a time estimate (from a probe of a few points) of a
     sweep, computing nothing into a file."""
@@ -190,6 +200,9 @@ def dry_run_text(resolved, out: Path, n_devices: int, probe: bool = True) -> str
     ]
     if cfg.refine is not None:
         lines.append("  refinement: extra points at regime boundaries (not included in the estimates)")
+    if resolved.curves:
+        lines.append(f"  curves: {len(resolved.curves)} requests, after the grid (not included in the estimates)")
+        lines += [f"    {curve_request_text(i, req)}" for i, req in enumerate(resolved.curves)]
     if probe:
         n = min(grid.size, n_devices * (32 if closed else 256))
         sample = _Sample(grid, np.linspace(0, grid.size - 1, n).round().astype(np.int64))

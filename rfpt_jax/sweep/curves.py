@@ -44,6 +44,11 @@ class CurveResult:
     def special_points(self) -> list[SpecialPoint]:
         return [sp for c in self.curves for sp in c.special]
 
+    @property
+    def stored(self):
+        """What the result file stores (:func:`rfpt_jax.io.curves.write_request`): the cascade, or the curves."""
+        return self.cascades[0] if self.cascades else self.curves
+
 
 class Engine(NamedTuple):
     """The engine calls a request becomes (defaults: :func:`default_engine`; tests pass fakes).
@@ -71,9 +76,33 @@ class Settings(NamedTuple):
 
 def default_engine() -> Engine:
     """The continuation engine of :mod:`rfpt_jax.bifurcation`."""
-    from rfpt_jax import bifurcation as bif
+    from rfpt_jax.bifurcation.branch import continue_cycles
+    from rfpt_jax.bifurcation.cascade import cascade as follow_cascade
 
-    return Engine(bif.branch, bif.cascade, bif.codim1_curve)
+    def branch(F, x0, params, along, bounds, period, settings):
+        return (continue_cycles(F, x0, params, along, bounds[along], period, engine_settings(settings)),)
+
+    def cascade(F, x0, params, along, bounds, period, depth, settings):
+        return follow_cascade(F, x0, params, along, bounds[along], depth, period, engine_settings(settings))
+
+    def curve(F, point, along, bounds, settings):
+        from rfpt_jax.bifurcation.curves import continue_codim1
+
+        return tuple(continue_codim1(F, point, along, bounds, engine_settings(settings)))
+
+    return Engine(branch, cascade, curve)
+
+
+def engine_settings(settings: Settings):
+    """A request's numerical settings as the engine's
+    :class:`~rfpt_jax.bifurcation.branch.ContinuationSettings`."""
+    from rfpt_jax.bifurcation.arclength import ArclengthSettings
+    from rfpt_jax.bifurcation.branch import ContinuationSettings
+
+    arclength = ArclengthSettings(
+        ds0=settings.ds, ds_max=settings.ds_max, newton_tol=settings.tol, max_steps=settings.max_steps
+    )
+    return ContinuationSettings(arclength=arclength)
 
 
 def request_params(req: CurveRequest, base: Mapping[str, float]) -> dict[str, float]:

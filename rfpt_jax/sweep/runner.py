@@ -337,13 +337,13 @@ def _compute(
                 write_traces(rf.f, plan.problem, plan.grid, plan.traces, plan.dtype)
         computed = 0
         if plan.curves:  # each request stored when done: --resume keeps the finished ones
-            from rfpt_jax.io.curves import curve_requests_done, write_curve_result
+            from rfpt_jax.io.curves import finished_requests, write_request
 
             def store(result):
                 with stop.deferred():
-                    write_curve_result(rf.f, result)
+                    write_request(rf.f, result.request, result.stored, kind=plan.curves[result.request].type)
 
-            computed = len(compute_curves(plan, skip=curve_requests_done(rf.f), on_result=store))
+            computed = len(compute_curves(plan, skip=finished_requests(rf.f), on_result=store))
         seconds = time.perf_counter() - t0
         with stop.deferred():
             rf.finish(wall_time_s=seconds)

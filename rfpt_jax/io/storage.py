@@ -340,11 +340,35 @@ class ResultFile:
 
     @classmethod
     def reopen(cls, path, fields: dict[str, FieldSpec]) -> "ResultFile":
-        """Open an existing (incomplete) result file for writing the missing chunks."""
+        """Open an existing (incomplete) result file for writing the missing chunks (or curves)."""
         self = cls.__new__(cls)
         self.path, self.fields = Path(path), fields
         self.f = h5py.File(self.path, "r+")
-        self.shape = self.f["regime"].shape
+        self.shape = self.f["regime"].shape if "regime" in self.f else ()
+        return self
+
+    @classmethod
+    def curves_only(cls, path, attrs: dict) -> "ResultFile":
+        """A new file of a config with ``curves:`` and no grid: the root attributes and an empty
+        ``curves`` group (:func:`rfpt_jax.io.curves.write_request` fills it), created as
+        ``OUT.creating`` and renamed as every result file is."""
+        self = cls.__new__(cls)
+        self.path, self.fields, self.shape = Path(path), {}, ()
+        self.path.unlink(missing_ok=True)
+        tmp = creating_path(self.path)
+        try:
+            with h5py.File(tmp, "w", libver=LIBVER) as f:
+                f.create_group(CURVES)
+                for k, v in attrs.items():
+                    f.attrs[k] = v
+                f.attrs["complete"] = False
+                f.attrs["created"] = _dt.datetime.now(_dt.timezone.utc).isoformat()
+                f.attrs["wall_time_s"] = np.nan
+            os.replace(tmp, self.path)
+        except BaseException:
+            tmp.unlink(missing_ok=True)
+            raise
+        self.f = h5py.File(self.path, "r+")
         return self
 
     def write(self, start: int, stop: int, results: dict[str, np.ndarray], chunk_index: int):

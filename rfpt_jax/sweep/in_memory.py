@@ -67,7 +67,8 @@ def sweep_in_memory(
     (with its continuation axis, if any); ``base``: parameter values replacing the plan's.
     ``chunk``, ``dtype``: default the plan's ``run.chunk`` and ``run.dtype``. The plan's
     ``curves:`` requests are computed too, from the same base values (``result.curves``,
-    ``result.special_points``); ``curves=False`` skips them. Example::
+    ``result.special_points``); ``curves=False`` skips them. A plan with curves and no grid
+    computes the curves alone (``result.fields`` is empty). Example::
 
         plan = rj.load_config("configs/affine.yaml")
         result = rj.sweep_in_memory(plan, {"A_c": np.linspace(0.1, 2.0, 50)}, base={"K_c": -6.0})
@@ -80,9 +81,11 @@ def sweep_in_memory(
         grid = Grid(plan.axes if axes is None else dict(axes), {**plan.base, **dict(base or {})})
         layout = FileLayout(plan.problem, grid, grid.axes, 1)
     chunk = max(1, (chunk or plan.chunk) // layout.per_point)
-    fields = sweep_to_arrays(
-        layout.problem, layout.grid, chunk=chunk, dtype=np.dtype(dtype or plan.dtype), n_devices=n_devices
-    )
+    fields = {}
+    if not (plan.curves and curves and not layout.file_axes):  # curves: and no grid: the curves alone
+        fields = sweep_to_arrays(
+            layout.problem, layout.grid, chunk=chunk, dtype=np.dtype(dtype or plan.dtype), n_devices=n_devices
+        )
     made = compute_curves(plan, layout.grid.base) if curves else []
     return SweepResult(
         {k: np.asarray(v, np.float64) for k, v in layout.file_axes.items()},

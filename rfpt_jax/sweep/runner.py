@@ -81,6 +81,13 @@ class SweepSummary:
         share = f"shard {self.shard[0]}/{self.shard[1]} of " if self.shard else ""
         if self.already_complete:
             return f"{self.path} is already complete ({share}{self.points} points, {grid}); nothing to do."
+        if self.curves_total and not self.points:  # curves: and no grid
+            kept = self.curves_total - self.curves_computed
+            return (
+                f"Continued {self.curves_total} curves: requests in {self.seconds:.2f} s"
+                + (f" ({kept} kept from the file)" if kept else "")
+                + f". Results: {self.path}"
+            )
         compiling = min(self.compile_seconds, self.seconds)  # compile threads overlap the main thread
         computing = self.seconds - compiling
         rate = (
@@ -176,6 +183,8 @@ def _sweep_holding_lock(plan: SweepPlan, out: Path, n_devices, progress, resume,
     if status is not None and status.complete:
         summary.already_complete = True
         return summary
+    if plan.curves and not plan.axes:  # curves: and no grid: the curves alone
+        return _curves_only(plan, out, status, summary)
     for msg in plan.warnings:
         warnings.warn(msg, Float32RangeWarning, stacklevel=2)
     try:  # a lean output stores only the fields the config names
@@ -251,17 +260,22 @@ def _new_result_file(out: Path, plan: SweepPlan, layout: FileLayout, specs, chun
         chunk_size=chunks.chunk * layout.per_point,
         sparse=bool(shard),
         share=len(chunks.share) / chunks.n_chunks,
-        attrs={
-            "config": plan.config_yaml,
-            "config_hash": plan.config_hash,
-            "rfpt_jax_version": package_version(),
-            "jax_version": jax.__version__,
-            "dtype": plan.dtype.name,
-            "device_kind": local_devices()[0].device_kind,
-            "device_count": n_devices,
-            **({SHARD_ATTR: f"{shard[0]}/{shard[1]}"} if shard else {}),
-        },
+        attrs=_file_attrs(plan, shard, n_devices),
     )
+
+
+def _file_attrs(plan: SweepPlan, shard, n_devices: int) -> dict:
+    """The root attributes that describe the run."""
+    return {
+        "config": plan.config_yaml,
+        "config_hash": plan.config_hash,
+        "rfpt_jax_version": package_version(),
+        "jax_version": jax.__version__,
+        "dtype": plan.dtype.name,
+        "device_kind": local_devices()[0].device_kind,
+        "device_count": n_devices,
+        **({SHARD_ATTR: f"{shard[0]}/{shard[1]}"} if shard else {}),
+    }
 
 
 def _count(counts: np.ndarray, regime: np.ndarray) -> None:
@@ -335,19 +349,48 @@ def _compute(
         if traced:
             with stop.deferred():
                 write_traces(rf.f, plan.problem, plan.grid, plan.traces, plan.dtype)
-        computed = 0
-        if plan.curves:  # each request stored when done: --resume keeps the finished ones
-            from rfpt_jax.io.curves import finished_requests, write_request
-
-            def store(result):
-                with stop.deferred():
-                    write_request(rf.f, result.request, result.stored, kind=plan.curves[result.request].type)
-
-            computed = len(compute_curves(plan, skip=finished_requests(rf.f), on_result=store))
+        computed = _compute_curves(rf, plan, stop) if shard is None else 0
         seconds = time.perf_counter() - t0
         with stop.deferred():
             rf.finish(wall_time_s=seconds)
     return refined, seconds, compiling, computed
+
+
+def _compute_curves(rf, plan: SweepPlan, stop: "_Signals") -> int:
+    """The plan's ``curves:`` requests missing from ``rf``, each stored when done (so
+    ``--resume`` keeps the finished ones); returns how many were computed."""
+    if not plan.curves:
+        return 0
+    from rfpt_jax.io.curves import finished_requests, write_request
+
+    def store(result):
+        with stop.deferred():
+            write_request(rf.f, result.request, result.stored, kind=plan.curves[result.request].type)
+
+    return len(compute_curves(plan, skip=sorted(finished_requests(rf.f)), on_result=store))
+
+
+def _curves_only(plan: SweepPlan, out: Path, status: Optional[FileStatus], summary: SweepSummary) -> SweepSummary:
+    """A config with ``curves:`` and no grid: a file of the curves alone (no grid datasets)."""
+    if status is None:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        rf = ResultFile.curves_only(out, _file_attrs(plan, None, summary.devices))
+    else:
+        rf = ResultFile.reopen(out, {})
+    t0, stop = time.perf_counter(), _Signals()
+    try:
+        with stop.installed():
+            summary.curves_computed = _compute_curves(rf, plan, stop)
+            summary.seconds = time.perf_counter() - t0
+            with stop.deferred():
+                rf.finish(wall_time_s=summary.seconds)
+    except Interrupted as e:
+        rf.close()
+        raise Interrupted(e.signum, out, 0, 0) from None
+    finally:
+        rf.close()
+    summary.points, summary.shape, summary.axes, summary.curves_total = 0, (), (), len(plan.curves)
+    return summary
 
 
 def _traced(tick, total: float):

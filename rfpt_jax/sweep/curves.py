@@ -8,9 +8,10 @@ not depend on the grid, the chunking or the devices, and a rerun is bit-identica
 
 * ``fixed_points``: the branch of ``period``-cycles through the start, both ways, to the bounds;
 * ``cascade``: the period doublings from that cycle (:class:`~rfpt_jax.bifurcation.types.Cascade`);
-* ``LP``, ``PD``, ``NS``: the branch along ``along[0]`` to the nearest such point, then the curve of
-  those points in both ``along`` parameters, both ways. Without such a point inside the bounds the
-  result is the branch searched (its ends say why it stopped) and no curve.
+* ``LP``, ``PD``, ``NS``: the cycle continued along ``along[0]`` to the nearest such point, then the
+  curve of those points in both ``along`` parameters, both ways
+  (:func:`~rfpt_jax.bifurcation.two_parameter.two_parameter_curves`). Without such a point in
+  reach the result is a curve with no points, ends ``newton_failed``.
 
 A request that cannot go on is a result with its end reasons, never an exception.
 """
@@ -55,9 +56,9 @@ class Engine(NamedTuple):
 
     ``branch(F, x0, params, along, bounds, period, settings) -> tuple[ContinuedCurve, ...]``;
     ``cascade(F, x0, params, along, bounds, period, depth, settings) -> Cascade``;
-    ``curve(F, point, along, bounds, settings) -> tuple[ContinuedCurve, ...]`` (the LP/PD/NS curve
-    through ``point``, a :class:`SpecialPoint` of a branch). ``F(x, params)`` is the map;
-    ``bounds`` maps each varied parameter to ``(lo, hi)``.
+    ``curve(F, x0, params, kind, along, bounds, period, settings) -> tuple[ContinuedCurve, ...]``
+    (the ``kind`` curve nearest the start, ``along`` two parameters). ``F(x, params)`` is the
+    map; ``bounds`` maps each varied parameter to ``(lo, hi)``.
     """
 
     branch: Callable[..., tuple[ContinuedCurve, ...]]
@@ -78,6 +79,7 @@ def default_engine() -> Engine:
     """The continuation engine of :mod:`rfpt_jax.bifurcation`."""
     from rfpt_jax.bifurcation.branch import continue_cycles
     from rfpt_jax.bifurcation.cascade import cascade as follow_cascade
+    from rfpt_jax.bifurcation.two_parameter import two_parameter_curves
 
     def branch(F, x0, params, along, bounds, period, settings):
         return (continue_cycles(F, x0, params, along, bounds[along], period, engine_settings(settings)),)
@@ -85,10 +87,9 @@ def default_engine() -> Engine:
     def cascade(F, x0, params, along, bounds, period, depth, settings):
         return follow_cascade(F, x0, params, along, bounds[along], depth, period, engine_settings(settings))
 
-    def curve(F, point, along, bounds, settings):
-        from rfpt_jax.bifurcation.curves import continue_codim1
-
-        return tuple(continue_codim1(F, point, along, bounds, engine_settings(settings)))
+    def curve(F, x0, params, kind, along, bounds, period, settings):
+        arclength = engine_settings(settings).arclength
+        return tuple(two_parameter_curves(F, kind, along, params, x0, period=period, bounds=bounds, settings=arclength))
 
     return Engine(branch, cascade, curve)
 
@@ -141,20 +142,8 @@ def compute_request(
         cascade = engine.cascade(F, x0, params, req.along[0], bounds, req.period, req.cascade_depth, settings)
         branches = _tagged(cascade.branches, index)
         return CurveResult(index, branches, (_retag(cascade, index, branches),))
-    first = {k: v for k, v in bounds.items() if k == req.along[0]}
-    searched = _tagged(engine.branch(F, x0, params, req.along[0], first, req.period, settings), index)
-    point = nearest_point(searched, req.type, params[req.along[0]])
-    if point is None:
-        return CurveResult(index, searched)
-    return CurveResult(index, _tagged(engine.curve(F, point, tuple(req.along), bounds, settings), index))
-
-
-def nearest_point(curves: Sequence[ContinuedCurve], label: str, start: float) -> Optional[SpecialPoint]:
-    """The special point labelled ``label`` on ``curves`` nearest to ``start`` in the first
-    varied parameter (ties: the first found), or ``None``."""
-    found = [(abs(sp.params[c.along[0]] - start), n, sp) for n, c in enumerate(curves) for sp in c.special]
-    found = [f for f in found if f[2].label == label]
-    return min(found, key=lambda f: f[:2])[2] if found else None
+    curves = engine.curve(F, x0, params, req.type, tuple(req.along), bounds, req.period, settings)
+    return CurveResult(index, _tagged(curves, index))
 
 
 def _tagged(curves: Sequence[ContinuedCurve], index: int) -> tuple[ContinuedCurve, ...]:

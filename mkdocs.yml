@@ -76,6 +76,7 @@ nav:
       - Resume and reliability: guide/reliability.md
       - float32: guide/float32.md
       - Your own plant: guide/own-plant.md
+      - Your own map or response function: guide/own-map.md
       - Development: guide/development.md
   - Plants:
       - plants/index.md

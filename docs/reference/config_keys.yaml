@@ -2,7 +2,8 @@
 # generated configuration reference. A key of a core section without a description, and an
 # entry here that names no existing key, fail `mkdocs build --strict`.
 top.name: "name of the sweep (default: the config file's stem); names the default output `sweeps/<name>.h5`"
-top.plant: "the plant: `name` (a registered plant) or `module` (your own), plus its parameters (below)"
+top.plant: "the plant: `name` (a registered plant) or `module` (your own plant or static response function), plus its parameters (below); required unless `map` is given"
+top.map: "your own map x' = F(x, p) instead of `plant` and `controller`: `module` (a Python file with `Config` and `step(x, p)`, relative to the config file) plus its parameters (see Your own map)"
 top.controller: "the RFPT map, its sigmoid and gains"
 top.run: "iteration length, diagnostics, dtype, chunking and devices"
 top.classify: "regime thresholds (see [Regimes](../guide/regimes.md))"

@@ -75,6 +75,11 @@ def list_text() -> str:
         for field, default, unit, text in params:
             unit = f" [{unit}]" if unit else ""
             out.append(f"      {field} = {default:g}{unit}" + (f"  {text}" if text else ""))
+    out.append("Your own (a Python file next to the config; see examples/):")
+    out.append(
+        "  plant: {module: FILE.py, ...}  a plant (Config, build) or a static response function (Config, response(r, p))"
+    )
+    out.append("  map: {module: FILE.py, ...}    a map x' = F(x, p) iterated as written (Config with x0, step(x, p))")
     out.append("Map variants (controller.variant):")
     out += [f"  {k:<17} {_first_line(f.__doc__)}" for k, f in MAPS.items()]
     out.append("Sigmoids (controller.sigmoid):")
@@ -108,7 +113,7 @@ def info_text(path) -> str:
     cfg = yaml.safe_load(a["config"])
     grid = " x ".join(f"{k}[{len(v)}]" for k, v in res.axes.items())
     out = [
-        f"{path}: {cfg.get('name', '?')} (plant {cfg.get('plant', {}).get('name', '?')})",
+        f"{path}: {cfg.get('name', '?')} ({system_text(cfg)})",
         f"  grid: {grid} = {reg.size} points",
     ]
     for k, v in res.axes.items():
@@ -133,6 +138,14 @@ def info_text(path) -> str:
     out.append("  config:")
     out += [f"    {line}" for line in str(a["config"]).rstrip().splitlines()]
     return "\n".join(out)
+
+
+def system_text(cfg: dict) -> str:
+    """``plant NAME`` (or its module), or ``map MODULE`` of a stored config."""
+    if isinstance(cfg.get("map"), dict):
+        return f"map {cfg['map'].get('module', '?')}"
+    plant: dict = cfg["plant"] if isinstance(cfg.get("plant"), dict) else {}
+    return f"plant {plant.get('name') or plant.get('module') or '?'}"
 
 
 def estimate_bytes(specs, axes: dict, trace_shapes=()) -> int:

@@ -46,8 +46,10 @@ from rfpt_jax.constraints import NonZero, strict
 from rfpt_jax.controllers.maps import MAPS, NEEDS_K_S
 from rfpt_jax.controllers.sigmoids import SIGMOIDS
 from rfpt_jax.engine.iteration import CONTROLLER_PARAMS, MapIteration
+from rfpt_jax.engine.rawmap import STATE, MapModule, RawMapIteration, UserMap
 from rfpt_jax.plants.registry import PLANTS, is_closed_loop
-from rfpt_jax.plants.user import load_plant_module
+from rfpt_jax.plants.response import ResponseModule
+from rfpt_jax.plants.user import is_response_module, load_map_module, load_plant_module
 
 _strict = strict
 MAX_INT32 = 2**31 - 1
@@ -196,7 +198,8 @@ OutputValue = Annotated[
 class SweepConfig(BaseModel):
     model_config = _strict()
     name: str = "sweep"
-    plant: dict[str, Any]
+    plant: Optional[dict[str, Any]] = None  # required unless map: is given
+    map: Optional[dict[str, Any]] = None  # your own map (rfpt_jax.engine.rawmap), instead of plant and controller
     controller: ControllerConfig = ControllerConfig()
     run: RunConfig = RunConfig()
     classify: ClassifyConfig = ClassifyConfig()
@@ -238,9 +241,16 @@ class SweepConfig(BaseModel):
 
     def resolved_dict(self) -> dict:
         d = json.loads(self.model_dump_json())
-        for k in (*clc.SECTIONS, "refine"):  # absent optional sections leave configs (and hashes) as before
+        for k in (
+            *clc.SECTIONS,
+            "refine",
+            "map",
+            "plant",
+        ):  # absent optional sections leave configs (and hashes) as before
             if d.get(k) in (None, []):
                 d.pop(k, None)
+        if "map" in d:  # a map is iterated as written: no controller
+            d.pop("controller", None)
         return d
 
     def to_yaml(self) -> str:
@@ -262,6 +272,8 @@ class SweepConfig(BaseModel):
 
 def _owner(cfg, plant_cfg, axis: str) -> tuple[str, BaseModel]:
     """The config section (name, validated model) that declares grid axis ``axis``."""
+    if cfg.map is not None:
+        return "map", plant_cfg
     if axis in CONTROLLER_PARAMS:
         return "controller", cfg.controller
     if axis in clc.TUNING_PARAMS:
@@ -339,16 +351,19 @@ def parse_config(raw: Any, *, name: str = "sweep", text: str = "", base_dir: Opt
     raw = copy.deepcopy(raw)
     raw.setdefault("name", name)
     cfg, problems = _validate_sections(raw, lines)
+    # a plant or map that is not a section: one line, the one saying what a section holds
+    problems = [p for p in problems if not p.startswith(("plant: ", "map: "))]
+    if "map" in raw:
+        return _parse_map(raw, cfg, problems, base_dir, lines)
     plant_mod, plant_cfg, plant_problems = _validate_plant(raw, base_dir, lines)
-    if "plant" not in raw:  # one line for a missing plant section: the one naming the plants
-        problems = [p for p in problems if not p.startswith("plant: ")]
     problems += plant_problems
     if cfg is None or plant_cfg is None:
         raise ConfigError(problems)
     plant, plant_base = plant_mod.build(plant_cfg)
     closed = is_closed_loop(plant)
     plant_label = raw["plant"].get("name") or raw["plant"].get("module")
-    problems += _loop_problems(cfg, plant, closed, raw["plant"].get("name"), lines)
+    what = f"plant {raw['plant'].get('name')!r} is an open-loop response map"
+    problems += _loop_problems(cfg, plant, closed, what, lines)
     problems += _grid_problems(cfg, plant, plant_cfg, closed, lines)
     problems += _run_problems(cfg, raw.get("run"), closed, plant_label, lines)
     problems += _refine_problems(cfg, lines)
@@ -358,6 +373,35 @@ def parse_config(raw: Any, *, name: str = "sweep", text: str = "", base_dir: Opt
     base = _base_params(cfg, plant_base, closed)
     cfg = cfg.model_copy(update={"plant": plant_cfg.model_dump(exclude_none=closed)})
     return build_plan(cfg, plant, base)
+
+
+def _parse_map(raw: dict, cfg: Optional[SweepConfig], problems: list[str], base_dir, lines) -> SweepPlan:
+    """:func:`parse_config` of a config with a ``map:`` section (your own map, no plant or controller)."""
+    for k in ("plant", "controller"):
+        if k in raw:
+            problems.append(
+                f"{k}: not with map: (a map: section is iterated as its step(x, p) is written; "
+                f"plant: and controller: are for RFPT maps){line_for(lines, (k,))}"
+            )
+    map_mod, map_cfg, map_problems = _validate_user_section(raw, "map", base_dir, lines)
+    problems += map_problems
+    if cfg is None or map_cfg is None:
+        raise ConfigError(problems)
+    system, base = map_mod.build(map_cfg)
+    if not base:
+        problems.append(
+            f"map: the Config of {system.module!r} declares no float parameter "
+            f"(at least one, e.g. x0: float){line_for(lines, ('map',))}"
+        )
+    problems += _loop_problems(cfg, system, False, "a map: section is an open-loop map", lines)
+    problems += _grid_problems(cfg, system, map_cfg, False, lines)
+    problems += _run_problems(cfg, raw.get("run"), False, system.module, lines, start=STATE)
+    problems += _refine_problems(cfg, lines)
+    if problems:
+        raise ConfigError(problems)
+    section = map_cfg.model_dump()
+    cfg = cfg.model_copy(update={"map": {"module": section.pop("module"), **section}})
+    return build_plan(cfg, system, base)
 
 
 def _validate_sections(raw: dict, lines) -> tuple[Optional[SweepConfig], list[str]]:
@@ -372,16 +416,16 @@ def _validate_plant(raw: dict, base_dir: Optional[Path], lines) -> tuple[Any, Op
     """The plant's module (shipped, or a user's ``plant.module``) and its validated ``Config``."""
     plant_raw = raw.get("plant")
     if not isinstance(plant_raw, dict):
-        missing = [] if "plant" in raw else [f"plant: missing section; allowed plants: {', '.join(PLANTS)}"]
-        return None, None, missing
+        if "plant" in raw:
+            return None, None, [f"plant: expected a section (a mapping of keys to values){line_for(lines, ('plant',))}"]
+        allowed = ", ".join(PLANTS)
+        return (
+            None,
+            None,
+            [f"plant: missing section; allowed plants: {allowed} (or your own map: map: {{module: ...}})"],
+        )
     if plant_raw.get("module") is not None:  # bring-your-own plant (rfpt_jax.plants.user)
-        try:
-            plant_mod = load_plant_module(str(plant_raw["module"]), base_dir)
-            return plant_mod, plant_mod.Config.model_validate(plant_raw), []
-        except ValidationError as e:
-            return None, None, pydantic_problems(e, ("plant",), lines)
-        except ValueError as e:
-            return None, None, [f"plant.module: {e}{line_for(lines, ('plant', 'module'))}"]
+        return _validate_user_section(raw, "plant", base_dir, lines)
     name = plant_raw.get("name")
     if not isinstance(name, str) or name not in PLANTS:
         return (
@@ -396,20 +440,64 @@ def _validate_plant(raw: dict, base_dir: Optional[Path], lines) -> tuple[Any, Op
         return plant_mod, None, pydantic_problems(e, ("plant",), lines)
 
 
-def _loop_problems(cfg: SweepConfig, plant, closed: bool, plant_name, lines) -> list[str]:
-    """The closed-loop sections: checked for closed-loop plants, refused for response maps."""
+def _validate_user_section(
+    raw: dict, section: str, base_dir: Optional[Path], lines
+) -> tuple[Any, Optional[BaseModel], list[str]]:
+    """A user's module named by ``<section>.module`` (a plant, a response function or a map; see
+    :mod:`rfpt_jax.plants.user`) as a plant module (``Config``, ``build``) and its validated section."""
+    body = raw.get(section)
+    where = line_for(lines, (section, "module"))
+    if not isinstance(body, dict):
+        return None, None, [f"{section}: expected a section {{module: ./my_{section}.py, <parameter>: <value>}}{where}"]
+    spec = body.get("module")
+    if not isinstance(spec, str) or not spec:
+        return None, None, [f"{section}.module: required: the Python file of your {section} (./my_{section}.py){where}"]
+    try:
+        if section == "map":
+            module: Any = MapModule(load_map_module(spec, base_dir), spec)
+        else:
+            module = load_plant_module(spec, base_dir)
+            if is_response_module(module):
+                module = ResponseModule(module, spec)
+        model = module.Config
+    except (ValueError, TypeError) as e:
+        return None, None, [f"{section}.module: {e}{where}"]
+    own = isinstance(module, (MapModule, ResponseModule))  # a section the user's Config alone describes
+    unknown = [k for k in body if k not in model.model_fields] if own else []
+    if unknown:
+        names = ", ".join(k for k in model.model_fields if k != "module")
+        return (
+            None,
+            None,
+            [
+                f"{section}.{k}: not a parameter of {spec!r} (its Config declares: {names}){line_for(lines, (section, k))}"
+                for k in unknown
+            ],
+        )
+    try:
+        cfg = model.model_validate(body)
+        if own:
+            module.build(cfg)  # x0, r0 and r_nom are checked by building
+    except ValidationError as e:
+        return None, None, pydantic_problems(e, (section,), lines)
+    except ValueError as e:
+        return None, None, [f"{section}.module: {e}{where}"]
+    return module, cfg, []
+
+
+def _loop_problems(cfg: SweepConfig, plant, closed: bool, what: str, lines) -> list[str]:
+    """The closed-loop sections: checked for closed-loop plants, refused for open loops
+    (``what`` says what the open loop is)."""
     if closed:
         return clc.check(cfg, plant, lambda loc: line_for(lines, loc))
     return [
-        f"{k}: only for closed-loop plants (plant {plant_name!r} is an open-loop response map){line_for(lines, (k,))}"
-        for k in clc.SECTIONS
-        if getattr(cfg, k)
+        f"{k}: only for closed-loop plants ({what}){line_for(lines, (k,))}" for k in clc.SECTIONS if getattr(cfg, k)
     ]
 
 
 def _grid_problems(cfg: SweepConfig, plant, plant_cfg: BaseModel, closed: bool, lines) -> list[str]:
     """Unknown grid axes, vector parameters as axes, and grid values their field does not allow."""
-    allowed = list(CONTROLLER_PARAMS) + list(plant.param_names)
+    allowed = ([] if cfg.map is not None else list(CONTROLLER_PARAMS)) + list(plant.param_names)
     if closed:
         allowed += list(clc.loop_param_names())
     problems = []
@@ -440,11 +528,11 @@ OPEN_LOOP_RUN_KEYS = {
 }
 
 
-def _run_problems(cfg: SweepConfig, run_raw, closed: bool, plant_label, lines) -> list[str]:
+def _run_problems(cfg: SweepConfig, run_raw, closed: bool, plant_label, lines, start: str = "r0") -> list[str]:
     """``run``: a closed loop refuses an open-loop key set to anything but its default (it would
     change nothing; a resolved config, as a result file stores it, holds the defaults); an open
     loop's tail is at most its steps, and ``run.continuation`` follows a grid axis other than
-    ``r0``."""
+    the initial state ``start`` (``r0``, a map's ``x0``)."""
     if closed:
         given = run_raw if isinstance(run_raw, dict) else {}
         fields = RunConfig.model_fields
@@ -459,9 +547,9 @@ def _run_problems(cfg: SweepConfig, run_raw, closed: bool, plant_label, lines) -
         return [f"run: tail ({run.tail}) must be <= steps ({run.steps}){line_for(lines, ('run',))}"]
     cont = run.continuation
     where = line_for(lines, ("run", "continuation"))
-    if cont is not None and (cont not in cfg.grid or cont == "r0"):
+    if cont is not None and (cont not in cfg.grid or cont == start):
         return [
-            f"run.continuation: got {cont!r}; must be a grid axis other than r0 "
+            f"run.continuation: got {cont!r}; must be a grid axis other than {start} "
             f"(grid axes: {', '.join(cfg.grid) or 'none'}){where}"
         ]
     return []
@@ -509,28 +597,36 @@ def _base_params(cfg: SweepConfig, plant_base: dict[str, float], closed: bool) -
     return base
 
 
-def open_loop_problem(cfg: SweepConfig, plant, base: Mapping[str, float]) -> MapIteration:
-    """The open-loop iteration of response map ``plant`` under the controller and run sections."""
-    c, r = cfg.controller, cfg.run
-    tol, sol_tol = cfg.tolerances()
-    noisy = "noise" in plant.param_names and (base.get("noise", 0.0) > 0 or "noise" in cfg.grid)
-    return MapIteration(
-        plant=plant,
-        variant=c.variant,
-        sigmoid=c.sigmoid,
+def _orbit_options(cfg: SweepConfig) -> dict[str, Any]:
+    """The options of an open-loop orbit problem (:class:`~rfpt_jax.engine.iteration.OrbitProblem`)
+    from the run and classify sections."""
+    r = cfg.run
+    return dict(
         steps=r.steps,
         tail=r.tail,
         store_tail=r.store_tail,
         bound=r.bound,
         max_period=cfg.classify.max_period,
-        tol=tol,
-        sol_tol=sol_tol,
+        tol=cfg.tolerances()[0],
         lyap_tol=cfg.classify.lyap_tol,
-        noisy=noisy,
         seed=r.seed,
         early_exit=64 if r.early_exit else 0,
         zero_one=r.zero_one,
         convergence_rate=r.convergence_rate,
+    )
+
+
+def open_loop_problem(cfg: SweepConfig, plant, base: Mapping[str, float]) -> MapIteration:
+    """The open-loop iteration of response map ``plant`` under the controller and run sections."""
+    c = cfg.controller
+    noisy = "noise" in plant.param_names and (base.get("noise", 0.0) > 0 or "noise" in cfg.grid)
+    return MapIteration(
+        plant=plant,
+        variant=c.variant,
+        sigmoid=c.sigmoid,
+        sol_tol=cfg.tolerances()[1],
+        noisy=noisy,
+        **_orbit_options(cfg),
     )
 
 
@@ -540,16 +636,23 @@ def _values(name: str, axes: Mapping[str, np.ndarray], base: Mapping[str, float]
 
 def build_plan(cfg: SweepConfig, plant, base: dict[str, float]) -> SweepPlan:
     """Resolve validated config ``cfg`` (its plant section already filled in) for ``plant``."""
-    problem = clc.build_problem(cfg, plant) if is_closed_loop(plant) else open_loop_problem(cfg, plant, base)
     grid = Grid(cfg.axes(), base)
     run = cfg.run
-    warnings = float32_warnings(
-        run.dtype,
-        cfg.controller.variant,
-        cfg.tolerances()[0],
-        _values("K_c", grid.axes, base),
-        _values("r_nom", grid.axes, base),
-    )
+    warnings: list[str] = []
+    if isinstance(plant, UserMap):  # your own map: no controller, nothing RFPT-specific to warn about
+        problem: Any = RawMapIteration(system=plant, **_orbit_options(cfg))
+    elif is_closed_loop(plant):
+        problem = clc.build_problem(cfg, plant)
+    else:
+        problem = open_loop_problem(cfg, plant, base)
+    if not isinstance(plant, UserMap):
+        warnings = float32_warnings(
+            run.dtype,
+            cfg.controller.variant,
+            cfg.tolerances()[0],
+            _values("K_c", grid.axes, base),
+            _values("r_nom", grid.axes, base),
+        )
     return SweepPlan(
         name=cfg.name,
         config=cfg,

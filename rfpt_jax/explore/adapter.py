@@ -44,10 +44,19 @@ class Target:
     problem_note: str = ""
 
 
+def user_module_section(raw: dict) -> Optional[dict]:
+    """The section of a config mapping that names a user's module (``plant: {module: ...}`` or
+    ``map: {module: ...}``: runs code), or ``None``."""
+    for key in ("plant", "map"):
+        section = raw.get(key) if isinstance(raw, dict) else None
+        if isinstance(section, dict) and section.get("module") is not None:
+            return section
+    return None
+
+
 def names_plant_module(raw: dict) -> bool:
-    """Whether a config mapping names a user plant module (``plant: {module: ...}``: runs code)."""
-    plant = raw.get("plant") if isinstance(raw, dict) else None
-    return isinstance(plant, dict) and plant.get("module") is not None
+    """Whether a config mapping names a user's plant or map module (runs code)."""
+    return user_module_section(raw) is not None
 
 
 def load_target(path, *, trust_plant_module: bool = False, overrides: Union[Sequence[str], Mapping] = ()) -> Target:
@@ -71,10 +80,11 @@ def load_target(path, *, trust_plant_module: bool = False, overrides: Union[Sequ
     resolved = load_config(path, overrides)
     raw = yaml.safe_load(path.read_text()) or {}
     apply_overrides(raw, overrides)
-    if names_plant_module(raw):  # make the module path absolute so a saved view finds it again
-        module = path.parent / str(raw["plant"]["module"])
+    section = user_module_section(raw)
+    if section is not None:  # make the module path absolute so a saved view finds it again
+        module = path.parent / str(section["module"])
         if module.is_file():
-            raw["plant"]["module"] = str(module.resolve())
+            section["module"] = str(module.resolve())
     return Target(path=path, kind="config", raw=raw, resolved=resolved)
 
 
@@ -95,9 +105,10 @@ def _load_result_target(path: Path, trust: bool) -> Target:
     except (OSError, ValueError, KeyError) as e:
         raise ConfigError([f"target {str(path)!r} is not an rfpt-sweep result file ({e})"]) from None
     raw = yaml.safe_load(result.attrs["config"]) or {}
-    if names_plant_module(raw) and not trust:
+    section = user_module_section(raw)
+    if section is not None and not trust:
         note = (
-            f"the stored config names the plant module {raw['plant']['module']!r}, which runs code: "
+            f"the stored config names the module {section['module']!r}, which runs code: "
             "not loaded (start with --trust-plant-module to recompute)"
         )
         return Target(path=path, kind="result", raw=raw, resolved=None, result=result, problem_note=note)

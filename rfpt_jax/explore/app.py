@@ -427,9 +427,9 @@ class Explorer:
             return
         kind, result, problem = payload
         if kind == "open":
-            dim = result["r"].shape[1]
-            if self.open_figures is None or self.open_figures.dim != dim:
-                self.open_figures = OpenLoopFigures(dim)
+            dim, state = result["r"].shape[1], result["state"]
+            if self.open_figures is None or (self.open_figures.dim, self.open_figures.state) != (dim, state):
+                self.open_figures = OpenLoopFigures(dim, state)
             summary, plots = self.open_figures.update(result), [self.open_figures.panel]
         else:
             if self.closed_figures is None or self.closed_figures.signature != ClosedLoopFigures.shape_of(result):
@@ -522,15 +522,15 @@ class OpenLoopFigures:
 
     TOOLS = "pan,wheel_zoom,box_zoom,reset"
 
-    def __init__(self, dim: int):
-        self.dim = dim
+    def __init__(self, dim: int, state: str = "r"):
+        self.dim, self.state = dim, state  # state: the iterated quantity's name (r, or a map's x)
         self.orbit_src = [ColumnDataSource({"n": [], "r": []}) for _ in range(dim)]
         self.tail_src = ColumnDataSource({"a": [], "b": []})
         self.diag_src = ColumnDataSource({"a": [], "b": []})
         self.lyap_src = ColumnDataSource({"n": [], "lam": []})
-        self.orbit = figure(width=520, height=220, title="orbit r_n", x_axis_label="n", tools=self.TOOLS)
+        self.orbit = figure(width=520, height=220, title=f"orbit {state}_n", x_axis_label="n", tools=self.TOOLS)
         for c, src in enumerate(self.orbit_src):
-            label = f"r[{c}]" if dim > 1 else "r"
+            label = f"{state}[{c}]" if dim > 1 else state
             self.orbit.line("n", "r", source=src, color=Category10[10][c % 10], legend_label=label)
         two = dim >= 2
         title = "attractor (last 1000)" if two else "return map (last 1000)"
@@ -538,8 +538,8 @@ class OpenLoopFigures:
         self.attractor.scatter("a", "b", source=self.tail_src, size=3)
         if not two:
             self.attractor.line("a", "b", source=self.diag_src, color="grey")
-        self.attractor.xaxis.axis_label = "r[0]" if two else "r_n"
-        self.attractor.yaxis.axis_label = "r[1]" if two else "r_n+1"
+        self.attractor.xaxis.axis_label = f"{state}[0]" if two else f"{state}_n"
+        self.attractor.yaxis.axis_label = f"{state}[1]" if two else f"{state}_n+1"
         self.lyap = figure(width=260, height=240, title="running Lyapunov estimate", x_axis_label="n", tools=self.TOOLS)
         self.lyap.line("n", "lam", source=self.lyap_src, color="black")
         self.lyap.add_layout(Span(location=0, dimension="width", line_color="grey"))

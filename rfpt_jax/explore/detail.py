@@ -25,7 +25,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from rfpt_jax.engine.iteration import noise_key
+from rfpt_jax.engine.iteration import MapIteration, noise_key
 from rfpt_jax.plants.affine import Affine
 
 #: orbit-diagram resolution (values along the axis) and tail iterates drawn per value
@@ -38,12 +38,12 @@ def _orbit_fn(problem):
     steps, bound = problem.steps, problem.bound
 
     def run(params):
-        dtype = jnp.asarray(params["A_c"]).dtype
+        dtype = problem.param_dtype(params)
         index = params["_index"]
         p = {k: jnp.asarray(v, dtype) for k, v in params.items() if k != "_index"}
         key = noise_key(problem.seed, index) if problem.noisy else None
         step = problem.map_fn(p, key)
-        r0 = problem.plant.initial(p, jnp.zeros((), dtype))
+        r0 = problem.start(p)
         v0 = jnp.ones_like(r0) / jnp.sqrt(r0.shape[0])
 
         def body(carry, n):
@@ -73,8 +73,10 @@ def _slope_fn(problem):
     return jax.jit(slope)
 
 
-def solution(plant, params: dict) -> Optional[np.ndarray]:
-    """The solution ``r*`` of ``f(r*) = r_des`` where it is known in closed form, else ``None``."""
+def solution(problem, params: dict) -> Optional[np.ndarray]:
+    """The solution ``r*`` of ``f(r*) = r_des`` where it is known in closed form (the RFPT map of
+    the affine plant), else ``None`` (other plants, raw maps)."""
+    plant = problem.plant if isinstance(problem, MapIteration) else None
     if isinstance(plant, Affine):
         M = params["a"] * np.asarray(plant.M, float)
         b = np.asarray(plant.b_vec, float) if plant.b_vec is not None else np.full(plant.dim, params["b"])
@@ -86,7 +88,8 @@ def solution(plant, params: dict) -> Optional[np.ndarray]:
 def orbit(problem, params: dict, dtype=np.float64) -> dict:
     """Orbit, running Lyapunov estimate and ``G'(r*)`` of one open-loop point.
 
-    Returns ``n`` (0 .. steps), ``r`` (``steps + 1`` x dim; NaN after a divergence),
+    Returns ``n`` (0 .. steps), ``r`` (``steps + 1`` x dim; NaN after a divergence; a raw map's
+    state ``x``, named by ``state``),
     ``lyapunov_running`` (``steps``; the mean log growth of the tangent up to step n),
     ``diverged_at`` (first divergent step or -1), and ``slope`` / ``slope_eigenvalues`` /
     ``r_star`` (``G'(r*)``; ``None`` where ``r*`` is not known)."""
@@ -99,11 +102,12 @@ def orbit(problem, params: dict, dtype=np.float64) -> dict:
         "r": rs,
         "lyapunov_running": np.where(bad, np.nan, growth / n),
         "diverged_at": int(np.argmax(bad)) if bad.any() else -1,
+        "state": "r" if isinstance(problem, MapIteration) else "x",  # a raw map iterates its state x
         "r_star": None,
         "slope": None,
         "slope_eigenvalues": None,
     }
-    r_star = solution(problem.plant, params)
+    r_star = solution(problem, params)
     if r_star is not None:
         jac = np.asarray(_slope_fn(problem)({k: v for k, v in p.items() if k != "_index"}, np.asarray(r_star, dtype)))
         eig = np.linalg.eigvals(jac)

@@ -129,6 +129,7 @@ class Units:
     output_names: tuple = ()
     input_names: tuple = ()
     extra: dict = field(default_factory=dict)  # plant parameters: name -> (long_name, units)
+    own: bool = False  # ``extra`` names every parameter and wins over PARAMETERS (your own map)
 
     def resolve(self, role: Optional[str]) -> Optional[str]:
         """A unit role (``"1"``, ``"time"``, ``"1/time"``, ``"output"``, ``"response"``,
@@ -189,7 +190,9 @@ def parameter_descriptions(config_class) -> dict[str, tuple[str, Optional[str]]]
 
 
 def units_from_config(config: dict) -> Units:
-    """Units of the plant a resolved config names (empty :class:`Units` where it cannot be built)."""
+    """Units of the plant (or map) a resolved config names (empty :class:`Units` where it cannot be built)."""
+    if (config or {}).get("map"):
+        return _map_units(dict(config["map"]))
     section = dict((config or {}).get("plant") or {})
     try:
         if section.get("module"):
@@ -210,9 +213,29 @@ def units_from_config(config: dict) -> Units:
     )
 
 
+def _map_units(section: dict) -> Units:
+    """Units of your own map (dimensionless, in steps) and the descriptions of its parameters."""
+    from rfpt_jax.engine.rawmap import MapModule
+    from rfpt_jax.plants.user import load_map_module
+
+    try:
+        spec = str(section["module"])
+        module = MapModule(load_map_module(spec), spec)
+        system = module.build(module.Config.model_validate(section))[0]
+    except Exception:  # metadata is best effort, as for plants
+        return Units()
+    described = parameter_descriptions(module.module.Config)
+    extra = {k: described.get(k, (k, None)) for k in system.param_names}
+    u = plant_units(system)
+    return Units(u.time, u.outputs, u.responses, u.inputs, u.output_names, u.input_names, extra, own=True)
+
+
 def variable_attributes(name: str, units: Units, table=None) -> dict:
     """CF attributes of dataset ``name`` (a result, axis or, with ``table=SERIES``, a trace series)."""
     table = FIELDS if table is None else table
+    if units.own and name in units.extra:  # a map's parameter named like an RFPT one (Henon's a, b)
+        long_name, unit = units.extra[name]
+        return {"long_name": long_name, **({"units": unit} if unit else {})}
     if name in table:
         long_name, role = table[name]
     elif name in PARAMETERS:

@@ -296,6 +296,8 @@ def describe(config: dict) -> str:
     """``plant, map, sigmoid, steps`` of a resolved config (empty without one)."""
     if not config:
         return ""
+    if config.get("map"):  # your own map: no controller
+        return f"map {config['map'].get('module', '?')}, {(config.get('run') or {}).get('steps', '?')} steps"
     plant = (config.get("plant") or {}).get("name") or (config.get("plant") or {}).get("module") or "?"
     ctrl = config.get("controller") or {}
     sim = config.get("simulation")
@@ -306,6 +308,11 @@ def describe(config: dict) -> str:
     else:
         steps_text = f"{(config.get('run') or {}).get('steps', '?')} steps"
     return f"{plant}, {ctrl.get('variant', '?')} map, {ctrl.get('sigmoid', '?')} sigmoid, {steps_text}"
+
+
+def state_name(config: dict) -> str:
+    """The name of the iterated state: ``x`` for your own map, ``r`` (the deformed input) for the RFPT maps."""
+    return "x" if (config or {}).get("map") else "r"
 
 
 def _title(data: SweepData, idx: dict[str, int], extra: str = "") -> str:
@@ -562,7 +569,8 @@ def bifurcation_diagram(
     cols = np.repeat(np.array(_regime_colors(reg[keep], data.codes), dtype=object), it.shape[1])
     ax.scatter(xs, it[keep].ravel(), s=0.3 if not xa.categorical else 4, c=list(cols), linewidths=0, rasterized=True)
     unit = data.units.get("tail")
-    name = f"r[{component}]" if tail.shape[-1] > 1 else "r"
+    s = state_name(data.config)
+    name = f"{s}[{component}]" if tail.shape[-1] > 1 else s
     ax.set_ylabel(f"{name} (tail iterates)" + (f" [{unit}]" if unit else ""))
     present = sorted({int(c) for c in reg})
     ax.legend(
@@ -598,17 +606,18 @@ def attractor(data: Data, point: Optional[dict] = None, components: tuple[int, i
     color = REGIME_COLORS.get(regime, "k")
     unit = data.units.get("tail")
     u = f" [{unit}]" if unit else ""
+    s = state_name(data.config)
     if pts.shape[1] >= 2:
         i, j = components
         ax.scatter(pts[:, i], pts[:, j], s=2, color=color, linewidths=0)
-        ax.set_xlabel(f"r[{i}]{u}")
-        ax.set_ylabel(f"r[{j}]{u}")
+        ax.set_xlabel(f"{s}[{i}]{u}")
+        ax.set_ylabel(f"{s}[{j}]{u}")
     else:
         ax.scatter(pts[:-1, 0], pts[1:, 0], s=4, color=color, linewidths=0)
         lo, hi = np.nanmin(pts), np.nanmax(pts)
         ax.plot([lo, hi], [lo, hi], color="grey", lw=0.5)
-        ax.set_xlabel(f"r_n{u}")
-        ax.set_ylabel(f"r_(n+1){u}")
+        ax.set_xlabel(f"{s}_n{u}")
+        ax.set_ylabel(f"{s}_(n+1){u}")
     where = ", ".join(f"{n} = {data.axes[n][i]:g}" for n, i in idx.items())
     head = describe(data.config)
     ax.set_title((f"{head}\n" if head else "") + f"{where}\n{regime}, {len(pts)} tail iterates", fontsize=9)

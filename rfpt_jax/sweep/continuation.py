@@ -37,22 +37,19 @@ class Continuation:
     carrying the final input; outputs gain a leading ``len(values)`` dimension (in the order of
     ``values`` also when ``reverse``)."""
 
-    problem: Any  # an rfpt_jax.engine.iteration.MapIteration
+    problem: Any  # an open-loop problem (rfpt_jax.engine.iteration.OrbitProblem)
     axis: str
     values: tuple[float, ...]
     reverse: bool = False
     kick: float = 1e-4
 
     def point(self, params) -> dict[str, jax.Array]:
-        dtype = jnp.asarray(params["A_c"]).dtype
-        vals = jnp.asarray(self.values, dtype)
+        vals = jnp.asarray(self.values, self.problem.param_dtype(params))
         if self.reverse:
             vals = vals[::-1]
-        plant = self.problem.plant
 
         def start(v):
-            p = {**params, self.axis: v}
-            return plant.initial({k: jnp.asarray(x, dtype) for k, x in p.items()}, jnp.zeros((), dtype))
+            return self.problem.start({**params, self.axis: v})
 
         def body(r, v):
             p = {**params, self.axis: v}

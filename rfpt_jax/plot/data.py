@@ -213,6 +213,8 @@ def describe(config: dict) -> str:
     """``plant, map, sigmoid, steps`` of a resolved config (empty without one)."""
     if not config:
         return ""
+    if config.get("map"):  # your own map: no controller
+        return f"map {config['map'].get('module', '?')}, {(config.get('run') or {}).get('steps', '?')} steps"
     plant = (config.get("plant") or {}).get("name") or (config.get("plant") or {}).get("module") or "?"
     ctrl = config.get("controller") or {}
     sim = config.get("simulation")
@@ -223,6 +225,11 @@ def describe(config: dict) -> str:
     else:
         steps_text = f"{(config.get('run') or {}).get('steps', '?')} steps"
     return f"{plant}, {ctrl.get('variant', '?')} map, {ctrl.get('sigmoid', '?')} sigmoid, {steps_text}"
+
+
+def state_name(config: dict) -> str:
+    """The name of the iterated state: ``x`` for your own map, ``r`` (the deformed input) for the RFPT maps."""
+    return "x" if (config or {}).get("map") else "r"
 
 
 def title_of(data: SweepData, idx: dict[str, int], extra: str = "") -> str:

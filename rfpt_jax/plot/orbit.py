@@ -10,7 +10,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
 from rfpt_jax.analysis.classify import Regime
-from rfpt_jax.plot.data import Data, PlotError, as_data, select_indices, slice_grid, title_of
+from rfpt_jax.plot.data import Data, PlotError, as_data, select_indices, slice_grid, state_name, title_of
 from rfpt_jax.plot.layout import PlotAxis
 from rfpt_jax.plot.style import REGIME_COLORS, regime_colors
 
@@ -47,7 +47,8 @@ def bifurcation_diagram(
     cols = np.repeat(np.array(regime_colors(reg[keep], data.codes), dtype=object), it.shape[1])
     ax.scatter(xs, it[keep].ravel(), s=0.3 if not xa.categorical else 4, c=list(cols), linewidths=0, rasterized=True)
     unit = data.units.get("tail")
-    name = f"r[{component}]" if tail.shape[-1] > 1 else "r"
+    s = state_name(data.config)
+    name = f"{s}[{component}]" if tail.shape[-1] > 1 else s
     ax.set_ylabel(f"{name} (tail iterates)" + (f" [{unit}]" if unit else ""))
     present = sorted({int(c) for c in reg})
     ax.legend(

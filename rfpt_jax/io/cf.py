@@ -237,8 +237,7 @@ def _map_units(section: dict) -> Units:
         return Units()
     described = parameter_descriptions(module.module.Config)
     extra = {k: described.get(k, (k, None)) for k in system.param_names}
-    u = plant_units(system)
-    return Units(u.time, u.outputs, u.responses, u.inputs, u.output_names, u.input_names, extra, own=True)
+    return Units(extra=extra, own=True)  # a map's state and steps carry no units
 
 
 def variable_attributes(name: str, units: Units, table=None) -> dict:

@@ -96,6 +96,7 @@ nav:
       - Caster cart (6.4): plants/caster_cart.md
   - Thesis:
       - Reproduction: thesis.md
+      - Bifurcations of the RFPT map: bifurcations-rfpt.md
       - Readings of the thesis: readings.md
   - Notebooks:
       - notebooks/01_affine_fixed_point.md
@@ -106,6 +107,7 @@ nav:
       - notebooks/06_brusselator.md
       - notebooks/07_luenberger.md
       - notebooks/08_chapter6_plants.md
+      - notebooks/09_bifurcations.md
   - Gallery: gallery.md
   - Explorer: explorer.md
   - Reference:

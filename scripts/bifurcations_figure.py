@@ -7,8 +7,12 @@ form: it is not a bifurcation), the continued flip curve and, at ``K_c = -6``, t
 and the period-3 window's fold and flip; right, the orbit diagram at ``K_c = -6`` under the
 continued branches (stable solid, unstable dashed). Returns the written paths.
 
-Run by hand: ``python scripts/bifurcations_figure.py [OUT_DIR]`` (default ``docs``). A docs build
-calls ``make(Path("docs"))`` (e.g. from the gallery hook).
+``source``: a result file of ``configs/affine_curves.yaml`` (``rfpt-sweep
+configs/affine_curves.yaml`` writes ``sweeps/affine_curves.h5``) to draw from instead of sweeping;
+the figure then shows the config's full grid.
+
+Run by hand: ``python scripts/bifurcations_figure.py [OUT_DIR [RESULT_FILE]]`` (default ``docs``).
+A docs build calls ``make(Path("docs"))`` (e.g. from the gallery hook).
 """
 
 from __future__ import annotations
@@ -42,7 +46,7 @@ def orbit_diagram(A_c: np.ndarray, K_c: float = K_C, transient: int = 2000, keep
     return out
 
 
-def make(out_dir: Path = REPO / "docs") -> list[Path]:
+def make(out_dir: Path = REPO / "docs", source=None) -> list[Path]:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -50,9 +54,13 @@ def make(out_dir: Path = REPO / "docs") -> list[Path]:
 
     import rfpt_jax as rj
 
-    plan = rj.load_config(CONFIG, GRID)
-    result = rj.sweep_in_memory(plan)
-    fig = rj.plot.regime_map(result)
+    if source is None:
+        result = rj.sweep_in_memory(rj.load_config(CONFIG, GRID))
+        A_range = (result.axes["A_c"][0], result.axes["A_c"][-1])
+    else:
+        result = rj.load_result(source)
+        A_range = (result.axes["A_c"][0], result.axes["A_c"][-1])
+    fig = rj.plot.regime_map(result if source is None else source)
     ax = fig.axes[0]
     K = np.linspace(-20.0, -4.2, 200)
     ax.plot(zero_slope_A_c(K), K, "w:", lw=2, label="G'(r*) = 0")
@@ -63,7 +71,7 @@ def make(out_dir: Path = REPO / "docs") -> list[Path]:
         ax.plot(cascade.flips, np.full(len(cascade.flips), K_C), "k|", ms=12, label="cascade flips")
     windows = [sp for sp in result.special_points if sp["period"] == 3 and sp["label"] in ("LP", "PD")]
     ax.plot([sp["A_c"] for sp in windows], [K_C] * len(windows), "m^", label="period-3 fold, flip")
-    ax.set_xlim(plan.axes["A_c"][0], plan.axes["A_c"][-1])
+    ax.set_xlim(*A_range)
     ax.legend(loc="lower left", fontsize=7)
     paths = [_save(fig, out_dir / "img" / "bifurcations" / "affine_curves.png")]
 
@@ -89,5 +97,6 @@ def _save(fig, path: Path) -> Path:
 
 
 if __name__ == "__main__":
-    for p in make(Path(sys.argv[1]) if len(sys.argv) > 1 else REPO / "docs"):
+    out = Path(sys.argv[1]) if len(sys.argv) > 1 else REPO / "docs"
+    for p in make(out, sys.argv[2] if len(sys.argv) > 2 else None):
         print(p)

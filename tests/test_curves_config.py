@@ -179,3 +179,14 @@ def test_cli_refuses_a_bad_entry_before_any_work(tmp_path):
         _entry("{type: PD, along: A_c, bounds: {A_c: [0, 1]}}"),
         ["curves[0].along", "e.g. along: [A_c, K_c]", "line 8"],
     )
+
+
+def test_dry_run_names_each_request():
+    from rfpt_jax.cli.discover import curve_request_text
+
+    fixed, cascade, pd = parse_config(yaml.safe_load(TINY + CURVES)).curves
+    assert curve_request_text(0, fixed) == "[0] fixed_points along A_c: A_c in [0.01, 3]"
+    assert curve_request_text(1, cascade) == "[1] cascade along A_c: A_c in [0.01, 3], depth 4"
+    assert curve_request_text(2, pd) == (
+        "[2] PD along A_c, K_c: A_c in [0.01, 3], K_c in [-20, -2], from A_c = 1, K_c = -6, x = [4.0]"
+    )

@@ -15,6 +15,7 @@ LAYERS = [
     {"controllers"},
     {"plants"},
     {"engine"},
+    {"bifurcation"},
     {"io"},
     {"config"},
     {"sweep"},

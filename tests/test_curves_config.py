@@ -139,6 +139,11 @@ BAD = [
         "{type: fixed_points, along: A_c, from: {A_c: [0.1]}, bounds: {A_c: [0, 1]}}",
         "curves[0].from.A_c: expected a number (only x is a list)",
     ),
+    (
+        "from_x",
+        "{type: fixed_points, along: A_c, from: {x: [4.0, 1.0]}, bounds: {A_c: [0, 1]}}",
+        "curves[0].from.x: expected 1 value(s), the map's state (got 2)",
+    ),
     ("ds", "{type: fixed_points, along: A_c, ds: 0.5, bounds: {A_c: [0, 1]}}", "curves[0].ds_max: must be >= ds (0.5)"),
 ]
 

@@ -96,6 +96,7 @@ def curve_problems(
     base: Mapping[str, float],
     lines: dict,
     *,
+    dim: int = 1,
     refused: Optional[str] = None,
 ) -> list[str]:
     """One line per problem of the ``curves:`` entries.
@@ -103,7 +104,7 @@ def curve_problems(
     ``parameters``: the scalar parameters a curve can vary or start from; ``check_value(name,
     value)``: why a value is not allowed for a parameter (its config field's constraint), or
     ``None``; ``base``: the config's parameter values (a curve starts there unless ``from`` says
-    otherwise); ``refused``: why this problem has no curves at all (e.g. a closed loop), or ``None``.
+    otherwise); ``dim``: the dimension of the state (of ``from.x``); ``refused``: why this problem has no curves at all (e.g. a closed loop), or ``None``.
     """
     if not requests:
         return []
@@ -113,6 +114,11 @@ def curve_problems(
     for i, req in enumerate(requests):
         at = _line_of(lines, i)
         entry = _entry_problems(i, req, list(parameters), check_value, at)
+        state = req.state
+        if state is not None and len(state) != dim:
+            entry.append(
+                f"{where(i, 'from', STATE)}: expected {dim} value(s), the map's state (got {len(state)}){at('from', STATE)}"
+            )
         out += entry or _start_problems(i, req, base, at)
     return out
 

@@ -584,7 +584,8 @@ def _curves_problems(cfg: SweepConfig, system, model: BaseModel, base, refused: 
         msg = _value_problem(owner, name, value)
         return None if msg is None else f"{section}.{name}: {msg}"
 
-    return curve_problems(cfg.curves, names, check_value, base, lines, refused=refused)
+    dim = 1 if refused is not None else int(system.dim)  # (a closed loop is refused before its state is read)
+    return curve_problems(cfg.curves, names, check_value, base, lines, dim=dim, refused=refused)
 
 
 def _refine_problems(cfg: SweepConfig, lines) -> list[str]:

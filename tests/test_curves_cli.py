@@ -174,3 +174,34 @@ def test_henon_fold_and_flip_in_memory(tmp_path):
     result = rj.sweep_in_memory(rj.parse_config(raw, base_dir=tmp_path))
     labels = {sp["label"]: sp["a"] for sp in result.special_points if sp["label"] in ("LP", "PD")}
     assert abs(labels["LP"] - (-(0.7**2) / 4)) < 1e-9 and abs(labels["PD"] - 3 * 0.7**2 / 4) < 1e-9
+
+
+NAN_MAP = """\
+import jax.numpy as jnp
+from pydantic import BaseModel
+
+
+class Config(BaseModel):
+    r: float = 1.0
+    x0: float = 0.0
+
+
+def step(x, p):
+    return p["r"] * jnp.sqrt(x - 1.0)  # NaN for every x < 1: the start x0 = 0
+"""
+
+
+def test_a_curve_that_cannot_start_is_a_result(tmp_path):
+    """A map that returns NaN from the start: the request is stored with its end reasons (no
+    steps), the file is complete, nothing raises."""
+    (tmp_path / "nan.py").write_text(NAN_MAP)
+    raw = {
+        "map": {"module": "./nan.py", "r": 1.0},
+        "run": {"steps": 10, "tail": 5},
+        "curves": [{"type": "fixed_points", "along": "r", "max_steps": 5, "bounds": {"r": [0.5, 2.0]}}],
+    }
+    summary = rj.sweep_to_file(rj.parse_config(raw, base_dir=tmp_path), tmp_path / "nan.h5")
+    assert summary.curves_computed == 1
+    stored = rj.load_result(tmp_path / "nan.h5")
+    (curve,) = stored.curves
+    assert stored.complete and len(curve) == 0 and curve.ends[0] in ("newton_failed", "nonfinite"), curve.ends

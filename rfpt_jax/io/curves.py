@@ -174,7 +174,8 @@ def _multipliers(g: h5py.Group, values, dims: Sequence[str]) -> None:
 
 def _write_curve(g: h5py.Group, c: ContinuedCurve, units: cf.Units) -> None:
     n = len(c)
-    x = np.asarray(c.x, np.float64).reshape(n, -1)
+    dim = int(np.asarray(c.x).shape[-1]) if np.asarray(c.x).ndim > 1 else 1  # (a curve of no steps has a dimension too)
+    x = np.asarray(c.x, np.float64).reshape(n, dim)
     columns = _columns(list(c.along), CURVE_COLUMNS)
     g.attrs.update(
         {
@@ -193,7 +194,7 @@ def _write_curve(g: h5py.Group, c: ContinuedCurve, units: cf.Units) -> None:
     for name, column in columns.items():
         _dataset(g, column, np.asarray(c.params[name], np.float64), ["step"], cf.variable_attributes(name, units))
     _dataset(g, "x", x, ["step", "component"], _state_attrs(units))
-    _multipliers(g, np.asarray(c.multipliers).reshape(n, -1), ["step", "component"])
+    _multipliers(g, np.asarray(c.multipliers).reshape(n, dim), ["step", "component"])
     stable = np.asarray(c.stable, bool).astype(np.int8)
     attrs = {"long_name": "stable: every multiplier inside the unit circle", **FLAG, "flag_meanings": "unstable stable"}
     _dataset(g, "stable", stable, ["step"], attrs)

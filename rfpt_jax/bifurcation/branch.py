@@ -19,6 +19,7 @@ from rfpt_jax.bifurcation.arclength import (
     ArclengthSettings,
     continue_curve,
     correct_on_plane,
+    locate_branch_point,
     locate_event,
 )
 from rfpt_jax.bifurcation.confirm import attractor_period, iterate_orbit
@@ -100,6 +101,10 @@ def _compiled(system: CycleSystem, arclength: ArclengthSettings):
     def locate(u_a, u_b, args, index, tol):
         return locate_event(system.residual, system.tests, index, u_a, u_b, args, settings=arclength, tol=tol)
 
+    def locate_bp(u_a, u_b, args, index, tol):
+        found = locate(u_a, u_b, args, index, tol)
+        return locate_branch_point(system.residual, found.u, args, settings=arclength)
+
     both = jax.vmap(path, in_axes=(None, None, None, None, 0, None))
     return {
         "batch": jax.jit(jax.vmap(both, in_axes=(0, 0, 0, 0, None, None))),
@@ -109,6 +114,7 @@ def _compiled(system: CycleSystem, arclength: ArclengthSettings):
         "monodromy": jax.jit(jax.vmap(system.monodromy)),
         "newton": jax.jit(fixed_newton),
         "locate": jax.jit(jax.vmap(locate, in_axes=(0, 0, 0, 0, None))),
+        "locate_bp": jax.jit(jax.vmap(locate_bp, in_axes=(0, 0, 0, 0, None))),
     }
 
 
@@ -131,7 +137,7 @@ def _names_values(params: Mapping[str, float], along: str) -> tuple[tuple[str, .
     return names, np.array([float(np.asarray(params[n]).reshape(-1)[0]) for n in names], float)
 
 
-def _parameter_bounds(bounds: Bounds, along: str) -> tuple[float, float]:
+def parameter_bounds(bounds: Bounds, along: str) -> tuple[float, float]:
     pair = bounds[along] if isinstance(bounds, Mapping) else bounds
     lo, hi = (float(v) for v in pair)
     if not lo < hi:
@@ -139,9 +145,11 @@ def _parameter_bounds(bounds: Bounds, along: str) -> tuple[float, float]:
     return lo, hi
 
 
-def _box(system: CycleSystem, lo: float, hi: float) -> tuple[np.ndarray, np.ndarray]:
-    lower = np.full(system.size, -np.inf)
-    upper = np.full(system.size, np.inf)
+def _box(
+    system: CycleSystem, lo: float, hi: float, state: Optional[Sequence[float]] = None
+) -> tuple[np.ndarray, np.ndarray]:
+    lower = np.full(system.size, -np.inf if state is None else float(state[0]))
+    upper = np.full(system.size, np.inf if state is None else float(state[1]))
     lower[-1], upper[-1] = lo, hi
     return lower, upper
 
@@ -188,37 +196,35 @@ def _padded(n: int) -> int:
     return 1 << max(0, (n - 1).bit_length())
 
 
-def _monodromies(system: CycleSystem, period: int, us: np.ndarray, values: np.ndarray) -> np.ndarray:
+def _monodromies(system: CycleSystem, period: int, us: np.ndarray, values: np.ndarray, least: int = 8) -> np.ndarray:
     """``D_x F^period`` at each row of ``us`` (with its row of ``values``), padded to a power of two
-    (at least 8) so that few batch shapes are compiled."""
+    (at least ``least``) so that few batch shapes are compiled."""
     n = len(us)
-    size = max(8, _padded(n))
+    size = max(least, _padded(n))
     pad = lambda a: np.concatenate([a, np.repeat(a[-1:], size - n, 0)])  # noqa: E731
     args = system.args(pad(values), period)
     return np.asarray(_compiled_for(system)["monodromy"](jnp.asarray(pad(us)), args))[:n]
 
 
-def _special_points(
-    system: CycleSystem, period: int, settings: ContinuationSettings, joined: Sequence[_Joined], values: np.ndarray
-) -> list[list[SpecialPoint]]:
-    """Locate and describe every event on every curve (one vmapped location for all)."""
-    labels = [label for label in settings.events if not (label == "NS" and system.dim < 2)]
-    where = [
-        (c, i, label)
-        for label in labels
-        for c, curve in enumerate(joined)
-        for i in _sign_changes(curve.tests, TESTS.index(label))
-    ]
-    found: list[list[tuple[int, SpecialPoint]]] = [[] for _ in joined]
-    if not where:
-        return [[] for _ in joined]
+def _locate_group(
+    system: CycleSystem,
+    period: int,
+    settings: ContinuationSettings,
+    joined: Sequence[_Joined],
+    values: np.ndarray,
+    where: list[tuple[int, int, str]],
+    piece: str,
+    found: list[list[tuple[int, SpecialPoint]]],
+) -> None:
+    """Locate the events ``where`` (curve, step, label) in one vmapped call, describe them and
+    add the confirmed ones to ``found``."""
     size = max(8, _padded(len(where)))
     picks = where + [where[-1]] * (size - len(where))
     u_a = np.stack([joined[c].u[i] for c, i, _ in picks])
     u_b = np.stack([joined[c].u[i + 1] for c, i, _ in picks])
     v = np.stack([values[c] for c, _, _ in picks])
     columns = np.array([TESTS.index(label) for _, _, label in picks])
-    located = _pieces(system, settings)["locate"](u_a, u_b, system.args(v, period), columns, settings.locate_tol)
+    located = _pieces(system, settings)[piece](u_a, u_b, system.args(v, period), columns, settings.locate_tol)
     u_located, converged = np.asarray(located.u), np.asarray(located.converged)
     M = _monodromies(system, period, u_located, v)
     for k, (c, i, label) in enumerate(where):
@@ -238,6 +244,26 @@ def _special_points(
         )
         if point is not None:
             found[c].append((i, point))
+
+
+def _special_points(
+    system: CycleSystem, period: int, settings: ContinuationSettings, joined: Sequence[_Joined], values: np.ndarray
+) -> list[list[SpecialPoint]]:
+    """Locate and describe every event on every curve (one vmapped location for all)."""
+    labels = [label for label in settings.events if not (label == "NS" and system.dim < 2)]
+    where = [
+        (c, i, label)
+        for label in labels
+        for c, curve in enumerate(joined)
+        for i in _sign_changes(curve.tests, TESTS.index(label))
+    ]
+    found: list[list[tuple[int, SpecialPoint]]] = [[] for _ in joined]
+    for group, piece in (
+        ([w for w in where if w[2] != "BP"], "locate"),
+        ([w for w in where if w[2] == "BP"], "locate_bp"),
+    ):
+        if group:
+            _locate_group(system, period, settings, joined, values, group, piece, found)
     return [[p for _, p in sorted(points, key=lambda item: (item[0], item[1].label))] for points in found]
 
 
@@ -251,7 +277,7 @@ def _curves(
     if any(len(j.u) for j in joined):
         all_u = np.concatenate([j.u for j in joined])
         all_values = np.concatenate([np.repeat(values[c][None], len(j.u), 0) for c, j in enumerate(joined)])
-        all_M = _monodromies(system, period, all_u, all_values)
+        all_M = _monodromies(system, period, all_u, all_values, 2 * settings.arclength.max_steps + 2)
     offsets = np.cumsum([0] + [len(j.u) for j in joined])
     curves: list[ContinuedCurve] = []
     for c, j in enumerate(joined):
@@ -286,6 +312,7 @@ def continue_cycles_batch(
     bounds: Bounds,
     period: int = 1,
     settings: ContinuationSettings = ContinuationSettings(),
+    state_bounds: Optional[Sequence[float]] = None,
 ) -> list[ContinuedCurve]:
     """:func:`continue_cycles` for many starts in one vmapped call: ``x0`` of shape ``(B, dim)``,
     each entry of ``params`` a scalar or an array of ``B`` values (so seeds and curves at other
@@ -295,12 +322,12 @@ def continue_cycles_batch(
     count, dim = x0.shape
     names, _ = _names_values(params, along)
     values = np.stack([np.broadcast_to(np.asarray(params[n], float), (count,)) for n in names], axis=1)
-    lo, hi = _parameter_bounds(bounds, along)
+    lo, hi = parameter_bounds(bounds, along)
     system = cycle_system(F, names, along, period, dim, settings.max_segments)
     pieces = _pieces(system, settings)
     args = system.args(values, period)
     u0, _ = pieces["start"](jnp.asarray(x0), args, jnp.asarray(values[:, system.along]), None)
-    lower, upper = _box(system, lo, hi)
+    lower, upper = _box(system, lo, hi, state_bounds)
     directions = np.stack([_axis_vector(system.size, -1.0), _axis_vector(system.size, 1.0)])
     paths = pieces["batch"](
         u0,
@@ -329,9 +356,11 @@ def continue_cycles(
     bounds: Bounds,
     period: int = 1,
     settings: ContinuationSettings = ContinuationSettings(),
+    state_bounds: Optional[Sequence[float]] = None,
 ) -> ContinuedCurve:
     """Follow the ``period``-cycle of ``F`` through (near) ``x0`` at ``params`` as ``params[along]``
-    varies, in both directions until ``bounds`` (``(lo, hi)`` or ``{along: (lo, hi)}``), with its
+    varies, in both directions until ``bounds`` (``(lo, hi)`` or ``{along: (lo, hi)}``; optionally
+    ``state_bounds = (lo, hi)`` on every state component), with its
     multipliers, stability and special points (LP, BP, PD, NS located to about 1e-13, confirmed by
     the multipliers, with normal-form coefficients or one-sided derivatives).
 
@@ -349,7 +378,8 @@ def continue_cycles(
         [(s.label, s.params["r"], s.coefficient) for s in curve.special]  # [("PD", 3.0, 9.0)]
     """
     params_b = {name: np.atleast_1d(np.asarray(value, float))[:1] for name, value in params.items()}
-    return continue_cycles_batch(F, np.atleast_2d(np.asarray(x0, float)), params_b, along, bounds, period, settings)[0]
+    x0_b = np.atleast_2d(np.asarray(x0, float))
+    return continue_cycles_batch(F, x0_b, params_b, along, bounds, period, settings, state_bounds)[0]
 
 
 def switch_at_flip(
@@ -367,7 +397,7 @@ def switch_at_flip(
     (default the first step ``ds0``)."""
     names, values = _names_values(point.params, along)
     dim = int(np.asarray(point.x).shape[0])
-    lo, hi = _parameter_bounds(bounds, along)
+    lo, hi = parameter_bounds(bounds, along)
     single = cycle_system(F, names, along, point.period, dim, settings.max_segments)
     u_point, _ = _pieces(single, settings)["start_along"](
         jnp.asarray(point.x), single.args(values, point.period), point.params[along], None

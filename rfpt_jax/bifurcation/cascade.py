@@ -16,15 +16,12 @@ import numpy as np
 from rfpt_jax.bifurcation.branch import (
     Bounds,
     ContinuationSettings,
-    _parameter_bounds,
     continue_cycles,
+    parameter_bounds,
     switch_at_flip,
 )
 from rfpt_jax.bifurcation.cycles import Map, segment_count
 from rfpt_jax.bifurcation.types import Cascade, ContinuedCurve, SpecialPoint
-
-#: steps per level of a switched branch (the step sizes are scaled to the level)
-STEPS_PER_LEVEL = 120
 
 
 def feigenbaum_ratios(flips: np.ndarray) -> np.ndarray:
@@ -53,9 +50,7 @@ def _level_settings(settings: ContinuationSettings, length: float, period: int) 
     """Step sizes for the branch of ``period``-cycles, scaled by the length (in ``(x_0, a)``) of the
     previous branch from its start to its flip; multiple shooting spreads that over the segments."""
     ds_max = length * np.sqrt(segment_count(period, settings.max_segments)) / 4.0
-    arclength = settings.arclength._replace(
-        ds0=ds_max / 8.0, ds_max=ds_max, ds_min=ds_max * 1e-7, max_steps=STEPS_PER_LEVEL
-    )
+    arclength = settings.arclength._replace(ds0=ds_max / 8.0, ds_max=ds_max, ds_min=ds_max * 1e-7)
     return ContinuationSettings(arclength, settings.max_segments, ("PD",), settings.locate_tol, settings.smooth_delta)
 
 
@@ -81,7 +76,7 @@ def cascade(
     branch ends first (bounds, or the flips come closer than double precision resolves). Each
     flip is located to about 1e-13 on its branch; see :class:`~rfpt_jax.bifurcation.types.Cascade`.
     """
-    lo, hi = _parameter_bounds(bounds, along)
+    lo, hi = parameter_bounds(bounds, along)
     start = float(params[along])
     first = continue_cycles(F, x0, params, along, (lo, hi), period, settings)
     branches = [first]

@@ -190,20 +190,23 @@ def test_delayed_logistic_beyond_its_neimark_sacker_point_is_quasi_periodic():
 
 @pytest.mark.slow
 def test_cubic_map_has_two_mirror_attractors_with_mirror_basins():
-    """x' = a x - x^3 is odd: starts x0 and -x0 end on -+ the same attractor, +-sqrt(a - 1) for
-    1 < a < 2 (multiplier 3 - 2a: monotone for a < 1.5, oscillating above), and every start beyond
-    sqrt(a + 1) diverges."""
+    """x' = a x - x^3 is odd: starts x0 and -x0 end on mirror attractors, +-sqrt(a - 1) for
+    1 < a < 2 (multiplier 3 - 2a: monotone for a < 1.5, oscillating above), so the two basins are
+    mirror images of equal size; (0, sqrt a) maps into itself, and starts beyond sqrt(a + 1) diverge."""
     x0 = np.linspace(-2.0, 2.0, 41)
     raw = map_config("cubic.py", {"x0": x0.tolist(), "a": [1.3, 1.8]}, {"steps": 3000, "tail": 500})
     out = rj.sweep_in_memory(rj.parse_config(raw)).fields
     reg, final = out["regime"], out["r_final"]
-    np.testing.assert_array_equal(reg, reg[::-1])  # mirror basins
+    np.testing.assert_array_equal(reg, reg[::-1])
+    bounded = reg != Regime.DIVERGENT
+    np.testing.assert_array_equal(final[bounded], -final[::-1][bounded[::-1]])
     for j, a in enumerate((1.3, 1.8)):
-        inside = (np.abs(x0) < np.sqrt(a + 1) - 1e-9) & (x0 != 0)
-        assert np.all(reg[~inside & (x0 != 0), j] == Regime.DIVERGENT)
-        expected = Regime.MONOTONE if a < 1.5 else Regime.PRECURSOR
-        assert np.all(reg[inside, j] == expected)
-        np.testing.assert_allclose(final[inside, j], np.sign(x0[inside]) * np.sqrt(a - 1), rtol=1e-8)
+        assert np.all(reg[np.abs(x0) > np.sqrt(a + 1), j] == Regime.DIVERGENT)
+        converged = bounded[:, j] & (x0 != 0)
+        assert np.all(reg[converged, j] == (Regime.MONOTONE if a < 1.5 else Regime.PRECURSOR))
+        np.testing.assert_allclose(np.abs(final[converged, j]), np.sqrt(a - 1), rtol=1e-8)
+        inner = (np.abs(x0) < np.sqrt(a)) & (x0 != 0)
+        np.testing.assert_allclose(final[inner, j], np.sign(x0[inner]) * np.sqrt(a - 1), rtol=1e-8)
 
 
 @pytest.mark.slow

@@ -46,10 +46,10 @@ from rfpt_jax.constraints import NonZero, strict
 from rfpt_jax.controllers.maps import MAPS, NEEDS_K_S
 from rfpt_jax.controllers.sigmoids import SIGMOIDS
 from rfpt_jax.engine.iteration import CONTROLLER_PARAMS, MapIteration
-from rfpt_jax.engine.rawmap import STATE, MapModule, RawMapIteration, UserMap
+from rfpt_jax.engine.rawmap import STATE, RawMapIteration, UserMap, build_map
 from rfpt_jax.plants.registry import PLANTS, is_closed_loop
-from rfpt_jax.plants.response import ResponseModule
-from rfpt_jax.plants.user import is_response_module, load_map_module, load_plant_module
+from rfpt_jax.plants.response import build_response
+from rfpt_jax.plants.user import SectionModule, is_response_module, load_map_module, load_plant_module
 
 _strict = strict
 MAX_INT32 = 2**31 - 1
@@ -454,15 +454,15 @@ def _validate_user_section(
         return None, None, [f"{section}.module: required: the Python file of your {section} (./my_{section}.py){where}"]
     try:
         if section == "map":
-            module: Any = MapModule(load_map_module(spec, base_dir), spec)
+            module: Any = SectionModule(load_map_module(spec, base_dir), spec, build_map)
         else:
             module = load_plant_module(spec, base_dir)
             if is_response_module(module):
-                module = ResponseModule(module, spec)
+                module = SectionModule(module, spec, build_response)
         model = module.Config
     except (ValueError, TypeError) as e:
         return None, None, [f"{section}.module: {e}{where}"]
-    own = isinstance(module, (MapModule, ResponseModule))  # a section the user's Config alone describes
+    own = isinstance(module, SectionModule)  # a section the user's Config alone describes
     unknown = [k for k in body if k not in model.model_fields] if own else []
     if unknown:
         names = ", ".join(k for k in model.model_fields if k != "module")

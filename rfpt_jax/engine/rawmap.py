@@ -18,7 +18,6 @@ every fixed point the orbit converges to is "the" fixed point, so codes 0 ``mono
 
 Example (``examples/logistic.py``)::
 
-    from pydantic import BaseModel
 
     class Config(BaseModel):
         r: float = 3.5
@@ -31,16 +30,14 @@ Example (``examples/logistic.py``)::
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from types import ModuleType
 from typing import TYPE_CHECKING, Callable, Optional
 
 from rfpt_jax.engine.iteration import OrbitProblem
 from rfpt_jax.lazy import lazy_module
-from rfpt_jax.plants.user import float_parameters, section_model
+from rfpt_jax.plants.user import float_parameters
 
 if TYPE_CHECKING:
     import jax.numpy as jnp
-    from pydantic import BaseModel
 else:
     jnp = lazy_module("jax.numpy")
 
@@ -121,19 +118,3 @@ class RawMapIteration(OrbitProblem):
 
     def at_solution(self, x, p):
         return jnp.ones((), bool)
-
-
-@dataclass(frozen=True)
-class MapModule:
-    """A user's map module as the config sees it: ``Config`` (the user's, with the section's
-    ``module`` key) and ``build(cfg) -> (UserMap, base_params)``."""
-
-    module: ModuleType
-    spec: str
-
-    @property
-    def Config(self) -> type[BaseModel]:  # noqa: N802 (the plant-module interface's name)
-        return section_model(self.module.Config)
-
-    def build(self, cfg) -> tuple[UserMap, dict[str, float]]:
-        return build_map(self.module, cfg, self.spec)

@@ -215,12 +215,12 @@ def units_from_config(config: dict) -> Units:
 
 def _map_units(section: dict) -> Units:
     """Units of your own map (dimensionless, in steps) and the descriptions of its parameters."""
-    from rfpt_jax.engine.rawmap import MapModule
-    from rfpt_jax.plants.user import load_map_module
+    from rfpt_jax.engine.rawmap import build_map
+    from rfpt_jax.plants.user import SectionModule, load_map_module
 
     try:
         spec = str(section["module"])
-        module = MapModule(load_map_module(spec), spec)
+        module = SectionModule(load_map_module(spec), spec, build_map)
         system = module.build(module.Config.model_validate(section))[0]
     except Exception:  # metadata is best effort, as for plants
         return Units()

@@ -17,7 +17,6 @@ No ``build``: the module is wrapped in :class:`Response`, which implements the i
 open-loop plant (``response``, ``nominal``, ``initial``, ``param_names``) as
 :mod:`rfpt_jax.plants.affine` does. Example (``examples/cubic_response.py``)::
 
-    from pydantic import BaseModel
 
     class Config(BaseModel):
         a: float = 1.0
@@ -33,16 +32,14 @@ open-loop plant (``response``, ``nominal``, ``initial``, ``param_names``) as
 from __future__ import annotations
 
 from dataclasses import dataclass
-from types import ModuleType
 from typing import TYPE_CHECKING, Callable, Optional
 
 from rfpt_jax.lazy import lazy_module
-from rfpt_jax.plants.user import float_parameters, section_model
+from rfpt_jax.plants.user import float_parameters
 
 if TYPE_CHECKING:
     import jax
     import jax.numpy as jnp
-    from pydantic import BaseModel
 else:
     jax = lazy_module("jax")
     jnp = lazy_module("jax.numpy")
@@ -102,19 +99,3 @@ def build_response(module, cfg, spec: str = "") -> tuple[Response, dict[str, flo
     dim = dims.pop() if dims else 1
     plant = Response(module.response, tuple(base), dim, vectors.get("r0"), vectors.get("r_nom"), spec)
     return plant, base
-
-
-@dataclass(frozen=True)
-class ResponseModule:
-    """A user's response module seen as a plant module: ``Config`` (the user's, with the
-    section's ``module`` key) and ``build(cfg) -> (plant, base_params)``."""
-
-    module: ModuleType
-    spec: str
-
-    @property
-    def Config(self) -> type[BaseModel]:  # noqa: N802 (the plant-module interface's name)
-        return section_model(self.module.Config)
-
-    def build(self, cfg) -> tuple[Response, dict[str, float]]:
-        return build_response(self.module, cfg, self.spec)

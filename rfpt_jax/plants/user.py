@@ -19,9 +19,10 @@ import functools
 import importlib
 import importlib.util
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
-from typing import TYPE_CHECKING, Optional
+from typing import TYPE_CHECKING, Any, Callable, Optional
 
 if TYPE_CHECKING:
     from pydantic import BaseModel
@@ -116,3 +117,22 @@ def section_model(config_cls: type) -> type[BaseModel]:
 
     Section.__name__ = Section.__qualname__ = config_cls.__name__
     return Section
+
+
+@dataclass(frozen=True)
+class SectionModule:
+    """A user's response-function or map module as the config sees a plant module: ``Config``
+    (the user's, with the section's ``module`` key) and ``build(cfg) -> (object, base_params)``,
+    ``builder(module, cfg, spec)`` (:func:`rfpt_jax.plants.response.build_response`,
+    :func:`rfpt_jax.engine.rawmap.build_map`)."""
+
+    module: ModuleType
+    spec: str
+    builder: Callable[[ModuleType, Any, str], tuple[Any, dict[str, float]]]
+
+    @property
+    def Config(self) -> type[BaseModel]:  # noqa: N802 (the plant-module interface's name)
+        return section_model(self.module.Config)
+
+    def build(self, cfg) -> tuple[Any, dict[str, float]]:
+        return self.builder(self.module, cfg, self.spec)

@@ -10,8 +10,9 @@ PACKAGE = Path(__file__).resolve().parents[1] / "rfpt_jax"
 
 #: lowest first; a module may import from its own layer and every layer before it
 LAYERS = [
-    {"constraints", "version", "lazy"},
+    {"constraints", "version", "lazy", "shipped"},
     {"analysis"},
+    {"bifurcation"},  # continuation on any map F(x, p): knows no plant, config or file
     {"controllers"},
     {"plants"},
     {"engine"},

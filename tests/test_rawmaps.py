@@ -237,3 +237,27 @@ def test_rfpt_sweep_runs_every_example_map(tmp_path):
         run = cli(EXAMPLES / f"{name}.yaml", "--out", out, cwd=tmp_path)
         assert run.returncode == 0, (name, run.stderr)
         assert rj.load_result(out).data["regime"].min() >= 0
+
+
+def test_a_wrong_step_or_response_is_one_line_naming_the_users_file(tmp_path):
+    """The hook guard (rfpt_jax.config.userhooks) traces a map's step and a response function
+    once when the problem is built: NumPy on a traced value, a wrong shape, one line each."""
+    (tmp_path / "np_map.py").write_text(
+        "import numpy as np\nfrom pydantic import BaseModel\n\n"
+        "class Config(BaseModel):\n    r: float = 3.0\n    x0: float = 0.2\n\n"
+        "def step(x, p):\n    return np.asarray(p['r'] * x * (1 - x))\n"
+    )
+    with pytest.raises(rj.UserCodeError) as err:
+        rj.parse_config({"map": {"module": "np_map.py"}, "run": {"steps": 10, "tail": 5}}, base_dir=tmp_path)
+    (line,) = err.value.problems
+    assert line.startswith("map.module: ") and "np_map.py:9 in step: uses NumPy on a traced value" in line, line
+    (tmp_path / "resp.py").write_text(
+        "import jax.numpy as jnp\nfrom pydantic import BaseModel\n\n"
+        "class Config(BaseModel):\n    a: float = 1.0\n    r0: float = -10.0\n    r_nom: float = 5.0\n\n"
+        "def response(r, p):\n    return jnp.concatenate([r, r]) * p['a']\n"
+    )
+    raw = dict(THESIS_41, plant={"module": "resp.py"}, grid={})
+    with pytest.raises(rj.UserCodeError) as err:
+        rj.parse_config(raw, base_dir=tmp_path)
+    (line,) = err.value.problems
+    assert line.startswith("plant.module: ") and "resp.py:9 in response: returned shape (2,)" in line, line

@@ -18,12 +18,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Mapping, Optional
+from typing import TYPE_CHECKING, Any, Mapping, Optional
 
 import numpy as np
 from pydantic import BaseModel
 
 from rfpt_jax.config.grid import Grid
+
+if TYPE_CHECKING:  # pragma: no cover
+    from rfpt_jax.config.userhooks import UserModule
 
 
 @dataclass(frozen=True)
@@ -69,6 +72,8 @@ class SweepPlan:
         refine: the boundary refinement, or ``None``.
         continuation: the continuation axis, or ``None`` (independent points).
         warnings: reasons why a float32 sweep may disagree with float64 (empty if none).
+        user_module: the user's module the plant comes from (``plant.module``), or ``None``
+            (its hooks are checked by :func:`rfpt_jax.config.userhooks.check_plan`).
     """
 
     name: str
@@ -89,6 +94,7 @@ class SweepPlan:
     refine: Optional[Refinement]
     continuation: Optional[ContinuationAxis]
     warnings: tuple[str, ...]
+    user_module: Optional["UserModule"] = None
 
     @property
     def axes(self) -> dict[str, np.ndarray]:

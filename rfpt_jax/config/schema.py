@@ -17,6 +17,7 @@ Every problem is reported as a :class:`ConfigError` holding one line per problem
 from __future__ import annotations
 
 import copy
+import dataclasses
 import hashlib
 import json
 import math
@@ -42,6 +43,7 @@ from rfpt_jax.config import closedloop as clc
 from rfpt_jax.config.errors import ConfigError, line_for, line_map, pydantic_problems, short_repr
 from rfpt_jax.config.grid import Grid
 from rfpt_jax.config.plan import ContinuationAxis, Refinement, SweepPlan
+from rfpt_jax.config.userhooks import UserModule, check_plan, guarded_call
 from rfpt_jax.constraints import NonZero, strict
 from rfpt_jax.controllers.maps import MAPS, NEEDS_K_S
 from rfpt_jax.controllers.sigmoids import SIGMOIDS
@@ -50,6 +52,7 @@ from rfpt_jax.engine.rawmap import STATE, RawMapIteration, UserMap, build_map
 from rfpt_jax.plants.registry import PLANTS, is_closed_loop
 from rfpt_jax.plants.response import build_response
 from rfpt_jax.plants.user import SectionModule, is_response_module, load_map_module, load_plant_module
+from rfpt_jax.shipped import suggestion
 
 _strict = strict
 MAX_INT32 = 2**31 - 1
@@ -337,11 +340,16 @@ def set_value(raw: dict, key: str, value: Any) -> None:
     node[parts[-1]] = value
 
 
-def parse_config(raw: Any, *, name: str = "sweep", text: str = "", base_dir: Optional[Path] = None) -> SweepPlan:
+def parse_config(
+    raw: Any, *, name: str = "sweep", text: str = "", base_dir: Optional[Path] = None, check_code: bool = True
+) -> SweepPlan:
     """Validate a raw config mapping and resolve it into a :class:`SweepPlan`.
 
     ``text``: the YAML source (problems then name their line); ``base_dir``: where a user's
-    ``plant.module`` is looked up. Raises :class:`ConfigError` with every problem found.
+    ``plant.module`` is looked up; ``check_code``: trace the hooks of a user's module once
+    (:func:`~rfpt_jax.config.userhooks.check_plan`, which starts JAX; the CLIs call it after
+    choosing the devices). Raises :class:`ConfigError` with every problem found
+    (:class:`~rfpt_jax.config.errors.UserCodeError` for a user's module that is wrong).
     """
     lines = line_map(text) if text else {}
     if not isinstance(raw, dict):
@@ -354,12 +362,15 @@ def parse_config(raw: Any, *, name: str = "sweep", text: str = "", base_dir: Opt
     # a plant or map that is not a section: one line, the one saying what a section holds
     problems = [p for p in problems if not p.startswith(("plant: ", "map: "))]
     if "map" in raw:
-        return _parse_map(raw, cfg, problems, base_dir, lines)
+        return _parse_map(raw, cfg, problems, base_dir, lines, check_code)
     plant_mod, plant_cfg, plant_problems = _validate_plant(raw, base_dir, lines)
     problems += plant_problems
     if cfg is None or plant_cfg is None:
         raise ConfigError(problems)
-    plant, plant_base = plant_mod.build(plant_cfg)
+    user = _user_module(raw["plant"], base_dir)
+    plant, plant_base = guarded_call(user, "build", lambda: plant_mod.build(plant_cfg))
+    if user is not None:
+        user = dataclasses.replace(user, declared=tuple(plant.param_names))
     closed = is_closed_loop(plant)
     plant_label = raw["plant"].get("name") or raw["plant"].get("module")
     what = f"plant {raw['plant'].get('name')!r} is an open-loop response map"
@@ -372,10 +383,24 @@ def parse_config(raw: Any, *, name: str = "sweep", text: str = "", base_dir: Opt
         raise ConfigError(problems)
     base = _base_params(cfg, plant_base, closed)
     cfg = cfg.model_copy(update={"plant": plant_cfg.model_dump(exclude_none=closed)})
-    return build_plan(cfg, plant, base)
+    plan = guarded_call(user, "", lambda: build_plan(cfg, plant, base, user))
+    if check_code:
+        check_plan(plan)
+    return plan
 
 
-def _parse_map(raw: dict, cfg: Optional[SweepConfig], problems: list[str], base_dir, lines) -> SweepPlan:
+def _user_module(plant_raw: dict, base_dir: Optional[Path]) -> Optional[UserModule]:
+    """The user's module named by ``plant.module`` (its parameters filled in once built), or ``None``."""
+    spec = plant_raw.get("module")
+    if spec is None:
+        return None
+    file = getattr(load_plant_module(str(spec), base_dir), "__file__", None)  # loaded already: cached
+    return UserModule("plant.module", Path(file or str(spec)), ())
+
+
+def _parse_map(
+    raw: dict, cfg: Optional[SweepConfig], problems: list[str], base_dir, lines, check_code: bool
+) -> SweepPlan:
     """:func:`parse_config` of a config with a ``map:`` section (your own map, no plant or controller)."""
     for k in ("plant", "controller"):
         if k in raw:
@@ -401,7 +426,11 @@ def _parse_map(raw: dict, cfg: Optional[SweepConfig], problems: list[str], base_
         raise ConfigError(problems)
     section = map_cfg.model_dump()
     cfg = cfg.model_copy(update={"map": {"module": section.pop("module"), **section}})
-    return build_plan(cfg, system, base)
+    user = UserModule("map.module", Path(getattr(map_mod.module, "__file__", None) or system.module), tuple(base))
+    plan = guarded_call(user, "", lambda: build_plan(cfg, system, base, user))
+    if check_code:
+        check_plan(plan)  # step(x, p) traced once at x0 (rfpt_jax.config.userhooks)
+    return plan
 
 
 def _validate_sections(raw: dict, lines) -> tuple[Optional[SweepConfig], list[str]]:
@@ -634,8 +663,9 @@ def _values(name: str, axes: Mapping[str, np.ndarray], base: Mapping[str, float]
     return axes[name] if name in axes else base.get(name, 0.0)
 
 
-def build_plan(cfg: SweepConfig, plant, base: dict[str, float]) -> SweepPlan:
-    """Resolve validated config ``cfg`` (its plant section already filled in) for ``plant``."""
+def build_plan(cfg: SweepConfig, plant, base: dict[str, float], user_module: Optional[UserModule] = None) -> SweepPlan:
+    """Resolve validated config ``cfg`` (its plant or map section already filled in) for ``plant``
+    (from ``user_module``, if a user's)."""
     grid = Grid(cfg.axes(), base)
     run = cfg.run
     warnings: list[str] = []
@@ -672,18 +702,25 @@ def build_plan(cfg: SweepConfig, plant, base: dict[str, float]) -> SweepPlan:
         refine=None if cfg.refine is None else Refinement(cfg.refine.factor, cfg.refine.levels),
         continuation=None if run.continuation is None else ContinuationAxis(run.continuation, run.continuation_reverse),
         warnings=tuple(warnings),
+        user_module=user_module,
     )
 
 
-def load_config(path: str | os.PathLike, overrides: Union[Sequence[str], Mapping[str, Any], str] = ()) -> SweepPlan:
+def load_config(
+    path: str | os.PathLike, overrides: Union[Sequence[str], Mapping[str, Any], str] = (), *, check_code: bool = True
+) -> SweepPlan:
     """Read a YAML config file, apply ``overrides``, validate it and resolve it into a
-    :class:`SweepPlan`; raises :class:`ConfigError` with one line per problem.
+    :class:`SweepPlan`; raises :class:`ConfigError` with one line per problem
+    (:class:`~rfpt_jax.config.errors.UserCodeError` for a user's plant module that is wrong).
 
     ``overrides``: ``KEY=VALUE`` strings as ``--set`` takes them (a list, or one string), or a
-    mapping ``{"controller.A_c": 0.3}`` of dotted keys to Python values."""
+    mapping ``{"controller.A_c": 0.3}`` of dotted keys to Python values; ``check_code``: as
+    :func:`parse_config` takes it."""
     path = Path(path)
     if not path.exists():
-        raise ConfigError([f"config file {str(path)!r} does not exist"])
+        shipped = suggestion(str(path))
+        hint = f"; did you mean `rfpt-sweep init {shipped}` (writes the shipped config {shipped}.yaml here)?"
+        raise ConfigError([f"config file {str(path)!r} does not exist" + (hint if shipped else "")])
     if path.is_dir():
         raise ConfigError([f"config file {str(path)!r} is a directory"])
     try:
@@ -710,7 +747,7 @@ def load_config(path: str | os.PathLike, overrides: Union[Sequence[str], Mapping
         raw = {}
     if isinstance(raw, dict):
         apply_overrides(raw, overrides)
-    return parse_config(raw, name=path.stem, text=text, base_dir=path.parent)
+    return parse_config(raw, name=path.stem, text=text, base_dir=path.parent, check_code=check_code)
 
 
 def apply_overrides(raw: dict, overrides: Union[Sequence[str], Mapping[str, Any], str]) -> None:

@@ -10,7 +10,9 @@ their names to the plant, and ``base_params`` holds their values). A module with
 ``response(r, p)`` instead of ``build`` is a static response function
 (:mod:`rfpt_jax.plants.response`); a map module has ``Config`` and ``step(x, p)``
 (:mod:`rfpt_jax.engine.rawmap`). A path ending in ``.py`` is resolved against the config file's
-directory, then the working directory; anything else is imported.
+directory, then the working directory; anything else is imported. When the problem is built,
+every hook is traced once and a mistake is one line naming the line of the module
+(:mod:`rfpt_jax.config.userhooks`).
 """
 
 from __future__ import annotations

@@ -21,6 +21,9 @@ converged        ``period == 1``, i.e. ``max_n |r_n - r_{n-1}|_inf <= tol * (1 +
                  includes an orbit that landed exactly on the solution while it is repulsive (possible
                  when a sigmoid's float value saturates to exactly +/-1): any perturbation leaves it.
 
+A user's raw map (:mod:`rfpt_jax.engine.rawmap`) has no solution: every fixed point counts as at
+the solution, so 0 and 1 are monotone and oscillating convergence to a fixed point and 5 never occurs.
+
 Alternation: over the tail, the renormalised tangent vector ``v`` of the Lyapunov computation
 reverses direction (``v_{n+1} . v_n < 0``) on more than half of the steps. At a stable fixed point
 the tangent aligns with the slowest-decaying mode of the Jacobian, so this says whether the final

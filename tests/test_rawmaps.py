@@ -190,20 +190,23 @@ def test_delayed_logistic_beyond_its_neimark_sacker_point_is_quasi_periodic():
 
 @pytest.mark.slow
 def test_cubic_map_has_two_mirror_attractors_with_mirror_basins():
-    """x' = a x - x^3 is odd: starts x0 and -x0 end on -+ the same attractor, +-sqrt(a - 1) for
-    1 < a < 2 (multiplier 3 - 2a: monotone for a < 1.5, oscillating above), and every start beyond
-    sqrt(a + 1) diverges."""
+    """x' = a x - x^3 is odd: starts x0 and -x0 end on mirror attractors, +-sqrt(a - 1) for
+    1 < a < 2 (multiplier 3 - 2a: monotone for a < 1.5, oscillating above), so the two basins are
+    mirror images of equal size; (0, sqrt a) maps into itself, and starts beyond sqrt(a + 1) diverge."""
     x0 = np.linspace(-2.0, 2.0, 41)
     raw = map_config("cubic.py", {"x0": x0.tolist(), "a": [1.3, 1.8]}, {"steps": 3000, "tail": 500})
     out = rj.sweep_in_memory(rj.parse_config(raw)).fields
     reg, final = out["regime"], out["r_final"]
-    np.testing.assert_array_equal(reg, reg[::-1])  # mirror basins
+    np.testing.assert_array_equal(reg, reg[::-1])
+    bounded = reg != Regime.DIVERGENT
+    np.testing.assert_array_equal(final[bounded], -final[::-1][bounded[::-1]])
     for j, a in enumerate((1.3, 1.8)):
-        inside = (np.abs(x0) < np.sqrt(a + 1) - 1e-9) & (x0 != 0)
-        assert np.all(reg[~inside & (x0 != 0), j] == Regime.DIVERGENT)
-        expected = Regime.MONOTONE if a < 1.5 else Regime.PRECURSOR
-        assert np.all(reg[inside, j] == expected)
-        np.testing.assert_allclose(final[inside, j], np.sign(x0[inside]) * np.sqrt(a - 1), rtol=1e-8)
+        assert np.all(reg[np.abs(x0) > np.sqrt(a + 1), j] == Regime.DIVERGENT)
+        converged = bounded[:, j] & (x0 != 0)
+        assert np.all(reg[converged, j] == (Regime.MONOTONE if a < 1.5 else Regime.PRECURSOR))
+        np.testing.assert_allclose(np.abs(final[converged, j]), np.sqrt(a - 1), rtol=1e-8)
+        inner = (np.abs(x0) < np.sqrt(a)) & (x0 != 0)
+        np.testing.assert_allclose(final[inner, j], np.sign(x0[inner]) * np.sqrt(a - 1), rtol=1e-8)
 
 
 @pytest.mark.slow
@@ -234,3 +237,27 @@ def test_rfpt_sweep_runs_every_example_map(tmp_path):
         run = cli(EXAMPLES / f"{name}.yaml", "--out", out, cwd=tmp_path)
         assert run.returncode == 0, (name, run.stderr)
         assert rj.load_result(out).data["regime"].min() >= 0
+
+
+def test_a_wrong_step_or_response_is_one_line_naming_the_users_file(tmp_path):
+    """The hook guard (rfpt_jax.config.userhooks) traces a map's step and a response function
+    once when the problem is built: NumPy on a traced value, a wrong shape, one line each."""
+    (tmp_path / "np_map.py").write_text(
+        "import numpy as np\nfrom pydantic import BaseModel\n\n"
+        "class Config(BaseModel):\n    r: float = 3.0\n    x0: float = 0.2\n\n"
+        "def step(x, p):\n    return np.asarray(p['r'] * x * (1 - x))\n"
+    )
+    with pytest.raises(rj.UserCodeError) as err:
+        rj.parse_config({"map": {"module": "np_map.py"}, "run": {"steps": 10, "tail": 5}}, base_dir=tmp_path)
+    (line,) = err.value.problems
+    assert line.startswith("map.module: ") and "np_map.py:9 in step: uses NumPy on a traced value" in line, line
+    (tmp_path / "resp.py").write_text(
+        "import jax.numpy as jnp\nfrom pydantic import BaseModel\n\n"
+        "class Config(BaseModel):\n    a: float = 1.0\n    r0: float = -10.0\n    r_nom: float = 5.0\n\n"
+        "def response(r, p):\n    return jnp.concatenate([r, r]) * p['a']\n"
+    )
+    raw = dict(THESIS_41, plant={"module": "resp.py"}, grid={})
+    with pytest.raises(rj.UserCodeError) as err:
+        rj.parse_config(raw, base_dir=tmp_path)
+    (line,) = err.value.problems
+    assert line.startswith("plant.module: ") and "resp.py:9 in response: returned shape (2,)" in line, line

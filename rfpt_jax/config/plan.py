@@ -18,13 +18,16 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Mapping, Optional
+from typing import TYPE_CHECKING, Any, Mapping, Optional
 
 import numpy as np
 from pydantic import BaseModel
 
 from rfpt_jax.config.curves import CurveRequest
 from rfpt_jax.config.grid import Grid
+
+if TYPE_CHECKING:  # pragma: no cover
+    from rfpt_jax.config.userhooks import UserModule
 
 
 @dataclass(frozen=True)
@@ -72,6 +75,8 @@ class SweepPlan:
         warnings: reasons why a float32 sweep may disagree with float64 (empty if none).
         curves: the ``curves:`` requests (:class:`~rfpt_jax.config.curves.CurveRequest`), computed
             after the grid into the same result file (:mod:`rfpt_jax.sweep.curves`).
+        user_module: the user's module the plant comes from (``plant.module``), or ``None``
+            (its hooks are checked by :func:`rfpt_jax.config.userhooks.check_plan`).
     """
 
     name: str
@@ -93,6 +98,7 @@ class SweepPlan:
     continuation: Optional[ContinuationAxis]
     warnings: tuple[str, ...]
     curves: tuple[CurveRequest, ...] = ()
+    user_module: Optional["UserModule"] = None
 
     @property
     def axes(self) -> dict[str, np.ndarray]:

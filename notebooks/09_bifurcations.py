@@ -128,7 +128,8 @@ fold = min((sp for sp in window if sp["label"] == "LP"), key=lambda sp: sp["A_c"
 flip3 = min((sp for sp in window if sp["label"] == "PD"), key=lambda sp: sp["A_c"])
 print(f"period-3 fold at A_c = {fold['A_c']:.10f}, flip at A_c = {flip3['A_c']:.10f}")
 assert attractor_period(fold["A_c"] + 1e-3) == 3 and attractor_period(fold["A_c"] - 1e-3) != 3
-assert attractor_period(flip3["A_c"] - 1e-3) == 3 and attractor_period(flip3["A_c"] + 1e-3) == 6
+# (5e-3 off the flip: closer, the 3-cycle converges too slowly, |multiplier| ~ 1, to be told apart)
+assert attractor_period(flip3["A_c"] - 5e-3) == 3 and attractor_period(flip3["A_c"] + 5e-3) == 6
 assert flip3["A_c"] < 2.0 and attractor_period(2.0) == 6
 
 # %% [markdown]

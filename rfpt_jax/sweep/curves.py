@@ -11,7 +11,7 @@ not depend on the grid, the chunking or the devices, and a rerun is bit-identica
 * ``LP``, ``PD``, ``NS``: the cycle continued along ``along[0]`` to the nearest such point, then the
   curve of those points in both ``along`` parameters, both ways
   (:func:`~rfpt_jax.bifurcation.two_parameter.two_parameter_curves`). Without such a point in
-  reach the result is a curve with no points, ends ``newton_failed``.
+  reach the result is a curve with no points, ends ``not_found``.
 
 A request that cannot go on is a result with its end reasons, never an exception.
 """

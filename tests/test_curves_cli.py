@@ -183,16 +183,16 @@ from pydantic import BaseModel
 
 class Config(BaseModel):
     r: float = 1.0
-    x0: float = 0.0
+    x0: float = 5.0
 
 
 def step(x, p):
-    return p["r"] * jnp.sqrt(x - 1.0)  # NaN for every x < 1: the start x0 = 0
+    return p["r"] * jnp.sqrt(x - 1.0)  # 5 -> 2 -> 1 -> 0 -> NaN: no fixed point to start from
 """
 
 
 def test_a_curve_that_cannot_start_is_a_result(tmp_path):
-    """A map that returns NaN from the start: the request is stored with its end reasons (no
+    """A map whose orbit turns NaN: the request is stored with its end reasons (no
     steps), the file is complete, nothing raises."""
     (tmp_path / "nan.py").write_text(NAN_MAP)
     raw = {

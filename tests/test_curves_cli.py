@@ -127,6 +127,7 @@ def test_logistic_cascade_from_a_config(tmp_path):
     np.testing.assert_allclose(cascade.flips[:4], LOGISTIC_FLIPS, atol=1e-9)
 
 
+@pytest.mark.slow
 def test_affine_flip_of_r_star(tmp_path):
     """Thesis 4.1: the branch of r* = 4 along A_c flips where G'(r*) = 1 - 3.8 A_c = -1, a
     non-smooth point (the rational sigmoid x/(1+|x|) is C^1, not C^2, at r*)."""

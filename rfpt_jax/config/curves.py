@@ -36,7 +36,8 @@ STATE = "x"  #: the key of ``from`` that holds the start state
 
 
 class CurveRequest(BaseModel):
-    """One entry of ``curves:``: a continuation request (see :mod:`rfpt_jax.config.curves`)."""
+    """One entry of ``curves:``: a request to the continuation engine, computed after the grid into
+    the same result file (the user guide's page on configs, section Curves)."""
 
     model_config = strict(populate_by_name=True, serialize_by_alias=True)
     type: Literal[CURVE_TYPES] = Field(description="what to continue")  # type: ignore[valid-type]

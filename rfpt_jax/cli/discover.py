@@ -75,6 +75,11 @@ def list_text() -> str:
         for field, default, unit, text in params:
             unit = f" [{unit}]" if unit else ""
             out.append(f"      {field} = {default:g}{unit}" + (f"  {text}" if text else ""))
+    out.append("Your own (a Python file next to the config; see examples/):")
+    out.append(
+        "  plant: {module: FILE.py, ...}  a plant (Config, build) or a static response function (Config, response(r, p))"
+    )
+    out.append("  map: {module: FILE.py, ...}    a map x' = F(x, p) iterated as written (Config with x0, step(x, p))")
     out.append("Map variants (controller.variant):")
     out += [f"  {k:<17} {_first_line(f.__doc__)}" for k, f in MAPS.items()]
     out.append("Sigmoids (controller.sigmoid):")
@@ -129,7 +134,7 @@ def info_text(path) -> str:
         res = load_result(path, fields=["regime"] if gridded else [])
     a = res.attrs
     cfg = yaml.safe_load(a["config"])
-    out = [f"{path}: {cfg.get('name', '?')} (plant {cfg.get('plant', {}).get('name', '?')})"]
+    out = [f"{path}: {cfg.get('name', '?')} ({system_text(cfg)})"]
     state = "complete" if status.complete else "INCOMPLETE (resume with rfpt-sweep CONFIG --resume)"
     if gridded:
         out += _grid_lines(res, status, fields, cfg, state)
@@ -199,6 +204,14 @@ def _curve_lines(res) -> list[str]:
     return out
 
 
+def system_text(cfg: dict) -> str:
+    """``plant NAME`` (or its module), or ``map MODULE`` of a stored config."""
+    if isinstance(cfg.get("map"), dict):
+        return f"map {cfg['map'].get('module', '?')}"
+    plant: dict = cfg["plant"] if isinstance(cfg.get("plant"), dict) else {}
+    return f"plant {plant.get('name') or plant.get('module') or '?'}"
+
+
 def estimate_bytes(specs, axes: dict, trace_shapes=()) -> int:
     """Bytes of a sweep's result file (:func:`rfpt_jax.io.storage.estimate_size`, the size checked
     against the free disk space before writing) plus its traces (uncompressed)."""
@@ -214,6 +227,16 @@ def _duration(s: float) -> str:
     if s < 7200:
         return f"{s / 60:.1f} min"
     return f"{s / 3600:.1f} h"
+
+
+def curve_request_text(index: int, req) -> str:
+    """One line for ``curves:`` request ``index``: ``[1] cascade along A_c in [0.01, 3], depth 6``."""
+    period = f"period {req.period} " if req.period > 1 else ""
+    box = ", ".join(f"{a} in [{req.bounds[a][0]:g}, {req.bounds[a][1]:g}]" for a in req.along)
+    depth = f", depth {req.cascade_depth}" if req.type == "cascade" else ""
+    start = [f"{k} = {v:g}" for k, v in req.start.items()] + ([f"x = {req.state}"] if req.state is not None else [])
+    text = f"[{index}] {req.type} {period}along {', '.join(req.along)}: {box}{depth}"
+    return text + (f", from {', '.join(start)}" if start else "")
 
 
 def dry_run_text(resolved, out: Path, n_devices: int, probe: bool = True) -> str:
@@ -254,6 +277,9 @@ def dry_run_text(resolved, out: Path, n_devices: int, probe: bool = True) -> str
     ]
     if cfg.refine is not None:
         lines.append("  refinement: extra points at regime boundaries (not included in the estimates)")
+    if resolved.curves:
+        lines.append(f"  curves: {len(resolved.curves)} requests, after the grid (not included in the estimates)")
+        lines += [f"    {curve_request_text(i, req)}" for i, req in enumerate(resolved.curves)]
     if probe:
         n = min(grid.size, n_devices * (32 if closed else 256))
         sample = _Sample(grid, np.linspace(0, grid.size - 1, n).round().astype(np.int64))

@@ -23,6 +23,7 @@ from typing import TYPE_CHECKING, Any, Mapping, Optional
 import numpy as np
 from pydantic import BaseModel
 
+from rfpt_jax.config.curves import CurveRequest
 from rfpt_jax.config.grid import Grid
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -72,6 +73,8 @@ class SweepPlan:
         refine: the boundary refinement, or ``None``.
         continuation: the continuation axis, or ``None`` (independent points).
         warnings: reasons why a float32 sweep may disagree with float64 (empty if none).
+        curves: the ``curves:`` requests (:class:`~rfpt_jax.config.curves.CurveRequest`), computed
+            after the grid into the same result file (:mod:`rfpt_jax.sweep.curves`).
         user_module: the user's module the plant comes from (``plant.module``), or ``None``
             (its hooks are checked by :func:`rfpt_jax.config.userhooks.check_plan`).
     """
@@ -94,6 +97,7 @@ class SweepPlan:
     refine: Optional[Refinement]
     continuation: Optional[ContinuationAxis]
     warnings: tuple[str, ...]
+    curves: tuple[CurveRequest, ...] = ()
     user_module: Optional["UserModule"] = None
 
     @property

@@ -40,6 +40,7 @@ from pydantic import (
 
 from rfpt_jax.analysis.precision import float32_warnings
 from rfpt_jax.config import closedloop as clc
+from rfpt_jax.config.curves import CurveRequest, curve_problems
 from rfpt_jax.config.errors import ConfigError, line_for, line_map, pydantic_problems, short_repr
 from rfpt_jax.config.grid import Grid
 from rfpt_jax.config.plan import ContinuationAxis, Refinement, SweepPlan
@@ -48,8 +49,10 @@ from rfpt_jax.constraints import NonZero, strict
 from rfpt_jax.controllers.maps import MAPS, NEEDS_K_S
 from rfpt_jax.controllers.sigmoids import SIGMOIDS
 from rfpt_jax.engine.iteration import CONTROLLER_PARAMS, MapIteration
+from rfpt_jax.engine.rawmap import STATE, RawMapIteration, UserMap, build_map
 from rfpt_jax.plants.registry import PLANTS, is_closed_loop
-from rfpt_jax.plants.user import load_plant_module
+from rfpt_jax.plants.response import build_response
+from rfpt_jax.plants.user import SectionModule, is_response_module, load_map_module, load_plant_module
 from rfpt_jax.shipped import suggestion
 
 _strict = strict
@@ -199,7 +202,8 @@ OutputValue = Annotated[
 class SweepConfig(BaseModel):
     model_config = _strict()
     name: str = "sweep"
-    plant: dict[str, Any]
+    plant: Optional[dict[str, Any]] = None  # required unless map: is given
+    map: Optional[dict[str, Any]] = None  # your own map (rfpt_jax.engine.rawmap), instead of plant and controller
     controller: ControllerConfig = ControllerConfig()
     run: RunConfig = RunConfig()
     classify: ClassifyConfig = ClassifyConfig()
@@ -211,6 +215,9 @@ class SweepConfig(BaseModel):
     tuning: Optional[clc.TuningConfig] = None
     traces: list[dict[str, float]] = []
     refine: Optional[RefineConfig] = None
+    curves: list[CurveRequest] = Field(
+        [], description="continuation requests (rfpt_jax.config.curves): fixed points, cascades, LP/PD/NS curves"
+    )
 
     @field_validator("grid")
     @classmethod
@@ -241,9 +248,17 @@ class SweepConfig(BaseModel):
 
     def resolved_dict(self) -> dict:
         d = json.loads(self.model_dump_json())
-        for k in (*clc.SECTIONS, "refine"):  # absent optional sections leave configs (and hashes) as before
+        for k in (
+            *clc.SECTIONS,
+            "refine",
+            "curves",
+            "map",
+            "plant",
+        ):  # absent optional sections leave configs (and hashes) as before
             if d.get(k) in (None, []):
                 d.pop(k, None)
+        if "map" in d:  # a map is iterated as written: no controller
+            d.pop("controller", None)
         return d
 
     def to_yaml(self) -> str:
@@ -265,6 +280,8 @@ class SweepConfig(BaseModel):
 
 def _owner(cfg, plant_cfg, axis: str) -> tuple[str, BaseModel]:
     """The config section (name, validated model) that declares grid axis ``axis``."""
+    if cfg.map is not None:
+        return "map", plant_cfg
     if axis in CONTROLLER_PARAMS:
         return "controller", cfg.controller
     if axis in clc.TUNING_PARAMS:
@@ -281,17 +298,23 @@ def _grid_value_problems(model: BaseModel, section: str, axis: str, values, line
     place of the base value, so field constraints, annotated validators and model validators of
     any plant apply to grid values exactly as to the base value. Reports the first bad value.
     """
-    base = model.model_dump()
     for v in np.unique(values):
-        try:
-            type(model).model_validate({**base, axis: float(v)})
-        except ValidationError as e:
-            msg = e.errors()[0]["msg"].removeprefix("Value error, ")
+        msg = _value_problem(model, axis, float(v))
+        if msg is not None:
             return [
                 f"grid.{axis}: value {float(v)!r} is not allowed for {section}.{axis}: {msg}"
                 f"{line_for(lines, ('grid', axis))}"
             ]
     return []
+
+
+def _value_problem(model: BaseModel, name: str, value: float) -> Optional[str]:
+    """Why ``model`` does not allow ``value`` for its field ``name`` (validated with it in place), or ``None``."""
+    try:
+        type(model).model_validate({**model.model_dump(), name: value})
+    except ValidationError as e:
+        return e.errors()[0]["msg"].removeprefix("Value error, ")
+    return None
 
 
 def _yaml_problem(e: yaml.YAMLError) -> str:
@@ -347,9 +370,11 @@ def parse_config(
     raw = copy.deepcopy(raw)
     raw.setdefault("name", name)
     cfg, problems = _validate_sections(raw, lines)
+    # a plant or map that is not a section: one line, the one saying what a section holds
+    problems = [p for p in problems if not p.startswith(("plant: ", "map: "))]
+    if "map" in raw:
+        return _parse_map(raw, cfg, problems, base_dir, lines, check_code)
     plant_mod, plant_cfg, plant_problems = _validate_plant(raw, base_dir, lines)
-    if "plant" not in raw:  # one line for a missing plant section: the one naming the plants
-        problems = [p for p in problems if not p.startswith("plant: ")]
     problems += plant_problems
     if cfg is None or plant_cfg is None:
         raise ConfigError(problems)
@@ -359,11 +384,15 @@ def parse_config(
         user = dataclasses.replace(user, declared=tuple(plant.param_names))
     closed = is_closed_loop(plant)
     plant_label = raw["plant"].get("name") or raw["plant"].get("module")
-    problems += _loop_problems(cfg, plant, closed, raw["plant"].get("name"), lines)
+    what = f"plant {raw['plant'].get('name')!r} is an open-loop response map"
+    problems += _loop_problems(cfg, plant, closed, what, lines)
     problems += _grid_problems(cfg, plant, plant_cfg, closed, lines)
     problems += _run_problems(cfg, raw.get("run"), closed, plant_label, lines)
     problems += _refine_problems(cfg, lines)
     problems += _controller_problems(cfg, lines)
+    closed_loop = f"continuation needs a map; plant {plant_label!r} is a closed loop (curves are for open-loop maps)"
+    base = {} if closed else _base_params(cfg, plant_base, closed)  # a closed loop is refused before its base is read
+    problems += _curves_problems(cfg, plant, plant_cfg, base, closed_loop if closed else None, lines)
     if problems:
         raise ConfigError(problems)
     base = _base_params(cfg, plant_base, closed)
@@ -383,6 +412,42 @@ def _user_module(plant_raw: dict, base_dir: Optional[Path]) -> Optional[UserModu
     return UserModule("plant.module", Path(file or str(spec)), ())
 
 
+def _parse_map(
+    raw: dict, cfg: Optional[SweepConfig], problems: list[str], base_dir, lines, check_code: bool
+) -> SweepPlan:
+    """:func:`parse_config` of a config with a ``map:`` section (your own map, no plant or controller)."""
+    for k in ("plant", "controller"):
+        if k in raw:
+            problems.append(
+                f"{k}: not with map: (a map: section is iterated as its step(x, p) is written; "
+                f"plant: and controller: are for RFPT maps){line_for(lines, (k,))}"
+            )
+    map_mod, map_cfg, map_problems = _validate_user_section(raw, "map", base_dir, lines)
+    problems += map_problems
+    if cfg is None or map_cfg is None:
+        raise ConfigError(problems)
+    system, base = map_mod.build(map_cfg)
+    if not base:
+        problems.append(
+            f"map: the Config of {system.module!r} declares no float parameter "
+            f"(at least one, e.g. x0: float){line_for(lines, ('map',))}"
+        )
+    problems += _loop_problems(cfg, system, False, "a map: section is an open-loop map", lines)
+    problems += _grid_problems(cfg, system, map_cfg, False, lines)
+    problems += _run_problems(cfg, raw.get("run"), False, system.module, lines, start=STATE)
+    problems += _refine_problems(cfg, lines)
+    problems += _curves_problems(cfg, system, map_cfg, base, None, lines)
+    if problems:
+        raise ConfigError(problems)
+    section = map_cfg.model_dump()
+    cfg = cfg.model_copy(update={"map": {"module": section.pop("module"), **section}})
+    user = UserModule("map.module", Path(getattr(map_mod.module, "__file__", None) or system.module), tuple(base))
+    plan = guarded_call(user, "", lambda: build_plan(cfg, system, base, user))
+    if check_code:
+        check_plan(plan)  # step(x, p) traced once at x0 (rfpt_jax.config.userhooks)
+    return plan
+
+
 def _validate_sections(raw: dict, lines) -> tuple[Optional[SweepConfig], list[str]]:
     """Every section but the plant's parameters, validated by :class:`SweepConfig`."""
     try:
@@ -395,16 +460,16 @@ def _validate_plant(raw: dict, base_dir: Optional[Path], lines) -> tuple[Any, Op
     """The plant's module (shipped, or a user's ``plant.module``) and its validated ``Config``."""
     plant_raw = raw.get("plant")
     if not isinstance(plant_raw, dict):
-        missing = [] if "plant" in raw else [f"plant: missing section; allowed plants: {', '.join(PLANTS)}"]
-        return None, None, missing
+        if "plant" in raw:
+            return None, None, [f"plant: expected a section (a mapping of keys to values){line_for(lines, ('plant',))}"]
+        allowed = ", ".join(PLANTS)
+        return (
+            None,
+            None,
+            [f"plant: missing section; allowed plants: {allowed} (or your own map: map: {{module: ...}})"],
+        )
     if plant_raw.get("module") is not None:  # bring-your-own plant (rfpt_jax.plants.user)
-        try:
-            plant_mod = load_plant_module(str(plant_raw["module"]), base_dir)
-            return plant_mod, plant_mod.Config.model_validate(plant_raw), []
-        except ValidationError as e:
-            return None, None, pydantic_problems(e, ("plant",), lines)
-        except ValueError as e:
-            return None, None, [f"plant.module: {e}{line_for(lines, ('plant', 'module'))}"]
+        return _validate_user_section(raw, "plant", base_dir, lines)
     name = plant_raw.get("name")
     if not isinstance(name, str) or name not in PLANTS:
         return (
@@ -419,20 +484,64 @@ def _validate_plant(raw: dict, base_dir: Optional[Path], lines) -> tuple[Any, Op
         return plant_mod, None, pydantic_problems(e, ("plant",), lines)
 
 
-def _loop_problems(cfg: SweepConfig, plant, closed: bool, plant_name, lines) -> list[str]:
-    """The closed-loop sections: checked for closed-loop plants, refused for response maps."""
+def _validate_user_section(
+    raw: dict, section: str, base_dir: Optional[Path], lines
+) -> tuple[Any, Optional[BaseModel], list[str]]:
+    """A user's module named by ``<section>.module`` (a plant, a response function or a map; see
+    :mod:`rfpt_jax.plants.user`) as a plant module (``Config``, ``build``) and its validated section."""
+    body = raw.get(section)
+    where = line_for(lines, (section, "module"))
+    if not isinstance(body, dict):
+        return None, None, [f"{section}: expected a section {{module: ./my_{section}.py, <parameter>: <value>}}{where}"]
+    spec = body.get("module")
+    if not isinstance(spec, str) or not spec:
+        return None, None, [f"{section}.module: required: the Python file of your {section} (./my_{section}.py){where}"]
+    try:
+        if section == "map":
+            module: Any = SectionModule(load_map_module(spec, base_dir), spec, build_map)
+        else:
+            module = load_plant_module(spec, base_dir)
+            if is_response_module(module):
+                module = SectionModule(module, spec, build_response)
+        model = module.Config
+    except (ValueError, TypeError) as e:
+        return None, None, [f"{section}.module: {e}{where}"]
+    own = isinstance(module, SectionModule)  # a section the user's Config alone describes
+    unknown = [k for k in body if k not in model.model_fields] if own else []
+    if unknown:
+        names = ", ".join(k for k in model.model_fields if k != "module")
+        return (
+            None,
+            None,
+            [
+                f"{section}.{k}: not a parameter of {spec!r} (its Config declares: {names}){line_for(lines, (section, k))}"
+                for k in unknown
+            ],
+        )
+    try:
+        cfg = model.model_validate(body)
+        if own:
+            module.build(cfg)  # x0, r0 and r_nom are checked by building
+    except ValidationError as e:
+        return None, None, pydantic_problems(e, (section,), lines)
+    except ValueError as e:
+        return None, None, [f"{section}.module: {e}{where}"]
+    return module, cfg, []
+
+
+def _loop_problems(cfg: SweepConfig, plant, closed: bool, what: str, lines) -> list[str]:
+    """The closed-loop sections: checked for closed-loop plants, refused for open loops
+    (``what`` says what the open loop is)."""
     if closed:
         return clc.check(cfg, plant, lambda loc: line_for(lines, loc))
     return [
-        f"{k}: only for closed-loop plants (plant {plant_name!r} is an open-loop response map){line_for(lines, (k,))}"
-        for k in clc.SECTIONS
-        if getattr(cfg, k)
+        f"{k}: only for closed-loop plants ({what}){line_for(lines, (k,))}" for k in clc.SECTIONS if getattr(cfg, k)
     ]
 
 
 def _grid_problems(cfg: SweepConfig, plant, plant_cfg: BaseModel, closed: bool, lines) -> list[str]:
     """Unknown grid axes, vector parameters as axes, and grid values their field does not allow."""
-    allowed = list(CONTROLLER_PARAMS) + list(plant.param_names)
+    allowed = ([] if cfg.map is not None else list(CONTROLLER_PARAMS)) + list(plant.param_names)
     if closed:
         allowed += list(clc.loop_param_names())
     problems = []
@@ -463,11 +572,11 @@ OPEN_LOOP_RUN_KEYS = {
 }
 
 
-def _run_problems(cfg: SweepConfig, run_raw, closed: bool, plant_label, lines) -> list[str]:
+def _run_problems(cfg: SweepConfig, run_raw, closed: bool, plant_label, lines, start: str = "r0") -> list[str]:
     """``run``: a closed loop refuses an open-loop key set to anything but its default (it would
     change nothing; a resolved config, as a result file stores it, holds the defaults); an open
     loop's tail is at most its steps, and ``run.continuation`` follows a grid axis other than
-    ``r0``."""
+    the initial state ``start`` (``r0``, a map's ``x0``)."""
     if closed:
         given = run_raw if isinstance(run_raw, dict) else {}
         fields = RunConfig.model_fields
@@ -482,12 +591,30 @@ def _run_problems(cfg: SweepConfig, run_raw, closed: bool, plant_label, lines) -
         return [f"run: tail ({run.tail}) must be <= steps ({run.steps}){line_for(lines, ('run',))}"]
     cont = run.continuation
     where = line_for(lines, ("run", "continuation"))
-    if cont is not None and (cont not in cfg.grid or cont == "r0"):
+    if cont is not None and (cont not in cfg.grid or cont == start):
         return [
-            f"run.continuation: got {cont!r}; must be a grid axis other than r0 "
+            f"run.continuation: got {cont!r}; must be a grid axis other than {start} "
             f"(grid axes: {', '.join(cfg.grid) or 'none'}){where}"
         ]
     return []
+
+
+def _curves_problems(cfg: SweepConfig, system, model: BaseModel, base, refused: Optional[str], lines) -> list[str]:
+    """``curves:`` entries (:func:`rfpt_jax.config.curves.curve_problems`) over the scalar
+    parameters a grid axis may be (``system``: the plant or map, ``model`` its validated section);
+    ``refused``: why this config has no curves (a closed loop: continuation needs a map)."""
+    if not cfg.curves:
+        return []
+    names = [] if cfg.map is not None else list(CONTROLLER_PARAMS)
+    names += [k for k in system.param_names if not isinstance(getattr(model, k, None), list)]
+
+    def check_value(name: str, value: float) -> Optional[str]:
+        section, owner = _owner(cfg, model, name)
+        msg = _value_problem(owner, name, value)
+        return None if msg is None else f"{section}.{name}: {msg}"
+
+    dim = 1 if refused is not None else int(system.dim)  # (a closed loop is refused before its state is read)
+    return curve_problems(cfg.curves, names, check_value, base, lines, dim=dim, refused=refused)
 
 
 def _refine_problems(cfg: SweepConfig, lines) -> list[str]:
@@ -532,28 +659,36 @@ def _base_params(cfg: SweepConfig, plant_base: dict[str, float], closed: bool) -
     return base
 
 
-def open_loop_problem(cfg: SweepConfig, plant, base: Mapping[str, float]) -> MapIteration:
-    """The open-loop iteration of response map ``plant`` under the controller and run sections."""
-    c, r = cfg.controller, cfg.run
-    tol, sol_tol = cfg.tolerances()
-    noisy = "noise" in plant.param_names and (base.get("noise", 0.0) > 0 or "noise" in cfg.grid)
-    return MapIteration(
-        plant=plant,
-        variant=c.variant,
-        sigmoid=c.sigmoid,
+def _orbit_options(cfg: SweepConfig) -> dict[str, Any]:
+    """The options of an open-loop orbit problem (:class:`~rfpt_jax.engine.iteration.OrbitProblem`)
+    from the run and classify sections."""
+    r = cfg.run
+    return dict(
         steps=r.steps,
         tail=r.tail,
         store_tail=r.store_tail,
         bound=r.bound,
         max_period=cfg.classify.max_period,
-        tol=tol,
-        sol_tol=sol_tol,
+        tol=cfg.tolerances()[0],
         lyap_tol=cfg.classify.lyap_tol,
-        noisy=noisy,
         seed=r.seed,
         early_exit=64 if r.early_exit else 0,
         zero_one=r.zero_one,
         convergence_rate=r.convergence_rate,
+    )
+
+
+def open_loop_problem(cfg: SweepConfig, plant, base: Mapping[str, float]) -> MapIteration:
+    """The open-loop iteration of response map ``plant`` under the controller and run sections."""
+    c = cfg.controller
+    noisy = "noise" in plant.param_names and (base.get("noise", 0.0) > 0 or "noise" in cfg.grid)
+    return MapIteration(
+        plant=plant,
+        variant=c.variant,
+        sigmoid=c.sigmoid,
+        sol_tol=cfg.tolerances()[1],
+        noisy=noisy,
+        **_orbit_options(cfg),
     )
 
 
@@ -562,18 +697,25 @@ def _values(name: str, axes: Mapping[str, np.ndarray], base: Mapping[str, float]
 
 
 def build_plan(cfg: SweepConfig, plant, base: dict[str, float], user_module: Optional[UserModule] = None) -> SweepPlan:
-    """Resolve validated config ``cfg`` (its plant section already filled in) for ``plant``
+    """Resolve validated config ``cfg`` (its plant or map section already filled in) for ``plant``
     (from ``user_module``, if a user's)."""
-    problem = clc.build_problem(cfg, plant) if is_closed_loop(plant) else open_loop_problem(cfg, plant, base)
     grid = Grid(cfg.axes(), base)
     run = cfg.run
-    warnings = float32_warnings(
-        run.dtype,
-        cfg.controller.variant,
-        cfg.tolerances()[0],
-        _values("K_c", grid.axes, base),
-        _values("r_nom", grid.axes, base),
-    )
+    warnings: list[str] = []
+    if isinstance(plant, UserMap):  # your own map: no controller, nothing RFPT-specific to warn about
+        problem: Any = RawMapIteration(system=plant, **_orbit_options(cfg))
+    elif is_closed_loop(plant):
+        problem = clc.build_problem(cfg, plant)
+    else:
+        problem = open_loop_problem(cfg, plant, base)
+    if not isinstance(plant, UserMap):
+        warnings = float32_warnings(
+            run.dtype,
+            cfg.controller.variant,
+            cfg.tolerances()[0],
+            _values("K_c", grid.axes, base),
+            _values("r_nom", grid.axes, base),
+        )
     return SweepPlan(
         name=cfg.name,
         config=cfg,
@@ -593,6 +735,7 @@ def build_plan(cfg: SweepConfig, plant, base: dict[str, float], user_module: Opt
         refine=None if cfg.refine is None else Refinement(cfg.refine.factor, cfg.refine.levels),
         continuation=None if run.continuation is None else ContinuationAxis(run.continuation, run.continuation_reverse),
         warnings=tuple(warnings),
+        curves=tuple(cfg.curves),
         user_module=user_module,
     )
 

@@ -29,9 +29,11 @@ from typing import TYPE_CHECKING, Any, Callable, Mapping, Optional, Sequence
 import numpy as np
 
 from rfpt_jax.config.errors import UserCodeError
+from rfpt_jax.engine.rawmap import UserMap
 from rfpt_jax.lazy import lazy_module
 from rfpt_jax.plants.base import Allocated, MechanicalPlant, Noisy
 from rfpt_jax.plants.registry import is_closed_loop
+from rfpt_jax.plants.response import Response
 
 if TYPE_CHECKING:
     import jax
@@ -324,9 +326,30 @@ def check_plan(plan: "SweepPlan") -> None:
     if module is None:
         return
     params = {**plan.base, **{k: v[0] for k, v in plan.axes.items()}}
-    closed = is_closed_loop(plan.plant)
-    hooks = closed_loop_hooks(plan.problem, plan.dtype) if closed else open_loop_hooks(plan.problem.plant, plan.dtype)
+    if isinstance(plan.plant, UserMap):
+        hooks = map_hooks(plan.plant, plan.dtype)
+    elif is_closed_loop(plan.plant):
+        hooks = closed_loop_hooks(plan.problem, plan.dtype)
+    elif isinstance(plan.plant, Response):
+        hooks = response_hooks(plan.plant, plan.dtype)
+    else:
+        hooks = open_loop_hooks(plan.problem.plant, plan.dtype)
     check_hooks(module, hooks, params, plan.dtype)
+
+
+def map_hooks(system: UserMap, dtype) -> list[Hook]:
+    """The hook of your own map (:mod:`rfpt_jax.engine.rawmap`): ``step(x, p)`` at ``x0``."""
+    n = system.dim
+    state = Expect((n,), f"a map whose x0 has {n} component{'s' * (n != 1)}")
+    return [Hook("step", lambda p, o: system.step(system.initial(p, dtype), p), state, system.step)]
+
+
+def response_hooks(plant: Response, dtype) -> list[Hook]:
+    """The hook of your own response function (:mod:`rfpt_jax.plants.response`): ``response(r, p)``
+    at the initial input."""
+    same = Expect((plant.dim,), f"a response function whose r0 and r_nom have {plant.dim} component(s)")
+    initial = plant.initial  # the wrapper's, from the Config's r0 (no user code)
+    return [Hook("response", lambda p, o: plant.fn(initial(p, jnp.zeros((), dtype)), p), same, plant.fn)]
 
 
 def closed_loop_hooks(problem, dtype) -> list[Hook]:

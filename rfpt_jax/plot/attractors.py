@@ -8,7 +8,7 @@ from typing import Optional
 import numpy as np
 from matplotlib.figure import Figure
 
-from rfpt_jax.plot.data import Data, as_data, describe, select_indices
+from rfpt_jax.plot.data import Data, as_data, describe, select_indices, state_name
 from rfpt_jax.plot.style import REGIME_COLORS
 
 
@@ -26,17 +26,18 @@ def attractor(data: Data, point: Optional[dict] = None, components: tuple[int, i
     color = REGIME_COLORS.get(regime, "k")
     unit = data.units.get("tail")
     u = f" [{unit}]" if unit else ""
+    s = state_name(data.config)
     if pts.shape[1] >= 2:
         i, j = components
         ax.scatter(pts[:, i], pts[:, j], s=2, color=color, linewidths=0)
-        ax.set_xlabel(f"r[{i}]{u}")
-        ax.set_ylabel(f"r[{j}]{u}")
+        ax.set_xlabel(f"{s}[{i}]{u}")
+        ax.set_ylabel(f"{s}[{j}]{u}")
     else:
         ax.scatter(pts[:-1, 0], pts[1:, 0], s=4, color=color, linewidths=0)
         lo, hi = np.nanmin(pts), np.nanmax(pts)
         ax.plot([lo, hi], [lo, hi], color="grey", lw=0.5)
-        ax.set_xlabel(f"r_n{u}")
-        ax.set_ylabel(f"r_(n+1){u}")
+        ax.set_xlabel(f"{s}_n{u}")
+        ax.set_ylabel(f"{s}_(n+1){u}")
     where = ", ".join(f"{n} = {data.axes[n][i]:g}" for n, i in idx.items())
     head = describe(data.config)
     ax.set_title((f"{head}\n" if head else "") + f"{where}\n{regime}, {len(pts)} tail iterates", fontsize=9)

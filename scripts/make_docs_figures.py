@@ -440,8 +440,26 @@ def registry(*figures: Figure) -> dict[str, Figure]:
     return out
 
 
+CURVES = Sweep("affine_curves", "configs/affine_curves.yaml")  # the grid computes in seconds; the curves dominate
+BIFURCATION_FIGURES = (
+    Figure(
+        "img/bifurcations/affine_curves.png",
+        CURVES,
+        script_function("scripts/bifurcations_figure.py", "curves_map"),
+        f"Regimes over (A_c, K_c), G'(r*) = 0, the flip curve, the cascade and the period-3 window: {CURVES.source()}",
+        dpi=110,
+    ),
+    Figure(
+        "img/bifurcations/affine_branches.png",
+        CURVES,
+        script_function("scripts/bifurcations_figure.py", "branches"),
+        f"Orbit diagram at K_c = -6 under the continued branches: {CURVES.source()}",
+        dpi=110,
+    ),
+)
+
 #: every image the build makes, by its path under docs/
-FIGURES = registry(*GALLERY, *README_FIGURES, *PLANT_FIGURES)
+FIGURES = registry(*GALLERY, *README_FIGURES, *PLANT_FIGURES, *BIFURCATION_FIGURES)
 
 
 def images_on_demand() -> dict[str, str]:

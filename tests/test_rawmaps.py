@@ -261,3 +261,30 @@ def test_a_wrong_step_or_response_is_one_line_naming_the_users_file(tmp_path):
         rj.parse_config(raw, base_dir=tmp_path)
     (line,) = err.value.problems
     assert line.startswith("plant.module: ") and "resp.py:9 in response: returned shape (2,)" in line, line
+
+
+@pytest.mark.slow
+def test_explorer_page_on_a_two_dimensional_map(tmp_path):
+    """The explorer's page callbacks (no browser) on the Henon map: a click shows the point and its
+    live detail (the state x), a zoom sweeps the window, a saved view is a result file."""
+    from types import SimpleNamespace
+
+    from rfpt_jax.explore.app import Explorer
+    from rfpt_jax.explore.session import Session
+    from tests.test_explore import _shown, _until
+
+    raw = map_config("henon.py", {"a": {"linspace": [0.2, 1.4, 5]}, "b": [0.1, 0.2, 0.3]}, {"steps": 300, "tail": 100})
+    (tmp_path / "henon.yaml").write_text(yaml.safe_dump(raw))
+    page = Explorer(Session.open(tmp_path / "henon.yaml", save_dir=tmp_path / "views", resolution=4))
+    assert (page.x.value, page.y.value) == ("a", "b")
+    page._on_tap(SimpleNamespace(x=1.4, y=0.3))
+    _until(lambda: (_shown(page.point_info, "rfpt-point") or {}).get("detail"))
+    shown = _shown(page.point_info, "rfpt-point")
+    assert shown["point"] == {"a": 1.4, "b": 0.3} and shown["values"]["regime"] == Regime.CHAOTIC
+    assert page.open_figures.orbit.title.text == "orbit x_n"
+    page._on_zoom(SimpleNamespace(x0=1.0, x1=1.4, y0=0.2, y1=0.3))
+    _until(lambda: _shown(page.status, "rfpt-view")["a"]["n"] == 4)
+    page.save_name.value = "window"
+    page._on_save()
+    _until(lambda: "config" in (_shown(page.save_status, "rfpt-saved") or {}))
+    assert rj.load_result(tmp_path / "views" / "window.h5").data["regime"].shape == (4, 4)

@@ -4,6 +4,7 @@ of textbook maps, the affine plant, and the one map interface every open-loop pr
 
 from pathlib import Path
 
+import h5py
 import jax
 import numpy as np
 import pytest
@@ -157,6 +158,12 @@ def test_rfpt_sweep_and_info_on_the_logistic_example(tmp_path):
     assert result.data["tail"].shape == (3, 200, 1)
     info = cli("info", out, cwd=tmp_path)
     assert info.returncode == 0 and "(map ./logistic.py)" in info.stdout, info.stdout
+    with h5py.File(out) as f:  # CF metadata of a map's state
+        assert f["r_final"].attrs["long_name"] == "final state x" and f["r_final"].attrs["units"] == "1"
+    orbit = rj.plot.bifurcation_diagram(out, "r").axes[0]
+    assert orbit.get_ylabel().startswith("x (tail iterates)") and "map ./logistic.py" in orbit.get_title()
+    ret = rj.plot.attractor(out, {"r": 4.0}).axes[0]
+    assert (ret.get_xlabel(), ret.get_ylabel()) == ("x_n [1]", "x_(n+1) [1]")
 
 
 @pytest.mark.slow  # one 2-D map to compile, 2e5 steps

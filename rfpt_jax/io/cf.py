@@ -54,6 +54,14 @@ FIELDS = {
     "output": ("controlled output index", "1"),
 }
 
+#: long names of the state's fields for your own map (its state is x, not the deformed input r)
+MAP_FIELDS = {
+    "r_final": "final state x",
+    "converge_error": "largest step |x_n - x_(n-1)| over the tail",
+    "tail": "tail iterates of x",
+    "r_dim": "component of x",
+}
+
 #: controller, tuning and simulation parameters (grid axes): long_name, unit role
 PARAMETERS = {
     "K_c": ("RFPT parameter K_c", "response"),
@@ -129,7 +137,7 @@ class Units:
     output_names: tuple = ()
     input_names: tuple = ()
     extra: dict = field(default_factory=dict)  # plant parameters: name -> (long_name, units)
-    own: bool = False  # ``extra`` names every parameter and wins over PARAMETERS (your own map)
+    own: bool = False  # your own map: every axis is one of its parameters (``extra``), none of PARAMETERS
 
     def resolve(self, role: Optional[str]) -> Optional[str]:
         """A unit role (``"1"``, ``"time"``, ``"1/time"``, ``"output"``, ``"response"``,
@@ -214,27 +222,22 @@ def units_from_config(config: dict) -> Units:
 
 
 def _map_units(section: dict) -> Units:
-    """Units of your own map (dimensionless, in steps) and the descriptions of its parameters."""
-    from rfpt_jax.engine.rawmap import build_map
-    from rfpt_jax.plants.user import SectionModule, load_map_module
+    """Units of your own map (dimensionless, in steps) and the descriptions of its parameters
+    (where its module can be loaded from here: a path relative to the config may not be)."""
+    from rfpt_jax.plants.user import load_map_module
 
     try:
-        spec = str(section["module"])
-        module = SectionModule(load_map_module(spec), spec, build_map)
-        system = module.build(module.Config.model_validate(section))[0]
-    except Exception:  # metadata is best effort, as for plants
-        return Units()
-    described = parameter_descriptions(module.module.Config)
-    extra = {k: described.get(k, (k, None)) for k in system.param_names}
-    u = plant_units(system)
-    return Units(u.time, u.outputs, u.responses, u.inputs, u.output_names, u.input_names, extra, own=True)
+        extra = parameter_descriptions(load_map_module(str(section["module"])).Config)
+    except Exception:  # the descriptions are best effort, as a plant's units are
+        extra = {}
+    return Units(None, ("1",), ("1",), extra=extra, own=True)  # a map's state is dimensionless; time in steps
 
 
 def variable_attributes(name: str, units: Units, table=None) -> dict:
     """CF attributes of dataset ``name`` (a result, axis or, with ``table=SERIES``, a trace series)."""
     table = FIELDS if table is None else table
-    if units.own and name in units.extra:  # a map's parameter named like an RFPT one (Henon's a, b)
-        long_name, unit = units.extra[name]
+    if units.own and name not in table:  # a map's parameter, even one named like an RFPT one (Henon's a, b)
+        long_name, unit = units.extra.get(name, (name.replace("_", " "), None))
         return {"long_name": long_name, **({"units": unit} if unit else {})}
     if name in table:
         long_name, role = table[name]
@@ -245,7 +248,7 @@ def variable_attributes(name: str, units: Units, table=None) -> dict:
         return {"long_name": long_name, **({"units": unit} if unit else {})}
     else:
         return {"long_name": name.replace("_", " ")}
-    out = {"long_name": long_name}
+    out = {"long_name": MAP_FIELDS.get(name, long_name) if units.own else long_name}
     unit = units.resolve(role)
     if unit:
         out["units"] = unit

@@ -20,7 +20,7 @@ theme:
 
 hooks:
   - docs/hooks.py
-  - scripts/make_gallery.py
+  - scripts/make_docs_figures.py
 
 exclude_docs: |
   hooks.py
@@ -70,6 +70,7 @@ nav:
       - Regimes and their rules: guide/regimes.md
       - Closed-loop sweeps: guide/closed-loop.md
       - Continuation (orbit diagrams): guide/continuation.md
+      - Bifurcation analysis: guide/bifurcation.md
       - Basins of initial inputs: guide/basins.md
       - Adaptive refinement: guide/refinement.md
       - Multi-process and multi-host: guide/parallel.md
@@ -96,6 +97,7 @@ nav:
       - Caster cart (6.4): plants/caster_cart.md
   - Thesis:
       - Reproduction: thesis.md
+      - Bifurcations of the RFPT map: bifurcations-rfpt.md
       - Readings of the thesis: readings.md
   - Notebooks:
       - notebooks/01_affine_fixed_point.md
@@ -106,6 +108,7 @@ nav:
       - notebooks/06_brusselator.md
       - notebooks/07_luenberger.md
       - notebooks/08_chapter6_plants.md
+      - notebooks/09_bifurcations.md
   - Gallery: gallery.md
   - Explorer: explorer.md
   - Reference:

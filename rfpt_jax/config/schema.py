@@ -40,6 +40,7 @@ from pydantic import (
 
 from rfpt_jax.analysis.precision import float32_warnings
 from rfpt_jax.config import closedloop as clc
+from rfpt_jax.config.curves import CurveRequest, curve_problems
 from rfpt_jax.config.errors import ConfigError, line_for, line_map, pydantic_problems, short_repr
 from rfpt_jax.config.grid import Grid
 from rfpt_jax.config.plan import ContinuationAxis, Refinement, SweepPlan
@@ -214,6 +215,9 @@ class SweepConfig(BaseModel):
     tuning: Optional[clc.TuningConfig] = None
     traces: list[dict[str, float]] = []
     refine: Optional[RefineConfig] = None
+    curves: list[CurveRequest] = Field(
+        [], description="continuation requests (rfpt_jax.config.curves): fixed points, cascades, LP/PD/NS curves"
+    )
 
     @field_validator("grid")
     @classmethod
@@ -247,6 +251,7 @@ class SweepConfig(BaseModel):
         for k in (
             *clc.SECTIONS,
             "refine",
+            "curves",
             "map",
             "plant",
         ):  # absent optional sections leave configs (and hashes) as before
@@ -293,17 +298,23 @@ def _grid_value_problems(model: BaseModel, section: str, axis: str, values, line
     place of the base value, so field constraints, annotated validators and model validators of
     any plant apply to grid values exactly as to the base value. Reports the first bad value.
     """
-    base = model.model_dump()
     for v in np.unique(values):
-        try:
-            type(model).model_validate({**base, axis: float(v)})
-        except ValidationError as e:
-            msg = e.errors()[0]["msg"].removeprefix("Value error, ")
+        msg = _value_problem(model, axis, float(v))
+        if msg is not None:
             return [
                 f"grid.{axis}: value {float(v)!r} is not allowed for {section}.{axis}: {msg}"
                 f"{line_for(lines, ('grid', axis))}"
             ]
     return []
+
+
+def _value_problem(model: BaseModel, name: str, value: float) -> Optional[str]:
+    """Why ``model`` does not allow ``value`` for its field ``name`` (validated with it in place), or ``None``."""
+    try:
+        type(model).model_validate({**model.model_dump(), name: value})
+    except ValidationError as e:
+        return e.errors()[0]["msg"].removeprefix("Value error, ")
+    return None
 
 
 def _yaml_problem(e: yaml.YAMLError) -> str:
@@ -379,6 +390,9 @@ def parse_config(
     problems += _run_problems(cfg, raw.get("run"), closed, plant_label, lines)
     problems += _refine_problems(cfg, lines)
     problems += _controller_problems(cfg, lines)
+    closed_loop = f"continuation needs a map; plant {plant_label!r} is a closed loop (curves are for open-loop maps)"
+    base = {} if closed else _base_params(cfg, plant_base, closed)  # a closed loop is refused before its base is read
+    problems += _curves_problems(cfg, plant, plant_cfg, base, closed_loop if closed else None, lines)
     if problems:
         raise ConfigError(problems)
     base = _base_params(cfg, plant_base, closed)
@@ -422,6 +436,7 @@ def _parse_map(
     problems += _grid_problems(cfg, system, map_cfg, False, lines)
     problems += _run_problems(cfg, raw.get("run"), False, system.module, lines, start=STATE)
     problems += _refine_problems(cfg, lines)
+    problems += _curves_problems(cfg, system, map_cfg, base, None, lines)
     if problems:
         raise ConfigError(problems)
     section = map_cfg.model_dump()
@@ -584,6 +599,24 @@ def _run_problems(cfg: SweepConfig, run_raw, closed: bool, plant_label, lines, s
     return []
 
 
+def _curves_problems(cfg: SweepConfig, system, model: BaseModel, base, refused: Optional[str], lines) -> list[str]:
+    """``curves:`` entries (:func:`rfpt_jax.config.curves.curve_problems`) over the scalar
+    parameters a grid axis may be (``system``: the plant or map, ``model`` its validated section);
+    ``refused``: why this config has no curves (a closed loop: continuation needs a map)."""
+    if not cfg.curves:
+        return []
+    names = [] if cfg.map is not None else list(CONTROLLER_PARAMS)
+    names += [k for k in system.param_names if not isinstance(getattr(model, k, None), list)]
+
+    def check_value(name: str, value: float) -> Optional[str]:
+        section, owner = _owner(cfg, model, name)
+        msg = _value_problem(owner, name, value)
+        return None if msg is None else f"{section}.{name}: {msg}"
+
+    dim = 1 if refused is not None else int(system.dim)  # (a closed loop is refused before its state is read)
+    return curve_problems(cfg.curves, names, check_value, base, lines, dim=dim, refused=refused)
+
+
 def _refine_problems(cfg: SweepConfig, lines) -> list[str]:
     """``refine:``: the flat indices of the finest grid must fit in int64."""
     if cfg.refine is None:
@@ -702,6 +735,7 @@ def build_plan(cfg: SweepConfig, plant, base: dict[str, float], user_module: Opt
         refine=None if cfg.refine is None else Refinement(cfg.refine.factor, cfg.refine.levels),
         continuation=None if run.continuation is None else ContinuationAxis(run.continuation, run.continuation_reverse),
         warnings=tuple(warnings),
+        curves=tuple(cfg.curves),
         user_module=user_module,
     )
 

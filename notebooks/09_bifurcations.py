@@ -179,7 +179,9 @@ for _ in range(5000):
 orbit = np.array(orbit)
 lyap = np.mean(np.log(np.abs(np.gradient(orbit))))  # rough; the sweep's exponent below
 chaos = rj.sweep_in_memory(rj.parse_config({**BASE, "grid": {"A_c": [A_chaos]}}))
-print(f"A_c = {A_chaos:.4f}: orbit in [{orbit.min():.4f}, {orbit.max():.4f}], exponent {chaos.fields['lyapunov'][0]:.4f}")
+print(
+    f"A_c = {A_chaos:.4f}: orbit in [{orbit.min():.4f}, {orbit.max():.4f}], exponent {chaos.fields['lyapunov'][0]:.4f}"
+)
 assert orbit.max() < 6.0 and orbit.min() < 4.0 < orbit.max() and chaos.fields["lyapunov"][0] > 0
 fig, ax = plt.subplots(figsize=(7, 2.5))
 ax.plot(orbit[:200], ".-", lw=0.5, ms=2)

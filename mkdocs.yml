@@ -20,7 +20,7 @@ theme:
 
 hooks:
   - docs/hooks.py
-  - scripts/make_gallery.py
+  - scripts/make_docs_figures.py
 
 exclude_docs: |
   hooks.py
@@ -77,6 +77,7 @@ nav:
       - Resume and reliability: guide/reliability.md
       - float32: guide/float32.md
       - Your own plant: guide/own-plant.md
+      - Your own map or response function: guide/own-map.md
       - Development: guide/development.md
   - Plants:
       - plants/index.md
@@ -96,6 +97,7 @@ nav:
       - Caster cart (6.4): plants/caster_cart.md
   - Thesis:
       - Reproduction: thesis.md
+      - Bifurcations of the RFPT map: bifurcations-rfpt.md
       - Readings of the thesis: readings.md
   - Notebooks:
       - notebooks/01_affine_fixed_point.md
@@ -106,6 +108,7 @@ nav:
       - notebooks/06_brusselator.md
       - notebooks/07_luenberger.md
       - notebooks/08_chapter6_plants.md
+      - notebooks/09_bifurcations.md
   - Gallery: gallery.md
   - Explorer: explorer.md
   - Reference:

@@ -75,6 +75,11 @@ def list_text() -> str:
         for field, default, unit, text in params:
             unit = f" [{unit}]" if unit else ""
             out.append(f"      {field} = {default:g}{unit}" + (f"  {text}" if text else ""))
+    out.append("Your own (a Python file next to the config; see examples/):")
+    out.append(
+        "  plant: {module: FILE.py, ...}  a plant (Config, build) or a static response function (Config, response(r, p))"
+    )
+    out.append("  map: {module: FILE.py, ...}    a map x' = F(x, p) iterated as written (Config with x0, step(x, p))")
     out.append("Map variants (controller.variant):")
     out += [f"  {k:<17} {_first_line(f.__doc__)}" for k, f in MAPS.items()]
     out.append("Sigmoids (controller.sigmoid):")
@@ -83,11 +88,35 @@ def list_text() -> str:
     out += [f"  {k:<17} {RULE_TEXT.get(k, '')}" for k in RULES]
     out.append("Kinematic forms (kinematics.form, closed loop):")
     out += [f"  {k:<17} {FORM_TEXT.get(k, '')}" for k in FORMS]
-    return "\n".join(out)
+    return "\n".join(out + shipped_lines())
+
+
+def shipped_lines() -> list[str]:
+    """One line per shipped config: name, plant, thesis section (or example), grid."""
+    from rfpt_jax.shipped import shipped_configs
+
+    configs = list(shipped_configs().values())
+    if not configs:
+        return []
+    rows = [
+        (
+            s.name,
+            s.model,
+            f"thesis {s.section}" if s.section else ("example" if s.folder == "examples" else "-"),
+            f"{s.points} point{'s' * (s.points != 1)}"
+            + (": " + " x ".join(f"{a} {n}" for a, n in s.axes) if s.axes else ""),
+        )
+        for s in configs
+    ]
+    widths = [max(len(row[i]) for row in rows) for i in range(3)]
+    out = ["Shipped configs (rfpt-sweep init NAME [DIR] writes one to edit and run):"]
+    out += [f"  {a:<{widths[0]}}  {b:<{widths[1]}}  {c:<{widths[2]}}  {d}" for a, b, c, d in rows]
+    return out
 
 
 def info_text(path) -> str:
-    """What a result file holds: grid, completeness, regimes, versions, times, traces, config."""
+    """What a result file holds: grid, completeness, regimes, versions, times, traces, curves and
+    special points, config."""
     import h5py
     import yaml
 
@@ -95,33 +124,24 @@ def info_text(path) -> str:
     from rfpt_jax.io.storage import file_status, load_result, result_fields
 
     status = file_status(path)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        res = load_result(path, fields=["regime"])
     with h5py.File(path, "r") as f:
         traces = sorted(f["traces"]) if "traces" in f else []
         levels = level_count(f)
         fields = result_fields(f)
+        gridded = "regime" in f
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = load_result(path, fields=["regime"] if gridded else [])
     a = res.attrs
-    reg = res.data["regime"]
-    n_done, n_chunks = status.n_done, len(status.chunks_done)
     cfg = yaml.safe_load(a["config"])
-    grid = " x ".join(f"{k}[{len(v)}]" for k, v in res.axes.items())
-    out = [
-        f"{path}: {cfg.get('name', '?')} (plant {cfg.get('plant', {}).get('name', '?')})",
-        f"  grid: {grid} = {reg.size} points",
-    ]
-    for k, v in res.axes.items():
-        out.append(f"    {k}: {len(v)} values from {v.min():g} to {v.max():g}")
+    out = [f"{path}: {cfg.get('name', '?')} ({system_text(cfg)})"]
     state = "complete" if status.complete else "INCOMPLETE (resume with rfpt-sweep CONFIG --resume)"
-    out.append(f"  completeness: {state}; {n_done} of {n_chunks} chunks ({status.chunk_size} points each)")
-    if status.shard:
-        out.append(f"  part file: shard {status.shard}")
-    counts = ", ".join(f"{name} {int(np.sum(reg == k))}" for k, name in res.codes.items())
-    out.append(f"  regimes: {counts}" + (f", missing {int(np.sum(reg < 0))}" if np.any(reg < 0) else ""))
-    lean = isinstance(cfg.get("output"), dict) and cfg["output"].get("fields") is not None
-    out.append(f"  fields: {', '.join(fields)}" + (" (a lean file: the config's output.fields)" if lean else ""))
+    if gridded:
+        out += _grid_lines(res, status, fields, cfg, state)
+    else:
+        out.append(f"  grid: none (curves only); completeness: {state}")
     out.append(f"  refinement levels: {levels}; traces: {len(traces)}")
+    out += _curve_lines(res)
     out.append(
         f"  versions: rfpt-jax {a.get('rfpt_jax_version', '?')}, jax {a.get('jax_version', '?')}; dtype {a.get('dtype', '?')}"
     )
@@ -133,6 +153,63 @@ def info_text(path) -> str:
     out.append("  config:")
     out += [f"    {line}" for line in str(a["config"]).rstrip().splitlines()]
     return "\n".join(out)
+
+
+def _grid_lines(res, status, fields: list[str], cfg: dict, state: str) -> list[str]:
+    reg = res.data["regime"]
+    n_done, n_chunks = status.n_done, len(status.chunks_done)
+    grid = " x ".join(f"{k}[{len(v)}]" for k, v in res.axes.items())
+    out = [f"  grid: {grid} = {reg.size} points"]
+    for k, v in res.axes.items():
+        out.append(f"    {k}: {len(v)} values from {v.min():g} to {v.max():g}")
+    out.append(f"  completeness: {state}; {n_done} of {n_chunks} chunks ({status.chunk_size} points each)")
+    if status.shard:
+        out.append(f"  part file: shard {status.shard}")
+    counts = ", ".join(f"{name} {int(np.sum(reg == k))}" for k, name in res.codes.items())
+    out.append(f"  regimes: {counts}" + (f", missing {int(np.sum(reg < 0))}" if np.any(reg < 0) else ""))
+    lean = isinstance(cfg.get("output"), dict) and cfg["output"].get("fields") is not None
+    out.append(f"  fields: {', '.join(fields)}" + (" (a lean file: the config's output.fields)" if lean else ""))
+    return out
+
+
+def _curve_lines(res) -> list[str]:
+    """One line per curve (type, period, parameters and their ranges, steps, stable steps, why it
+    ended), per cascade and per special point (label, period, parameters, coefficient)."""
+    from rfpt_jax.io.curves import POINT_KEYS
+
+    if not res.curves:
+        return []
+    out = [f"  curves: {len(res.curves)}; special points: {len(res.special_points)}; cascades: {len(res.cascades)}"]
+    for i, c in enumerate(res.curves):
+        ranges = ", ".join(f"{k} {np.nanmin(c.params[k]):.6g} to {np.nanmax(c.params[k]):.6g}" for k in c.along)
+        stable = int(np.count_nonzero(c.stable))
+        out.append(
+            f"    curve {i}: {c.type}, period {c.period}, request {c.request}: {ranges}; "
+            f"{len(c)} steps ({stable} stable); ends: {c.ends[0]}, {c.ends[1]}"
+        )
+    for c in res.cascades:
+        flips = ", ".join(f"{a:.10g}" for a in c.flips)
+        deltas = ", ".join(f"{d:.6g}" for d in c.deltas)
+        out.append(
+            f"    cascade along {c.along}: flips {flips}; deltas {deltas or '-'}; accumulation {c.accumulation:.10g}"
+        )
+    for p in res.special_points:  # the parameters its curve varies (all where it has none)
+        along = res.curves[p["curve"]].along if 0 <= p["curve"] < len(res.curves) else ()
+        params = ", ".join(f"{k} = {v:.10g}" for k, v in p.items() if k not in POINT_KEYS and (k in along or not along))
+        coefficient = "none" if p["coefficient"] is None else f"{p['coefficient']:.6g}"
+        smooth = "" if p["smooth"] else ", not smooth"
+        out.append(
+            f"    {p['label']} (period {p['period']}, curve {p['curve']}): {params}; coefficient {coefficient}{smooth}"
+        )
+    return out
+
+
+def system_text(cfg: dict) -> str:
+    """``plant NAME`` (or its module), or ``map MODULE`` of a stored config."""
+    if isinstance(cfg.get("map"), dict):
+        return f"map {cfg['map'].get('module', '?')}"
+    plant: dict = cfg["plant"] if isinstance(cfg.get("plant"), dict) else {}
+    return f"plant {plant.get('name') or plant.get('module') or '?'}"
 
 
 def estimate_bytes(specs, axes: dict, trace_shapes=()) -> int:
@@ -150,6 +227,16 @@ def _duration(s: float) -> str:
     if s < 7200:
         return f"{s / 60:.1f} min"
     return f"{s / 3600:.1f} h"
+
+
+def curve_request_text(index: int, req) -> str:
+    """One line for ``curves:`` request ``index``: ``[1] cascade along A_c in [0.01, 3], depth 6``."""
+    period = f"period {req.period} " if req.period > 1 else ""
+    box = ", ".join(f"{a} in [{req.bounds[a][0]:g}, {req.bounds[a][1]:g}]" for a in req.along)
+    depth = f", depth {req.cascade_depth}" if req.type == "cascade" else ""
+    start = [f"{k} = {v:g}" for k, v in req.start.items()] + ([f"x = {req.state}"] if req.state is not None else [])
+    text = f"[{index}] {req.type} {period}along {', '.join(req.along)}: {box}{depth}"
+    return text + (f", from {', '.join(start)}" if start else "")
 
 
 def dry_run_text(resolved, out: Path, n_devices: int, probe: bool = True) -> str:
@@ -190,6 +277,9 @@ def dry_run_text(resolved, out: Path, n_devices: int, probe: bool = True) -> str
     ]
     if cfg.refine is not None:
         lines.append("  refinement: extra points at regime boundaries (not included in the estimates)")
+    if resolved.curves:
+        lines.append(f"  curves: {len(resolved.curves)} requests, after the grid (not included in the estimates)")
+        lines += [f"    {curve_request_text(i, req)}" for i, req in enumerate(resolved.curves)]
     if probe:
         n = min(grid.size, n_devices * (32 if closed else 256))
         sample = _Sample(grid, np.linspace(0, grid.size - 1, n).round().astype(np.int64))

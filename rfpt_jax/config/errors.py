@@ -15,6 +15,15 @@ class ConfigError(ValueError):
         super().__init__("; ".join(self.problems))
 
 
+class UserCodeError(ConfigError):
+    """A user's module (``plant.module``) is wrong: one line naming the file, the line, the hook,
+    what went wrong and what to do (:mod:`rfpt_jax.config.userhooks`)."""
+
+    def __init__(self, line: str, *, path=None, hook: str = "", lineno=None):
+        super().__init__([line])
+        self.path, self.hook, self.lineno = path, hook, lineno
+
+
 def line_map(text: str) -> dict[tuple, int]:
     """Map each key path of the YAML document to its 1-based line."""
     lines: dict[tuple, int] = {}
@@ -54,7 +63,17 @@ def format_loc(loc) -> str:
         x = str(x)
         return x if x and x.isprintable() and not any(ch.isspace() for ch in x) else repr(x)
 
-    return ".".join(part(x) for x in loc) or "<config>"
+    text = ""
+    for i, x in enumerate(loc):
+        if isinstance(x, int) and i > 0 and loc[i - 1] in INDEXED:
+            text += f"[{x}]"  # curves[1].along
+        else:
+            text += ("." if text else "") + part(x)
+    return text or "<config>"
+
+
+#: list sections whose entries are named ``section[i]`` in problems
+INDEXED = ("curves",)
 
 
 #: pydantic's names of union members, left out of reported locations

@@ -54,6 +54,14 @@ FIELDS = {
     "output": ("controlled output index", "1"),
 }
 
+#: long names of the state's fields for your own map (its state is x, not the deformed input r)
+MAP_FIELDS = {
+    "r_final": "final state x",
+    "converge_error": "largest step |x_n - x_(n-1)| over the tail",
+    "tail": "tail iterates of x",
+    "r_dim": "component of x",
+}
+
 #: controller, tuning and simulation parameters (grid axes): long_name, unit role
 PARAMETERS = {
     "K_c": ("RFPT parameter K_c", "response"),
@@ -129,6 +137,7 @@ class Units:
     output_names: tuple = ()
     input_names: tuple = ()
     extra: dict = field(default_factory=dict)  # plant parameters: name -> (long_name, units)
+    own: bool = False  # your own map: every axis is one of its parameters (``extra``), none of PARAMETERS
 
     def resolve(self, role: Optional[str]) -> Optional[str]:
         """A unit role (``"1"``, ``"time"``, ``"1/time"``, ``"output"``, ``"response"``,
@@ -156,20 +165,23 @@ class Units:
         return ", ".join(f"{n}: {u}" for n, u in zip(names[role], units[role]) if u)
 
 
-def plant_units(plant) -> Units:
-    """Units of a plant object from its ``units`` class attribute (empty where it has none)."""
-    table = dict(getattr(type(plant), "units", {}) or {})
-    time = table.get("t")
-    outs = tuple(getattr(plant, "output_names", ()) or ())
-    ins = tuple(getattr(plant, "input_names", ()) or ())
-    if not outs and "r" in table:  # open-loop map: r and its response share units
-        dim = int(getattr(plant, "dim", 1))
-        return Units(None, ("1",) * dim, (table["r"],) * dim, (), ("r",) * dim, ())
-    order = int(getattr(plant, "order", 1) or 1)
-    orders = tuple(getattr(plant, "orders", None) or (order,) * len(outs))
-    out_u = tuple(table.get(n) for n in outs)
-    resp = tuple(_per(u, time, k) if u and time else None for u, k in zip(out_u, orders))
-    return Units(time, out_u, resp, tuple(table.get(n) for n in ins), outs, ins)
+def plant_units(model) -> Units:
+    """Units of a closed-loop plant from its adapter (a :class:`rfpt_jax.plants.base.LoopPlant`:
+    the plant's ``units`` table, output and input names, response orders)."""
+    time = model.units.get("t")
+    outs, ins = tuple(model.plant.output_names), tuple(model.plant.input_names)
+    out_u = tuple(model.units.get(n) for n in outs)
+    resp = tuple(_per(u, time, k) if u and time else None for u, k in zip(out_u, model.orders))
+    return Units(time, out_u, resp, tuple(model.units.get(n) for n in ins), outs, ins)
+
+
+def map_units(plant) -> Units:
+    """Units of an open-loop map (``units`` and ``dim`` of its plant): ``r`` and its response
+    share the unit ``units["r"]`` (empty :class:`Units` where it declares none)."""
+    unit = plant.units.get("r")
+    if unit is None:
+        return Units()
+    return Units(None, ("1",) * plant.dim, (unit,) * plant.dim, (), ("r",) * plant.dim, ())
 
 
 _BRACKET = re.compile(r"\[([^\]]+)\]")
@@ -189,8 +201,12 @@ def parameter_descriptions(config_class) -> dict[str, tuple[str, Optional[str]]]
 
 
 def units_from_config(config: dict) -> Units:
-    """Units of the plant a resolved config names (empty :class:`Units` where it cannot be built)."""
+    """Units of the plant (or map) a resolved config names (empty :class:`Units` where it cannot be built)."""
+    if (config or {}).get("map"):
+        return _map_units(dict(config["map"]))
     section = dict((config or {}).get("plant") or {})
+    if not section:  # a user's raw map (no plant): no units known
+        return Units()
     try:
         if section.get("module"):
             from rfpt_jax.plants.user import load_plant_module
@@ -202,17 +218,38 @@ def units_from_config(config: dict) -> Units:
             module = get_plant_module(str(section.get("name", "affine")))
         cfg = module.Config.model_validate(section)
         plant = module.build(cfg)[0]
+        sim = (config or {}).get("simulation")
+        if sim:
+            from rfpt_jax.plants.base import adapt
+
+            u = plant_units(adapt(plant, float(sim.get("dt", 1.0)), str(sim.get("space", "response"))))
+        else:
+            u = map_units(plant)
     except Exception:  # metadata is best effort: a file is written without plant units
         return Units()
-    u = plant_units(plant)
     return Units(
         u.time, u.outputs, u.responses, u.inputs, u.output_names, u.input_names, parameter_descriptions(module.Config)
     )
 
 
+def _map_units(section: dict) -> Units:
+    """Units of your own map (dimensionless, in steps) and the descriptions of its parameters
+    (where its module can be loaded from here: a path relative to the config may not be)."""
+    from rfpt_jax.plants.user import load_map_module
+
+    try:
+        extra = parameter_descriptions(load_map_module(str(section["module"])).Config)
+    except Exception:  # the descriptions are best effort, as a plant's units are
+        extra = {}
+    return Units(None, ("1",), ("1",), extra=extra, own=True)  # a map's state is dimensionless; time in steps
+
+
 def variable_attributes(name: str, units: Units, table=None) -> dict:
     """CF attributes of dataset ``name`` (a result, axis or, with ``table=SERIES``, a trace series)."""
     table = FIELDS if table is None else table
+    if units.own and name not in table:  # a map's parameter, even one named like an RFPT one (Henon's a, b)
+        long_name, unit = units.extra.get(name, (name.replace("_", " "), None))
+        return {"long_name": long_name, **({"units": unit} if unit else {})}
     if name in table:
         long_name, role = table[name]
     elif name in PARAMETERS:
@@ -222,7 +259,7 @@ def variable_attributes(name: str, units: Units, table=None) -> dict:
         return {"long_name": long_name, **({"units": unit} if unit else {})}
     else:
         return {"long_name": name.replace("_", " ")}
-    out = {"long_name": long_name}
+    out = {"long_name": MAP_FIELDS.get(name, long_name) if units.own else long_name}
     unit = units.resolve(role)
     if unit:
         out["units"] = unit

@@ -34,6 +34,7 @@ from rfpt_jax.io.lock import output_lock
 from rfpt_jax.io.parts import SHARD_ATTR, shard_chunks
 from rfpt_jax.io.storage import FileStatus, ResultFile, read_flat, select_fields
 from rfpt_jax.sweep.continuation import FileLayout, file_layout
+from rfpt_jax.sweep.curves import compute_curves
 from rfpt_jax.sweep.driver import chunk_layout, compile_ahead, compile_timer, field_specs, local_devices, run_chunks
 from rfpt_jax.sweep.refine import sweep_levels
 from rfpt_jax.sweep.traces import compile_trace_program, write_traces
@@ -72,12 +73,21 @@ class SweepSummary:
     shard: Optional[tuple] = None
     refined_points: int = 0
     compile_seconds: float = 0.0
+    curves_computed: int = 0  # requests of curves: computed by this run
+    curves_total: int = 0
 
     def text(self) -> str:
         grid = " x ".join(f"{a}[{n}]" for a, n in zip(self.axes, self.shape)) or "a single point"
         share = f"shard {self.shard[0]}/{self.shard[1]} of " if self.shard else ""
         if self.already_complete:
             return f"{self.path} is already complete ({share}{self.points} points, {grid}); nothing to do."
+        if self.curves_total and not self.points:  # curves: and no grid
+            kept = self.curves_total - self.curves_computed
+            return (
+                f"Continued {self.curves_total} curves: requests in {self.seconds:.2f} s"
+                + (f" ({kept} kept from the file)" if kept else "")
+                + f". Results: {self.path}"
+            )
         compiling = min(self.compile_seconds, self.seconds)  # compile threads overlap the main thread
         computing = self.seconds - compiling
         rate = (
@@ -87,6 +97,9 @@ class SweepSummary:
         )
         counts = ", ".join(f"{k} {v}" for k, v in self.counts.items())
         refined = f" Refined {self.refined_points} points at the regime boundaries." if self.refined_points else ""
+        if self.curves_total:
+            kept = self.curves_total - self.curves_computed
+            refined += f" Curves: {self.curves_total} requests" + (f" ({kept} kept from the file)." if kept else ".")
         resumed = (
             f" Resumed: computed the {self.chunks_computed} missing of {self.chunks_total} chunks."
             if self.chunks_computed < self.chunks_total
@@ -170,6 +183,8 @@ def _sweep_holding_lock(plan: SweepPlan, out: Path, n_devices, progress, resume,
     if status is not None and status.complete:
         summary.already_complete = True
         return summary
+    if plan.curves and not plan.axes:  # curves: and no grid: the curves alone
+        return _curves_only(plan, out, status, summary)
     for msg in plan.warnings:
         warnings.warn(msg, Float32RangeWarning, stacklevel=2)
     try:  # a lean output stores only the fields the config names
@@ -187,9 +202,10 @@ def _sweep_holding_lock(plan: SweepPlan, out: Path, n_devices, progress, resume,
     counts = np.zeros(len(REGIME_NAMES), np.int64)
     try:
         with compile_timer() as compiling:
-            summary.refined_points, summary.seconds, ahead = _compute(
+            summary.refined_points, summary.seconds, ahead, summary.curves_computed = _compute(
                 rf, plan, layout, chunks, shard, n_devices, counts, progress
             )
+        summary.curves_total = len(plan.curves) if shard is None else 0
         summary.compile_seconds = ahead + compiling[0]
     except Interrupted as e:
         done = int(np.count_nonzero(rf.f["chunks_done"][()])) if rf.f.id.valid else 0
@@ -215,6 +231,8 @@ def _check_request(plan: SweepPlan, out: Path, status: Optional[FileStatus], sha
         raise SweepRefused("refine: not with --shard (refinement needs the whole coarse map); sweep without it")
     if per_point > 1 and plan.refine is not None:
         raise SweepRefused("refine: not with run.continuation; sweep without one of them")
+    if shard and plan.curves:
+        raise SweepRefused("curves: not with --shard (sweep the curves in one run, without --shard)")
 
 
 def _chunk_plan(plan: SweepPlan, layout: FileLayout, status: Optional[FileStatus], shard, out: Path) -> ChunkPlan:
@@ -242,17 +260,22 @@ def _new_result_file(out: Path, plan: SweepPlan, layout: FileLayout, specs, chun
         chunk_size=chunks.chunk * layout.per_point,
         sparse=bool(shard),
         share=len(chunks.share) / chunks.n_chunks,
-        attrs={
-            "config": plan.config_yaml,
-            "config_hash": plan.config_hash,
-            "rfpt_jax_version": package_version(),
-            "jax_version": jax.__version__,
-            "dtype": plan.dtype.name,
-            "device_kind": local_devices()[0].device_kind,
-            "device_count": n_devices,
-            **({SHARD_ATTR: f"{shard[0]}/{shard[1]}"} if shard else {}),
-        },
+        attrs=_file_attrs(plan, shard, n_devices),
     )
+
+
+def _file_attrs(plan: SweepPlan, shard, n_devices: int) -> dict:
+    """The root attributes that describe the run."""
+    return {
+        "config": plan.config_yaml,
+        "config_hash": plan.config_hash,
+        "rfpt_jax_version": package_version(),
+        "jax_version": jax.__version__,
+        "dtype": plan.dtype.name,
+        "device_kind": local_devices()[0].device_kind,
+        "device_count": n_devices,
+        **({SHARD_ATTR: f"{shard[0]}/{shard[1]}"} if shard else {}),
+    }
 
 
 def _count(counts: np.ndarray, regime: np.ndarray) -> None:
@@ -261,10 +284,11 @@ def _count(counts: np.ndarray, regime: np.ndarray) -> None:
 
 def _compute(
     rf, plan: SweepPlan, layout: FileLayout, chunks: ChunkPlan, shard, n_devices, counts, progress
-) -> tuple[int, float, float]:
-    """Compute the chunks to do, the refinement levels and the traces into ``rf``, then mark it
-    complete; SIGINT/SIGTERM wait for the write in progress. Returns the refined point count, the
-    seconds taken and those spent compiling the sweep's programs ahead (:func:`compile_ahead`)."""
+) -> tuple[int, float, float, int]:
+    """Compute the chunks to do, the refinement levels, the traces and the curves into ``rf``,
+    then mark it complete; SIGINT/SIGTERM wait for the write in progress. Returns the refined
+    point count, the seconds taken, those spent compiling the sweep's programs ahead
+    (:func:`compile_ahead`) and the number of curve requests computed."""
     t0 = time.perf_counter()
     trace = os.environ.get(TRACE_ENV) == "1"
     stop = _Signals()
@@ -325,10 +349,48 @@ def _compute(
         if traced:
             with stop.deferred():
                 write_traces(rf.f, plan.problem, plan.grid, plan.traces, plan.dtype)
+        computed = _compute_curves(rf, plan, stop) if shard is None else 0
         seconds = time.perf_counter() - t0
         with stop.deferred():
             rf.finish(wall_time_s=seconds)
-    return refined, seconds, compiling
+    return refined, seconds, compiling, computed
+
+
+def _compute_curves(rf, plan: SweepPlan, stop: "_Signals") -> int:
+    """The plan's ``curves:`` requests missing from ``rf``, each stored when done (so
+    ``--resume`` keeps the finished ones); returns how many were computed."""
+    if not plan.curves:
+        return 0
+    from rfpt_jax.io.curves import finished_requests, write_request
+
+    def store(result):
+        with stop.deferred():
+            write_request(rf.f, result.request, result.stored, kind=plan.curves[result.request].type)
+
+    return len(compute_curves(plan, skip=sorted(finished_requests(rf.f)), on_result=store))
+
+
+def _curves_only(plan: SweepPlan, out: Path, status: Optional[FileStatus], summary: SweepSummary) -> SweepSummary:
+    """A config with ``curves:`` and no grid: a file of the curves alone (no grid datasets)."""
+    if status is None:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        rf = ResultFile.curves_only(out, _file_attrs(plan, None, summary.devices))
+    else:
+        rf = ResultFile.reopen(out, {})
+    t0, stop = time.perf_counter(), _Signals()
+    try:
+        with stop.installed():
+            summary.curves_computed = _compute_curves(rf, plan, stop)
+            summary.seconds = time.perf_counter() - t0
+            with stop.deferred():
+                rf.finish(wall_time_s=summary.seconds)
+    except Interrupted as e:
+        rf.close()
+        raise Interrupted(e.signum, out, 0, 0) from None
+    finally:
+        rf.close()
+    summary.points, summary.shape, summary.axes, summary.curves_total = 0, (), (), len(plan.curves)
+    return summary
 
 
 def _traced(tick, total: float):

@@ -193,7 +193,8 @@ def _sign_changes(tests: np.ndarray, column: int) -> np.ndarray:
     return np.nonzero((positive[1:] != positive[:-1]) & finite[1:] & finite[:-1])[0]
 
 
-def _padded(n: int) -> int:
+def padded_size(n: int) -> int:
+    """The power of two at or above ``n``: batch sizes padded to it share compiled programs."""
     return 1 << max(0, (n - 1).bit_length())
 
 
@@ -201,7 +202,7 @@ def _monodromies(system: CycleSystem, period: int, us: np.ndarray, values: np.nd
     """``D_x F^period`` at each row of ``us`` (with its row of ``values``), padded to a power of two
     (at least ``least``) so that few batch shapes are compiled."""
     n = len(us)
-    size = max(least, _padded(n))
+    size = max(least, padded_size(n))
     pad = lambda a: np.concatenate([a, np.repeat(a[-1:], size - n, 0)])  # noqa: E731
     args = system.args(pad(values), period)
     return np.asarray(_compiled_for(system)["monodromy"](jnp.asarray(pad(us)), args))[:n]
@@ -219,7 +220,7 @@ def _locate_group(
 ) -> None:
     """Locate the events ``where`` (curve, step, label) in one vmapped call, describe them and
     add the confirmed ones to ``found``."""
-    size = max(8, _padded(len(where)))
+    size = max(8, padded_size(len(where)))
     picks = where + [where[-1]] * (size - len(where))
     u_a = np.stack([joined[c].u[i] for c, i, _ in picks])
     u_b = np.stack([joined[c].u[i + 1] for c, i, _ in picks])

@@ -30,7 +30,7 @@ from typing import TYPE_CHECKING, Any, Mapping, NamedTuple, Optional
 import numpy as np
 
 from rfpt_jax.bifurcation.arclength import ArclengthSettings, continue_curve, first_tangent, locate_event
-from rfpt_jax.bifurcation.branch import _padded
+from rfpt_jax.bifurcation.branch import padded_size
 from rfpt_jax.bifurcation.codim2 import CurveTests, label_for, normal_form_test
 from rfpt_jax.bifurcation.cycles import TESTS, CycleArgs, CycleSystem, cycle_system
 from rfpt_jax.bifurcation.points import describe, sorted_multipliers
@@ -445,7 +445,7 @@ def _assemble(system: CurveSystem, tests, paths, M, args: CurveArgs, found, valu
         candidates += [(i, int(j), int(k)) for j, k in zip(*np.nonzero(change))]
     located: dict[int, list] = {i: [] for i in range(len(found))}
     if candidates:
-        size = _padded(len(candidates))
+        size = padded_size(len(candidates))
         u_a = _pad([joined[i][0][j] for i, j, _ in candidates], size)
         u_b = _pad([joined[i][0][j + 1] for i, j, _ in candidates], size)
         which = _pad([k for _, _, k in candidates], size)

@@ -109,9 +109,9 @@ def finished_requests(f: h5py.File) -> set[int]:
 
 
 def _file_units(f: h5py.File) -> cf.Units:
-    from rfpt_jax.io.storage import _yaml  # (storage reads this module)
+    from rfpt_jax.io.storage import stored_config  # (storage reads this module)
 
-    return cf.units_from_config(_yaml(f.attrs.get("config")))
+    return cf.units_from_config(stored_config(f.attrs.get("config")))
 
 
 def _dim(curves: Sequence[ContinuedCurve]) -> int:

@@ -290,7 +290,7 @@ class ResultFile:
 
     def _create(self, axes, n_chunks, chunk_size, attrs, sparse, virtual):
         f, fields = self.f, self.fields
-        units = cf.units_from_config(_yaml(attrs.get("config")))
+        units = cf.units_from_config(stored_config(attrs.get("config")))
         for name, values in axes.items():
             ds = f.create_dataset(name, data=np.asarray(values, np.float64))
             ds.make_scale(name)
@@ -407,7 +407,8 @@ def allocate(ds) -> None:
         ds.id.write_direct_chunk(offset, raw)
 
 
-def _yaml(text) -> dict:
+def stored_config(text) -> dict:
+    """The config stored as YAML text in a result file, as a dict (empty if absent or unreadable)."""
     import yaml
 
     try:

@@ -7,6 +7,7 @@ several at once into random sections.
 """
 
 import copy
+import re
 import math
 
 import pytest
@@ -70,7 +71,7 @@ def assert_named(problems, path):
     """One problem line whose field location is the leaf or a section-level prefix of it."""
     dotted = ".".join(map(str, path))
     need = ".".join(map(str, path[: min(len(path), 3)]))
-    locs = [p.split(":", 1)[0] for p in problems]
+    locs = [re.sub(r"\[(\d+)\]", r".\1", p.split(":", 1)[0]) for p in problems]  # curves[0].x -> curves.0.x
     assert any(dotted.startswith(loc) and loc.startswith(need) for loc in locs), (dotted, problems)
     assert all("\n" not in p for p in problems)
 

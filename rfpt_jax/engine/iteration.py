@@ -9,7 +9,7 @@ shares (the RFPT iteration here, a user's raw map in :mod:`rfpt_jax.engine.rawma
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Optional
 
 from rfpt_jax.analysis.classify import classify
@@ -40,7 +40,7 @@ def noise_key(seed: int, index) -> jax.Array:
     return jax.random.fold_in(jax.random.key(seed), jnp.asarray(index).astype(jnp.uint32))
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class OrbitProblem:
     """An open-loop orbit problem: a map iterated from a start, rolled by
     :mod:`rfpt_jax.engine.orbit` in stages and classified by :func:`rfpt_jax.analysis.classify.classify`.
@@ -199,7 +199,7 @@ class MapIteration(OrbitProblem):
     diagnostics (``at_solution``) use the noise-free response.
     """
 
-    plant: Any = field(default=None, kw_only=True)
+    plant: Any = None  # the first positional argument: MapIteration(plant, variant, sigmoid)
     variant: str = "siso"
     sigmoid: str = "rational"
     sol_tol: float = 1e-6

@@ -29,7 +29,7 @@ Example (``examples/logistic.py``)::
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Callable, Optional
 
 from rfpt_jax.engine.iteration import OrbitProblem
@@ -95,7 +95,7 @@ class RawMapIteration(OrbitProblem):
     ``params`` holds the map's parameters (and optionally ``_index``, unused: a raw map has no
     noise)."""
 
-    system: UserMap = field(default=None, kw_only=True)  # type: ignore[assignment]
+    system: UserMap = None  # type: ignore[assignment]
 
     @property
     def parameter_names(self) -> tuple[str, ...]:

@@ -336,7 +336,7 @@ def adapt(plant, dt: float, space: str = "response") -> LoopPlant:
         hold=plant.hold if has("hold") else _keep,
         project=plant.project if has("project") else _keep,
         shared=plant.shared if has("shared") and not has("hold") else None,
-        units=dict(type(plant).units) if has("units") else {},
+        units=dict(plant.units) if has("units") else {},
         state_names=state_names(plant, tuple(plant.coordinate_names) if has("coordinate_names") else ()),
     )
 

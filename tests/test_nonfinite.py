@@ -7,8 +7,8 @@ several at once into random sections.
 """
 
 import copy
-import re
 import math
+import re
 
 import pytest
 from hypothesis import HealthCheck, given, settings

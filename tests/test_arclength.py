@@ -22,8 +22,8 @@ SETTINGS = ArclengthSettings(ds0=0.05, ds_max=0.2, max_steps=400)
 
 
 @jax.jit
-def _circle_path(u0, radius):
-    return continue_curve(circle, u0, radius, settings=SETTINGS, tests=circle_tests)
+def _circle_path(u_start, radius):
+    return continue_curve(circle, u_start, radius, settings=SETTINGS, tests=circle_tests)
 
 
 def test_circle_closes_on_itself_with_every_point_on_it():
@@ -41,8 +41,8 @@ def test_circle_closes_on_itself_with_every_point_on_it():
 @pytest.mark.slow
 def test_bounds_end_the_curve_just_beyond_them():
     path = jax.jit(
-        lambda u0: continue_curve(
-            circle, u0, 1.0, settings=SETTINGS, lower=jnp.array([-jnp.inf, -0.5]), upper=jnp.array([jnp.inf, 0.5])
+        lambda u_start: continue_curve(
+            circle, u_start, 1.0, settings=SETTINGS, lower=jnp.array([-jnp.inf, -0.5]), upper=jnp.array([jnp.inf, 0.5])
         )
     )(jnp.array([1.0, 0.0]))
     n = int(path.count)

@@ -9,13 +9,13 @@ test functions, and gets back the points of the curve with the tests evaluated a
 Contract (binding for callers):
 
 * ``H(u, args) -> (N,)`` for ``u`` of shape ``(N+1,)``; ``args`` is any PyTree of data the system
-  needs (the fixed parameters), traced, so ``vmap`` over it and over ``u0`` is free. Derivatives
+  needs (the fixed parameters), traced, so ``vmap`` over it and over ``u_start`` is free. Derivatives
   by :func:`jax.jacfwd`; ``H`` must be traceable by forward-mode AD.
 * ``tests(u, tangent, jac, args) -> (K,)``: test functions at a point of the curve (``jac`` is
   ``dH/du``, shape ``(N, N+1)``, ``tangent`` the unit tangent); an event lies between two steps
   where a component changes sign (:func:`locate_event` finds it). ``None``: no tests (``K = 0``).
 * Everything is pure and fixed-size (``lax.while_loop`` with done flags): call it inside your own
-  ``jax.jit`` (``H``, ``tests`` and ``settings`` are static), and ``vmap`` over ``u0``, ``t0``,
+  ``jax.jit`` (``H``, ``tests`` and ``settings`` are static), and ``vmap`` over ``u_start``, ``t0``,
   bounds and ``args``.
 * A curve that cannot go on ends with its reason (an index into
   :data:`rfpt_jax.bifurcation.types.END_REASONS`), never with an exception; a NaN from ``H`` shrinks
@@ -147,11 +147,11 @@ def correct(H: System, u, plane_normal, args, settings: ArclengthSettings) -> _C
     return _Corrected(u_c, tangent, jac, ok, k)
 
 
-def first_tangent(H: System, u0, args, t0=None, direction: int = 1):
-    """The unit tangent at ``u0``: along ``t0`` when given (projected on the null space), else the
+def first_tangent(H: System, u_start, args, t0=None, direction: int = 1):
+    """The unit tangent at ``u_start``: along ``t0`` when given (projected on the null space), else the
     null vector of ``dH/du`` (by SVD) oriented so that its last component (by convention the
     continuation parameter) has the sign of ``direction``."""
-    jac = jax.jacfwd(H)(u0, args)
+    jac = jax.jacfwd(H)(u_start, args)
     if t0 is None:
         _, _, vh = jnp.linalg.svd(jac, full_matrices=True)
         t = vh[-1]
@@ -173,7 +173,7 @@ class _Carry(NamedTuple):
 
 def continue_curve(
     H: System,
-    u0,
+    u_start,
     args=None,
     *,
     settings: ArclengthSettings = ArclengthSettings(),
@@ -182,12 +182,12 @@ def continue_curve(
     t0=None,
     tests: Optional[Tests] = None,
 ) -> ArclengthPath:
-    """Follow the curve ``H(u, args) = 0`` from near ``u0`` by pseudo-arclength continuation.
+    """Follow the curve ``H(u, args) = 0`` from near ``u_start`` by pseudo-arclength continuation.
 
     **Arguments:**
 
     - ``H``: the defining system, ``(N+1,) -> (N,)`` (see the module docstring).
-    - ``u0``: a point near the curve (corrected onto it first, on the hyperplane orthogonal to the
+    - ``u_start``: a point near the curve (corrected onto it first, on the hyperplane orthogonal to the
       first tangent).
     - ``args``: data passed to ``H`` and ``tests`` (traced).
     - ``settings``: :class:`ArclengthSettings` (static).
@@ -203,15 +203,15 @@ def continue_curve(
     oriented along the previous one.
     """
     test_fn = _no_tests if tests is None else tests
-    u0 = jnp.asarray(u0)
-    dtype = u0.dtype
-    size = u0.shape[0]
+    u_start = jnp.asarray(u_start)
+    dtype = u_start.dtype
+    size = u_start.shape[0]
     lower = jnp.full(size, -jnp.inf, dtype) if lower is None else jnp.asarray(lower, dtype)
     upper = jnp.full(size, jnp.inf, dtype) if upper is None else jnp.asarray(upper, dtype)
     rows = settings.max_steps + 1
 
-    guess_tangent = first_tangent(H, u0, args, None if t0 is None else jnp.asarray(t0, dtype), settings.direction)
-    start = correct(H, u0, guess_tangent, args, settings)
+    guess_tangent = first_tangent(H, u_start, args, None if t0 is None else jnp.asarray(t0, dtype), settings.direction)
+    start = correct(H, u_start, guess_tangent, args, settings)
     start_tests = test_fn(start.u, start.tangent, start.jac, args)
     n_tests = start_tests.shape[0]
     nan_points = jnp.full((rows, size), jnp.nan, dtype)

@@ -89,15 +89,15 @@ def _step_sizes(arclength: ArclengthSettings) -> np.ndarray:
 def _compiled(system: CycleSystem, arclength: ArclengthSettings):
     """Jitted pieces of ``system`` (``arclength`` without its step sizes, which come traced)."""
 
-    def path(u0, args, lower, upper, t0, steps):
+    def path(u_start, args, lower, upper, t0, steps):
         settings = arclength._replace(ds0=steps[0], ds_min=steps[1], ds_max=steps[2])
         return continue_curve(
-            system.residual, u0, args, settings=settings, lower=lower, upper=upper, t0=t0, tests=system.tests
+            system.residual, u_start, args, settings=settings, lower=lower, upper=upper, t0=t0, tests=system.tests
         )
 
-    def fixed_newton(u0, args):
-        normal = jnp.zeros_like(u0).at[-1].set(1.0)
-        return correct_on_plane(system.residual, u0, normal, args, arclength)
+    def fixed_newton(u_start, args):
+        normal = jnp.zeros_like(u_start).at[-1].set(1.0)
+        return correct_on_plane(system.residual, u_start, normal, args, arclength)
 
     def locate(u_a, u_b, args, index, tol):
         return locate_event(system.residual, system.tests, index, u_a, u_b, args, settings=arclength, tol=tol)
@@ -322,11 +322,11 @@ def continue_cycles_batch(
     system = cycle_system(F, names, along, period, dim, settings.max_segments)
     pieces = _pieces(system, settings)
     args = system.args(values, period)
-    u0, _ = pieces["start"](jnp.asarray(x0), args, jnp.asarray(values[:, system.along]), None)
+    u_start, _ = pieces["start"](jnp.asarray(x0), args, jnp.asarray(values[:, system.along]), None)
     lower, upper = _box(system, lo, hi, state_bounds)
     directions = np.stack([_axis_vector(system.size, -1.0), _axis_vector(system.size, 1.0)])
     paths = pieces["batch"](
-        u0,
+        u_start,
         args,
         jnp.asarray(np.tile(lower, (count, 1))),
         jnp.asarray(np.tile(upper, (count, 1))),
@@ -444,8 +444,8 @@ def find_cycle(
     system = cycle_system(F, names, names[0], period, x0.shape[0], settings.max_segments)
     pieces = _pieces(system, settings)
     args = system.args(values, period)
-    u0, _ = pieces["start_along"](jnp.asarray(end), args, values[0], None)
-    corrected = pieces["newton"](u0, args)
+    u_start, _ = pieces["start_along"](jnp.asarray(end), args, values[0], None)
+    corrected = pieces["newton"](u_start, args)
     u = np.asarray(corrected.u)
     M = _monodromies(system, period, u[None], values[None])[0]
     return FoundCycle(u[: x0.shape[0]], period, bool(corrected.converged), sorted_multipliers(M))

@@ -203,23 +203,23 @@ def _first_sign_change(column, count):
     return jnp.argmax(change), jnp.any(change)
 
 
-def nearest_event(cycle: CycleSystem, test: int, u0, values: CycleArgs, lower, upper, settings: ArclengthSettings):
-    """The event ``cycle.tests(...)[test]`` nearest to ``u0`` in the continued parameter: the
-    cycle is continued both ways from ``u0`` (vmapped over the two senses) and the first sign
+def nearest_event(cycle: CycleSystem, test: int, u_start, values: CycleArgs, lower, upper, settings: ArclengthSettings):
+    """The event ``cycle.tests(...)[test]`` nearest to ``u_start`` in the continued parameter: the
+    cycle is continued both ways from ``u_start`` (vmapped over the two senses) and the first sign
     change each way is located. Returns the cycle unknowns there and whether one was found
     (pure; vmappable)."""
     settings = settings._replace(direction=1)
-    senses = jnp.asarray([1.0, -1.0], u0.dtype)
+    senses = jnp.asarray([1.0, -1.0], u_start.dtype)
 
     def one_way(sense):
-        t0 = jnp.zeros_like(u0).at[-1].set(sense)
+        t0 = jnp.zeros_like(u_start).at[-1].set(sense)
         path = continue_curve(
-            cycle.residual, u0, values, settings=settings, lower=lower, upper=upper, t0=t0, tests=cycle.tests
+            cycle.residual, u_start, values, settings=settings, lower=lower, upper=upper, t0=t0, tests=cycle.tests
         )
         i, any_change = _first_sign_change(path.tests[:, test], path.count)
         event = locate_event(cycle.residual, cycle.tests, test, path.u[i], path.u[i + 1], values, settings=settings)
         ok = any_change & event.converged
-        return event.u, ok, jnp.where(ok, jnp.abs(event.u[-1] - u0[-1]), jnp.inf)
+        return event.u, ok, jnp.where(ok, jnp.abs(event.u[-1] - u_start[-1]), jnp.inf)
 
     u, ok, distance = jax.vmap(one_way)(senses)
     nearer = jnp.argmin(distance)
@@ -270,15 +270,15 @@ def _events_batch(system: CurveSystem, test: int, x0, values, bounds, settings: 
 
     def one(x, v):
         args = system.cycle_args(v)
-        u0, _ = cycle.start(x, args, v[cycle.along])
-        event, found = nearest_event(cycle, test, u0, args, lower, upper, settings)
+        u_start, _ = cycle.start(x, args, v[cycle.along])
+        event, found = nearest_event(cycle, test, u_start, args, lower, upper, settings)
         return event, found, cycle.monodromy(event, args)
 
     return jax.vmap(one)(x0, values)
 
 
 @partial(jax.jit, static_argnums=(0, 1, 5))
-def _curves_batch(system: CurveSystem, tests, u0, values, bounds, settings: ArclengthSettings):
+def _curves_batch(system: CurveSystem, tests, u_start, values, bounds, settings: ArclengthSettings):
     lower, upper = bounds
 
     def one(u, v):
@@ -287,7 +287,7 @@ def _curves_batch(system: CurveSystem, tests, u0, values, bounds, settings: Arcl
         M = jax.vmap(jax.vmap(lambda w: system.monodromy(w, v)))(paths.u)
         return args, paths, M
 
-    return jax.vmap(one)(u0, values)
+    return jax.vmap(one)(u_start, values)
 
 
 @partial(jax.jit, static_argnums=(0, 1, 6))
